@@ -1,0 +1,32 @@
+# gearsym: every target creates or reuses its own virtual environment in .venv.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint bench clean venv
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/gearsym ratios dbt
+	$(BIN)/gearsym coeffs dbt
+
+test: $(STAMP)
+	$(BIN)/ruff check src derive tests bench
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check src derive tests bench
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_derive.py
+
+clean:
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache

@@ -1,0 +1,40 @@
+"""Canonical closed forms: one fraction, factored where that shortens it, printed the same
+on every run and every hash seed."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+
+def _size(poly) -> int:
+    """Printed length, roughly: one per term plus one per variable power in it."""
+    return sum(1 + sum(1 for e in monom if e) for monom in poly.itermonoms())
+
+
+_MEMO: dict = {}
+
+
+def _canonical_poly(poly) -> sp.Expr:
+    key = (poly.ring, frozenset(poly.items()))
+    if key not in _MEMO:
+        if len(_MEMO) > 100_000:
+            _MEMO.clear()
+        _MEMO[key] = _canonical_uncached(poly)
+    return _MEMO[key]
+
+
+def _canonical_uncached(poly) -> sp.Expr:
+    coeff, factors = poly.factor_list()
+    if _size(poly) <= sum(_size(f) for f, _ in factors):
+        return poly.as_expr()
+    return sp.Mul(sp.sympify(coeff), *(f.as_expr() ** k for f, k in factors))
+
+
+def canonical_fraction(element) -> sp.Expr:
+    """The closed form of a rational-function field element (``FracElement``).
+
+    Numerator and denominator are each kept expanded or factored, whichever is shorter.
+    Both are normal forms of polynomial algebra, so the result never depends on heuristics
+    or on hash order.
+    """
+    return _canonical_poly(element.numer) / _canonical_poly(element.denom)

@@ -1,0 +1,184 @@
+"""Reduced equations of motion of every gear and shift, derived from the topology.
+
+Shafts are rigid bodies, planetary sets and meshes ideal speed constraints whose tooth forces
+do no work, shift elements act by the format's sign convention (``-T`` on ``a``, ``+T`` on
+``b``). The projection on the free speeds q = (w_in, w_out) (Jourdain's principle: the
+constraint forces do no virtual power) gives the mass-matrix form
+
+    M q' = -D q + [T_m, -T_o / final_drive]^T + B [T_A, T_B]^T,
+
+kept apart as in ``sympy.physics.mechanics``, and from it the paper's C-form
+(Eq:DBTcom1, Eq:DBTcom2):
+
+    I_in  w_in'  = C1 X + C2 Y + C3 T_A + C4 T_B
+    I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import kinematics
+from .errors import GearsymError
+from .topology import Topology
+
+w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)
+COEFFICIENTS = tuple(f"C{i}" for i in range(1, 9))
+
+
+@dataclass(frozen=True)
+class ShiftModel:
+    """The reduced two-degree-of-freedom model of the shift ``gear_a -> gear_b``.
+
+    ``mass_matrix`` M, ``damping_matrix`` D and ``element_matrix`` B (columns: T_A, T_B)
+    are 2x2 SymPy matrices in the topology's parameter symbols; ``coefficients`` maps
+    C1..C8 to closed forms. ``X = T_m - (D q)[0]`` and ``Y = -T_o/final_drive - (D q)[1]``;
+    when only the input and output shafts are damped these are the paper's
+    ``-c_in w_in + T_m`` and ``-c_out w_out - T_o/final_drive``.
+    """
+
+    topology: Topology
+    gear_a: str
+    gear_b: str
+    element_a: str
+    element_b: str
+    common: tuple[str, ...]
+    speed: dict[str, tuple[sp.Expr, sp.Expr]]
+    mass_matrix: sp.Matrix
+    damping_matrix: sp.Matrix
+    element_matrix: sp.Matrix
+    coefficients: dict[str, sp.Expr]
+
+    @property
+    def name(self) -> str:
+        return f"{self.gear_a}:{self.gear_b}"
+
+    @property
+    def T_A(self) -> sp.Symbol:
+        return sp.Symbol(f"T_{self.element_a}", real=True)
+
+    @property
+    def T_B(self) -> sp.Symbol:
+        return sp.Symbol(f"T_{self.element_b}", real=True)
+
+    @property
+    def q(self) -> sp.Matrix:
+        return sp.Matrix([w_in, w_out])
+
+    def forcing(self) -> sp.Matrix:
+        """Right-hand side f of ``M q' = f`` in w_in, w_out, T_m, T_o, T_A, T_B."""
+        F = self.topology.final_drive
+        external = sp.Matrix([T_m, -T_o / F])
+        return -self.damping_matrix * self.q + external + self.element_matrix * sp.Matrix(
+            [self.T_A, self.T_B])
+
+    def c_form(self) -> tuple[sp.Expr, sp.Expr]:
+        """Right-hand sides of the C-form (``I_in w_in'`` and ``I_out w_out'``) in X, Y, T."""
+        C = self.coefficients
+        return (C["C1"] * X + C["C2"] * Y + C["C3"] * self.T_A + C["C4"] * self.T_B,
+                C["C5"] * X + C["C6"] * Y + C["C7"] * self.T_A + C["C8"] * self.T_B)
+
+    def xy(self) -> tuple[sp.Expr, sp.Expr]:
+        """X and Y in the speeds and external torques."""
+        Dq = self.damping_matrix * self.q
+        return (T_m - Dq[0], -T_o / self.topology.final_drive - Dq[1])
+
+
+def _matrix(field: kinematics.Field, rows) -> sp.Matrix:
+    return sp.Matrix([[(field.expr(x)) for x in row] for row in rows])
+
+
+def shift_model(top: Topology, gear_a: str, gear_b: str,
+                field: kinematics.Field | None = None) -> ShiftModel:
+    """Derive the reduced model of the single-transition shift ``gear_a -> gear_b``."""
+    field = field or kinematics.Field(top)
+    K = field.domain
+    kin = kinematics.shift(top, field, gear_a, gear_b)
+    zero = K.zero
+
+    def outer(weight, s):  # weight * s s^T for one shaft's 2-vector s
+        return [[weight * s[i] * s[j] for j in range(2)] for i in range(2)]
+
+    M = [[zero, zero], [zero, zero]]
+    D = [[zero, zero], [zero, zero]]
+    for shaft in top.shafts:
+        s = kin.speed[shaft.name]
+        for acc, value in ((M, shaft.inertia), (D, shaft.damping)):
+            if value != 0:
+                term = outer(field(value), s)
+                for i in range(2):
+                    for j in range(2):
+                        acc[i][j] += term[i][j]
+
+    def column(element: str):
+        e = top.element(element)
+        sb = kin.speed[e.b]
+        sa = kin.speed[e.a] if e.a is not None else (zero, zero)
+        return [sb[0] - sa[0], sb[1] - sa[1]]
+
+    ca, cb = column(kin.element_a), column(kin.element_b)
+    B = [[ca[0], cb[0]], [ca[1], cb[1]]]
+
+    det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
+    if det == zero or not _positive_definite(top, field, M):
+        raise GearsymError(
+            f"{top.source}: key 'shafts': the reduced mass matrix of shift {gear_a}:{gear_b} "
+            f"is not positive definite at the parameter defaults (M = "
+            f"{_matrix(field, M).tolist()}); give the shafts that move in this shift inertia."
+        )
+    Minv = [[M[1][1] / det, -M[0][1] / det], [-M[1][0] / det, M[0][0] / det]]
+    MinvB = [[Minv[i][0] * B[0][j] + Minv[i][1] * B[1][j] for j in range(2)] for i in range(2)]
+    I_in, I_out = field(top.input.inertia), field(top.output.inertia)
+    if I_in == zero or I_out == zero:
+        raise GearsymError(
+            f"{top.source}: key 'shafts': the C-form scales by the input and output shafts' "
+            "own inertias, so both must be non-zero (give the massless one an inertia, or use "
+            "the mass-matrix form)."
+        )
+    raw = [I_in * Minv[0][0], I_in * Minv[0][1], I_in * MinvB[0][0], I_in * MinvB[0][1],
+           I_out * Minv[1][0], I_out * Minv[1][1], I_out * MinvB[1][0], I_out * MinvB[1][1]]
+    coefficients = {name: (field.expr(v)) for name, v in zip(COEFFICIENTS, raw)}
+    speed = {k: ((field.expr(v[0])), (field.expr(v[1])))
+             for k, v in kin.speed.items()}
+    return ShiftModel(top, gear_a, gear_b, kin.element_a, kin.element_b, kin.common, speed,
+                      _matrix(field, M), _matrix(field, D), _matrix(field, B), coefficients)
+
+
+def _positive_definite(top: Topology, field: kinematics.Field, M) -> bool:
+    m = [[field.at_defaults(x) for x in row] for row in M]
+    return bool(m[0][0] > 0 and m[0][0] * m[1][1] - m[0][1] * m[1][0] > 0)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything derived from one topology: gears with ratios and every shift's model."""
+
+    topology: Topology
+    gears: tuple[kinematics.Gear, ...]
+    shifts: dict[str, ShiftModel]
+
+    def shift(self, name: str | None = None) -> ShiftModel:
+        """A shift by name ``"A:B"``; default: the first two gears of the file."""
+        if name is None:
+            if len(self.gears) < 2:
+                raise GearsymError(f"{self.topology.source}: has fewer than two gears, so no "
+                                   "shift.")
+            name = f"{self.gears[0].name}:{self.gears[1].name}"
+        if name not in self.shifts:
+            a, sep, b = name.partition(":")
+            if not sep:
+                raise GearsymError(f"--shift {name!r}: expected A:B, two gear names.")
+            # Raises the precise reason (unknown gear, not single transition, ...).
+            return shift_model(self.topology, a, b)
+        return self.shifts[name]
+
+
+def analyze(top: Topology) -> Analysis:
+    """Check every gear and every single-transition shift, and derive them all."""
+    field = kinematics.Field(top)
+    gears = tuple(kinematics.gear(top, field, g) for g, _ in top.gears)
+    shifts = {f"{a}:{b}": shift_model(top, a, b, field)
+              for a, b in kinematics.single_transitions(top)}
+    return Analysis(top, gears, shifts)
