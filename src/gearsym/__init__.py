@@ -49,6 +49,5 @@ def evaluate(expr: sp.Expr, top: Topology | str,
         if name not in top.symbols:
             raise GearsymError(f"unknown parameter '{name}' (known: "
                                f"{', '.join(sorted(top.symbols))}).")
-        values[top.symbols[name]] = sp.Rational(str(value)) if isinstance(value, float) \
-            else sp.sympify(value)
-    return float(sp.sympify(expr).xreplace(values))
+        values[top.symbols[name]] = sp.Rational(str(value))
+    return float(expr.xreplace(values))

@@ -5,12 +5,6 @@ from __future__ import annotations
 
 import sympy as sp
 
-
-def _size(poly) -> int:
-    """Printed length, roughly: one per term plus one per variable power in it."""
-    return sum(1 + sum(1 for e in monom if e) for monom in poly.itermonoms())
-
-
 _MEMO: dict = {}
 
 
@@ -25,15 +19,18 @@ def _canonical_poly(poly) -> sp.Expr:
 
 def _canonical_uncached(poly) -> sp.Expr:
     coeff, factors = poly.factor_list()
-    if _size(poly) <= sum(_size(f) for f, _ in factors):
+    if len(factors) <= 1 and factors and factors[0][1] == 1 or not factors:
         return poly.as_expr()
-    return sp.Mul(sp.sympify(coeff), *(f.as_expr() ** k for f, k in factors))
+    expanded = poly.as_expr()
+    factored = sp.Mul(poly.ring.domain.to_sympy(coeff), *(f.as_expr() ** k for f, k in factors))
+    return expanded if len(str(expanded)) < len(str(factored)) else factored
 
 
 def canonical_fraction(element) -> sp.Expr:
     """The closed form of a rational-function field element (``FracElement``).
 
-    Numerator and denominator are each kept expanded or factored, whichever is shorter.
+    Numerator and denominator are each kept expanded or factored, whichever is shorter
+    (factored on a tie).
     Both are normal forms of polynomial algebra, so the result never depends on heuristics
     or on hash order.
     """

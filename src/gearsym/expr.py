@@ -17,6 +17,8 @@ from .errors import GearsymError
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 MAX_LENGTH = 500
+MAX_DIGITS = 60  # largest number a power may build, in decimal digits
+MAX_EXPONENT = 16
 _BINOPS = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
 
 
@@ -82,7 +84,13 @@ def parse_expression(
                 )
             if left == 0 and right < 0:
                 raise GearsymError(f"{context}: {text!r} divides by zero.")
-            return left**right
+            if left.is_number and left != 0 and abs(sp.log(abs(left), 10) * right) > MAX_DIGITS:
+                raise GearsymError(f"{context}: {text!r}: a number in it is too large.")
+            result = left**right
+            if any(abs(p.exp) > MAX_EXPONENT for p in result.atoms(sp.Pow)):
+                raise GearsymError(
+                    f"{context}: {text!r}: powers above {MAX_EXPONENT} are not allowed.")
+            return result
         raise GearsymError(
             f"{context}: {text!r} is not allowed; expressions may contain only numbers, "
             "declared parameter names, + - * / ** and parentheses."

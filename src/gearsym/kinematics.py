@@ -63,7 +63,7 @@ class Field:
 
     def __call__(self, expr: sp.Expr):
         """An expression as an element of the field."""
-        return self.domain.from_sympy(sp.sympify(expr))
+        return self.domain.from_sympy(sp.Integer(expr) if isinstance(expr, int) else expr)
 
     def at_defaults(self, element) -> sp.Rational:
         """The exact value of a field element at the topology's parameter defaults."""
@@ -179,7 +179,7 @@ def shift(top: Topology, field: Field, gear_a: str, gear_b: str) -> ShiftKinemat
     ea, eb = top.gear(gear_a), top.gear(gear_b)
     only_a = [e for e in ea if e not in eb]
     only_b = [e for e in eb if e not in ea]
-    what = f"shift {gear_a}:{gear_b}"
+    what = f"keys 'gears.{gear_a}' and 'gears.{gear_b}': shift {gear_a}:{gear_b}"
     if len(only_a) != 1 or len(only_b) != 1:
         raise GearsymError(
             f"{top.source}: {what} is not a single transition: gear '{gear_a}' engages "

@@ -141,7 +141,7 @@ def _check_keys(source: str, key: str, table: object, allowed: set[str]) -> dict
         raise _fail(source, key, table, "expected a table.")
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise _fail(source, f"{key}.{unknown[0]}" if key else unknown[0], None,
+        raise _fail(source, f"{key}.{unknown[0]}" if key else unknown[0], table[unknown[0]],
                     f"unknown key; allowed here: {', '.join(sorted(allowed))}.")
     return table
 
@@ -194,7 +194,10 @@ def parse(text: str, source: str = "<topology>") -> Topology:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise GearsymError(f"{source}: not valid TOML ({exc}).") from None
+        # tomllib names only the position; show the line, which names the key as written.
+        at, lines = re.search(r"at line (\d+)", str(exc)), text.split("\n")
+        shown = f": {lines[int(at[1]) - 1].strip()!r}" if at and int(at[1]) <= len(lines) else ""
+        raise GearsymError(f"{source}: not valid TOML ({exc}){shown}.") from None
     _check_keys(source, "", data, _TOP_KEYS)
 
     for required in ("name", "shafts", "elements", "gears"):
@@ -216,12 +219,11 @@ def parse(text: str, source: str = "<topology>") -> Topology:
     params_raw = _table(source, "parameters", data.get("parameters", {}))
     parameters: dict[str, sp.Rational] = {}
     symbols: dict[str, sp.Symbol] = {}
+    declared_elements = data["elements"] if isinstance(data["elements"], dict) else {}
     for pname, pvalue in params_raw.items():
         key = f"parameters.{pname}"
         _identifier(source, key, pname, "a parameter name")
-        if pname in RESERVED or pname.startswith("T_") and pname[2:] in data.get(
-            "elements", {}
-        ):
+        if pname in RESERVED or pname.startswith("T_") and pname[2:] in declared_elements:
             raise _fail(source, key, pname, "this name is reserved for gearsym's own variables.")
         if isinstance(pvalue, bool) or not isinstance(pvalue, (int, float)):
             raise _fail(source, key, pvalue, "a parameter default must be a number.")
@@ -232,7 +234,10 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         symbols[pname] = sp.Symbol(pname, real=True)
 
     def expression(key: str, value: object) -> sp.Expr:
-        return parse_expression(value, symbols, f"{source}: key '{key}'")
+        try:
+            return parse_expression(value, symbols, f"{source}: key '{key}'")
+        except TypeError:  # SymPy refuses inf and nan: a TOML inf/nan, or a literal like 1e999
+            raise _fail(source, key, value, "a number in it is not finite.") from None
 
     def at_defaults(e: sp.Expr) -> sp.Expr:
         return e.xreplace({symbols[k]: v for k, v in parameters.items()})
@@ -353,7 +358,8 @@ def parse(text: str, source: str = "<topology>") -> Topology:
             raise _fail(source, key, spec, "expected a table.")
         kind = spec.get("kind")
         if kind not in ELEMENT_KINDS:
-            raise _fail(source, f"{key}.kind", kind, f"kind must be one of {', '.join(ELEMENT_KINDS)}.")
+            raise _fail(source, f"{key}.kind", kind,
+                        f"kind must be one of {', '.join(ELEMENT_KINDS)}.")
         if kind.endswith("clutch"):
             _check_keys(source, key, spec, {"kind", "a", "b"})
             for side in ("a", "b"):

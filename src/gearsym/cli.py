@@ -1,0 +1,249 @@
+"""The ``gearsym`` command (``../shared/spec/cli-contract.md``).
+
+The last link of the chain: it parses the command line, calls the layers below, and turns
+every :class:`GearsymError` into a one-paragraph message and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+
+import sympy as sp
+
+from . import __version__
+from .errors import GearsymError
+from .model import Analysis, ShiftModel, analyze, w_in, w_out
+from .topology import BUILTINS, Topology, load
+
+ARCH_HELP = f"a built-in architecture ({', '.join(BUILTINS)}) or the path of a topology file"
+
+
+def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Rational]:
+    """``--set NAME=VALUE`` overrides on top of the topology's defaults (exact values)."""
+    values = top.defaults()
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise GearsymError(f"--set {item!r}: expected NAME=VALUE.")
+        if name not in top.symbols:
+            raise GearsymError(
+                f"--set {item!r}: unknown parameter '{name}' for {top.source}; known: "
+                f"{', '.join(top.symbols)}."
+            )
+        try:
+            number = float(text)
+        except ValueError:
+            raise GearsymError(f"--set {item!r}: value {text!r} is not a number.") from None
+        if number != number or abs(number) == float("inf"):
+            raise GearsymError(f"--set {item!r}: value {text!r} is not finite.")
+        values[top.symbols[name]] = sp.Rational(text.strip())
+    return values
+
+
+def _value(expr: sp.Expr, values: dict) -> float:
+    result = expr.xreplace(values)
+    if result.has(sp.zoo, sp.nan) or not result.is_number:
+        raise GearsymError(f"the closed form {expr} has no finite value at these parameters.")
+    return float(result)
+
+
+def _emit_json(data: object) -> None:
+    json.dump(data, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+def _load(args: argparse.Namespace) -> tuple[Analysis, dict]:
+    top = load(args.arch)
+    values = _parse_sets(args.set, top)
+    return analyze(top), values
+
+
+# ---------------------------------------------------------------- ratios
+def cmd_ratios(args: argparse.Namespace) -> None:
+    an, values = _load(args)
+    top = an.topology
+    F = _value(top.final_drive, values)
+    rows = [(g, _value(g.ratio, values)) for g in an.gears]
+    if args.format == "json":
+        _emit_json({
+            "topology": top.name, "final_drive": F,
+            "gears": [{"gear": g.name, "engaged": list(g.engaged), "ratio": r,
+                       "total_ratio": r * F, "ratio_expr": str(g.ratio)} for g, r in rows],
+            "shifts": list(an.shifts),
+        })
+        return
+    print(f"{top.name}: {top.title}" if top.title else top.name)
+    print(f"final drive {top.final_drive} = {F:g}; ratio = input speed / output-shaft speed")
+    header = ("gear", "engaged", "ratio", "total", "closed form")
+    table = [(g.name, " ".join(g.engaged), f"{r:.4f}", f"{r * F:.4f}", str(g.ratio))
+             for g, r in rows]
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *table)]
+    for row in (header, *table):
+        print("  ".join(str(x).ljust(w) for x, w in zip(row, widths)).rstrip())
+    print(f"single-transition shifts: {', '.join(an.shifts) or 'none'}")
+
+
+# ---------------------------------------------------------------- coeffs
+def _common_denominator(coefficients: dict[str, sp.Expr]) -> sp.Expr | None:
+    dens = {sp.fraction(c)[1] for c in coefficients.values() if c != 0}
+    if len(dens) == 1:
+        (den,) = dens
+        if den != 1:
+            return den
+    return None
+
+
+def _header(sm: ShiftModel) -> list[str]:
+    top = sm.topology
+    X, Y = sm.xy()
+    return [
+        f"{top.name}, shift {sm.name}: {sm.element_a} off (T_A = {sm.T_A}), "
+        f"{sm.element_b} on (T_B = {sm.T_B})"
+        + (f", {', '.join(sm.common)} locked" if sm.common else ""),
+        f"  {top.input.inertia}*w_in'  = C1*X + C2*Y + C3*T_A + C4*T_B",
+        f"  {top.output.inertia}*w_out' = C5*X + C6*Y + C7*T_A + C8*T_B",
+        f"  X = {X}",
+        f"  Y = {Y}",
+    ]
+
+
+def cmd_coeffs(args: argparse.Namespace) -> None:
+    an, values = _load(args)
+    sm = an.shift(args.shift)
+    top = an.topology
+    C = sm.coefficients
+    if args.format == "json":
+        _emit_json({
+            "topology": top.name, "shift": sm.name,
+            "off_going": sm.element_a, "on_coming": sm.element_b,
+            "coefficients": {k: {"expr": str(v), "latex": sp.latex(v), "value": _value(v, values)}
+                             for k, v in C.items()},
+        })
+        return
+    if args.format == "latex":
+        lines = [r"\begin{align}"]
+        for i, (k, v) in enumerate(C.items()):
+            end = r" \\" if i < len(C) - 1 else ""
+            lines.append(f"  C_{{{k[1:]}}} &= {sp.latex(v)}{end}")
+        lines.append(r"\end{align}")
+        print("\n".join(lines))
+        return
+    print("\n".join(_header(sm)))
+    den = _common_denominator(C)
+    if den is not None:
+        print(f"with the common denominator\n  Delta = {den}\n    = {_value(den, values):.6g}")
+    for k, v in C.items():
+        shown = f"({sp.fraction(v)[0]})/Delta" if den is not None and v != 0 else str(v)
+        print(f"{k} = {shown}\n    = {_value(v, values):.6g}")
+
+
+# ---------------------------------------------------------------- equations
+def cmd_equations(args: argparse.Namespace) -> None:
+    from . import driveline
+
+    an, values = _load(args)
+    sm = an.shift(args.shift)
+    top = an.topology
+    M, D, B = sm.mass_matrix, sm.damping_matrix, sm.element_matrix
+    rhs = sm.c_form()
+    if args.format == "json":
+        _emit_json({
+            "topology": top.name, "shift": sm.name,
+            "off_going": sm.element_a, "on_coming": sm.element_b, "locked": list(sm.common),
+            "speeds": {k: [str(a), str(b)] for k, (a, b) in sm.speed.items()},
+            "mass_matrix": [[str(x) for x in M.row(i)] for i in range(2)],
+            "damping_matrix": [[str(x) for x in D.row(i)] for i in range(2)],
+            "element_matrix": [[str(x) for x in B.row(i)] for i in range(2)],
+            "forcing": [str(f) for f in sm.forcing()],
+            "c_form": {"X": str(sm.xy()[0]), "Y": str(sm.xy()[1]),
+                       "input": str(rhs[0]), "output": str(rhs[1])},
+            "driveline": driveline.describe(),
+        })
+        return
+    out = _header(sm)[:1]
+    out.append("\nShaft speeds (kinematics, in the free speeds w_in, w_out):")
+    for shaft, (a, b) in sm.speed.items():
+        out.append(f"  w_{shaft} = {a * w_in + b * w_out}")
+    out.append("\nMass-matrix form  M q' = -D q + [T_m, -T_o/F] + B [T_A, T_B],  "
+               "q = [w_in, w_out]:")
+    for name, mat in (("M", M), ("D", D), ("B", B)):
+        for i in range(2):
+            out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
+    out.append("\nC-form (paper, Eq:DBTcom1-2):")
+    out += _header(sm)[1:]
+    for k, v in sm.coefficients.items():
+        out.append(f"  {k} = {v}")
+    out.append("\nVehicle, driveline and no-jerk conditions (paper, section 2.1):")
+    out.append(driveline.describe())
+    print("\n".join(out))
+
+
+# ---------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gearsym",
+        description="Fundamental limits to no-jerk gearshifts of multi-speed EV transmissions, "
+                    "derived symbolically from a topology file (Beaudoin & Boulet).",
+        epilog="Examples: gearsym ratios dbt;  gearsym coeffs dbt --shift 1:2 --format latex;  "
+               "gearsym coeffs my_gearset.toml --set I_r=0 --format json",
+    )
+    parser.add_argument("--version", action="version", version=f"gearsym {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def common(p: argparse.ArgumentParser, formats: Sequence[str]) -> None:
+        p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
+        p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="override a parameter default (SI units); repeatable")
+        p.add_argument("--format", choices=formats, default="text",
+                       help="output format (default: text); JSON goes to stdout alone")
+
+    p = sub.add_parser("ratios", help="gear-ratio table",
+                       description="The gears, the elements each engages, and the ratio "
+                                   "input speed / output-shaft speed, closed form and value.")
+    common(p, ("text", "json"))
+    p.set_defaults(func=cmd_ratios)
+
+    shift_help = "the shift A:B from gear A to gear B (default: the first two gears)"
+    p = sub.add_parser("coeffs", help="closed-form C1-C8 of a shift",
+                       description="The reduced equations of a shift in the paper's C-form: "
+                                   "I_in w_in' = C1 X + C2 Y + C3 T_A + C4 T_B, "
+                                   "I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.")
+    common(p, ("text", "latex", "json"))
+    p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.set_defaults(func=cmd_coeffs)
+
+    p = sub.add_parser("equations", help="reduced equations of a shift, driveline, no-jerk",
+                       description="Kinematics, mass-matrix form and C-form of a shift, and "
+                                   "the vehicle/driveline model with the no-jerk conditions.")
+    common(p, ("text", "json"))
+    p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.set_defaults(func=cmd_equations)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gearsym`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except GearsymError as exc:
+        print(f"gearsym: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. piped into head
+        return 0
+    except Exception as exc:  # a bug in gearsym, not bad input: no traceback unless asked
+        if os.environ.get("GEARSYM_DEBUG"):
+            raise
+        print(f"gearsym: internal error ({type(exc).__name__}: {exc}); please report it, "
+              "and set GEARSYM_DEBUG=1 to see the traceback.", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

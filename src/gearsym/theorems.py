@@ -1,0 +1,195 @@
+"""The no-jerk theorems, built by SymPy on the reduced model of a single-transition shift.
+
+The link after :mod:`gearsym.model`. Every shift of every topology reduces to the same C-form
+(Eq:DBTcom1-2), so the theorems are derived once, on that form with symbolic coefficients,
+
+    I_in  w_in'  = C1 X + C2 Y + C3 T_A + C4 T_B
+    I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B,
+    X = T_m - d11 w_in - d12 w_out,   Y = -T_o/F - d21 w_in - d22 w_out,
+
+by solving it for the two quantities each gearshift phase leaves free, exactly as the paper's
+planetary adaptations do (section 4.2). :func:`shift_constants` gives, for one shift of one
+topology, the closed forms to substitute: C1..C8 from the model, the damping matrix D, the
+final drive F, the gear ratios r_A, r_B (input/output speed with the off-going, resp.
+on-coming, element locked) and the slip gains k_A, k_B (``slip = k (w_in - r w_out)``).
+
+``T_A`` is the element only gear A engages (off-going), ``T_B`` the one only gear B engages
+(on-coming). The no-jerk output (Definition def:no-jerk) enters through ``w_out``, ``dw_out``
+and the wheel load ``T_o``. docs/theorems.md has the derivations and the paper's slips.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import sympy as sp
+
+from .model import ShiftModel
+
+_R = {"real": True}
+C1, C2, C3, C4, C5, C6, C7, C8 = COEFFS = sp.symbols("C1:9", **_R)
+I_in, I_out, F = sp.symbols("I_in I_out F", positive=True)
+d11, d12, d21, d22 = sp.symbols("d11 d12 d21 d22", **_R)
+r_A, r_B, k_A, k_B = sp.symbols("r_A r_B k_A k_B", **_R)
+CONSTANTS = (*COEFFS, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B, k_A, k_B)
+
+w_in, w_out, dw_in, dw_out = sp.symbols("w_in w_out dw_in dw_out", **_R)
+T_m, T_o, T_A, T_B, t = sp.symbols("T_m T_o T_A T_B t", **_R)
+w_in0, w_out0, a_out = sp.symbols("w_in0 w_out0 a_out", **_R)  # w_out(t) = w_out0 + a_out t
+
+
+def equations() -> tuple[sp.Expr, sp.Expr]:
+    """The generic C-form as two residuals that vanish on the motion."""
+    X = T_m - d11 * w_in - d12 * w_out
+    Y = -T_o / F - d21 * w_in - d22 * w_out
+    return (C1 * X + C2 * Y + C3 * T_A + C4 * T_B - I_in * dw_in,
+            C5 * X + C6 * Y + C7 * T_A + C8 * T_B - I_out * dw_out)
+
+
+def solve_for(unknowns: tuple[sp.Symbol, sp.Symbol],
+              known: dict[sp.Symbol, sp.Expr] | None = None) -> dict[str, sp.Expr]:
+    """Solve the (linear) C-form for two unknowns after substituting ``known``."""
+    eqs = [sp.expand(e.xreplace(known or {})) for e in equations()]
+    sol = sp.solve(eqs, list(unknowns), dict=True)
+    if len(sol) != 1:
+        raise ArithmeticError(f"the C-form cannot be solved for {unknowns}")
+    return {str(u): sp.factor(sol[0][u]) for u in unknowns}
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A sign condition a sufficiency proof relies on: ``expr > 0`` must hold."""
+
+    name: str
+    expr: sp.Expr
+    meaning: str
+
+
+@dataclass(frozen=True)
+class Sync:
+    """Theorem 3's inertia phase: on-coming element open, T_m constant, w_out linear in t.
+
+    ``omega_in`` is w_in(t) in closed form (Eq:thm3tpm generalised). Synchronisation with
+    gear B is ``c0 + c1 t + c2 exp(-k t) = 0`` (Eq:thm3, Eq:thm3adapt); its roots are
+    ``t = W_b(z)/k - c0/c1``, ``z = -(k c2/c1) exp(k c0/c1)``, on the Lambert W branches
+    b = 0 and b = -1.
+    """
+
+    omega_in: sp.Expr
+    c0: sp.Expr
+    c1: sp.Expr
+    c2: sp.Expr
+    k: sp.Expr
+    z: sp.Expr
+
+
+@dataclass(frozen=True)
+class Theorems:
+    """The closed forms of every phase, in the generic C-form constants.
+
+    - ``stuck_A``, ``stuck_B``: T_m and the element torque with gear A (resp. B) engaged.
+    - ``theorem1``: T_m, T_B and P_m at the end of the torque phase with the input still at
+      gear-A speed and T_A = 0 (Eq:Pttr and its planetary adaptation).
+    - ``open_B``: w_in' and T_A with the on-coming element open (T_B = 0): the speed phase of
+      Theorem 2, the inertia phase of Theorem 3.
+    - ``transfer``: w_in' and T_B for a given T_A (torque phase of Theorem 2).
+    - ``released_A``: w_in' and T_B with T_A = 0 (inertia phase after an upshift's transfer).
+    """
+
+    stuck_A: dict[str, sp.Expr]
+    stuck_B: dict[str, sp.Expr]
+    theorem1: dict[str, sp.Expr]
+    open_B: dict[str, sp.Expr]
+    transfer: dict[str, sp.Expr]
+    released_A: dict[str, sp.Expr]
+    sync: Sync
+    conditions: tuple[Condition, ...]
+
+
+@cache
+def theorems() -> Theorems:
+    """Derive every theorem expression on the generic C-form (done once, cached)."""
+    in_A = {w_in: r_A * w_out, dw_in: r_A * dw_out}
+    in_B = {w_in: r_B * w_out, dw_in: r_B * dw_out}
+    stuck_A = solve_for((T_m, T_A), {**in_A, T_B: 0})
+    stuck_B = solve_for((T_m, T_B), {**in_B, T_A: 0})
+    end = solve_for((T_m, T_B), {**in_A, T_A: 0})
+    theorem1 = {**end, "P_m": sp.factor(r_A * w_out * end["T_m"])}
+    open_B = solve_for((dw_in, T_A), {T_B: 0})
+    transfer = solve_for((dw_in, T_B))
+    released_A = {k: sp.factor(v.xreplace({T_A: 0})) for k, v in transfer.items()}
+    on_early = solve_for((dw_in, T_A))  # on-coming torque given, off-going modulated
+    conditions = (
+        Condition("power_peaks_at_release",
+                  sp.factor(-sp.diff(theorem1_power_in(T_A), T_A) / (r_A * w_out)),
+                  "-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the torque phase "
+                  "is largest when the off-going element is released, T_A = 0 (Theorem 1 "
+                  "sufficiency, section 4.2.1)"),
+        Condition("transfer_slows_input", sp.factor(sp.diff(transfer["dw_in"], T_A)),
+                  "d(w_in')/dT_A > 0: handing torque to the on-coming element decelerates the "
+                  "input, so Delta_S < Delta_M (Theorem 2)"),
+        Condition("motor_drives_input_B_open", sp.factor(sp.diff(open_B["dw_in"], T_m)),
+                  "d(w_in')/dT_m > 0 with the on-coming element open: the motor can drive the "
+                  "speed phase (Theorem 2) and the inertia phase (Theorem 3)"),
+        Condition("early_on_coming_slows_input", sp.factor(sp.diff(on_early["dw_in"], T_B)),
+                  "d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, "
+                  "with negative torque, only slows the input (Theorem 3 sufficiency)"),
+    )
+    return Theorems(stuck_A, stuck_B, theorem1, open_B, transfer, released_A,
+                    _sync(open_B["dw_in"]), conditions)
+
+
+def theorem1_power_in(T_off: sp.Expr) -> sp.Expr:
+    """Motor power in the torque phase at gear-A speed for an off-going torque T_off
+    (Eq:Pmax and its planetary adaptation)."""
+    sol = solve_for((T_m, T_B), {w_in: r_A * w_out, dw_in: r_A * dw_out, T_A: T_off})
+    return r_A * w_out * sol["T_m"]
+
+
+def _sync(dw_in_open: sp.Expr) -> Sync:
+    """Solve the inertia-phase ODE and bring synchronisation with gear B to Lambert form.
+
+    With w_out linear in t the ODE is ``w_in' = p + q t - k w_in``; it is solved by ``dsolve``
+    on those three symbols, then p, q and k are substituted.
+    """
+    W = sp.Function("W", real=True)
+    p, q, k = sp.symbols("p q k", positive=True)
+    rhs = sp.expand(dw_in_open.xreplace({w_out: w_out0 + a_out * t, dw_out: a_out}))
+    k_expr = sp.factor(-sp.diff(rhs, w_in))  # decay rate of the homogeneous solution
+    q_expr = sp.factor(sp.diff(rhs, t))
+    p_expr = sp.factor(rhs.xreplace({t: 0, w_in: 0}))
+    if sp.expand(p_expr + q_expr * t - k_expr * w_in - rhs) != 0:
+        raise ArithmeticError("the inertia-phase ODE is not linear with constant coefficients")
+    sol = sp.dsolve(sp.Eq(W(t).diff(t), p + q * t - k * W(t)), W(t), ics={W(0): w_in0}).rhs
+    f = sol - r_B * (w_out0 + a_out * t)  # zero at synchronisation with gear B
+    c2 = sp.factor(sp.diff(f, t, 2).subs(t, 0) / k**2)
+    c1 = sp.factor(sp.diff(f, t).subs(t, 0) + k * c2)
+    c0 = sp.factor(f.subs(t, 0) - c2)
+    if sp.simplify(c0 + c1 * t + c2 * sp.exp(-k * t) - f) != 0:
+        raise ArithmeticError("the inertia-phase solution is not c0 + c1 t + c2 exp(-k t)")
+    values = {p: p_expr, q: q_expr, k: k_expr}
+    c0, c1, c2 = (sp.factor(c.xreplace(values)) for c in (c0, c1, c2))
+    z = -(k_expr * c2 / c1) * sp.exp(k_expr * c0 / c1)
+    return Sync(sol.xreplace(values), c0, c1, c2, k_expr, z)
+
+
+def shift_constants(sm: ShiftModel) -> dict[sp.Symbol, sp.Expr]:
+    """The generic C-form constants of one shift, as closed forms in its topology's parameters.
+    """
+    top = sm.topology
+
+    def ratio_and_gain(element: str) -> tuple[sp.Expr, sp.Expr]:
+        e = top.element(element)
+        sb = sm.speed[e.b]
+        sa = sm.speed[e.a] if e.a is not None else (sp.Integer(0), sp.Integer(0))
+        s_in, s_out = sa[0] - sb[0], sa[1] - sb[1]  # slip = omega_a - omega_b
+        return sp.factor(-s_out / s_in), sp.factor(s_in)
+
+    (rA, kA), (rB, kB) = ratio_and_gain(sm.element_a), ratio_and_gain(sm.element_b)
+    D = sm.damping_matrix
+    values = dict(zip(COEFFS, (sm.coefficients[f"C{i}"] for i in range(1, 9))))
+    values.update({I_in: top.input.inertia, I_out: top.output.inertia, d11: D[0, 0],
+                   d12: D[0, 1], d21: D[1, 0], d22: D[1, 1], F: top.final_drive,
+                   r_A: rA, r_B: rB, k_A: kA, k_B: kB})
+    return values
