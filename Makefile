@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean venv
+.PHONY: demo test lint bench clean venv generate check-generated
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,12 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_derive.py
+
+generate: $(STAMP)
+	$(BIN)/python derive/generate.py
+
+check-generated: $(STAMP)
+	$(BIN)/python derive/generate.py --check
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache
