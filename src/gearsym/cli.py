@@ -183,6 +183,105 @@ def cmd_equations(args: argparse.Namespace) -> None:
     print("\n".join(out))
 
 
+# ---------------------------------------------------------------- derive
+def cmd_derive(args: argparse.Namespace) -> None:
+    from . import codegen
+
+    top = load(args.arch)
+    if args.out.exists() and not args.out.is_dir():
+        raise GearsymError(f"--out {str(args.out)!r}: exists and is not a folder.")
+    command = f"`gearsym derive {args.arch} --out {args.out}`"
+    files = codegen.architecture_files(top, command)
+    for path in codegen.write(files, args.out):
+        print(path)
+
+
+# ---------------------------------------------------------------- check
+def _split_sets(items: Sequence[str], parameters: dict[str, float]) -> tuple[dict, dict]:
+    from .vehicle import KEYS
+
+    params, vehicle = dict(parameters), {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise GearsymError(f"--set {item!r}: expected NAME=VALUE.")
+        try:
+            value = float(text)
+        except ValueError:
+            raise GearsymError(f"--set {item!r}: value {text!r} is not a number.") from None
+        if value != value or abs(value) == float("inf"):
+            raise GearsymError(f"--set {item!r}: value {text!r} is not finite.")
+        if name in params:
+            params[name] = value
+        elif name in KEYS:
+            vehicle[name] = value
+        else:
+            raise GearsymError(
+                f"--set {item!r}: unknown name '{name}'; topology parameters: "
+                f"{', '.join(parameters)}; vehicle and motor: {', '.join(KEYS)}.")
+    return params, vehicle
+
+
+def _generated_module(arch: str):
+    from pathlib import Path
+
+    from . import solver
+    from .generated import ARCHITECTURES
+
+    if arch in ARCHITECTURES or Path(arch).is_dir() or arch.endswith(".py"):
+        return solver.load_module(arch)
+    return solver.derive_module(arch)
+
+
+def cmd_check(args: argparse.Namespace) -> None:
+    from . import solver
+    from .vehicle import load_vehicle
+
+    module = _generated_module(args.arch)
+    params, overrides = _split_sets(args.set, module.PARAMETERS)
+    veh = load_vehicle(args.vehicle).with_overrides(overrides)
+    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = solver.shift_of(module, args.shift, params)
+    for name, value in (("--speed", args.speed), ("--transfer-time", args.transfer_time)):
+        if not (value == value and abs(value) != float("inf")) or value < 0 or (
+                name == "--transfer-time" and value == 0):
+            raise GearsymError(f"{name} {value!r}: must be a positive number.")
+    sc = solver.scenario(sh, veh, motor, args.speed * solver.KMH, accel=args.accel,
+                         dtd=None if args.dtd is None else args.dtd / 100)
+    v = solver.check(sh, sc, motor, args.transfer_time, veh.dTdt_max, args.max_sync_time)
+    v.architecture = args.arch if args.arch in BUILTINS else module.NAME
+    if args.format == "json":
+        _emit_json(_plain(v.as_json()))
+        return
+    verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
+    scn = v.values["scenario"]
+    print(f"{v.architecture}, shift {v.shift} ({'up' if sh.upshift else 'down'}shift), "
+          f"{scn['speed_kmh']:.1f} km/h, {scn['accel_mps2']:.3f} m/s^2, "
+          f"DTD {scn['dtd_percent']:.1f} %")
+    print(f"no-jerk gearshift: {verdict} (Theorem {v.theorem})")
+    print(f"  {v.reason}")
+    for key, value in v.values.items():
+        if key != "scenario":
+            shown = f"{value:.6g}" if isinstance(value, float) else value
+            print(f"  {key} = {shown}")
+
+
+def _plain(data):
+    """JSON-ready: NumPy scalars to Python numbers, non-finite floats to null."""
+    import math
+
+    if isinstance(data, dict):
+        return {k: _plain(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_plain(v) for v in data]
+    if hasattr(data, "item"):
+        data = data.item()
+    if isinstance(data, float) and not math.isfinite(data):
+        return None
+    return data
+
+
 # ---------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -223,6 +322,46 @@ def build_parser() -> argparse.ArgumentParser:
     common(p, ("text", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
     p.set_defaults(func=cmd_equations)
+
+    from pathlib import Path
+
+    p = sub.add_parser("derive", help="generate NumPy and C modules for a topology",
+                       description="Render the closed forms of a topology into a NumPy module "
+                                   "and a C99 source and header (Theorem 1 and 3 checks), the "
+                                   "same way generated/ is made for the built-ins.")
+    p.add_argument("arch", metavar="FILE", help=ARCH_HELP)
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="target folder")
+    p.set_defaults(func=cmd_derive)
+
+    p = sub.add_parser(
+        "check", help="can this gearshift be made without jerk?",
+        description="Decide whether a no-jerk gearshift is possible and which theorem "
+                    "decides it (paper section 4): 1 for an upshift off a one-way element, 2 "
+                    "off a friction element, 3 for a power-on downshift, regen for a braking "
+                    "shift.",
+        epilog="Example: gearsym check dct-owc --shift up --speed 65 --accel 1.0")
+    p.add_argument("arch", metavar="ARCH",
+                   help=ARCH_HELP + ", or a folder written by `gearsym derive`")
+    p.add_argument("--shift", required=True, metavar="up|down|A:B",
+                   help="up/down: between the two lowest gears; or A:B")
+    p.add_argument("--speed", type=float, required=True, metavar="KMH",
+                   help="vehicle speed at the start of the shift, km/h")
+    how = p.add_mutually_exclusive_group(required=True)
+    how.add_argument("--accel", type=float, metavar="MPS2",
+                     help="prescribed vehicle acceleration, m/s^2")
+    how.add_argument("--dtd", type=float, metavar="PERCENT",
+                     help="driver torque demand at the start, percent of the motor torque "
+                          "available")
+    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S",
+                   help="torque-transfer duration t_tr, s (default 0.2)")
+    p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
+                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.set_defaults(func=cmd_check)
     return parser
 
 
