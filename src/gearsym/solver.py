@@ -239,15 +239,48 @@ def _no_verdict(v: Verdict, failed: list[str]) -> Verdict:
     return v
 
 
+def theorem1_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o, t_tr) -> dict:
+    """Theorem 1 over arrays of scenarios: the end of the torque phase at gear-A speed.
+
+    Returns arrays ``feasible`` (power and speed within the motor limits; the sign condition
+    is per shift, see :func:`conditions`), ``P_m`` and ``P_limit`` (W), ``T_m`` (N m) and
+    ``w_in`` (rad/s).
+    """
+    w_out = w_out0 + a_out * t_tr
+    end = call(cform.theorem1, sh.consts, {"w_out": w_out, "dw_out": a_out, "T_o": T_o})
+    w_in = sh.consts["r_A"] * w_out
+    avail = motor.T_avail(w_in)
+    feasible = (end["T_m"] <= avail) & (w_in <= motor.w_max)
+    return {"feasible": feasible, "P_m": end["P_m"], "P_limit": w_in * avail, "T_m": end["T_m"],
+            "w_in": w_in}
+
+
+def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
+    """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
+
+    Returns arrays ``t_s`` (s, nan where the motor never synchronises), ``w_sync`` (rad/s),
+    ``feasible`` (synchronises within the speed limit) and ``torque_limited`` (the closed
+    form's premise T_max w <= P_max holds up to synchronisation).
+    """
+    state = {"w_in0": sh.consts["r_A"] * w_out0, "w_out0": w_out0, "a_out": a_out,
+             "T_m": motor.T_max, "T_o": T_o}
+    co = call(cform.sync_coefficients, sh.consts, state)
+    t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
+    w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
+    with np.errstate(invalid="ignore"):
+        feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)
+        torque_limited = ~np.isfinite(t_s) | (motor.T_max * w_sync <= motor.P_max)
+    return {"t_s": t_s, "w_sync": w_sync, "feasible": feasible,
+            "torque_limited": torque_limited, "coefficients": co}
+
+
 def theorem1(sh: Shift, sc: Scenario, motor: Motor, t_tr: float) -> Verdict:
     """Theorem 1: P_m(t_tr) <= the motor limit (Eq:Pttr, planetary adaptation)."""
     v = Verdict(sh.arch, sh.name, None, "1", "")
     cond = conditions(sh)
     v.conditions = cond
-    w_out = sc.w_out0 + sc.a_out * t_tr
-    end = call(cform.theorem1, sh.consts, {"w_out": w_out, "dw_out": sc.a_out, "T_o": sc.T_o})
-    w_in = sh.consts["r_A"] * w_out
-    limit = w_in * motor.T_avail(w_in)
+    b = theorem1_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_tr)
+    end, w_in, limit = {"P_m": b["P_m"], "T_m": b["T_m"]}, b["w_in"], b["P_limit"]
     v.values = {"required_power_W": end["P_m"], "power_limit_W": limit,
                 "required_torque_Nm": end["T_m"], "motor_speed_rad_s": w_in}
     failed = _failed(cond, ("power_peaks_at_release",))
@@ -256,7 +289,7 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, t_tr: float) -> Verdict:
     if failed:
         return _no_verdict(v, failed)
     over_speed = w_in > motor.w_max
-    v.feasible = bool(end["T_m"] <= motor.T_avail(w_in) and not over_speed)
+    v.feasible = bool(b["feasible"])
     if over_speed:
         v.reason = (f"the motor would exceed its speed limit ({w_in:.1f} > "
                     f"{motor.w_max:.1f} rad/s) at the end of the torque phase.")
@@ -441,11 +474,9 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     failed = _failed(cond, ("motor_drives_input_B_open", "early_on_coming_slows_input"))
     if failed:
         return _no_verdict(v, failed)
-    state = {"w_in0": sh.consts["r_A"] * sc.w_out0, "w_out0": sc.w_out0, "a_out": sc.a_out,
-             "T_m": motor.T_max, "T_o": sc.T_o}
-    co = call(cform.sync_coefficients, sh.consts, state)
-    t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
-    t_s = None if not np.isfinite(t_s) else float(t_s)
+    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    co = b["coefficients"]
+    t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
     v.values = {"sync_time_s": t_s}
     if t_s is not None:
         f = lambda t: co["c0"] + co["c1"] * t + co["c2"] * math.exp(-co["k"] * t)  # noqa: E731
@@ -460,7 +491,7 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.reason = ("at the torque limit the motor never reaches gear-B speed while the output "
                     "follows the no-jerk trajectory: no no-jerk downshift.")
         return v
-    w_sync = sh.consts["r_B"] * (sc.w_out0 + sc.a_out * t_s)
+    w_sync = float(b["w_sync"])
     v.values["sync_speed_rad_s"] = w_sync
     if w_sync > motor.w_max:
         v.feasible = False
