@@ -17,6 +17,10 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/gearsym ratios dbt
 	$(BIN)/gearsym coeffs dbt
+	$(BIN)/gearsym check dct-owc --shift up --speed 65 --accel 1.0
+	$(BIN)/gearsym check dct --shift up --speed 65 --accel 1.0
+	$(BIN)/gearsym check dct --shift down --speed 18 --accel 1.0
+	$(BIN)/gearsym check dct-owc --shift down --speed 45 --accel -1.5
 
 test: $(STAMP)
 	$(BIN)/ruff check src derive tests bench

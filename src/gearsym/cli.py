@@ -259,7 +259,8 @@ def cmd_check(args: argparse.Namespace) -> None:
     print(f"{v.architecture}, shift {v.shift} ({'up' if sh.upshift else 'down'}shift), "
           f"{scn['speed_kmh']:.1f} km/h, {scn['accel_mps2']:.3f} m/s^2, "
           f"DTD {scn['dtd_percent']:.1f} %")
-    print(f"no-jerk gearshift: {verdict} (Theorem {v.theorem})")
+    label = "scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}"
+    print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
     for key, value in v.values.items():
         if key != "scenario":
