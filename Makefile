@@ -9,18 +9,15 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,plots]'
 	touch $(STAMP)
 
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/gearsym ratios dbt
-	$(BIN)/gearsym coeffs dbt
 	$(BIN)/gearsym check dct-owc --shift up --speed 65 --accel 1.0
 	$(BIN)/gearsym check dct --shift up --speed 65 --accel 1.0
-	$(BIN)/gearsym check dct --shift down --speed 18 --accel 1.0
-	$(BIN)/gearsym check dct-owc --shift down --speed 45 --accel -1.5
+	$(BIN)/gearsym reproduce --out results
 
 test: $(STAMP)
 	$(BIN)/ruff check src derive tests bench

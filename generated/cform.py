@@ -53,6 +53,44 @@ def _broadcast(out, *args):
             for k, v in out.items()}
 
 
+def residuals(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in, w_out, dw_out, T_m, T_o, T_A, T_B):
+    """The C-form itself as two residuals that vanish on a motion of the shift (input, output equation); affine in every argument but the constants.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        w_in: input speed, rad/s
+        dw_in: input acceleration, rad/s^2
+        w_out: output-shaft speed, rad/s
+        dw_out: output-shaft acceleration, rad/s^2
+        T_m: motor torque, N m
+        T_o: wheel load torque (Definition 1), N m
+        T_A: off-going element torque, N m
+        T_B: on-coming element torque, N m
+
+    Returns a dict: input, output.
+    """
+    _t0 = T_m - d11*w_in - d12*w_out
+    _t1 = -d21*w_in - d22*w_out - T_o/F
+    return _broadcast({
+        "input": C1*_t0 + C2*_t1 + C3*T_A + C4*T_B - I_in*dw_in,
+        "output": C5*_t0 + C6*_t1 + C7*T_A + C8*T_B - I_out*dw_out,
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in, w_out, dw_out, T_m, T_o, T_A, T_B)
+
+
 def stuck_A(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o):
     """Gear A engaged (T_B = 0): motor torque and off-going element torque.
 

@@ -363,7 +363,97 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a topology, vehicle or motor parameter (n_max in rpm)")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
+                       description="Recompute the paper's trajectories (T01, T02, T07, T03, "
+                                   "T05), limit figures (LIM1, LIM2, LIMdownshift) and Table 4 "
+                                   "for its example vehicle; write PNG, SVG, CSV, JSON, "
+                                   "index.html and report.md.")
+    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                   help="output folder (default: results/)")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("trajectory", help="one no-jerk gearshift trajectory",
+                       description="The phase-wise no-jerk trajectory of one shift (paper "
+                                   "section 3.2): motor torque, speed and power, element "
+                                   "torques; CSV on stdout or files with --out.",
+                       epilog="Examples: gearsym trajectory dct --scenario 1 --out traj/;  "
+                              "gearsym trajectory dbt --shift up --speed 60 --accel 0.8")
+    p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
+    p.add_argument("--scenario", type=int, choices=(1, 2, 3),
+                   help="a scenario of the paper's Table 3")
+    p.add_argument("--shift", metavar="up|down|A:B")
+    p.add_argument("--speed", type=float, metavar="KMH")
+    p.add_argument("--accel", type=float, metavar="MPS2")
+    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--vehicle", metavar="FILE")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="write NAME.csv, NAME.png, NAME.svg and NAME.json there")
+    p.add_argument("--format", choices=("csv", "json"), default="csv",
+                   help="stdout format without --out (default csv)")
+    p.set_defaults(func=cmd_trajectory)
     return parser
+
+
+def cmd_reproduce(args: argparse.Namespace) -> None:
+    from . import report
+
+    files = report.reproduce(args.out)
+    print(f"wrote {len(files)} files to {args.out}/; open {args.out / 'index.html'}")
+
+
+def cmd_trajectory(args: argparse.Namespace) -> None:
+    from . import report, solver, trajectory
+    from .scenarios import TABLE3
+    from .vehicle import load_vehicle
+
+    if args.scenario is not None:
+        row = TABLE3[args.scenario - 1]
+        shift = args.shift or row.direction
+        speed = row.speed_kmh if args.speed is None else args.speed
+        accel = row.accel if args.accel is None else args.accel
+    else:
+        if args.shift is None or args.speed is None or args.accel is None:
+            raise GearsymError("give --scenario N, or --shift, --speed and --accel.")
+        shift, speed, accel = args.shift, args.speed, args.accel
+    module = _generated_module(args.arch)
+    params, overrides = _split_sets(args.set, module.PARAMETERS)
+    veh = load_vehicle(args.vehicle).with_overrides(overrides)
+    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = solver.shift_of(module, shift, params)
+    sc = solver.scenario(sh, veh, motor, speed * solver.KMH, accel=accel)
+    t_tr = args.transfer_time
+    if sc.T_m0 < 0:
+        tr = trajectory.braking_downshift(sh, sc, motor, t_tr)
+    elif sh.upshift and sh.off_kind.startswith("one-way"):
+        tr = trajectory.one_way_upshift(sh, sc, motor, t_tr)
+    elif sh.upshift:
+        tr = trajectory.friction_upshift(sh, sc, motor, t_tr, veh.dTdt_max)
+    else:
+        tr = trajectory.power_on_downshift(sh, sc, motor, t_tr, veh.dTdt_max)
+    name = f"{module.NAME}_{sh.name.replace(':', '_')}"
+    if args.out is not None:
+        from . import plots
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        written = [report.write_csv(args.out / f"{name}.csv", tr.columns()),
+                   report.write_json(args.out / f"{name}.json", report._summary(tr)),
+                   *plots.save(plots.trajectory_figure(tr), args.out, name)]
+        for path in written:
+            print(path)
+        return
+    if args.format == "json":
+        _emit_json(_plain({"summary": report._summary(tr),
+                           "columns": {k: list(v) for k, v in tr.columns().items()}}))
+        return
+    import csv
+
+    w = csv.writer(sys.stdout)
+    cols = tr.columns()
+    w.writerow(cols)
+    for row in zip(*cols.values()):
+        w.writerow([f"{x:.9g}" if isinstance(x, float) else x for x in row])
 
 
 def main(argv: Sequence[str] | None = None) -> int:

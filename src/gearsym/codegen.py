@@ -101,7 +101,8 @@ _STATE_UNITS = {
     "k_A": "off-going slip gain: slip_A = k_A (w_in - r_A w_out)",
     "k_B": "on-coming slip gain: slip_B = k_B (w_in - r_B w_out)",
     "t": "time since the start of the phase, s",
-    "w_in": "input speed, rad/s", "w_out": "output-shaft speed, rad/s",
+    "w_in": "input speed, rad/s", "dw_in": "input acceleration, rad/s^2",
+    "w_out": "output-shaft speed, rad/s",
     "dw_out": "output-shaft acceleration, rad/s^2", "T_m": "motor torque, N m",
     "T_o": "wheel load torque (Definition 1), N m", "T_A": "off-going element torque, N m",
     "T_B": "on-coming element torque, N m", "w_in0": "input speed at t = 0, rad/s",
@@ -121,7 +122,8 @@ _VEHICLE_UNITS = {
 def _cform_functions(printer) -> list[Function]:
     th = theorems.theorems()
     c = theorems.CONSTANTS
-    S = {s.name: s for s in (theorems.w_in, theorems.w_out, theorems.dw_out, theorems.T_m,
+    S = {s.name: s for s in (theorems.w_in, theorems.dw_in, theorems.w_out, theorems.dw_out,
+                             theorems.T_m,
                              theorems.T_o, theorems.T_A, theorems.T_B, theorems.w_in0,
                              theorems.w_out0, theorems.a_out)}
 
@@ -129,7 +131,12 @@ def _cform_functions(printer) -> list[Function]:
         return tuple(S[n] for n in names)
 
     sync = th.sync
+    eq_in, eq_out = theorems.equations()
     specs = [
+        ("residuals", "The C-form itself as two residuals that vanish on a motion of the "
+         "shift (input, output equation); affine in every argument but the constants.",
+         {"input": eq_in, "output": eq_out},
+         state("w_in", "dw_in", "w_out", "dw_out", "T_m", "T_o", "T_A", "T_B")),
         ("stuck_A", "Gear A engaged (T_B = 0): motor torque and off-going element torque.",
          th.stuck_A, state("w_out", "dw_out", "T_o")),
         ("stuck_B", "Gear B engaged (T_A = 0): motor torque and on-coming element torque.",

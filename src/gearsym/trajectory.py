@@ -1,0 +1,324 @@
+"""Phase-wise gearshift trajectories with the no-jerk conditions imposed on the output
+(paper section 3.2): the inverse dynamics of a shift, phase by phase.
+
+Each phase prescribes two of ``w_in'``, ``T_m``, ``T_A``, ``T_B`` (and the output follows
+Definition 1); the generated C-form residuals (``gearsym.generated.cform.residuals``) are then
+solved for the other two at every instant. Speed and inertia phases at the motor limit are
+integrated with ``solve_ivp``. Wherever the motor would have to exceed its limit, or an element
+carry torque against its slip, the sample is marked ``saturated``: the trajectory is infeasible
+there and a real shift would jerk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .generated import cform
+from .solver import (
+    Motor,
+    Scenario,
+    Shift,
+    _speed_phase,
+    call,
+    delta_s,
+    theorem2_model,
+)
+
+DT = 1e-3  # s, sampling of the trajectories
+PRE = 0.05  # s in gear A before the shift starts (the paper's figures)
+POST = 0.05  # s in gear B after it ends
+UNKNOWNS = ("dw_in", "T_m", "T_A", "T_B")
+
+
+@dataclass
+class Trajectory:
+    """Time series of one gearshift (SI): speeds rad/s, torques N m, power W."""
+
+    name: str
+    caption: str
+    arch: str
+    shift: str
+    t: np.ndarray
+    phase: np.ndarray
+    w_in: np.ndarray
+    w_out: np.ndarray
+    T_m: np.ndarray
+    T_A: np.ndarray
+    T_B: np.ndarray
+    T_avail: np.ndarray
+    T_o: float
+    r_A: float
+    r_B: float
+    saturated: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def P_m(self) -> np.ndarray:
+        return self.T_m * self.w_in
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The CSV columns, SI."""
+        return {"t_s": self.t, "phase": self.phase, "w_in_rad_s": self.w_in,
+                "w_out_rad_s": self.w_out, "T_m_Nm": self.T_m, "T_A_Nm": self.T_A,
+                "T_B_Nm": self.T_B, "P_m_W": self.P_m, "T_avail_Nm": self.T_avail,
+                "T_o_Nm": np.full_like(self.t, self.T_o), "saturated": self.saturated}
+
+
+def solve_phase(sh: Shift, sc: Scenario, known: dict[str, np.ndarray],
+                unknowns: tuple[str, str]) -> dict[str, np.ndarray]:
+    """Solve the C-form residuals for two unknowns, pointwise over arrays of ``known``."""
+    base = {u: 0.0 for u in unknowns}
+    state = {"T_o": sc.T_o, "dw_out": sc.a_out, **known}
+    r0 = call(cform.residuals, sh.consts, state, base)
+    cols = []
+    for u in unknowns:
+        r = call(cform.residuals, sh.consts, state, base | {u: 1.0})
+        cols.append((r["input"] - r0["input"], r["output"] - r0["output"]))
+    (a11, a21), (a12, a22) = cols
+    b1, b2 = -r0["input"], -r0["output"]
+    det = a11 * a22 - a12 * a21
+    return {unknowns[0]: (b1 * a22 - a12 * b2) / det, unknowns[1]: (a11 * b2 - a21 * b1) / det}
+
+
+def _smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x), 6 * x * (1 - x)
+
+
+class _Builder:
+    """Collects phases into one trajectory."""
+
+    def __init__(self, sh: Shift, sc: Scenario, motor: Motor):
+        self.sh, self.sc, self.motor = sh, sc, motor
+        self.parts: list[dict] = []
+        self.t = 0.0
+
+    def w_out(self, t):
+        return self.sc.w_out0 + self.sc.a_out * np.asarray(t)
+
+    def add(self, phase: str, t, w_in, T_m, T_A, T_B):
+        t = np.asarray(t, dtype=float)
+        self.parts.append({"phase": np.full(t.shape, phase, dtype=object), "t": t,
+                           "w_in": np.broadcast_to(w_in, t.shape).astype(float),
+                           "T_m": np.broadcast_to(T_m, t.shape).astype(float),
+                           "T_A": np.broadcast_to(T_A, t.shape).astype(float),
+                           "T_B": np.broadcast_to(T_B, t.shape).astype(float)})
+        self.t = float(t[-1]) if t.size else self.t
+
+    def grid(self, duration: float) -> np.ndarray:
+        n = max(2, int(round(duration / DT)) + 1)
+        return np.linspace(self.t, self.t + duration, n)[1:] if self.parts else np.linspace(
+            self.t, self.t + duration, n)
+
+    def in_gear(self, phase: str, gear: str, duration: float):
+        """Stuck in gear A or B: the no-jerk steady torques."""
+        t = self.grid(duration)
+        r = self.sh.consts["r_A" if gear == "A" else "r_B"]
+        other = "T_B" if gear == "A" else "T_A"
+        mine = "T_A" if gear == "A" else "T_B"
+        s = solve_phase(self.sh, self.sc, {"w_in": r * self.w_out(t), "dw_in": r * self.sc.a_out,
+                                           "w_out": self.w_out(t), other: 0.0}, ("T_m", mine))
+        self.add(phase, t, r * self.w_out(t), s["T_m"], s.get("T_A", 0.0), s.get("T_B", 0.0))
+
+    def torque_phase_at(self, gear: str, duration: float, ramp: str):
+        """Torque transfer with the input held at gear-A (or B) speed; ``ramp`` is the element
+        whose torque is prescribed: 'B' rises smoothly to its gear-B value, 'A' falls to 0."""
+        t = self.grid(duration)
+        r = self.sh.consts["r_A" if gear == "A" else "r_B"]
+        s_, _ = _smoothstep((t - t[0] + (t[1] - t[0])) / duration)
+        known = {"w_in": r * self.w_out(t), "dw_in": r * self.sc.a_out, "w_out": self.w_out(t)}
+        if ramp == "B":
+            end = solve_phase(self.sh, self.sc, {**known, "T_A": 0.0}, ("T_m", "T_B"))["T_B"]
+            T_B = s_ * end
+            sol = solve_phase(self.sh, self.sc, {**known, "T_B": T_B}, ("T_m", "T_A"))
+            self.add("torque", t, known["w_in"], sol["T_m"], sol["T_A"], T_B)
+        else:
+            T_A0 = self.parts[-1]["T_A"][-1]
+            T_A = T_A0 * (1 - s_)
+            sol = solve_phase(self.sh, self.sc, {**known, "T_A": T_A}, ("T_m", "T_B"))
+            self.add("torque", t, known["w_in"], sol["T_m"], T_A, sol["T_B"])
+
+    def inertia_to(self, gear: str, duration: float, released: str):
+        """Bring the input smoothly to gear speed (Hermite blend, matching the start slope);
+        the released element carries 0 and the other is modulated for no jerk."""
+        t = self.grid(duration)
+        r = self.sh.consts["r_A" if gear == "A" else "r_B"]
+        last = self.parts[-1]
+        t0, w0 = last["t"][-1], last["w_in"][-1]
+        dw0 = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2])
+        x = (t - t0) / duration
+        # cubic Hermite: w(0) = w0, w'(0) = dw0, w(1) = target, w'(1) = target slope
+        w1, dw1 = r * self.w_out(t0 + duration), r * self.sc.a_out
+        h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, \
+            x**3 - x**2
+        d00, d10, d01, d11 = 6 * x**2 - 6 * x, 3 * x**2 - 4 * x + 1, -6 * x**2 + 6 * x, \
+            3 * x**2 - 2 * x
+        w = h00 * w0 + h10 * duration * dw0 + h01 * w1 + h11 * duration * dw1
+        dw = (d00 * w0 + d01 * w1) / duration + d10 * dw0 + d11 * dw1
+        free = "T_B" if released == "A" else "T_A"
+        sol = solve_phase(self.sh, self.sc, {"w_in": w, "dw_in": dw, "w_out": self.w_out(t),
+                                             f"T_{released}": 0.0}, ("T_m", free))
+        zero = np.zeros_like(t)
+        self.add("inertia", t, w, sol["T_m"], sol.get("T_A", zero), sol.get("T_B", zero))
+
+    def inertia_within_limits(self, gear: str, released: str, duration: float = 0.2,
+                              longest: float = 1.0):
+        """``inertia_to`` with the shortest duration (in steps of 50 ms from ``duration``)
+        whose motor torque stays within the motor limit: the inertia phase is not what limits
+        a no-jerk shift, so it is made as long as it needs (the paper, on Fig. T01)."""
+        while True:
+            self.inertia_to(gear, duration, released)
+            part = self.parts[-1]
+            ok = np.all(np.abs(part["T_m"]) <= self.motor.T_avail(np.abs(part["w_in"])) + 1e-9)
+            if ok or duration >= longest - 1e-12:
+                return
+            self.parts.pop()
+            self.t = float(self.parts[-1]["t"][-1])
+            duration += 0.05
+
+    def integrate(self, phase: str, t_end_rel: float, T_m_of, known_of, free: str,
+                  stop=None):
+        """Integrate w_in' under a motor torque law, the prescribed element torque(s) given by
+        ``known_of(t, w)``; returns after ``t_end_rel`` or the ``stop`` event."""
+        t0 = self.t
+
+        def rhs(t, y):
+            s = solve_phase(self.sh, self.sc, {"w_in": y[0], "w_out": self.w_out(t),
+                                               "T_m": T_m_of(t, y[0]), **known_of(t, y[0])},
+                            ("dw_in", free))
+            return [s["dw_in"]]
+
+        w0 = self.parts[-1]["w_in"][-1]
+        events = []
+        if stop is not None:
+            stop.terminal = True
+            events = [stop]
+        sol = solve_ivp(rhs, (t0, t0 + t_end_rel), [w0], events=events or None,
+                        dense_output=True, rtol=1e-9, atol=1e-9, max_step=5e-3)
+        t_end = float(sol.t[-1])
+        n = max(2, int(round((t_end - t0) / DT)) + 1)
+        t = np.linspace(t0, t_end, n)[1:]
+        w = sol.sol(t)[0]
+        T_m = np.array([T_m_of(ti, wi) for ti, wi in zip(t, w)])
+        known = {k: np.array([known_of(ti, wi)[k] for ti, wi in zip(t, w)])
+                 for k in known_of(t0, w0)}
+        s = solve_phase(self.sh, self.sc, {"w_in": w, "w_out": self.w_out(t), "T_m": T_m,
+                                           **known}, ("dw_in", free))
+        T_A = known.get("T_A", s.get("T_A"))
+        T_B = known.get("T_B", s.get("T_B"))
+        self.add(phase, t, w, T_m, T_A, T_B)
+
+    def build(self, name: str, caption: str, info: dict) -> Trajectory:
+        cat = {k: np.concatenate([p[k] for p in self.parts]) for k in self.parts[0]}
+        w_out = self.w_out(cat["t"])
+        T_avail = np.asarray(self.motor.T_avail(np.abs(cat["w_in"])))
+        k_A, k_B = self.sh.consts["k_A"], self.sh.consts["k_B"]
+        slip_A = k_A * (cat["w_in"] - self.sh.consts["r_A"] * w_out)
+        slip_B = k_B * (cat["w_in"] - self.sh.consts["r_B"] * w_out)
+        tol = 1e-6 * (1 + np.abs(cat["T_m"]))
+        sat = (np.abs(cat["T_m"]) > T_avail + tol) | (cat["w_in"] > self.motor.w_max)
+        for T, slip, kind in ((cat["T_A"], slip_A, self.sh.off_kind),
+                              (cat["T_B"], slip_B, self.sh.on_kind)):
+            slipping = np.abs(slip) > 1e-6 * (1 + np.abs(cat["w_in"]))
+            against = slipping & (T * slip < -1e-6 * (1 + np.abs(T)))
+            one_way = kind.startswith("one-way") & ((T < -1e-6) | (slipping & (np.abs(T) > 1e-6)))
+            sat = sat | against | one_way
+        return Trajectory(name, caption, self.sh.arch, self.sh.name, cat["t"], cat["phase"],
+                          cat["w_in"], w_out, cat["T_m"], cat["T_A"], cat["T_B"], T_avail,
+                          self.sc.T_o, self.sh.consts["r_A"], self.sh.consts["r_B"], sat, info)
+
+
+# ------------------------------------------------------------------ strategies
+def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+                    t_end: float = 0.50, name: str = "T01", caption: str = "") -> Trajectory:
+    """Theorem 1's only trajectory (Fig. T01): torque phase at gear-A speed with the on-coming
+    torque rising smoothly to its gear-B value, then the inertia phase to gear-B speed."""
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    b.torque_phase_at("A", t_tr, ramp="B")
+    b.inertia_to("B", t_end - PRE - t_tr, released="A")  # the paper's timeline: ends at 0.5 s
+    b.in_gear("gear B", "B", POST)
+    return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
+                                   "transfer_time_s": t_tr})
+
+
+def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+                     dTdt_max: float = 20000.0, delta_m: float | None = None,
+                     inertia: float = 0.2, name: str = "T02", caption: str = "") -> Trajectory:
+    """Theorem 2's strategy (Figs. T02, Trajectory): speed phase at the motor limit to
+    Delta_M, torque transfer over t_tr with T_A ramped to 0, inertia phase to gear B."""
+    m = theorem2_model(sh, sc, motor, dTdt_max)
+    t_max, w_max, _ = _speed_phase(m, None)
+    dm_max = max(m.delta(t_max, w_max), 0.0)
+    if delta_m is None:
+        from scipy.optimize import brentq
+
+        low = delta_s(m, dm_max, t_tr)[1]
+        required = None
+        if low >= 0:
+            required = 0.0 if delta_s(m, 0.0, t_tr)[1] >= 0 else brentq(
+                lambda x: delta_s(m, x, t_tr)[1], 0.0, dm_max, xtol=1e-6)
+        delta_m = dm_max if required is None else 0.5 * (required + dm_max)
+    delta_m = min(delta_m, dm_max)
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    t_s0 = b.t
+    r_A = sh.consts["r_A"]
+
+    duration = _speed_phase(m, delta_m)[0] if delta_m > 0 else 0.0
+    if duration > 0:
+        b.integrate("speed", duration, lambda t, w: m.T_m(t - t_s0, w),
+                    lambda t, w: {"T_B": 0.0}, "T_A")
+    t1, T_A1 = b.t, b.parts[-1]["T_A"][-1]
+    b.integrate("torque", t_tr, lambda t, w: m.T_m(t - t_s0, w),
+                lambda t, w: {"T_A": T_A1 * max(0.0, 1 - (t - t1) / t_tr)}, "T_B")
+    b.inertia_within_limits("B", "A", inertia)
+    b.in_gear("gear B", "B", POST)
+    torque = next(p for p in b.parts if p["phase"][0] == "torque")
+    delta_end = torque["w_in"][-1] - r_A * b.w_out(torque["t"][-1])
+    return b.build(name, caption, {"strategy": "speed phase, torque phase, inertia phase",
+                                   "delta_m_rad_s": delta_m, "delta_m_max_rad_s": dm_max,
+                                   "delta_s_rad_s": float(delta_end),
+                                   "speed_phase_s": t1 - t_s0, "transfer_time_s": t_tr,
+                                   "motor_ramp_rate_Nm_s": m.ramp_rate})
+
+
+def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+                       dTdt_max: float = 20000.0, name: str = "T07",
+                       caption: str = "") -> Trajectory:
+    """Theorem 3's strategy (Fig. T07): inertia phase at the torque limit until the input
+    synchronises with gear B, then the torque phase at gear-B speed."""
+    m = theorem2_model(sh, sc, motor, dTdt_max)
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    t_s0 = b.t
+    r_B = sh.consts["r_B"]
+
+    def sync(t, y):
+        return y[0] - r_B * b.w_out(t)
+    sync.direction = 1
+
+    b.integrate("inertia", 10.0, lambda t, w: m.T_m(t - t_s0, w), lambda t, w: {"T_B": 0.0},
+                "T_A", stop=sync)
+    t_sync = b.t - t_s0
+    b.torque_phase_at("B", t_tr, ramp="A")
+    b.in_gear("gear B", "B", POST)
+    return b.build(name, caption, {"strategy": "inertia phase, then torque phase",
+                                   "sync_time_s": t_sync, "transfer_time_s": t_tr})
+
+
+def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+                      inertia: float = 0.25, name: str = "T03",
+                      caption: str = "") -> Trajectory:
+    """Scenario 3 (Fig. T03): the on-coming element takes the braking torque at gear-A speed
+    (it slips with negative torque), then the input is brought up to gear-B speed."""
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    b.torque_phase_at("A", t_tr, ramp="B")
+    b.inertia_within_limits("B", "A", inertia)
+    b.in_gear("gear B", "B", POST)
+    return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
+                                   "transfer_time_s": t_tr})
