@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import limits, plots, trajectory
+from . import limits, motor_selection, plots, trajectory
 from .scenarios import paper_setup
 
 CAPTIONS = {
@@ -34,6 +34,11 @@ CAPTIONS = {
     "T05": "Example trajectories for the gearshift scenario 1 with the dual-brake transmission "
            "(dbt). Dotted: the model with I_r = I_s = 0 (Eq:DBT_simp1-2); solid: with the ring "
            "and sun inertias (Eq:DBTcom1-2), the same Delta_M target.",
+    "MAP1": "Vehicle capacity with a single speed transmission, ratio 7.5 (gross mass "
+            "8500 kg). Motor requirements: 200 kW power, 700 N m peak torque, 8000 rpm maximum "
+            "speed; the three design specifications of Table 2 as points.",
+    "MAP2": "Vehicle capacity with a two-speed transmission, ratios 12 and 6. Motor "
+            "requirements: 200 kW power, 450 N m peak torque, 8000 rpm maximum speed.",
     "LIM1": "Even when using the maximum available motor power, not all Delta_M can be reached "
             "(dct, 65 km/h, 1.0 m/s^2).",
     "LIM2": "The resulting Delta_S after the torque transfer is a function of the starting "
@@ -153,11 +158,22 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
     entries.append({"name": "LIMdownshift", "caption": CAPTIONS["LIMdownshift"],
                     "json": "LIMdownshift.json"})
     progress("LIMdownshift")
+    maps = motor_selection.figures(out)
+    for name in ("MAP1", "MAP2"):  # the paper's names on the files
+        for ext in ("png", "svg"):
+            (out / f"{name.lower()}.{ext}").replace(out / f"{name}.{ext}")
+            written.append(out / f"{name}.{ext}")
+    del maps
+    written.append(write_json(out / "table2.json", motor_selection.table2()))
+    entries[0:0] = [{"name": n, "caption": CAPTIONS[n], "json": "table2.json"}
+                    for n in ("MAP1", "MAP2")]
+    progress("motor selection: Table 2, MAP1, MAP2")
     t4 = limits.table4()
     written.append(write_json(out / "table4.json", t4))
     progress("Table 4")
 
-    written.append(_index(out, entries, t4, summaries))
+    t2 = json.loads((out / "table2.json").read_text())
+    written.append(_index(out, entries, t4, summaries, t2))
     written.append(_markdown(out, entries, t4, summaries))
     progress("index.html and report.md")
     return written
@@ -187,7 +203,19 @@ def _table4_rows(t4: list[dict]) -> list[tuple[str, str, str]]:
     return [(names[n], *(cell(n, a) for a in limits.BUILTINS)) for n in (1, 2, 3)]
 
 
-def _index(out: Path, entries, t4, summaries) -> Path:
+def _table2_rows(t2: dict) -> list[tuple[str, ...]]:
+    rows = []
+    for key, label in (("single_speed", "single speed"), ("two_speed", "two-speed")):
+        d = t2[key]
+        req, mot = d["required"], d["motor"]
+        rows.append((f"{label}, ratios {', '.join(f'{r:g}' for r in d['ratios'])}",
+                     f"{req['T_max_Nm']:.0f} -> {mot['T_max_Nm']:.0f}",
+                     f"{req['P_max_kW']:.1f} -> {mot['P_max_kW']:.0f}",
+                     f"{req['n_max_rpm']:.0f} -> {mot['n_max_rpm']:.0f}"))
+    return rows
+
+
+def _index(out: Path, entries, t4, summaries, t2: dict) -> Path:
     parts = ["<!DOCTYPE html>", "<html lang='en'><head><meta charset='utf-8'>",
              "<title>gearsym: the paper, recomputed</title>",
              "<style>body{font-family:sans-serif;max-width:60em;margin:auto;padding:1em}"
@@ -205,6 +233,13 @@ def _index(out: Path, entries, t4, summaries) -> Path:
                      f"alt='{e['name']}'><figcaption><b>Figure {i} ({e['name']}).</b> "
                      f"{html.escape(e['caption'])} {links} "
                      f"<a href='{e['name']}.svg'>SVG</a></figcaption></figure>")
+    parts.append("<h2>Table 2: motor selection (gross mass 8500 kg)</h2><p>Requirement from "
+                 "the design specifications -> selected motor (table2.json).</p><table><tr>"
+                 "<th>transmission</th><th>peak torque [N m]</th><th>power [kW]</th>"
+                 "<th>speed [rpm]</th></tr>")
+    for row in _table2_rows(t2):
+        parts.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>")
+    parts.append("</table>")
     parts.append("<h2>Table 4: summary of fundamental no-jerk gearshift limitations</h2>")
     parts.append("<p>Each scenario of Table 3 checked on each built-in (table4.json).</p>")
     parts.append("<table><tr><th>Scenario</th>" + "".join(
