@@ -22,26 +22,31 @@ from .topology import BUILTINS, Topology, load
 ARCH_HELP = f"a built-in architecture ({', '.join(BUILTINS)}) or the path of a topology file"
 
 
+def _assignment(item: str) -> tuple[str, str, float]:
+    """``NAME=VALUE`` of ``--set``: the name, the value's text and its (finite) number."""
+    name, sep, text = item.partition("=")
+    if not sep:
+        raise GearsymError(f"--set {item!r}: expected NAME=VALUE.")
+    try:
+        number = float(text)
+    except ValueError:
+        raise GearsymError(f"--set {item!r}: value {text!r} is not a number.") from None
+    if number != number or abs(number) == float("inf"):
+        raise GearsymError(f"--set {item!r}: value {text!r} is not finite.")
+    return name.strip(), text.strip(), number
+
+
 def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Rational]:
     """``--set NAME=VALUE`` overrides on top of the topology's defaults (exact values)."""
     values = top.defaults()
     for item in items:
-        name, sep, text = item.partition("=")
-        name = name.strip()
-        if not sep:
-            raise GearsymError(f"--set {item!r}: expected NAME=VALUE.")
+        name, text, _ = _assignment(item)
         if name not in top.symbols:
             raise GearsymError(
                 f"--set {item!r}: unknown parameter '{name}' for {top.source}; known: "
                 f"{', '.join(top.symbols)}."
             )
-        try:
-            number = float(text)
-        except ValueError:
-            raise GearsymError(f"--set {item!r}: value {text!r} is not a number.") from None
-        if number != number or abs(number) == float("inf"):
-            raise GearsymError(f"--set {item!r}: value {text!r} is not finite.")
-        values[top.symbols[name]] = sp.Rational(text.strip())
+        values[top.symbols[name]] = sp.Rational(text)
     return values
 
 
@@ -202,16 +207,7 @@ def _split_sets(items: Sequence[str], parameters: dict[str, float]) -> tuple[dic
 
     params, vehicle = dict(parameters), {}
     for item in items:
-        name, sep, text = item.partition("=")
-        name = name.strip()
-        if not sep:
-            raise GearsymError(f"--set {item!r}: expected NAME=VALUE.")
-        try:
-            value = float(text)
-        except ValueError:
-            raise GearsymError(f"--set {item!r}: value {text!r} is not a number.") from None
-        if value != value or abs(value) == float("inf"):
-            raise GearsymError(f"--set {item!r}: value {text!r} is not finite.")
+        name, _, value = _assignment(item)
         if name in params:
             params[name] = value
         elif name in KEYS:
