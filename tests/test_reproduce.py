@@ -139,3 +139,28 @@ window.addEventListener('load', () => {
     figures = page.count("<figure")
     assert n_images == figures >= 8
     assert n_broken == 0, line
+
+
+@pytest.fixture(scope="module")
+def simulated(trajs):
+    from gearsym import forward
+
+    return {name: forward.run(report.SETUPS[name](), tr)[1] for name, (tr, _) in trajs.items()}
+
+
+@pytest.mark.parametrize("name", ["T02", "T07", "T03"])
+def test_forward_simulation_follows_feasible_trajectories(simulated, name):
+    """Stated tolerance: 0.02 m/s^2 (the trajectories hold the road load at its start value,
+    Definition 1's approximation, which the simulation does not) and 0.5 rad/s."""
+    m = simulated[name]
+    assert m["max_accel_error_mps2"] < 0.02
+    assert m["max_motor_speed_error_rad_s"] < 0.5
+    assert m["hole_duration"] == 0.0
+    assert m["clipped_time"] == 0.0
+
+
+def test_forward_simulation_shows_the_torque_hole_of_T01(simulated):
+    m = simulated["T01"]
+    assert m["clipped_time"] > 0.05  # the motor saturates in the torque phase
+    assert m["hole_duration"] > 0.05 and m["hole_depth_rel"] > 0.1
+    assert m["vdv"] > 10 * simulated["T02"]["vdv"]

@@ -105,3 +105,22 @@ def lim_downshift_figure(d: dict):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return fig
+
+
+def simulation_figure(runs: dict):
+    """Vehicle acceleration of each forward-simulated shift against the no-jerk target."""
+    fig, axes = plt.subplots(len(runs), 1, figsize=(6.4, 1.6 * len(runs) + 0.6), sharex=False,
+                             constrained_layout=True, squeeze=False)
+    for ax, (name, (res, m, a_target)) in zip(axes[:, 0], runs.items()):
+        ax.plot(res.t, res.accel, color="tab:blue", lw=1, label="simulated")
+        ax.axhline(a_target, ls="--", color="0.4", lw=0.8, label="no-jerk target")
+        if np.any(res.clipped):
+            ax.fill_between(res.t, ax.get_ylim()[0], ax.get_ylim()[1], where=res.clipped,
+                            color="tab:red", alpha=0.15, lw=0, label="motor clipped")
+        ax.set_ylabel("a [m/s^2]")
+        ax.set_title(f"{name}: peak jerk {m['peak_jerk']:.1f} m/s^3, VDV {m['vdv']:.3f} "
+                     f"m/s^1.75, torque hole {m['hole_duration']:.3f} s", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, loc="lower right")
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import limits, motor_selection, plots, trajectory
+from . import forward, limits, motor_selection, plots, trajectory
 from .scenarios import paper_setup
 
 CAPTIONS = {
@@ -39,6 +39,11 @@ CAPTIONS = {
             "speed; the three design specifications of Table 2 as points.",
     "MAP2": "Vehicle capacity with a two-speed transmission, ratios 12 and 6. Motor "
             "requirements: 200 kW power, 450 N m peak torque, 8000 rpm maximum speed.",
+    "SIM": "Forward simulation of each trajectory's actuator commands on the hybrid "
+           "stick/slip driveline with the compliant shaft (k, d of Table 1): vehicle "
+           "acceleration against the no-jerk target. Where the theorems say feasible it "
+           "follows; where the motor saturates (clipped, shaded) the torque hole and the jerk "
+           "appear. Metrics per shift in simulation.json.",
     "LIM1": "Even when using the maximum available motor power, not all Delta_M can be reached "
             "(dct, 65 km/h, 1.0 m/s^2).",
     "LIM2": "The resulting Delta_S after the torque transfer is a function of the starting "
@@ -88,6 +93,14 @@ def write_json(path: Path, data) -> Path:
     return path
 
 
+#: The scenario setup of each trajectory.
+SETUPS = {
+    "T01": lambda: paper_setup(1, "dct-owc"), "T02": lambda: paper_setup(1, "dct"),
+    "T07": lambda: paper_setup(2, "dct"), "T03": lambda: paper_setup(3, "dct"),
+    "T05": lambda: paper_setup(1, "dbt"),
+}
+
+
 def paper_trajectories() -> dict[str, tuple]:
     """The paper's five example trajectories (T05 with its I_r = I_s = 0 companion)."""
     out = {}
@@ -120,7 +133,7 @@ def paper_trajectories() -> dict[str, tuple]:
 def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[Path]:
     """Recompute every figure and table; returns the files written."""
     out.mkdir(parents=True, exist_ok=True)
-    progress = progress or Progress(8)
+    progress = progress or Progress(9)
     written: list[Path] = []
     entries: list[dict] = []
 
@@ -141,6 +154,16 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
                         "csv": [f"{name}.csv"] + ([f"{name}_ideal.csv"] if other else [])})
     written.append(write_json(out / "trajectories.json", summaries))
     progress("trajectory figures and CSV")
+
+    runs, metrics = {}, {}
+    for name, (tr, _) in trajs.items():
+        s = SETUPS[name]()
+        res, m = forward.run(s, tr)
+        runs[name], metrics[name] = (res, m, s.scenario.a), m
+    written += plots.save(plots.simulation_figure(runs), out, "SIM")
+    written.append(write_json(out / "simulation.json", metrics))
+    entries.append({"name": "SIM", "caption": CAPTIONS["SIM"], "json": "simulation.json"})
+    progress("forward simulation of every trajectory")
 
     d1 = limits.lim1()
     written += plots.save(plots.lim1_figure(d1), out, "LIM1")
