@@ -67,7 +67,7 @@ class Function:
 
 def _function(name: str, doc: str, outputs: dict[str, sp.Expr], args: tuple[sp.Symbol, ...],
               printer) -> Function:
-    exprs = [sp.sympify(v) for v in outputs.values()]
+    exprs = [sp.Integer(v) if isinstance(v, int) else v for v in outputs.values()]
     free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
     missing = free - set(args)
     if missing:
@@ -162,7 +162,7 @@ def _cform_functions(printer) -> list[Function]:
     ]
     out = []
     for name, doc, outputs, st in specs:
-        used = set().union(*(sp.sympify(e).free_symbols for e in outputs.values()))
+        used = set().union(*(e.free_symbols for e in outputs.values()))
         args = tuple(s for s in c if s in used) + tuple(s for s in st if s in used or
                                                          s in (theorems.t,))
         fn = _function(name, doc, outputs, args, printer)
