@@ -28,6 +28,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_derive.py
+	$(BIN)/python bench/bench_theorems.py
 
 generate: $(STAMP)
 	$(BIN)/python derive/generate.py

@@ -524,7 +524,7 @@ def sync_time(c0, c1, c2, k):
             w = _lambertw(_np.where(_np.isfinite(z), z, 0.0), branch)
             real = (_np.abs(w.imag) < 1e-9) & _np.isfinite(z)
             if branch == -1:
-                real &= (z < 0)
+                real &= (z < 0) & (log_abs_z >= -700.0)
             t = w.real / k - q
             ok = linear & real & (t > 0) & (k > 0)
             best = _np.where(ok & ~(best <= t), t, best)
@@ -537,6 +537,16 @@ def sync_time(c0, c1, c2, k):
                 w = w - (w + _np.log(w) - L) / (1.0 + 1.0 / w)
             t = w / k - q
             best = _np.where(big & (t > 0) & ~(best <= t), t, best)
+        # exp underflowed with z < 0: W_-1 from w + log(-w) = log|z| by Newton (W_0 is ~0,
+        # which the loop above already gave).
+        tiny = linear & (sign_z < 0) & (log_abs_z < -700.0) & (k > 0)
+        if _np.any(tiny):
+            L = _np.where(tiny, log_abs_z, -1000.0)
+            w = L - _np.log(-L)
+            for _ in range(60):
+                w = w - (w + _np.log(-w) - L) / (1.0 + 1.0 / w)
+            t = w / k - q
+            best = _np.where(tiny & (t > 0) & ~(best <= t), t, best)
         # c1 = 0 (output speed constant): c0 + c2 exp(-k t) = 0.
         ratio = -c0 / _np.where(c2 != 0, c2, _np.nan)
         t = -_np.log(ratio) / k

@@ -85,9 +85,18 @@ double gearsym_dct_owc_lambert_w(double z, int branch)
         return -1.0;
     }
     if (branch == 0) {
-        w = z < 1.0 ? -1.0 + sqrt(2.0 * (1.0 + 2.718281828459045 * z)) : log(z);
-        if (z >= 3.0) {
-            w -= log(w);
+        if (fabs(z) < 0.25) {
+            w = z - z * z;
+        } else if (z < 1.0) {
+            w = -1.0 + sqrt(2.0 * (1.0 + 2.718281828459045 * z));
+        } else {
+            w = log(z);
+            if (z >= 3.0) {
+                w -= log(w);
+            }
+        }
+        if (z == 0.0) {
+            return 0.0;
         }
     } else {
         w = z > -0.25 ? log(-z) - log(-log(-z))
@@ -103,7 +112,7 @@ double gearsym_dct_owc_lambert_w(double z, int branch)
         }
         step = f / (ew * wp1 - (w + 2.0) * f / (2.0 * wp1));
         w -= step;
-        if (fabs(step) <= 1e-15 * (1.0 + fabs(w))) {
+        if (fabs(step) <= 1e-15 * fabs(w)) {
             break;
         }
     }
@@ -315,7 +324,21 @@ int gearsym_dct_owc_theorem3(const gearsym_dct_owc_constants *c,
         q = s[0] / s[1];
         log_abs_z = log(fabs(s[3] * s[2] / s[1])) + s[3] * q;
         sign_z = (s[3] * s[2] * s[1] > 0.0) ? -1.0 : 1.0;
-        if (log_abs_z > 700.0) {
+        if (log_abs_z < -700.0) {
+            if (sign_z < 0.0) { /* W_-1 from w + log(-w) = log|z|; W_0 ~ 0 */
+                double w = log_abs_z - log(-log_abs_z);
+                int i;
+                for (i = 0; i < 60; ++i) {
+                    w -= (w + log(-w) - log_abs_z) / (1.0 + 1.0 / w);
+                }
+                if (w / s[3] - q > 0.0) {
+                    best = w / s[3] - q;
+                }
+            }
+            if (-q > 0.0 && (best < 0.0 || -q < best)) {
+                best = -q;
+            }
+        } else if (log_abs_z > 700.0) {
             if (sign_z > 0.0) { /* W_0 from w + log w = log z */
                 double w = log_abs_z - log(log_abs_z);
                 int i;

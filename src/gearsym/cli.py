@@ -11,6 +11,7 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import sympy as sp
 
@@ -195,7 +196,7 @@ def cmd_derive(args: argparse.Namespace) -> None:
     top = load(args.arch)
     if args.out.exists() and not args.out.is_dir():
         raise GearsymError(f"--out {str(args.out)!r}: exists and is not a folder.")
-    command = f"`gearsym derive {args.arch} --out {args.out}`"
+    command = f"`gearsym derive {Path(args.arch).name} --out DIR`"
     files = codegen.architecture_files(top, command)
     for path in codegen.write(files, args.out):
         print(path)
@@ -220,8 +221,6 @@ def _split_sets(items: Sequence[str], parameters: dict[str, float]) -> tuple[dic
 
 
 def _generated_module(arch: str):
-    from pathlib import Path
-
     from . import solver
     from .generated import ARCHITECTURES
 
@@ -319,8 +318,6 @@ def build_parser() -> argparse.ArgumentParser:
     common(p, ("text", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
     p.set_defaults(func=cmd_equations)
-
-    from pathlib import Path
 
     p = sub.add_parser("derive", help="generate NumPy and C modules for a topology",
                        description="Render the closed forms of a topology into a NumPy module "

@@ -1,0 +1,597 @@
+"""The C99 sources in generated/c agree with the NumPy modules and the solver.
+
+Every generated/c/*.c is compiled with the machine's C compiler under -std=c99 -Wall -Wextra
+-Werror -pedantic -O2 and linked, all four together, with a harness written here. The harness
+reads requests from stdin (one a line) and prints the C results; they are compared with the
+generated NumPy modules (constants of every shift), gearsym.solver.theorem1_batch and
+theorem3_batch (Theorems 1 and 3) and scipy.special.lambertw, on a few hundred random inputs
+of each kind.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.special import lambertw
+
+from gearsym import solver
+from gearsym.generated import ARCHITECTURES, cform
+from gearsym.generated import vehicle as vehicle_load
+from gearsym.vehicle import load_vehicle
+
+ROOT = Path(__file__).resolve().parent.parent
+CDIR = ROOT / "generated" / "c"
+SOURCES = sorted(CDIR.glob("*.c"))
+CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
+CC = shutil.which("cc") or shutil.which("gcc")
+RTOL = 1e-9
+EDGE = 1e-9  # relative distance to a feasibility boundary within which flags may differ
+FEASIBLE, INFEASIBLE, NO_VERDICT, NOT_APPLICABLE = 1, 0, -1, -2
+PARAM_SETS, SCENARIOS = 6, 50  # per shift: 300 random scenarios for each theorem
+
+pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on this machine")
+
+MODULES = {stem: importlib.import_module(f"gearsym.generated.{stem}")
+           for stem in ARCHITECTURES.values()}
+
+
+def test_every_builtin_has_c_sources():
+    assert sorted(p.stem for p in SOURCES) == sorted(MODULES)
+    assert sorted(p.stem for p in CDIR.glob("*.h")) == sorted(MODULES)
+
+
+# ------------------------------------------------------------------ the harness
+def _harness_arch(stem: str) -> str:
+    mod = MODULES[stem]
+    P = f"gearsym_{stem}"
+    params = list(mod.PARAMETERS)
+    n = len(params)
+    enums = ", ".join(f"GEARSYM_{stem.upper()}_SHIFT_{s.replace(':', '_').upper()}"
+                      for s in mod.SHIFTS)
+    fill = "\n".join(f"    p.{name} = v[{i}];" for i, name in enumerate(params))
+    put_c = "\n".join(f"        put(c.{k});" for k in cform.CONSTANTS)
+    put_p = "\n".join(f"        put(p.{k});" for k in params)
+    return f"""
+static int run_{stem}(const char *op, int shift)
+{{
+    static const {P}_shift shifts[] = {{{enums}}};
+    const int n_shifts = (int)(sizeof shifts / sizeof shifts[0]);
+    {P}_params p;
+    {P}_constants c;
+    {P}_motor m;
+    double v[{n} + 7], a, b;
+    int rc;
+    if (strcmp(op, "D") == 0) {{
+        {P}_default_params(&p);
+{put_p}
+        return 1;
+    }}
+    if (strcmp(op, "W") == 0) {{
+        if (!read_doubles(v, 2)) return 0;
+        put({P}_lambert_w(v[0], (int)v[1]));
+        return 1;
+    }}
+    if (!read_doubles(v, {n} + 7)) return 0;
+{fill}
+    m.P_max = v[{n}];
+    m.T_max = v[{n} + 1];
+    m.w_max = v[{n} + 2];
+    rc = {P}_constants_of(shift >= 0 && shift < n_shifts ? shifts[shift]
+                          : ({P}_shift)GEARSYM_{stem.upper()}_N_SHIFTS, &p, &c);
+    if (strcmp(op, "K") == 0) {{
+        printf("%d", rc);
+        if (rc == 0) {{
+{put_c}
+        }}
+    }} else if (strcmp(op, "1") == 0) {{
+        printf("%d", {P}_theorem1(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], v[{n} + 6],
+                                  &a, &b));
+        put(a);
+        put(b);
+    }} else if (strcmp(op, "3") == 0) {{
+        printf("%d", {P}_theorem3(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], &a));
+        put(a);
+    }} else if (strcmp(op, "A") == 0) {{
+        put({P}_torque_available(&m, v[{n} + 3]));
+    }} else {{
+        return 0;
+    }}
+    return 1;
+}}
+"""
+
+
+def harness_source(stems: list[str]) -> str:
+    includes = "\n".join(f'#include "{s}.h"' for s in stems)
+    runs = "\n".join(_harness_arch(s) for s in stems)
+    dispatch = "\n".join(
+        f'        {"else " if i else ""}if (strcmp(arch, "{s}") == 0) ok = run_{s}(op, shift);'
+        for i, s in enumerate(stems))
+    return f"""/* Test harness for gearsym's generated C: requests on stdin, results on stdout.
+ * A line: OP ARCH SHIFT [numbers]; OP is K (constants), 1 (Theorem 1), 3 (Theorem 3),
+ * A (torque available), W (Lambert W: z branch) or D (default parameters). */
+#include <stdio.h>
+#include <string.h>
+
+{includes}
+
+static int read_doubles(double *v, int n)
+{{
+    int i;
+    for (i = 0; i < n; ++i) {{
+        if (scanf("%lf", &v[i]) != 1) {{
+            return 0;
+        }}
+    }}
+    return 1;
+}}
+
+static void put(double x)
+{{
+    printf(" %.17g", x);
+}}
+{runs}
+int main(void)
+{{
+    char op[8], arch[32];
+    int shift;
+    while (scanf("%7s %31s %d", op, arch, &shift) == 3) {{
+        int ok = 0;
+{dispatch}
+        if (!ok) {{
+            fprintf(stderr, "bad request: %s %s %d\\n", op, arch, shift);
+            return 1;
+        }}
+        printf("\\n");
+    }}
+    return 0;
+}}
+"""
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory) -> Path:
+    tmp = tmp_path_factory.mktemp("c_harness")
+    src = tmp / "harness.c"
+    src.write_text(harness_source(sorted(MODULES)), encoding="utf-8")
+    exe = tmp / "harness"
+    r = subprocess.run([CC, *CFLAGS, "-I", str(CDIR), str(src), *map(str, SOURCES), "-o",
+                        str(exe), "-lm"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f"compile failed:\n{r.stderr}"
+    return exe
+
+
+def run_harness(exe: Path, requests: list[list]) -> list[list[float]]:
+    """Send requests (lists of tokens) and parse one result line per request."""
+    text = "".join(" ".join(_token(x) for x in req) + "\n" for req in requests)
+    r = subprocess.run([str(exe)], input=text, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == len(requests)
+    return [[float(x) for x in line.split()] for line in lines]
+
+
+def _token(x) -> str:
+    if isinstance(x, (float, np.floating)):
+        return repr(float(x))  # shortest round-trip text: strtod reads back the same double
+    return str(x)
+
+
+# ------------------------------------------------------------------ compilation
+@pytest.mark.parametrize("source", SOURCES, ids=[p.name for p in SOURCES])
+def test_each_source_compiles_alone_without_warnings(source, tmp_path):
+    r = subprocess.run([CC, *CFLAGS, "-c", str(source), "-o", str(tmp_path / "x.o")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""
+
+
+@pytest.mark.parametrize("header", sorted(CDIR.glob("*.h")), ids=lambda p: p.name)
+def test_each_header_is_self_contained_and_guarded(header, tmp_path):
+    src = tmp_path / "inc.c"
+    src.write_text(f'#include "{header.name}"\n#include "{header.name}"\n'
+                   "int main(void) { return 0; }\n")
+    r = subprocess.run([CC, *CFLAGS, "-I", str(CDIR), "-c", str(src), "-o",
+                        str(tmp_path / "inc.o")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+
+
+# ------------------------------------------------------------------ random inputs
+def rng_for(*key) -> np.random.Generator:
+    return np.random.default_rng([20261213, *(sum(map(ord, str(k))) for k in key)])
+
+
+def random_params(mod, rng) -> dict[str, float]:
+    return {k: float(v) * float(rng.uniform(0.7, 1.4)) for k, v in mod.PARAMETERS.items()}
+
+
+def random_motor(rng) -> solver.Motor:
+    return solver.Motor(P_max=float(rng.uniform(80e3, 300e3)),
+                        T_max=float(rng.uniform(200.0, 700.0)),
+                        w_max=float(rng.uniform(500.0, 1100.0)))
+
+
+def random_scenarios(sh: solver.Shift, rng, n: int) -> dict[str, np.ndarray]:
+    """Vehicle speeds and accelerations (one in ten exactly 0) turned into the solver's
+    inputs: output-shaft speed and acceleration and the wheel load, for the paper's vehicle."""
+    veh = load_vehicle(None)
+    v = rng.uniform(0.5, 40.0, n)
+    a = np.where(rng.uniform(size=n) < 0.1, 0.0, rng.uniform(-2.0, 3.0, n))
+    T_o = vehicle_load.output_torque(m=veh.m, r_w=veh.r_w, A_f=veh.A_f, C_d=veh.C_d,
+                                     C_r=veh.C_r, rho=veh.rho, g=veh.g, alpha=veh.alpha,
+                                     v=v, a_r=a)["T_o"]
+    F = sh.consts["F"]
+    return {"w_out0": F * v / veh.r_w, "a_out": F * a / veh.r_w, "T_o": T_o,
+            "t_tr": rng.uniform(0.05, 0.5, n)}
+
+
+def cases():
+    """(module stem, shift index, shift name) of every built-in shift."""
+    return [(stem, i, name) for stem, mod in sorted(MODULES.items())
+            for i, name in enumerate(mod.SHIFTS)]
+
+
+CASES = cases()
+CASE_IDS = [f"{stem}-{name}" for stem, _, name in CASES]
+
+
+def request(op: str, stem: str, index: int, params: dict, motor: solver.Motor,
+            *tail: float) -> list:
+    mod = MODULES[stem]
+    values = [params[k] for k in mod.PARAMETERS]
+    tail = tuple(tail) + (0.0,) * (4 - len(tail))
+    return [op, stem, index, *values, motor.P_max, motor.T_max, motor.w_max, *tail]
+
+
+# ------------------------------------------------------------------ constants
+@pytest.mark.parametrize("stem", sorted(MODULES))
+def test_default_parameters_match_the_module(harness, stem):
+    (got,) = run_harness(harness, [["D", stem, 0]])
+    assert got == [float(v) for v in MODULES[stem].PARAMETERS.values()]
+
+
+@pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
+def test_constants_of_matches_the_numpy_module(harness, stem, index, name):
+    mod = MODULES[stem]
+    rng = rng_for("K", stem, name)
+    sets = [dict(mod.PARAMETERS)] + [random_params(mod, rng) for _ in range(59)]
+    motor = random_motor(rng)
+    got = run_harness(harness, [request("K", stem, index, p, motor) for p in sets])
+    fn = getattr(mod, mod.SHIFTS[name]["constants"])
+    for params, row in zip(sets, got):
+        assert row[0] == 0
+        want = fn(**params)
+        assert list(want) == list(cform.CONSTANTS)
+        np.testing.assert_allclose(row[1:], [want[k] for k in cform.CONSTANTS], rtol=RTOL,
+                                   atol=1e-300, err_msg=f"{stem} {name} at {params}")
+
+
+@pytest.mark.parametrize("stem", sorted(MODULES))
+def test_constants_of_rejects_an_unknown_shift(harness, stem):
+    mod = MODULES[stem]
+    motor = random_motor(rng_for("bad", stem))
+    got = run_harness(harness, [request("K", stem, len(mod.SHIFTS), mod.PARAMETERS, motor)])
+    assert got == [[-1.0]]
+
+
+@pytest.mark.parametrize("stem", sorted(MODULES))
+def test_torque_available_matches_the_motor(harness, stem):
+    rng = rng_for("A", stem)
+    reqs, want = [], []
+    for _ in range(100):
+        motor = random_motor(rng)
+        w = float(rng.choice([0.0, -1.0, motor.P_max / motor.T_max, rng.uniform(0, 1200)]))
+        reqs.append(request("A", stem, 0, MODULES[stem].PARAMETERS, motor, w))
+        want.append(motor.T_avail(w))
+    got = [row[0] for row in run_harness(harness, reqs)]
+    np.testing.assert_allclose(got, want, rtol=1e-15)
+
+
+# ------------------------------------------------------------------ Theorem 1
+def _theorem_inputs(stem: str, name: str, tag: str):
+    """PARAM_SETS random parameter sets and motors (the first: the defaults and the paper's
+    motor), each with SCENARIOS random scenarios."""
+    mod = MODULES[stem]
+    rng = rng_for(tag, stem, name)
+    veh = load_vehicle(None)
+    for k in range(PARAM_SETS):
+        params = dict(mod.PARAMETERS) if k == 0 else random_params(mod, rng)
+        motor = (solver.Motor(veh.P_max, veh.T_max, veh.w_max) if k == 0
+                 else random_motor(rng))
+        sh = solver.shift_of(mod, name, params)
+        yield params, motor, sh, random_scenarios(sh, rng, SCENARIOS)
+
+
+def _near(x, bound) -> np.ndarray:
+    """Within EDGE (relative) of a boundary x = bound."""
+    return np.abs(x - bound) <= EDGE * np.maximum(np.abs(bound), 1.0)
+
+
+@pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
+def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
+    verdicts = []
+    for params, motor, sh, sc in _theorem_inputs(stem, name, "T1"):
+        reqs = [request("1", stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
+                        sc["T_o"][i], sc["t_tr"][i]) for i in range(SCENARIOS)]
+        got = np.array(run_harness(harness, reqs))
+        rc, P_req, P_lim = got[:, 0].astype(int), got[:, 1], got[:, 2]
+        b = solver.theorem1_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"], sc["t_tr"])
+        np.testing.assert_allclose(P_req, b["P_m"], rtol=RTOL, atol=1e-6)
+        np.testing.assert_allclose(P_lim, b["P_limit"], rtol=RTOL, atol=1e-6)
+        cond = solver.conditions(sh)["power_peaks_at_release"]
+        want = np.where(b["feasible"], FEASIBLE, INFEASIBLE)
+        if not cond > 0:
+            want[:] = NO_VERDICT
+        edge = (_near(b["T_m"], motor.T_avail(b["w_in"])) | _near(b["w_in"], motor.w_max)
+                | bool(abs(cond) <= EDGE))
+        bad = np.flatnonzero((rc != want) & ~edge)
+        assert bad.size == 0, (
+            f"{stem} {name}: C rc {rc[bad[:5]]}, Python {want[bad[:5]]} at scenarios "
+            f"{bad[:5]} (params {params}, {motor})")
+        verdicts.extend(rc.tolist())
+    # The random inputs reach both verdicts where the sign condition holds.
+    decided = set(verdicts) - {NO_VERDICT}
+    if decided:
+        assert decided == {FEASIBLE, INFEASIBLE}, sorted(decided)
+
+
+def test_theorem1_paper_scenario_1_is_infeasible(harness):
+    """dct-owc upshift at 65 km/h, 1.0 m/s^2: 303.4 kW needed against 200 kW (the paper)."""
+    mod = MODULES["dct_owc"]
+    veh = load_vehicle(None)
+    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = solver.shift_of(mod, "up", dict(mod.PARAMETERS))
+    sc = solver.scenario(sh, veh, motor, 65 * solver.KMH, accel=1.0)
+    index = list(mod.SHIFTS).index(sh.name)
+    ((rc, P_req, P_lim),) = run_harness(harness, [
+        request("1", "dct_owc", index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o,
+                solver.DEFAULT_TRANSFER_TIME)])
+    v = solver.check(sh, sc, motor)
+    assert (v.theorem, v.feasible) == ("1", False)
+    assert rc == INFEASIBLE
+    assert P_req == pytest.approx(v.values["required_power_W"], rel=RTOL)
+    assert P_lim == pytest.approx(v.values["power_limit_W"], rel=RTOL)
+    assert P_req == pytest.approx(303.4e3, abs=0.05e3)
+
+
+# ------------------------------------------------------------------ Theorem 3
+def _expected_theorem3(sh: solver.Shift, motor: solver.Motor, b: dict) -> np.ndarray:
+    """The C result codes the Python batch implies."""
+    cond = solver.conditions(sh)
+    k = np.asarray(b["coefficients"]["k"], dtype=float) * np.ones_like(b["t_s"])
+    finite = np.isfinite(b["t_s"])
+    with np.errstate(invalid="ignore"):
+        want = np.where(~finite, INFEASIBLE,
+                        np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
+                                 np.where(b["torque_limited"], FEASIBLE, NOT_APPLICABLE)))
+    ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
+    return np.where(ok & (k > 0), want, NO_VERDICT)
+
+
+def _theorem3_edges(motor: solver.Motor, b: dict) -> np.ndarray:
+    """Scenarios within EDGE of a boundary: speed limit, torque-limited region, or the
+    existence of a positive root (z at the branch point -1/e, or a root at t = 0)."""
+    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    with np.errstate(all="ignore"):
+        q = co["c0"] / co["c1"]
+        z = -(co["k"] * co["c2"] / co["c1"]) * np.exp(co["k"] * q)
+        roots = [np.where(np.isfinite(z), lambertw(np.nan_to_num(z), br).real, np.nan)
+                 / co["k"] - q for br in (0, -1)]
+        edge = np.abs(z + math.exp(-1)) <= EDGE
+        for t in roots:
+            edge |= np.abs(t) <= EDGE * (1 + np.abs(q))
+        w = b["w_sync"]
+        edge |= np.isfinite(w) & (_near(w, motor.w_max) | _near(motor.T_max * w, motor.P_max))
+    return edge
+
+
+def _log_abs_z(b: dict) -> np.ndarray:
+    """log |z| of Eq:thm3adapt's Lambert W argument z = -(k c2/c1) exp(k c0/c1)."""
+    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    with np.errstate(all="ignore"):
+        return (np.log(np.abs(co["k"] * co["c2"] / co["c1"])) + co["k"] * co["c0"] / co["c1"]
+                ) * np.ones_like(b["t_s"])
+
+
+# Below this log |z|, exp(k c0/c1) is subnormal or zero in double precision and both
+# implementations lose the W_-1 root (test_theorem3_first_root_when_z_underflows_*). The
+# C-vs-Python comparison leaves that regime to those tests.
+UNDERFLOW = -700.0
+
+
+@pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
+def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
+    compared = 0
+    verdicts = []
+    for params, motor, sh, sc in _theorem_inputs(stem, name, "T3"):
+        reqs = [request("3", stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
+                        sc["T_o"][i]) for i in range(SCENARIOS)]
+        got = np.array(run_harness(harness, reqs))
+        rc, t_c = got[:, 0].astype(int), got[:, 1]
+        b = solver.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
+        want = _expected_theorem3(sh, motor, b)
+        skip = _theorem3_edges(motor, b) | ((_log_abs_z(b) < UNDERFLOW) & (want != NO_VERDICT))
+        bad = np.flatnonzero((rc != want) & ~skip)
+        assert bad.size == 0, (
+            f"{stem} {name}: C rc {rc[bad[:5]]}, Python {want[bad[:5]]} at scenarios "
+            f"{bad[:5]}; t_s C {t_c[bad[:5]]}, Python {b['t_s'][bad[:5]]}")
+        # No root, or no verdict: the C writes t_s = -1.
+        none = (want == NO_VERDICT) | ~np.isfinite(b["t_s"])
+        assert np.all(t_c[none & ~skip] == -1.0)
+        both = ~none & (rc != NO_VERDICT) & ~skip
+        # t_s = W(z)/k - c0/c1: the absolute error scales with the larger of the two terms.
+        with np.errstate(all="ignore"):
+            q = np.abs(b["coefficients"]["c0"] / b["coefficients"]["c1"]) * np.ones(SCENARIOS)
+        err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
+        worst = np.flatnonzero(both & ~(err <= RTOL))
+        assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
+                                 f"{b['t_s'][worst]} (relative error {err[worst]})")
+        compared += int(both.sum())
+        verdicts.extend(rc.tolist())
+    if set(verdicts) != {NO_VERDICT}:
+        assert compared >= SCENARIOS, f"only {compared} synchronisation times compared"
+
+
+def first_root(c0: float, c1: float, c2: float, k: float, horizon: float = 100.0) -> float:
+    """The first t > 0 with c0 + c1 t + c2 exp(-k t) = 0, by a scan and brentq (or nan)."""
+    from scipy.optimize import brentq
+
+    def f(t):
+        return c0 + c1 * t + c2 * math.exp(-k * t)
+
+    ts = np.linspace(0.0, horizon, 200001)
+    vals = c0 + c1 * ts + c2 * np.exp(-k * ts)
+    change = np.flatnonzero(np.sign(vals[1:]) != np.sign(vals[:-1]))
+    if change.size == 0:
+        return math.nan
+    i = int(change[0])
+    return brentq(f, ts[i], ts[i + 1], xtol=1e-15, rtol=1e-14)
+
+
+# Power-on downshifts at small, non-zero accelerations: |k c0/c1| is then in the thousands,
+# exp(k c0/c1) underflows, z comes out as 0 (or subnormal), and the W_-1 branch's root, the
+# first synchronisation (about 0.1 s), is lost: the closed form returns the later W_0 root
+# t ~ -c0/c1 (10^4 s, far above the speed limit), or, in C with a subnormal z, a wrong time.
+SMALL_ACCEL = [("dct", 30.0, 0.01), ("dbt", 30.0, 0.01), ("dbt_owc", 45.0, 0.015)]
+
+
+def _small_accel_case(stem: str, kmh: float, accel: float):
+    mod = MODULES[stem]
+    veh = load_vehicle(None)
+    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = solver.shift_of(mod, "down", dict(mod.PARAMETERS))
+    sc = solver.scenario(sh, veh, motor, kmh * solver.KMH, accel=accel)
+    b = solver.theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    co = {key: float(v) for key, v in b["coefficients"].items()}
+    root = first_root(co["c0"], co["c1"], co["c2"], co["k"])
+    assert 0 < root < 1.0, root
+    return mod, motor, sh, sc, b, root
+
+
+@pytest.mark.parametrize(("stem", "kmh", "accel"), SMALL_ACCEL)
+def test_theorem3_first_root_when_z_underflows_python(stem, kmh, accel):
+    """cform.sync_time (template cform.py.j2): the first root where exp(k c0/c1) underflows.
+
+    Fails at gearsym 0.1.0: e.g. dbt, downshift at 30 km/h and 0.01 m/s^2 gives t_s =
+    20466.6 s and "NOT feasible (above the speed limit)", where 0 and 0.05 m/s^2 both give
+    about 0.1 s and feasible, and the true first root is 0.0966 s.
+    """
+    mod, motor, sh, sc, b, root = _small_accel_case(stem, kmh, accel)
+    assert float(_log_abs_z(b)) < UNDERFLOW  # the regime this test is about
+    assert float(b["t_s"]) == pytest.approx(root, rel=1e-6)
+    neighbours = [solver.check(sh, solver.scenario(sh, load_vehicle(None), motor,
+                                                   kmh * solver.KMH, accel=a), motor)
+                  for a in (0.0, 2 * accel + 0.05)]
+    v = solver.check(sh, sc, motor)
+    assert v.theorem == "3"
+    assert v.feasible == neighbours[0].feasible == neighbours[1].feasible, v.reason
+
+
+@pytest.mark.parametrize(("stem", "kmh", "accel"), SMALL_ACCEL)
+def test_theorem3_first_root_when_z_underflows_c(harness, stem, kmh, accel):
+    """gearsym_<arch>_theorem3 (template arch.c.j2): same regime, same first root.
+
+    Fails at gearsym 0.1.0: z = sign * exp(log |z|) underflows to 0 or a subnormal, and
+    gearsym_<arch>_lambert_w(z, -1) returns NAN (z = -0.0) or an inaccurate value.
+    """
+    mod, motor, sh, sc, b, root = _small_accel_case(stem, kmh, accel)
+    index = list(mod.SHIFTS).index(sh.name)
+    ((rc, t_s),) = run_harness(harness, [
+        request("3", stem, index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
+    assert t_s == pytest.approx(root, rel=1e-6)
+    assert rc in (FEASIBLE, NOT_APPLICABLE)
+
+
+def test_theorem3_paper_scenario_2_matches_the_solver(harness):
+    """A power-on downshift of the dct at 18 km/h: the C and the solver's verdict agree."""
+    mod = MODULES["dct"]
+    veh = load_vehicle(None)
+    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = solver.shift_of(mod, "down", dict(mod.PARAMETERS))
+    sc = solver.scenario(sh, veh, motor, 18 * solver.KMH, accel=1.0)
+    index = list(mod.SHIFTS).index(sh.name)
+    ((rc, t_s),) = run_harness(harness, [
+        request("3", "dct", index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
+    v = solver.theorem3(sh, sc, motor)
+    assert v.theorem == "3"
+    assert rc == {True: FEASIBLE, False: INFEASIBLE, None: NOT_APPLICABLE}[v.feasible]
+    if v.values["sync_time_s"] is not None:
+        assert t_s == pytest.approx(v.values["sync_time_s"], rel=RTOL)
+        assert t_s == pytest.approx(v.values["sync_time_brentq_s"], rel=1e-8)
+
+
+# ------------------------------------------------------------------ Lambert W
+def _lambert_inputs() -> list[tuple[float, int]]:
+    rng = rng_for("W")
+    e_inv = math.exp(-1)
+    neg = np.concatenate([rng.uniform(-e_inv, 0.0, 100),
+                          -e_inv + np.logspace(-10, math.log10(e_inv) - 1e-9, 60),
+                          -np.logspace(-15, -1, 40)])
+    tiny_neg = -np.logspace(-300, -16, 20)  # branch -1 only: W_0 has its own test
+    pos = np.concatenate([rng.uniform(0.0, 10.0, 60), np.logspace(-15, 300, 100)])
+    out = ([(float(z), br) for z in neg for br in (0, -1)] + [(float(z), -1) for z in tiny_neg]
+           + [(float(z), 0) for z in pos])
+    return out + [(-e_inv, 0), (-e_inv, -1), (0.0, 0), (1.0, 0), (math.e, 0)]
+
+
+def _reference_w(z: float, branch: int) -> float:
+    """scipy.special.lambertw, or mpmath at 40 digits where scipy's own residual shows it
+    inaccurate: on branch -1 within about 1e-9 of the branch point -1/e, scipy 1.17 returns
+    about -1 - 8e-10 where W is -1 - 2.3e-5 (its documentation warns of the branch point);
+    -1 at the branch point itself."""
+    if z == -math.exp(-1):  # scipy 1.17 gives nan at the branch point (scipy issue 24770)
+        return -1.0
+    ref = complex(lambertw(z, branch))
+    assert abs(ref.imag) < 1e-7, (z, branch, ref)
+    w = ref.real
+    if z == 0 or abs(w * math.exp(w) - z) <= 1e-12 * abs(z):
+        return w
+    import mpmath
+
+    assert abs(z + math.exp(-1)) < 1e-8, ("scipy inaccurate far from -1/e", z, branch, w)
+    with mpmath.workdps(40):
+        return float(mpmath.lambertw(mpmath.mpf(z), branch).real)
+
+
+def test_lambert_w_matches_scipy(harness):
+    inputs = _lambert_inputs()
+    assert len(inputs) >= 500
+    want = [_reference_w(z, br) for z, br in inputs]
+    for stem in sorted(MODULES):
+        got = [row[0] for row in run_harness(harness, [["W", stem, 0, z, br]
+                                                       for z, br in inputs])]
+        for (z, br), w, ref in zip(inputs, got, want):
+            assert w == pytest.approx(ref, rel=RTOL, abs=1e-300), (stem, z, br)
+            assert (w <= -1.0) if br == -1 else (w >= -1.0), (stem, z, br, w)
+            if z != 0:
+                assert w * math.exp(w) == pytest.approx(z, rel=1e-12, abs=1e-300), (z, br)
+
+
+def test_lambert_w_outside_the_real_domain_is_nan(harness):
+    inputs = [(-0.5, 0), (-0.5, -1), (-1.0, 0), (0.0, -1), (0.5, -1), (float("nan"), 0),
+              (float("nan"), -1)]
+    got = [row[0] for row in run_harness(harness, [["W", "dbt", 0, z, br]
+                                                   for z, br in inputs])]
+    assert all(math.isnan(w) for w in got), list(zip(inputs, got))
+
+
+def test_lambert_w_principal_branch_is_relatively_accurate_near_zero(harness):
+    """W_0(z) ~ z - z^2 for tiny |z|; the C must keep its relative accuracy there.
+
+    Fails at gearsym 0.1.0: the Halley loop of gearsym_<arch>_lambert_w (template arch.c.j2)
+    stops on an absolute step, |step| <= 1e-15 (1 + |w|), so the relative error passes 1e-9
+    for |z| below about 1e-24 (4.5e-6 at 1e-27, 1.1e-2 at 1e-30) and the result is 0 below
+    about 1e-32 (z = 1e-100, -1e-293). Harmless inside theorem3, where W/k is added to
+    -c0/c1, but the function is public in the header.
+    """
+    zs = [float(s * z) for z in np.logspace(-300, -16, 30) for s in (1.0, -1.0)]
+    got = [row[0] for row in run_harness(harness, [["W", "dbt", 0, z, 0] for z in zs])]
+    wrong = [(z, w) for z, w in zip(zs, got)
+             if w != pytest.approx(_reference_w(z, 0), rel=RTOL, abs=1e-300)]
+    assert not wrong, f"{len(wrong)} of {len(zs)} inaccurate, e.g. {wrong[:3]}"
