@@ -424,6 +424,33 @@ def delta_s(m: Theorem2Model, delta_m: float, t_tr: float) -> tuple[float, float
     return _transfer_phase(m, t1, w1, t_tr)
 
 
+def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
+    """The largest reachable Delta_M and the smallest sufficient one (Theorem 2).
+
+    Delta_S is not monotone in Delta_M where the speed phase stalls (the last rad/s take long
+    while the output speeds up and the power-limited torque falls), so every reachable
+    Delta_M counts: the transfer's smallest Delta_M is sampled on ``samples`` points of
+    [0, Delta_M_max] and the first sufficient one refined by brentq.
+    Returns (Delta_M_max, Delta_M_required or None, Delta_S from Delta_M_max, speed-phase
+    duration, what ended it).
+    """
+    t_max, w_max, stop = _speed_phase(m, None)
+    dm_max = max(m.delta(t_max, w_max), 0.0)
+    tol = 1e-9 * (1 + abs(dm_max))
+    ds_max, _ = delta_s(m, dm_max, t_tr)
+    xs = np.linspace(0.0, dm_max, samples) if dm_max > 0 else np.zeros(1)
+    lows = [delta_s(m, x, t_tr)[1] for x in xs]
+    first = next((i for i, low in enumerate(lows) if low >= -tol), None)
+    if first is None:
+        required = None
+    elif first == 0:
+        required = 0.0
+    else:
+        required = brentq(lambda x: delta_s(m, x, t_tr)[1], xs[first - 1], xs[first],
+                          xtol=1e-6)
+    return dm_max, required, ds_max, t_max, stop
+
+
 def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float) -> Verdict:
     """Theorem 2: exists Delta_M >= 0 reachable at the motor limit with Delta_S >= 0."""
     v = Verdict(sh.arch, sh.name, None, "2", "")
@@ -437,16 +464,8 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
     if failed:
         return _no_verdict(v, failed)
     m = theorem2_model(sh, sc, motor, dTdt_max)
-    t_max, w_max, stop = _speed_phase(m, None)
-    dm_max = max(m.delta(t_max, w_max), 0.0)
-    ds_max, low_max = delta_s(m, dm_max, t_tr)
-    required = None
-    tol = 1e-9 * (1 + abs(dm_max))
-    if low_max >= -tol:
-        low0 = delta_s(m, 0.0, t_tr)[1]
-        required = 0.0 if low0 >= -tol else brentq(lambda x: delta_s(m, x, t_tr)[1], 0.0,
-                                                   dm_max, xtol=1e-6)
-    v.feasible = low_max >= -tol
+    dm_max, required, ds_max, t_max, stop = theorem2_search(m, t_tr)
+    v.feasible = required is not None
     v.values = {"delta_m_max_rad_s": dm_max, "delta_m_required_rad_s": required,
                 "delta_s_rad_s": ds_max, "speed_phase_s": t_max,
                 "speed_phase_end": stop, "motor_ramp_rate_Nm_s": m.ramp_rate,
@@ -456,11 +475,13 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
     if v.feasible:
         v.reason = (f"raising the motor speed at the motor limit reaches Delta_M = "
                     f"{dm_max:.1f} rad/s ({why}); a {t_tr:g} s torque transfer started from "
-                    f"Delta_M >= {required:.1f} rad/s ends with Delta_S >= 0.")
+                    f"Delta_M = {required:.1f} rad/s (the smallest that suffices) ends with "
+                    "Delta_S >= 0.")
     else:
         v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); a "
-                    f"{t_tr:g} s torque transfer from there ends at Delta_S = {ds_max:.1f} "
-                    "rad/s < 0, reversing the off-going torque: jerk is unavoidable.")
+                    f"{t_tr:g} s torque transfer from any reachable Delta_M reverses the "
+                    f"off-going torque (from the largest it ends at Delta_S = {ds_max:.1f} "
+                    "rad/s): jerk is unavoidable.")
     return v
 
 

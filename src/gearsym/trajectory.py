@@ -25,6 +25,7 @@ from .solver import (
     call,
     delta_s,
     theorem2_model,
+    theorem2_search,
 )
 
 DT = 1e-3  # s, sampling of the trajectories
@@ -251,17 +252,11 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
     """Theorem 2's strategy (Figs. T02, Trajectory): speed phase at the motor limit to
     Delta_M, torque transfer over t_tr with T_A ramped to 0, inertia phase to gear B."""
     m = theorem2_model(sh, sc, motor, dTdt_max)
-    t_max, w_max, _ = _speed_phase(m, None)
-    dm_max = max(m.delta(t_max, w_max), 0.0)
+    dm_max, required, _, _, _ = theorem2_search(m, t_tr)
     if delta_m is None:
-        from scipy.optimize import brentq
-
-        low = delta_s(m, dm_max, t_tr)[1]
-        required = None
-        if low >= 0:
-            required = 0.0 if delta_s(m, 0.0, t_tr)[1] >= 0 else brentq(
-                lambda x: delta_s(m, x, t_tr)[1], 0.0, dm_max, xtol=1e-6)
         delta_m = dm_max if required is None else 0.5 * (required + dm_max)
+        if required is not None and delta_s(m, delta_m, t_tr)[1] < 0:  # not monotone
+            delta_m = required
     delta_m = min(delta_m, dm_max)
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
