@@ -521,13 +521,21 @@ def sync_time(c0, c1, c2, k):
         sign_z = -_np.sign(k * c2 * c1)
         z = sign_z * _np.exp(log_abs_z)
         for branch in (0, -1):
-            w = _lambertw(_np.where(_np.isfinite(z), z, 0.0), branch)
-            real = (_np.abs(w.imag) < 1e-9) & _np.isfinite(z)
+            # only where the branch has a real value: z >= -1/e, and z < 0 for b = -1
+            use = linear & (k > 0) & _np.isfinite(z) & (z >= -_np.exp(-1.0) * (1 + 1e-12))
             if branch == -1:
-                real &= (z < 0) & (log_abs_z >= -700.0)
-            t = w.real / k - q
-            ok = linear & real & (t > 0) & (k > 0)
-            best = _np.where(ok & ~(best <= t), t, best)
+                use &= (z < 0) & (log_abs_z >= -700.0)
+            idx = _np.flatnonzero(use)
+            if not idx.size:
+                continue
+            zi = _np.maximum(z.ravel()[idx], -_np.exp(-1.0))
+            w = _lambertw(zi, branch)
+            t = w.real / k.ravel()[idx] - q.ravel()[idx]
+            ok = (_np.abs(w.imag) < 1e-9) & (t > 0)
+            flat = best.ravel()
+            cur = flat[idx]
+            flat[idx] = _np.where(ok & ~(cur <= t), t, cur)
+            best = flat.reshape(best.shape)
         # exp overflowed with z > 0: solve w + log w = log z for W_0 by Newton.
         big = linear & ~_np.isfinite(z) & (sign_z > 0) & (k > 0)
         if _np.any(big):

@@ -204,7 +204,8 @@ def test_derive_writes_numpy_module_and_c_sources(runs):
         assert m, f"{rel}: {first!r}"
         assert m["what"] == "topology 'simpson'"
         assert m["template"] == expected_template(rel)
-        assert m["command"] == f"gearsym derive {SIMPSON} --out {derived}"
+        # the header names the file, not where it was or goes: the same bytes anywhere
+        assert m["command"] == f"gearsym derive {Path(SIMPSON).name} --out DIR"
     c_text = files["c/simpson.c"].decode()
     for fn in ("theorem1", "theorem3", "constants_of", "lambert_w"):
         assert f"gearsym_simpson_{fn}(" in c_text

@@ -259,7 +259,8 @@ def test_theorem3_closed_form_matches_integration(arch, syncing, never):
         assert len(sol.t_events[0]) == 1, (a, sol.message)
         t_s = float(sol.t_events[0][0])
         assert t_closed == pytest.approx(t_s, rel=1e-6), a
-        assert verdict.values["sync_time_s"] == pytest.approx(t_s, rel=1e-6), a
+        closed = verdict.values.get("sync_time_closed_form_s", verdict.values["sync_time_s"])
+        assert closed == pytest.approx(t_s, rel=1e-6), a
         # The closed-form trajectory w_in(t) (Eq:thm3tpm generalised) along the way.
         for tt in np.linspace(0.0, t_s, 7):
             got = solver.call(cform.sync_speed, c, state | {"t": tt})["w_in"]
@@ -585,3 +586,47 @@ def test_theorem2_verdict_considers_every_reachable_delta_m():
     assert delta_s(DBT_STALL, x) > 1.0
     assert (out["feasible"], out["delta_m_required_rad_s"] is not None) == (True, True), (
         out["reason"], x)
+
+
+# ------------------------------------------------------------------ friction sign (Eq:T1)
+def element_power(dm: Direct, T_A: float, w_in: float, w_out: float) -> float:
+    """Power the off-going element delivers to the shafts, T_A (B[:, 0] . q): a slipping
+    friction element only dissipates (Eq:T1, Coulomb: its torque follows the slip's sign), so
+    this is <= 0."""
+    return T_A * float(dm.B[:, 0] @ np.array([w_in, w_out]))
+
+
+@pytest.mark.parametrize("arch", ["dct", "dbt"])
+def test_theorem3_inertia_phase_off_going_element_only_dissipates(arch):
+    """Scenario 2 (18 km/h, 1.0 m/s^2). A feasible verdict of Theorem 3 stands on the
+    inertia phase at T_m = T_max; along it the slipping off-going element must brake, not
+    drive. (dbt, ring and sun inertias: T_A = T_B2 needs the wrong sign at T_m = T_max, which
+    the paper's section 4.2.3 adaptation does not consider.)"""
+    dm, v, a = direct(arch, "2:1"), 18 * KMH, 1.0
+    w_out0, a_out, T_o = dm.F * v / VEH.r_w, dm.F * a / VEH.r_w, wheel_load(v, a)
+    sol = integrate_inertia(dm, w_out0, a_out, T_o, VEH.T_max, 60.0)
+    t_s = float(sol.t_events[0][0])
+    powers = []
+    for t in np.linspace(1e-3 * t_s, t_s, 9):
+        w_in, w_out = float(sol.sol(t)[0]), w_out0 + a_out * t
+        T_A = dm.open_B(w_in, w_out, a_out, VEH.T_max, T_o)[1]
+        powers.append(element_power(dm, T_A, w_in, w_out))
+    verdict = cli(arch, "--shift", "down", "--speed", "18", "--accel", "1.0")
+    closed = verdict.get("sync_time_closed_form_s", verdict["sync_time_s"])
+    assert closed == pytest.approx(t_s, rel=1e-6)
+    if max(powers) > 0:  # T_max is not admissible: the verdict must not stand on it
+        assert verdict["motor_torque_limited_to_Nm"] < VEH.T_max
+        assert verdict["sync_time_s"] is None or verdict["sync_time_s"] > t_s
+    else:
+        assert "motor_torque_limited_to_Nm" not in verdict
+
+
+@pytest.mark.parametrize("case", [DCT1, DBT1, DBT_STALL], ids=["dct", "dbt", "dbt-stall"])
+def test_theorem2_speed_phase_off_going_element_only_dissipates(case):
+    u = upshift(case)
+    t_end, _, _ = speed_phase(case, u.law, stop_at_limits=True)
+    for t_f in np.linspace(0.02, 1.0, 6) * t_end:
+        t1, w1, delta = speed_phase(case, u.law, t_end=t_f)
+        assert delta > 0
+        T_A = u.dm.open_B(w1, u.w_out(t1), u.a_out, u.law(t1, w1), u.T_o)[1]
+        assert element_power(u.dm, T_A, w1, u.w_out(t1)) < 0, (case, t1)

@@ -262,9 +262,21 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     ``feasible`` (synchronises within the speed limit) and ``torque_limited`` (the closed
     form's premise T_max w <= P_max holds up to synchronisation).
     """
-    state = {"w_in0": sh.consts["r_A"] * w_out0, "w_out0": w_out0, "a_out": a_out,
-             "T_m": motor.T_max, "T_o": T_o}
-    co = call(cform.sync_coefficients, sh.consts, state)
+    # The coefficients are affine in the scenario: sample them once, then apply to arrays.
+    names = ("w_out0", "a_out", "T_o")
+    fixed = {"T_m": motor.T_max}
+    r_A = sh.consts["r_A"]
+
+    def sampled(**state):
+        return call(cform.sync_coefficients, sh.consts, fixed,
+                    {**state, "w_in0": r_A * state["w_out0"]})
+
+    base = sampled(**{n: 0.0 for n in names})
+    gains = {n: sampled(**{m: float(m == n) for m in names}) for n in names}
+    values = {"w_out0": w_out0, "a_out": a_out, "T_o": T_o}
+    co = {c: base[c] + sum((gains[n][c] - base[c]) * values[n] for n in names)
+          for c in ("c0", "c1", "c2")}
+    co["k"] = base["k"] + 0 * co["c0"]
     t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
     w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
     with np.errstate(invalid="ignore"):
@@ -514,6 +526,20 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         return v
     w_sync = float(b["w_sync"])
     v.values["sync_speed_rad_s"] = w_sync
+    adapted = _off_going_must_brake(sh, sc, motor, t_s)
+    if adapted is not None:  # T_m = T_max would make the friction element drive
+        t_s, T_m_used = adapted
+        v.values.update({"sync_time_closed_form_s": v.values["sync_time_s"],
+                         "sync_time_s": t_s, "motor_torque_limited_to_Nm": T_m_used})
+        v.values.pop("sync_time_brentq_s", None)
+        if t_s is None:
+            v.feasible = False
+            v.reason = ("at T_max the off-going element would have to drive the input, which "
+                        "a friction element cannot; with the motor torque held where it only "
+                        "brakes, the motor never synchronises: no no-jerk downshift.")
+            return v
+        w_sync = sh.consts["r_B"] * (sc.w_out0 + sc.a_out * t_s)
+        v.values["sync_speed_rad_s"] = w_sync
     if w_sync > motor.w_max:
         v.feasible = False
         v.reason = (f"the motor would synchronise only above its speed limit "
@@ -529,7 +555,56 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.feasible = True
         v.reason = (f"at the torque limit the motor synchronises with gear "
                     f"{sh.name.split(':')[1]} after t_s = {t_s:.3f} s.")
+        if adapted is not None:
+            v.reason = (f"the motor synchronises with gear {sh.name.split(':')[1]} after "
+                        f"t_s = {t_s:.3f} s, with its torque held below T_max where the "
+                        "off-going friction element would otherwise have to drive the input "
+                        "(coupled model, beyond the paper's closed form).")
     return v
+
+
+def _off_going_must_brake(sh: Shift, sc: Scenario, motor: Motor, t_s: float):
+    """Theorem 3's inertia phase on a coupled model: at T_m = T_max the off-going friction
+    element may have to carry torque against its slip (drive instead of brake). Then the
+    best admissible motor torque is the one that brings that torque to zero, and the
+    inertia phase is integrated numerically. Returns None when T_max is admissible, else
+    (t_s or None, the motor torque used at the start)."""
+    k_A, r_A, r_B = sh.consts["k_A"], sh.consts["r_A"], sh.consts["r_B"]
+    fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
+    c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
+    d0, h = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
+
+    def w_out(t):
+        return sc.w_out0 + sc.a_out * t
+
+    def T_A(t, w, T_m):
+        return c0 + g[0] * w + g[1] * w_out(t) + g[2] * T_m
+
+    co = {"w_in0": r_A * sc.w_out0, "w_out0": sc.w_out0, "a_out": sc.a_out,
+          "T_m": motor.T_max, "T_o": sc.T_o}
+    ts = np.linspace(0.0, t_s, 41)[1:]
+    w = call(cform.sync_speed, sh.consts, co, {"t": ts})["w_in"]
+    sign = np.sign(k_A)  # slip_A = k_A (w_in - r_A w_out) and w_in rises above gear-A speed
+    if np.all(sign * T_A(ts, w, motor.T_max) >= -1e-9 * (1 + abs(sc.T_A0))) or g[2] == 0:
+        return None
+
+    def T_m_of(t, wi):
+        best = motor.T_max
+        if sign * T_A(t, wi, best) < 0:
+            best = best - T_A(t, wi, best) / g[2]  # the torque that zeroes T_A
+        return min(best, motor.T_avail(wi))
+
+    def rhs(t, y):
+        return [d0 + h[0] * y[0] + h[1] * w_out(t) + h[2] * T_m_of(t, y[0])]
+
+    def sync(t, y):
+        return y[0] - r_B * w_out(t)
+    sync.terminal, sync.direction = True, 1
+
+    sol = solve_ivp(rhs, (0.0, 60.0), [r_A * sc.w_out0], events=[sync], rtol=1e-10,
+                    atol=1e-9, max_step=0.01)
+    t_new = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
+    return t_new, T_m_of(0.0, r_A * sc.w_out0)
 
 
 # ------------------------------------------------------------------ braking (scenario 3)
