@@ -442,24 +442,43 @@ def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
     Delta_S is not monotone in Delta_M where the speed phase stalls (the last rad/s take long
     while the output speeds up and the power-limited torque falls), so every reachable
     Delta_M counts: the transfer's smallest Delta_M is sampled on ``samples`` points of
-    [0, Delta_M_max] and the first sufficient one refined by brentq.
+    [0, Delta_M_max] and the first sufficient one refined by brentq. The speed phase is
+    integrated once (dense output); each candidate transfer starts from it.
     Returns (Delta_M_max, Delta_M_required or None, Delta_S from Delta_M_max, speed-phase
     duration, what ended it).
     """
     t_max, w_max, stop = _speed_phase(m, None)
     dm_max = max(m.delta(t_max, w_max), 0.0)
     tol = 1e-9 * (1 + abs(dm_max))
-    ds_max, _ = delta_s(m, dm_max, t_tr)
+    w0 = m.sh.consts["r_A"] * m.sc.w_out0
+    if t_max > 0:
+        dense = solve_ivp(lambda t, y: [m.dw_speed(t, y[0])], (0.0, t_max), [w0],
+                          dense_output=True, rtol=1e-9, atol=1e-9, max_step=0.05).sol
+    else:
+        def dense(t):
+            return np.array([w0])
+
+    def start(x: float) -> tuple[float, float]:  # first time the speed phase reaches x
+        if x <= 0 or t_max <= 0:
+            return 0.0, w0
+        if x >= dm_max:
+            return t_max, w_max
+        t1 = brentq(lambda t: m.delta(t, dense(t)[0]) - x, 0.0, t_max, xtol=1e-12)
+        return t1, float(dense(t1)[0])
+
+    def low(x: float) -> float:
+        return _transfer_phase(m, *start(x), t_tr)[1]
+
+    ds_max = _transfer_phase(m, t_max, w_max, t_tr)[0]
     xs = np.linspace(0.0, dm_max, samples) if dm_max > 0 else np.zeros(1)
-    lows = [delta_s(m, x, t_tr)[1] for x in xs]
-    first = next((i for i, low in enumerate(lows) if low >= -tol), None)
+    lows = [low(x) for x in xs]
+    first = next((i for i, lo in enumerate(lows) if lo >= -tol), None)
     if first is None:
         required = None
     elif first == 0:
         required = 0.0
     else:
-        required = brentq(lambda x: delta_s(m, x, t_tr)[1], xs[first - 1], xs[first],
-                          xtol=1e-6)
+        required = brentq(low, xs[first - 1], xs[first], xtol=1e-6)
     return dm_max, required, ds_max, t_max, stop
 
 
