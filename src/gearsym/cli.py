@@ -17,6 +17,7 @@ import sympy as sp
 
 from . import __version__
 from .errors import GearsymError
+from .jsonable import jsonable
 from .model import Analysis, ShiftModel, analyze, w_in, w_out
 from .topology import BUILTINS, Topology, load
 
@@ -247,7 +248,7 @@ def cmd_check(args: argparse.Namespace) -> None:
     v = solver.check(sh, sc, motor, args.transfer_time, veh.dTdt_max, args.max_sync_time)
     v.architecture = args.arch if args.arch in BUILTINS else module.NAME
     if args.format == "json":
-        _emit_json(_plain(v.as_json()))
+        _emit_json(jsonable(v.as_json()))
         return
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
@@ -261,21 +262,6 @@ def cmd_check(args: argparse.Namespace) -> None:
         if key != "scenario":
             shown = f"{value:.6g}" if isinstance(value, float) else value
             print(f"  {key} = {shown}")
-
-
-def _plain(data):
-    """JSON-ready: NumPy scalars to Python numbers, non-finite floats to null."""
-    import math
-
-    if isinstance(data, dict):
-        return {k: _plain(v) for k, v in data.items()}
-    if isinstance(data, (list, tuple)):
-        return [_plain(v) for v in data]
-    if hasattr(data, "item"):
-        data = data.item()
-    if isinstance(data, float) and not math.isfinite(data):
-        return None
-    return data
 
 
 # ---------------------------------------------------------------- parser
@@ -437,7 +423,7 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
             print(path)
         return
     if args.format == "json":
-        _emit_json(_plain({"summary": report._summary(tr),
+        _emit_json(jsonable({"summary": report._summary(tr),
                            "columns": {k: list(v) for k, v in tr.columns().items()}}))
         return
     import csv

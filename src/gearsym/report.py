@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import forward, limits, motor_selection, plots, trajectory
+from .jsonable import jsonable
 from .scenarios import paper_setup
 
 CAPTIONS = {
@@ -76,20 +77,8 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
     return path
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not np.isfinite(x) else float(x)
-    if isinstance(x, (np.integer, np.bool_)):
-        return x.item()
-    return x
-
-
 def write_json(path: Path, data) -> Path:
-    path.write_text(json.dumps(_jsonable(data), indent=2) + "\n", encoding="utf-8")
+    path.write_text(json.dumps(jsonable(data), indent=2) + "\n", encoding="utf-8")
     return path
 
 
@@ -165,22 +154,15 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
     entries.append({"name": "SIM", "caption": CAPTIONS["SIM"], "json": "simulation.json"})
     progress("forward simulation of every trajectory")
 
-    d1 = limits.lim1()
-    written += plots.save(plots.lim1_figure(d1), out, "LIM1")
-    written.append(write_json(out / "LIM1.json", d1))
-    entries.append({"name": "LIM1", "caption": CAPTIONS["LIM1"], "json": "LIM1.json"})
-    progress("LIM1")
-    d2 = limits.lim2()
-    written += plots.save(plots.lim2_figure(d2), out, "LIM2")
-    written.append(write_json(out / "LIM2.json", d2))
-    entries.append({"name": "LIM2", "caption": CAPTIONS["LIM2"], "json": "LIM2.json"})
-    progress("LIM2")
-    d3 = limits.lim_downshift()
-    written += plots.save(plots.lim_downshift_figure(d3), out, "LIMdownshift")
-    written.append(write_json(out / "LIMdownshift.json", d3))
-    entries.append({"name": "LIMdownshift", "caption": CAPTIONS["LIMdownshift"],
-                    "json": "LIMdownshift.json"})
-    progress("LIMdownshift")
+    for name, compute, draw in (("LIM1", limits.lim1, plots.lim1_figure),
+                                ("LIM2", limits.lim2, plots.lim2_figure),
+                                ("LIMdownshift", limits.lim_downshift,
+                                 plots.lim_downshift_figure)):
+        data = compute()
+        written += plots.save(draw(data), out, name)
+        written.append(write_json(out / f"{name}.json", data))
+        entries.append({"name": name, "caption": CAPTIONS[name], "json": f"{name}.json"})
+        progress(name)
     maps = motor_selection.figures(out)
     for name in ("MAP1", "MAP2"):  # the paper's names on the files
         for ext in ("png", "svg"):
