@@ -369,7 +369,8 @@ def _expected_theorem3(sh: solver.Shift, motor: solver.Motor, b: dict) -> np.nda
     with np.errstate(invalid="ignore"):
         want = np.where(~finite, INFEASIBLE,
                         np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
-                                 np.where(b["torque_limited"], FEASIBLE, NOT_APPLICABLE)))
+                                 np.where(b["torque_limited"] & b["admissible"], FEASIBLE,
+                                          NOT_APPLICABLE)))
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k > 0), want, NO_VERDICT)
 

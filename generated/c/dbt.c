@@ -260,6 +260,80 @@ static void cform_conditions(const gearsym_dbt_constants *c,
 
 }
 
+static void cform_open_B(const gearsym_dbt_constants *c, double w_in, double w_out,
+                         double dw_out, double T_m, double T_o, double out[2])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C3 = c->C3;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C7 = c->C7;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double _t0 = C6*T_o;
+    const double _t1 = F*T_m;
+    const double _t2 = F*I_out*dw_out;
+    const double _t3 = C5*F;
+    const double _t4 = _t3*d11*w_in;
+    const double _t5 = _t3*d12*w_out;
+    const double _t6 = C6*F;
+    const double _t7 = _t6*d21*w_in;
+    const double _t8 = _t6*d22*w_out;
+    const double _t9 = 1/(C7*F);
+    out[0] = -_t9*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out - C1*C7*_t1 + C2*C7*F*d21*w_in + C2*C7*F*d22*w_out + C2*C7*T_o + C3*C5*F*T_m - C3*_t0 - C3*_t2 - C3*_t4 - C3*_t5 - C3*_t7 - C3*_t8)/I_in; /* dw_in */
+    out[1] = _t9*(-C5*_t1 + _t0 + _t2 + _t4 + _t5 + _t7 + _t8); /* T_A */
+
+}
+
+/* Whether the slipping off-going friction element only brakes (torque with the sign of its
+ * slip) along the closed-form inertia phase at T_max on [0, t_s]: there
+ * sign * T_A(t) = A + B t + C exp(-k t), whose minimum is at an end or its stationary point.
+ * On coupled models T_max can make it drive instead; then the closed form does not apply. */
+static int brakes_along(const gearsym_dbt_constants *c,
+                        const gearsym_dbt_motor *m, const double s[4], double w_out0,
+                        double a_out, double T_o, double t_s)
+{
+    double base[2], e[2], gw, go, gd, gT, gTo, A, B, C, lo, v1, ratio;
+    const double sign = c->k_A > 0.0 ? 1.0 : (c->k_A < 0.0 ? -1.0 : 0.0), k = s[3];
+    cform_open_B(c, 0.0, 0.0, 0.0, 0.0, 0.0, base);
+    cform_open_B(c, 1.0, 0.0, 0.0, 0.0, 0.0, e);
+    gw = e[1] - base[1];
+    cform_open_B(c, 0.0, 1.0, 0.0, 0.0, 0.0, e);
+    go = e[1] - base[1];
+    cform_open_B(c, 0.0, 0.0, 1.0, 0.0, 0.0, e);
+    gd = e[1] - base[1];
+    cform_open_B(c, 0.0, 0.0, 0.0, 1.0, 0.0, e);
+    gT = e[1] - base[1];
+    cform_open_B(c, 0.0, 0.0, 0.0, 0.0, 1.0, e);
+    gTo = e[1] - base[1];
+    A = sign * (base[1] + gw * (c->r_B * w_out0 + s[0]) + go * w_out0 + gT * m->T_max
+                + gd * a_out + gTo * T_o);
+    B = sign * (gw * (c->r_B * a_out + s[1]) + go * a_out);
+    C = sign * gw * s[2];
+    lo = A + C;
+    v1 = A + B * t_s + C * exp(-k * t_s);
+    if (v1 < lo) {
+        lo = v1;
+    }
+    ratio = B / (k * C);
+    if (C != 0.0 && ratio > 0.0) {
+        const double t_star = -log(ratio) / k;
+        if (t_star > 0.0 && t_star < t_s) {
+            const double vs = A + B * t_star + C * exp(-k * t_star);
+            if (vs < lo) {
+                lo = vs;
+            }
+        }
+    }
+    return lo >= -1e-9 * (1.0 + fabs(A));
+}
+
 static void cform_sync_coefficients(const gearsym_dbt_constants *c, double w_in0,
                                     double w_out0, double a_out, double T_m, double T_o,
                                     double out[4])
@@ -443,7 +517,7 @@ int gearsym_dbt_theorem3(const gearsym_dbt_constants *c,
     if (w_sync > m->w_max) {
         return GEARSYM_INFEASIBLE;
     }
-    if (m->T_max * w_sync > m->P_max) {
+    if (m->T_max * w_sync > m->P_max || !brakes_along(c, m, s, w_out0, a_out, T_o, best)) {
         return GEARSYM_NOT_APPLICABLE;
     }
     return GEARSYM_FEASIBLE;

@@ -62,7 +62,9 @@ typedef enum {
 #define GEARSYM_FEASIBLE 1
 #define GEARSYM_INFEASIBLE 0
 #define GEARSYM_NO_VERDICT (-1)       /* a sign condition of the sufficiency proof fails */
-#define GEARSYM_NOT_APPLICABLE (-2)   /* the motor leaves the torque-limited region */
+#define GEARSYM_NOT_APPLICABLE (-2)   /* the closed form's premise fails: the motor leaves the
+                                         torque-limited region, or (coupled models) T_max
+                                         would make the off-going friction element drive */
 
 void gearsym_dbt_owc_default_params(gearsym_dbt_owc_params *p);
 

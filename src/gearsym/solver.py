@@ -282,8 +282,41 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     with np.errstate(invalid="ignore"):
         feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)
         torque_limited = ~np.isfinite(t_s) | (motor.T_max * w_sync <= motor.P_max)
+        admissible = ~np.isfinite(t_s) | _brakes_along(sh, motor, co, w_out0, a_out, T_o, t_s)
     return {"t_s": t_s, "w_sync": w_sync, "feasible": feasible,
-            "torque_limited": torque_limited, "coefficients": co}
+            "torque_limited": torque_limited, "admissible": admissible, "coefficients": co}
+
+
+def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
+    """Whether the slipping off-going friction element only brakes (its torque has the sign
+    of its slip) along the closed-form inertia phase at T_max, on [0, t_s].
+
+    On the closed form w_in(t) = r_B w_out(t) + c0 + c1 t + c2 exp(-k t), and the off-going
+    torque of ``open_B`` is affine in w_in and w_out, so sign * T_A(t) = A + B t + C exp(-k t),
+    whose minimum on [0, t_s] is at an end or at its one stationary point.
+    """
+    r_B = sh.consts["r_B"]
+    sign = np.sign(sh.consts["k_A"])  # w_in rises above gear-A speed: slip has sign(k_A)
+    T0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), {"dw_out": 0.0,
+                                                                              "T_o": 0.0})
+    gd = affine(cform.open_B, sh.consts, "T_A", ("dw_out", "T_o"),
+                {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0})[1]
+    k = co["k"]
+    A = sign * (T0 + g[0] * (r_B * w_out0 + co["c0"]) + g[1] * w_out0 + g[2] * motor.T_max
+                + gd[0] * a_out + gd[1] * T_o)
+    B = sign * (g[0] * (r_B * a_out + co["c1"]) + g[1] * a_out)
+    C = sign * g[0] * co["c2"]
+
+    def value(t):
+        return A + B * t + C * np.exp(-k * t)
+
+    with np.errstate(all="ignore"):
+        ratio = B / (k * C)
+        t_star = np.where(ratio > 0, -np.log(np.where(ratio > 0, ratio, 1.0)) / k, 0.0)
+        t_star = np.clip(t_star, 0.0, np.where(np.isfinite(t_s), t_s, 0.0))
+        tol = -1e-9 * (1 + np.abs(A))
+        ends = np.where(np.isfinite(t_s), np.minimum(value(0.0), value(t_s)), value(0.0))
+        return np.minimum(ends, value(t_star)) >= tol
 
 
 def theorem1(sh: Shift, sc: Scenario, motor: Motor, t_tr: float) -> Verdict:
@@ -599,12 +632,8 @@ def _off_going_must_brake(sh: Shift, sc: Scenario, motor: Motor, t_s: float):
     def T_A(t, w, T_m):
         return c0 + g[0] * w + g[1] * w_out(t) + g[2] * T_m
 
-    co = {"w_in0": r_A * sc.w_out0, "w_out0": sc.w_out0, "a_out": sc.a_out,
-          "T_m": motor.T_max, "T_o": sc.T_o}
-    ts = np.linspace(0.0, t_s, 41)[1:]
-    w = call(cform.sync_speed, sh.consts, co, {"t": ts})["w_in"]
     sign = np.sign(k_A)  # slip_A = k_A (w_in - r_A w_out) and w_in rises above gear-A speed
-    if np.all(sign * T_A(ts, w, motor.T_max) >= -1e-9 * (1 + abs(sc.T_A0))) or g[2] == 0:
+    if bool(theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)["admissible"]) or g[2] == 0:
         return None
 
     def T_m_of(t, wi):

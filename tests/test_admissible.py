@@ -1,0 +1,53 @@
+"""Theorem 3 on coupled models: the closed form's premise that the off-going friction element
+only brakes (docs/theorems.md, item 5). The vectorised flag, which takes the minimum of
+A + B t + C exp(-k t) analytically, against dense sampling of the generated functions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gearsym import solver
+from gearsym.generated import cform
+from gearsym.scenarios import setup
+
+
+@pytest.mark.parametrize("arch", ["dct", "dbt", "dbt-owc"])
+def test_admissible_flag_matches_dense_sampling(arch):
+    s = setup(arch, "down", 18.0, accel=1.0)
+    sh, motor = s.shift, s.motor
+    rng = np.random.default_rng(7)
+    n = 300
+    w_out0 = s.scenario.w_out0 * rng.uniform(0.5, 1.5, n)
+    a_out = s.scenario.a_out * rng.uniform(0.05, 1.5, n)
+    T_o = s.scenario.T_o * rng.uniform(0.3, 1.2, n)
+    b = solver.theorem3_batch(sh, motor, w_out0, a_out, T_o)
+    sign = np.sign(sh.consts["k_A"])
+    checked = 0
+    for i in np.flatnonzero(np.isfinite(b["t_s"])):
+        state = {"w_in0": sh.consts["r_A"] * w_out0[i], "w_out0": w_out0[i],
+                 "a_out": a_out[i], "T_m": motor.T_max, "T_o": T_o[i]}
+        t = np.linspace(0.0, b["t_s"][i], 2001)
+        w_in = solver.call(cform.sync_speed, sh.consts, state, {"t": t})["w_in"]
+        T_A = solver.call(cform.open_B, sh.consts, {"w_in": w_in, "w_out": w_out0[i]
+                                                    + a_out[i] * t, "dw_out": a_out[i],
+                                                    "T_m": motor.T_max, "T_o": T_o[i]})["T_A"]
+        low = float(np.min(sign * T_A))
+        if abs(low) < 1e-6 * (1 + np.max(np.abs(T_A))):
+            continue  # on the boundary: either answer
+        assert bool(b["admissible"][i]) == (low >= 0), (i, low)
+        checked += 1
+    assert checked > 50
+    if arch == "dct":  # uncoupled: T_max is always admissible
+        assert np.all(b["admissible"])
+
+
+def test_dbt_scenario_2_is_not_admissible_at_T_max():
+    s = setup("dbt", "down", 18.0, accel=1.0)
+    b = solver.theorem3_batch(s.shift, s.motor, s.scenario.w_out0, s.scenario.a_out,
+                              s.scenario.T_o)
+    assert not bool(b["admissible"])
+    v = solver.theorem3(s.shift, s.scenario, s.motor)
+    assert v.feasible is True
+    assert v.values["motor_torque_limited_to_Nm"] < s.motor.T_max
+    assert v.values["sync_time_s"] > v.values["sync_time_closed_form_s"]
