@@ -112,6 +112,8 @@ class Motor:
     w_max: float
 
     def T_avail(self, w):
+        if isinstance(w, (float, int)):  # the hot path inside the ODE right-hand sides
+            return min(self.T_max, self.P_max / w) if w > 0 else self.T_max
         w = np.asarray(w, dtype=float)
         with np.errstate(divide="ignore"):
             out = np.minimum(self.T_max, np.where(w > 0, self.P_max / np.where(w > 0, w, 1),
@@ -457,8 +459,8 @@ def _transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float) -> tupl
     sol = solve_ivp(rhs, (t1, t1 + t_tr), [w1], rtol=1e-9, atol=1e-9, dense_output=True,
                     max_step=t_tr / 20)
     ts = np.linspace(t1, t1 + t_tr, 41)
-    deltas = [m.delta(t, sol.sol(t)[0]) for t in ts]
-    return float(deltas[-1]), float(min(deltas))
+    deltas = m.delta(ts, sol.sol(ts)[0])
+    return float(deltas[-1]), float(deltas.min())
 
 
 def delta_s(m: Theorem2Model, delta_m: float, t_tr: float) -> tuple[float, float]:
@@ -511,7 +513,7 @@ def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
     elif first == 0:
         required = 0.0
     else:
-        required = brentq(low, xs[first - 1], xs[first], xtol=1e-6)
+        required = brentq(low, xs[first - 1], xs[first], xtol=1e-4)
     return dm_max, required, ds_max, t_max, stop
 
 
