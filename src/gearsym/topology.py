@@ -28,7 +28,6 @@ TOPOLOGY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
 GEAR_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_]*\Z")
 BUILTINS = ("dct", "dct-owc", "dbt", "dbt-owc")
 ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
-FRICTION_KINDS = ("clutch", "brake")
 HOUSING = None  # the `a` side of every brake
 
 # Names gearsym itself uses in equations and generated code; a parameter may not take them.

@@ -31,7 +31,6 @@ from .solver import (
 DT = 1e-3  # s, sampling of the trajectories
 PRE = 0.05  # s in gear A before the shift starts (the paper's figures)
 POST = 0.05  # s in gear B after it ends
-UNKNOWNS = ("dw_in", "T_m", "T_A", "T_B")
 
 
 @dataclass
