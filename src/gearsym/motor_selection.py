@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import solver
 from .generated import vehicle as vehicle_load
 from .vehicle import RPM, Vehicle, load_vehicle
 
@@ -96,12 +97,9 @@ PAPER_SPECS: tuple[Spec, ...] = (
 
 
 @dataclass(frozen=True)
-class Motor:
-    """Motor limits: peak power ``P_max`` (W), peak torque ``T_max`` (N m), ``w_max`` (rad/s)."""
-
-    P_max: float
-    T_max: float
-    w_max: float
+class Motor(solver.Motor):
+    """The solver's motor limits (``P_max`` W, ``T_max`` N m, ``w_max`` rad/s) with what a
+    motor map needs: the speed limit in rpm, the map outside it, edge units."""
 
     @property
     def n_max(self) -> float:
@@ -109,14 +107,10 @@ class Motor:
         return self.w_max / RPM
 
     def torque(self, w):
-        """Available motor torque at motor speed ``w`` (rad/s): ``min(T_max, P_max / w)``.
-
-        NaN above ``w_max`` (outside the map).
-        """
-        w = np.asarray(w, dtype=float)
-        with np.errstate(divide="ignore"):
-            t = np.minimum(self.T_max, self.P_max / np.abs(w))
-        t = np.where(np.abs(w) <= self.w_max * (1 + 1e-12), t, np.nan)
+        """Available motor torque at motor speed ``w`` (rad/s): ``T_avail(|w|)``, the
+        solver's ``min(T_max, P_max / w)``; NaN above ``w_max`` (outside the map)."""
+        w = np.abs(np.asarray(w, dtype=float))
+        t = np.where(w <= self.w_max * (1 + 1e-12), self.T_avail(w), np.nan)
         return float(t) if t.ndim == 0 else t
 
     def as_dict(self) -> dict:

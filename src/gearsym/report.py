@@ -163,12 +163,11 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
         written.append(write_json(out / f"{name}.json", data))
         entries.append({"name": name, "caption": CAPTIONS[name], "json": f"{name}.json"})
         progress(name)
-    maps = motor_selection.figures(out)
+    motor_selection.figures(out)
     for name in ("MAP1", "MAP2"):  # the paper's names on the files
         for ext in ("png", "svg"):
             (out / f"{name.lower()}.{ext}").replace(out / f"{name}.{ext}")
             written.append(out / f"{name}.{ext}")
-    del maps
     written.append(write_json(out / "table2.json", motor_selection.table2()))
     entries[0:0] = [{"name": n, "caption": CAPTIONS[n], "json": "table2.json"}
                     for n in ("MAP1", "MAP2")]

@@ -580,7 +580,7 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         return v
     w_sync = float(b["w_sync"])
     v.values["sync_speed_rad_s"] = w_sync
-    adapted = _off_going_must_brake(sh, sc, motor, t_s)
+    adapted = None if bool(b["admissible"]) else _held_torque_sync(sh, sc, motor)
     if adapted is not None:  # T_m = T_max would make the friction element drive
         t_s, T_m_used = adapted
         v.values.update({"sync_time_closed_form_s": v.values["sync_time_s"],
@@ -617,12 +617,13 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     return v
 
 
-def _off_going_must_brake(sh: Shift, sc: Scenario, motor: Motor, t_s: float):
-    """Theorem 3's inertia phase on a coupled model: at T_m = T_max the off-going friction
-    element may have to carry torque against its slip (drive instead of brake). Then the
-    best admissible motor torque is the one that brings that torque to zero, and the
-    inertia phase is integrated numerically. Returns None when T_max is admissible, else
-    (t_s or None, the motor torque used at the start)."""
+def _held_torque_sync(sh: Shift, sc: Scenario, motor: Motor):
+    """Theorem 3's inertia phase on a coupled model where T_m = T_max would make the off-going
+    friction element carry torque against its slip (drive instead of brake; see
+    ``theorem3_batch``'s ``admissible``): the best admissible motor torque is the one that
+    brings that torque to zero, and the inertia phase is integrated numerically. Returns
+    None where the motor torque does not move the off-going torque, else (t_s or None, the
+    motor torque used at the start)."""
     k_A, r_A, r_B = sh.consts["k_A"], sh.consts["r_A"], sh.consts["r_B"]
     fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
     c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
@@ -635,7 +636,7 @@ def _off_going_must_brake(sh: Shift, sc: Scenario, motor: Motor, t_s: float):
         return c0 + g[0] * w + g[1] * w_out(t) + g[2] * T_m
 
     sign = np.sign(k_A)  # slip_A = k_A (w_in - r_A w_out) and w_in rises above gear-A speed
-    if bool(theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)["admissible"]) or g[2] == 0:
+    if g[2] == 0:
         return None
 
     def T_m_of(t, wi):
