@@ -18,9 +18,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from gearsym import kinematics, load
-from gearsym.canonical import _MEMO
-from gearsym.model import analyze
+from gearsym import load
+from gearsym.symbolic import kinematics
+from gearsym.symbolic.canonical import _MEMO
+from gearsym.symbolic.model import analyze
 
 TOPOLOGY = Path(__file__).resolve().parent.parent / "docs" / "topologies" / "zf8hp.toml"
 

@@ -32,14 +32,16 @@ from pathlib import Path
 
 import numpy as np
 
-from gearsym import solver
+from gearsym import units
 from gearsym.generated import dct, dct_owc
 from gearsym.generated import vehicle as vehicle_load
-from gearsym.vehicle import load_vehicle
+from gearsym.numeric import adapters, theorem1, theorem3, types
+from gearsym.numeric import check as dispatch
+from gearsym.numeric.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parent.parent
 CDIR = ROOT / "generated" / "c"
-T_TR = solver.DEFAULT_TRANSFER_TIME
+T_TR = types.DEFAULT_TRANSFER_TIME
 SEED = 20261213
 # Speeds and accelerations of the random scenarios: power-on shifts of the paper's vehicle.
 SPEED_KMH = (10.0, 120.0)
@@ -141,15 +143,15 @@ int main(int argc, char **argv)
 """
 
 
-def paper_motor() -> solver.Motor:
+def paper_motor() -> types.Motor:
     veh = load_vehicle(None)
-    return solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    return types.Motor(veh.P_max, veh.T_max, veh.w_max)
 
 
-def random_scenarios(sh: solver.Shift, n: int, rng: np.random.Generator) -> dict:
+def random_scenarios(sh: types.Shift, n: int, rng: np.random.Generator) -> dict:
     """n random (speed, acceleration) scenarios as the batch functions take them."""
     veh = load_vehicle(None)
-    v = rng.uniform(*SPEED_KMH, n) * solver.KMH
+    v = rng.uniform(*SPEED_KMH, n) * units.KMH
     a = rng.uniform(*ACCEL, n)
     T_o = vehicle_load.output_torque(m=veh.m, r_w=veh.r_w, A_f=veh.A_f, C_d=veh.C_d,
                                      C_r=veh.C_r, rho=veh.rho, g=veh.g, alpha=veh.alpha,
@@ -158,9 +160,9 @@ def random_scenarios(sh: solver.Shift, n: int, rng: np.random.Generator) -> dict
     return {"v": v, "a": a, "w_out0": F * v / veh.r_w, "a_out": F * a / veh.r_w, "T_o": T_o}
 
 
-def scenario_objects(sh: solver.Shift, sc: dict, n: int) -> list[solver.Scenario]:
+def scenario_objects(sh: types.Shift, sc: dict, n: int) -> list[types.Scenario]:
     veh, motor = load_vehicle(None), paper_motor()
-    return [solver.scenario(sh, veh, motor, float(sc["v"][i]), accel=float(sc["a"][i]))
+    return [adapters.scenario(sh, veh, motor, float(sc["v"][i]), accel=float(sc["a"][i]))
             for i in range(n)]
 
 
@@ -173,8 +175,8 @@ def best_of(fn, repeats: int) -> float:
     return min(times)
 
 
-def theorem3_verdict(b: dict, motor: solver.Motor) -> np.ndarray:
-    """solver.theorem3's verdict from the batch: True, False or None (not torque limited)."""
+def theorem3_verdict(b: dict, motor: types.Motor) -> np.ndarray:
+    """theorem3.theorem3's verdict from the batch: True, False or None (not torque limited)."""
     with np.errstate(invalid="ignore"):
         out = np.where(b["feasible"] & b["torque_limited"], True, None)
         out = np.where(~np.isfinite(b["t_s"]) | (b["w_sync"] > motor.w_max), False, out)
@@ -185,21 +187,21 @@ def bench_batch(args, rng) -> dict:
     motor = paper_motor()
     res = {}
     for theorem, mod, shift in (("1", dct_owc, "up"), ("3", dct, "down")):
-        sh = solver.shift_of(mod, shift, dict(mod.PARAMETERS))
+        sh = adapters.shift_of(mod, shift, dict(mod.PARAMETERS))
         sc = random_scenarios(sh, args.scenarios, rng)
         if theorem == "1":
             def batch(sc=sc, sh=sh):
-                return solver.theorem1_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"],
+                return theorem1.theorem1_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"],
                                              T_TR)
 
             def scalar(s, sh=sh):
-                return solver.theorem1(sh, s, motor, T_TR)
+                return theorem1.theorem1(sh, s, motor, T_TR)
         else:
             def batch(sc=sc, sh=sh):
-                return solver.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
+                return theorem3.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
 
             def scalar(s, sh=sh):
-                return solver.theorem3(sh, s, motor)
+                return theorem3.theorem3(sh, s, motor)
         t_batch = best_of(batch, args.repeats)
         b = batch()
         objs = scenario_objects(sh, sc, args.naive)
@@ -261,12 +263,12 @@ def bench_c(args, batch: dict) -> dict | None:
 
 def bench_theorem2(args) -> dict:
     veh, motor = load_vehicle(None), paper_motor()
-    sh = solver.shift_of(dct, "up", dict(dct.PARAMETERS))
-    sc = solver.scenario(sh, veh, motor, 65 * solver.KMH, accel=1.0)
+    sh = adapters.shift_of(dct, "up", dict(dct.PARAMETERS))
+    sc = adapters.scenario(sh, veh, motor, 65 * units.KMH, accel=1.0)
     times, v = [], None
     for _ in range(args.t2_runs):
         t0 = time.perf_counter()
-        v = solver.check(sh, sc, motor, T_TR, veh.dTdt_max)
+        v = dispatch.check(sh, sc, motor, T_TR, veh.dTdt_max)
         times.append(time.perf_counter() - t0)
     assert v.theorem == "2" and v.feasible is True, v.reason
     return {"ms": 1e3 * statistics.median(times), "runs": args.t2_runs,

@@ -15,7 +15,8 @@ import tempfile
 from pathlib import Path
 
 from gearsym import codegen
-from gearsym.topology import BUILTINS, load
+from gearsym.builtins import BUILTINS
+from gearsym.symbolic.topology import load
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET = ROOT / "generated"

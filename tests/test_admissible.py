@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gearsym import solver
 from gearsym.generated import cform
-from gearsym.scenarios import setup
+from gearsym.numeric import adapters, theorem3
+from gearsym.numeric.setup import setup
 
 
 @pytest.mark.parametrize("arch", ["dct", "dbt", "dbt-owc"])
@@ -21,15 +21,15 @@ def test_admissible_flag_matches_dense_sampling(arch):
     w_out0 = s.scenario.w_out0 * rng.uniform(0.5, 1.5, n)
     a_out = s.scenario.a_out * rng.uniform(0.05, 1.5, n)
     T_o = s.scenario.T_o * rng.uniform(0.3, 1.2, n)
-    b = solver.theorem3_batch(sh, motor, w_out0, a_out, T_o)
+    b = theorem3.theorem3_batch(sh, motor, w_out0, a_out, T_o)
     sign = np.sign(sh.consts["k_A"])
     checked = 0
     for i in np.flatnonzero(np.isfinite(b["t_s"])):
         state = {"w_in0": sh.consts["r_A"] * w_out0[i], "w_out0": w_out0[i],
                  "a_out": a_out[i], "T_m": motor.T_max, "T_o": T_o[i]}
         t = np.linspace(0.0, b["t_s"][i], 2001)
-        w_in = solver.call(cform.sync_speed, sh.consts, state, {"t": t})["w_in"]
-        T_A = solver.call(cform.open_B, sh.consts, {"w_in": w_in, "w_out": w_out0[i]
+        w_in = adapters.call(cform.sync_speed, sh.consts, state, {"t": t})["w_in"]
+        T_A = adapters.call(cform.open_B, sh.consts, {"w_in": w_in, "w_out": w_out0[i]
                                                     + a_out[i] * t, "dw_out": a_out[i],
                                                     "T_m": motor.T_max, "T_o": T_o[i]})["T_A"]
         low = float(np.min(sign * T_A))
@@ -44,10 +44,10 @@ def test_admissible_flag_matches_dense_sampling(arch):
 
 def test_dbt_scenario_2_is_not_admissible_at_T_max():
     s = setup("dbt", "down", 18.0, accel=1.0)
-    b = solver.theorem3_batch(s.shift, s.motor, s.scenario.w_out0, s.scenario.a_out,
+    b = theorem3.theorem3_batch(s.shift, s.motor, s.scenario.w_out0, s.scenario.a_out,
                               s.scenario.T_o)
     assert not bool(b["admissible"])
-    v = solver.theorem3(s.shift, s.scenario, s.motor)
+    v = theorem3.theorem3(s.shift, s.scenario, s.motor)
     assert v.feasible is True
     assert v.values["motor_torque_limited_to_Nm"] < s.motor.T_max
     assert v.values["sync_time_s"] > v.values["sync_time_closed_form_s"]

@@ -3,7 +3,7 @@
 Every generated/c/*.c is compiled with the machine's C compiler under -std=c99 -Wall -Wextra
 -Werror -pedantic -O2 and linked, all four together, with a harness written here. The harness
 reads requests from stdin (one a line) and prints the C results; they are compared with the
-generated NumPy modules (constants of every shift), gearsym.solver.theorem1_batch and
+generated NumPy modules (constants of every shift), gearsym.theorem1.theorem1_batch and
 theorem3_batch (Theorems 1 and 3) and scipy.special.lambertw, on a few hundred random inputs
 of each kind.
 """
@@ -20,10 +20,12 @@ import numpy as np
 import pytest
 from scipy.special import lambertw
 
-from gearsym import solver
+from gearsym import units
 from gearsym.generated import ARCHITECTURES, cform
 from gearsym.generated import vehicle as vehicle_load
-from gearsym.vehicle import load_vehicle
+from gearsym.numeric import adapters, theorem1, theorem3, types
+from gearsym.numeric import check as dispatch
+from gearsym.numeric.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parent.parent
 CDIR = ROOT / "generated" / "c"
@@ -211,13 +213,13 @@ def random_params(mod, rng) -> dict[str, float]:
     return {k: float(v) * float(rng.uniform(0.7, 1.4)) for k, v in mod.PARAMETERS.items()}
 
 
-def random_motor(rng) -> solver.Motor:
-    return solver.Motor(P_max=float(rng.uniform(80e3, 300e3)),
+def random_motor(rng) -> types.Motor:
+    return types.Motor(P_max=float(rng.uniform(80e3, 300e3)),
                         T_max=float(rng.uniform(200.0, 700.0)),
                         w_max=float(rng.uniform(500.0, 1100.0)))
 
 
-def random_scenarios(sh: solver.Shift, rng, n: int) -> dict[str, np.ndarray]:
+def random_scenarios(sh: types.Shift, rng, n: int) -> dict[str, np.ndarray]:
     """Vehicle speeds and accelerations (one in ten exactly 0) turned into the solver's
     inputs: output-shaft speed and acceleration and the wheel load, for the paper's vehicle."""
     veh = load_vehicle(None)
@@ -241,7 +243,7 @@ CASES = cases()
 CASE_IDS = [f"{stem}-{name}" for stem, _, name in CASES]
 
 
-def request(op: str, stem: str, index: int, params: dict, motor: solver.Motor,
+def request(op: str, stem: str, index: int, params: dict, motor: types.Motor,
             *tail: float) -> list:
     mod = MODULES[stem]
     values = [params[k] for k in mod.PARAMETERS]
@@ -302,9 +304,9 @@ def _theorem_inputs(stem: str, name: str, tag: str):
     veh = load_vehicle(None)
     for k in range(PARAM_SETS):
         params = dict(mod.PARAMETERS) if k == 0 else random_params(mod, rng)
-        motor = (solver.Motor(veh.P_max, veh.T_max, veh.w_max) if k == 0
+        motor = (types.Motor(veh.P_max, veh.T_max, veh.w_max) if k == 0
                  else random_motor(rng))
-        sh = solver.shift_of(mod, name, params)
+        sh = adapters.shift_of(mod, name, params)
         yield params, motor, sh, random_scenarios(sh, rng, SCENARIOS)
 
 
@@ -321,10 +323,10 @@ def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
                         sc["T_o"][i], sc["t_tr"][i]) for i in range(SCENARIOS)]
         got = np.array(run_harness(harness, reqs))
         rc, P_req, P_lim = got[:, 0].astype(int), got[:, 1], got[:, 2]
-        b = solver.theorem1_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"], sc["t_tr"])
+        b = theorem1.theorem1_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"], sc["t_tr"])
         np.testing.assert_allclose(P_req, b["P_m"], rtol=RTOL, atol=1e-6)
         np.testing.assert_allclose(P_lim, b["P_limit"], rtol=RTOL, atol=1e-6)
-        cond = solver.conditions(sh)["power_peaks_at_release"]
+        cond = adapters.conditions(sh)["power_peaks_at_release"]
         want = np.where(b["feasible"], FEASIBLE, INFEASIBLE)
         if not cond > 0:
             want[:] = NO_VERDICT
@@ -345,14 +347,14 @@ def test_theorem1_paper_scenario_1_is_infeasible(harness):
     """dct-owc upshift at 65 km/h, 1.0 m/s^2: 303.4 kW needed against 200 kW (the paper)."""
     mod = MODULES["dct_owc"]
     veh = load_vehicle(None)
-    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = solver.shift_of(mod, "up", dict(mod.PARAMETERS))
-    sc = solver.scenario(sh, veh, motor, 65 * solver.KMH, accel=1.0)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = adapters.shift_of(mod, "up", dict(mod.PARAMETERS))
+    sc = adapters.scenario(sh, veh, motor, 65 * units.KMH, accel=1.0)
     index = list(mod.SHIFTS).index(sh.name)
     ((rc, P_req, P_lim),) = run_harness(harness, [
         request("1", "dct_owc", index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o,
-                solver.DEFAULT_TRANSFER_TIME)])
-    v = solver.check(sh, sc, motor)
+                types.DEFAULT_TRANSFER_TIME)])
+    v = dispatch.check(sh, sc, motor)
     assert (v.theorem, v.feasible) == ("1", False)
     assert rc == INFEASIBLE
     assert P_req == pytest.approx(v.values["required_power_W"], rel=RTOL)
@@ -361,9 +363,9 @@ def test_theorem1_paper_scenario_1_is_infeasible(harness):
 
 
 # ------------------------------------------------------------------ Theorem 3
-def _expected_theorem3(sh: solver.Shift, motor: solver.Motor, b: dict) -> np.ndarray:
+def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarray:
     """The C result codes the Python batch implies."""
-    cond = solver.conditions(sh)
+    cond = adapters.conditions(sh)
     k = np.asarray(b["coefficients"]["k"], dtype=float) * np.ones_like(b["t_s"])
     finite = np.isfinite(b["t_s"])
     with np.errstate(invalid="ignore"):
@@ -375,7 +377,7 @@ def _expected_theorem3(sh: solver.Shift, motor: solver.Motor, b: dict) -> np.nda
     return np.where(ok & (k > 0), want, NO_VERDICT)
 
 
-def _theorem3_edges(motor: solver.Motor, b: dict) -> np.ndarray:
+def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
     """Scenarios within EDGE of a boundary: speed limit, torque-limited region, or the
     existence of a positive root (z at the branch point -1/e, or a root at t = 0)."""
     co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
@@ -415,7 +417,7 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
                         sc["T_o"][i]) for i in range(SCENARIOS)]
         got = np.array(run_harness(harness, reqs))
         rc, t_c = got[:, 0].astype(int), got[:, 1]
-        b = solver.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
+        b = theorem3.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
         want = _expected_theorem3(sh, motor, b)
         skip = _theorem3_edges(motor, b) | ((_log_abs_z(b) < UNDERFLOW) & (want != NO_VERDICT))
         bad = np.flatnonzero((rc != want) & ~skip)
@@ -465,10 +467,10 @@ SMALL_ACCEL = [("dct", 30.0, 0.01), ("dbt", 30.0, 0.01), ("dbt_owc", 45.0, 0.015
 def _small_accel_case(stem: str, kmh: float, accel: float):
     mod = MODULES[stem]
     veh = load_vehicle(None)
-    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = solver.shift_of(mod, "down", dict(mod.PARAMETERS))
-    sc = solver.scenario(sh, veh, motor, kmh * solver.KMH, accel=accel)
-    b = solver.theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = adapters.shift_of(mod, "down", dict(mod.PARAMETERS))
+    sc = adapters.scenario(sh, veh, motor, kmh * units.KMH, accel=accel)
+    b = theorem3.theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     co = {key: float(v) for key, v in b["coefficients"].items()}
     root = first_root(co["c0"], co["c1"], co["c2"], co["k"])
     assert 0 < root < 1.0, root
@@ -486,10 +488,10 @@ def test_theorem3_first_root_when_z_underflows_python(stem, kmh, accel):
     mod, motor, sh, sc, b, root = _small_accel_case(stem, kmh, accel)
     assert float(_log_abs_z(b)) < UNDERFLOW  # the regime this test is about
     assert float(b["t_s"]) == pytest.approx(root, rel=1e-6)
-    neighbours = [solver.check(sh, solver.scenario(sh, load_vehicle(None), motor,
-                                                   kmh * solver.KMH, accel=a), motor)
+    neighbours = [dispatch.check(sh, adapters.scenario(sh, load_vehicle(None), motor,
+                                                   kmh * units.KMH, accel=a), motor)
                   for a in (0.0, 2 * accel + 0.05)]
-    v = solver.check(sh, sc, motor)
+    v = dispatch.check(sh, sc, motor)
     assert v.theorem == "3"
     assert v.feasible == neighbours[0].feasible == neighbours[1].feasible, v.reason
 
@@ -513,13 +515,13 @@ def test_theorem3_paper_scenario_2_matches_the_solver(harness):
     """A power-on downshift of the dct at 18 km/h: the C and the solver's verdict agree."""
     mod = MODULES["dct"]
     veh = load_vehicle(None)
-    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = solver.shift_of(mod, "down", dict(mod.PARAMETERS))
-    sc = solver.scenario(sh, veh, motor, 18 * solver.KMH, accel=1.0)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = adapters.shift_of(mod, "down", dict(mod.PARAMETERS))
+    sc = adapters.scenario(sh, veh, motor, 18 * units.KMH, accel=1.0)
     index = list(mod.SHIFTS).index(sh.name)
     ((rc, t_s),) = run_harness(harness, [
         request("3", "dct", index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
-    v = solver.theorem3(sh, sc, motor)
+    v = theorem3.theorem3(sh, sc, motor)
     assert v.theorem == "3"
     assert rc == {True: FEASIBLE, False: INFEASIBLE, None: NOT_APPLICABLE}[v.feasible]
     if v.values["sync_time_s"] is not None:

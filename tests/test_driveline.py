@@ -16,8 +16,8 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from gearsym import driveline as dl
-from gearsym import model
+from gearsym.symbolic import driveline as dl
+from gearsym.symbolic import model
 
 R = {"real": True}
 m, r_w, A_f, C_d, C_r, rho, g, alpha, v = sp.symbols("m r_w A_f C_d C_r rho g alpha v", **R)
@@ -288,7 +288,7 @@ def test_describe_is_plain_ascii_and_complete():
 
 def test_describe_is_deterministic_across_hash_seeds():
     src = str(Path(dl.__file__).resolve().parents[1])
-    code = "from gearsym import driveline; print(driveline.describe(), end='')"
+    code = "from gearsym.symbolic import driveline; print(driveline.describe(), end='')"
     outputs = set()
     for seed in ("1", "12345"):
         env = {**os.environ, "PYTHONHASHSEED": seed, "PYTHONPATH": src}

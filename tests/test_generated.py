@@ -26,7 +26,7 @@ import gearsym
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
 GENERATE = ROOT / "derive" / "generate.py"
-TEMPLATES = ROOT / "src" / "gearsym" / "templates"
+TEMPLATES = ROOT / "src" / "gearsym" / "codegen" / "templates"
 SIMPSON = "docs/topologies/simpson.toml"
 BAD = Path(__file__).resolve().parent / "bad"
 TIMEOUT = 300

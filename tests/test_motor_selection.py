@@ -17,8 +17,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from gearsym import motor_selection as ms
-from gearsym.vehicle import load_vehicle
+from gearsym.numeric.vehicle import load_vehicle
+from gearsym.paper import motor_selection as ms
 
 RHO, A_F, C_D, C_R, G, R_W = 1.2, 6.0, 0.7, 0.007, 9.81, 0.3  # paper Table 1 (rho, g assumed)
 MASS = 8500.0

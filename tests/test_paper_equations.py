@@ -12,7 +12,7 @@ import sympy as sp
 from _analysis_cache import analysis
 
 import gearsym
-from gearsym.model import T_m, T_o, X, Y, w_in, w_out
+from gearsym.symbolic.model import T_m, T_o, X, Y, w_in, w_out
 
 NAMES = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8")
 

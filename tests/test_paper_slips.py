@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from gearsym import theorems as T
+from gearsym.symbolic import theorems as T
 
 c_o, i1, i2 = sp.symbols("c_o i1 i2", positive=True)
 I_out_dct = sp.Symbol("I_out", positive=True)

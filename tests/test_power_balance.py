@@ -29,7 +29,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import gearsym
-from gearsym.model import T_m, T_o, X, Y, w_in, w_out
+from gearsym.symbolic.model import T_m, T_o, X, Y, w_in, w_out
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "topologies"
 ARCHS = [*gearsym.BUILTINS, *sorted(str(p) for p in DOCS.glob("*.toml"))]

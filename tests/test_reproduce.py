@@ -11,8 +11,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from gearsym import report, trajectory
-from gearsym.scenarios import paper_setup
+from gearsym.numeric import trajectory
+from gearsym.paper import report
+from gearsym.paper.scenarios import paper_setup
 
 P_MAX = 200e3
 
@@ -65,15 +66,16 @@ def test_T05_full_model_couples_lengthens_and_loads_clutch_2(trajs):
 
 
 def test_T07_synchronises_at_the_theorem_3_time(trajs):
-    from gearsym import solver
-    from gearsym.scenarios import TABLE3, setup
+    from gearsym.numeric import theorem3
+    from gearsym.numeric.setup import setup
+    from gearsym.paper.scenarios import TABLE3
 
     tr, _ = trajs["T07"]
     row = TABLE3[1]
     # the trajectory's inertia phase starts after PRE seconds in gear A
     start = row.speed_kmh + 3.6 * row.accel * trajectory.PRE
     s = setup("dct", "down", start, accel=row.accel)
-    v = solver.theorem3(s.shift, s.scenario, s.motor)
+    v = theorem3.theorem3(s.shift, s.scenario, s.motor)
     assert tr.info["sync_time_s"] == pytest.approx(v.values["sync_time_s"], rel=2e-3)
 
 
@@ -143,7 +145,7 @@ window.addEventListener('load', () => {
 
 @pytest.fixture(scope="module")
 def simulated(trajs):
-    from gearsym import forward
+    from gearsym.numeric import forward
 
     return {name: forward.run(report.SETUPS[name](), tr)[1] for name, (tr, _) in trajs.items()}
 

@@ -25,7 +25,7 @@ from _analysis_cache import DOCS, analysis
 from sympy.polys.matrices import DomainMatrix
 
 import gearsym
-from gearsym.model import T_m, T_o, X, Y, w_in, w_out
+from gearsym.symbolic.model import T_m, T_o, X, Y, w_in, w_out
 
 
 def zero(expr) -> bool:

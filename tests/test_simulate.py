@@ -23,11 +23,11 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from gearsym import simulate as S
-from gearsym import solver
-from gearsym.vehicle import load_vehicle
+from gearsym.numeric import adapters, loader, types
+from gearsym.numeric import simulate as S
+from gearsym.numeric.vehicle import load_vehicle
 
-cform = solver.cform  # the generated C-form module (gearsym.generated.cform)
+cform = adapters.cform  # the generated C-form module (gearsym.generated.cform)
 
 VEH = load_vehicle()
 # With no aerodynamic drag the road load is constant and the model is linear between
@@ -38,17 +38,17 @@ A_R = 1.0
 
 
 def motor_of(veh):
-    return solver.Motor(veh.P_max, veh.T_max, veh.w_max)
+    return types.Motor(veh.P_max, veh.T_max, veh.w_max)
 
 
 def shift(arch: str, name: str = "1:2"):
-    mod = solver.load_module(arch)
-    return solver.shift_of(mod, name, mod.PARAMETERS)
+    mod = loader.load_module(arch)
+    return adapters.shift_of(mod, name, mod.PARAMETERS)
 
 
 def start(arch: str, veh=VEH0, accel: float = A_R, name: str = "1:2"):
     sh = shift(arch, name)
-    sc = solver.scenario(sh, veh, motor_of(veh), V0, accel=accel)
+    sc = adapters.scenario(sh, veh, motor_of(veh), V0, accel=accel)
     return sh, sc, S.no_jerk_initial_state(sh, veh, sc)
 
 
@@ -73,7 +73,7 @@ class Ref:
     """
 
     def __init__(self, arch: str):
-        p = solver.load_module(arch).PARAMETERS
+        p = loader.load_module(arch).PARAMETERS
         self.damp = np.array([p["c_m"], p["c_o"]])
         if arch.startswith("dct"):  # Fig. DCT: C1 input -> g1 (= i1 w_out), C2 input -> g2
             self.M = np.diag([p["I_m"], p["I_out"]])
@@ -181,7 +181,7 @@ def test_no_jerk_command_reproduces_definition_1(arch):
 
     def T_m(t):
         w = sc.w_out0 + sc.a_out * t
-        return solver.call(cform.stuck_A, sh.consts,
+        return adapters.call(cform.stuck_A, sh.consts,
                            {"w_out": w, "dw_out": sc.a_out, "T_o": sc.T_o})["T_m"]
 
     r = S.simulate(sh, VEH0, T_m, 1e5, 0.0, (0.0, 0.5), y0)
@@ -193,7 +193,7 @@ def test_no_jerk_command_reproduces_definition_1(arch):
     assert m["hole_duration"] == 0.0 and m["hole_start"] is None
     assert m["vdv"] < 1e-6 and m["peak_jerk"] < 1e-6
     if arch == "dct":  # Eq:T1 by hand: T_1 = T_m - I_m w_m'' - c_m w_m, w_m = i1 w_out
-        p = solver.load_module(arch).PARAMETERS
+        p = loader.load_module(arch).PARAMETERS
         w_m = p["i1"] * r.w_out
         T1 = np.array([T_m(t) for t in r.t]) - p["I_m"] * p["i1"] * sc.a_out - p["c_m"] * w_m
         assert np.max(np.abs(r.T_A - T1)) < 1e-6
@@ -224,7 +224,7 @@ def _shift_run(arch):
     """An open-loop upshift: torque phase 0.05-0.25 s (A's capacity ramped down, B's up),
     then the motor torque is cut for the inertia phase until B locks."""
     sh, sc, y0 = start(arch, veh=VEH)
-    T_B = solver.call(cform.stuck_B, sh.consts,
+    T_B = adapters.call(cform.stuck_B, sh.consts,
                       {"w_out": sc.w_out0, "dw_out": sc.a_out, "T_o": sc.T_o})["T_B"]
     cap_A = lambda t: ramp(t, 0.05, 0.25, 2 * abs(sc.T_A0), 0.0)  # noqa: E731
     cap_B = lambda t: ramp(t, 0.05, 0.25, 0.0, 1.3 * abs(T_B))  # noqa: E731
@@ -292,7 +292,7 @@ def test_pure_slip_matches_closed_form(arch):
     assert np.max(np.abs(states(r)[i] - x) / scale) < 1e-9
     assert np.all(r.T_A == sign["A"] * cap["A"]) and np.all(r.T_B == sign["B"] * cap["B"])
     if arch == "dct":  # the input decouples: I_m w' = T_m - c_m w - T_1 - T_2
-        p = solver.load_module(arch).PARAMETERS
+        p = loader.load_module(arch).PARAMETERS
         w_ss = (T_m - cap["A"] - cap["B"]) / p["c_m"]
         w = w_ss + (x0[0] - w_ss) * np.exp(-p["c_m"] * r.t / p["I_m"])
         assert np.max(np.abs(r.w_in - w)) < 1e-9 * x0[0]
@@ -347,7 +347,7 @@ def test_one_way_clutch_freewheels_when_the_motor_torque_is_cut_and_relocks():
     250 N m at 0.3 s re-locks A when the input catches up with i1 w_out, at the time the
     closed forms of the open transmission predict."""
     sh, sc, y0 = start("dct-owc")
-    p = solver.load_module("dct-owc").PARAMETERS
+    p = loader.load_module("dct-owc").PARAMETERS
     i1, I_m, c_m = p["i1"], p["I_m"], p["c_m"]
     t_cut, t_on, T_cut, T_on = 0.05, 0.3, -40.0, 250.0
     T_m = lambda t: sc.T_m0 if t < t_cut else (T_cut if t < t_on else T_on)  # noqa: E731
@@ -427,7 +427,7 @@ def _torque_phase(veh):
     """dct-owc, scenario 1 (65 km/h, 1 m/s^2): the no-jerk torque phase of Theorem 1 as open-
     loop commands from Eq:dct1-2 (A one-way, stuck; T_2 ramped 0 -> T_o/i2 over 0.2 s)."""
     sh, sc, y0 = start("dct-owc", veh=VEH0)
-    p = solver.load_module("dct-owc").PARAMETERS
+    p = loader.load_module("dct-owc").PARAMETERS
     i1, i2 = p["i1"], p["i2"]
     w_end = sc.w_out0 + sc.a_out * 0.25
     T2_end = (p["I_out"] * sc.a_out + p["c_o"] * w_end + sc.T_o) / i2

@@ -30,16 +30,16 @@ from _analysis_cache import analysis
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from gearsym import solver
 from gearsym.generated import cform
-from gearsym.vehicle import load_vehicle
+from gearsym.numeric import adapters, loader, theorem1, theorem2, theorem3, types
+from gearsym.numeric.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs" / "topologies"
 GEARSYM = ROOT / ".venv" / "bin" / "gearsym"
 KMH = 1 / 3.6
 VEH = load_vehicle()
-MOTOR = solver.Motor(VEH.P_max, VEH.T_max, VEH.w_max)
+MOTOR = types.Motor(VEH.P_max, VEH.T_max, VEH.w_max)
 T_TR = 0.2  # s, the contract's default transfer time
 
 SHIFTS = [("dct", "1:2"), ("dct", "2:1"), ("dbt", "1:2"), ("dbt", "2:1"),
@@ -129,8 +129,8 @@ def direct(arch: str, shift: str, overrides: tuple = ()) -> Direct:
 @functools.cache
 def module(arch: str):
     if arch in ("dct", "dct-owc", "dbt", "dbt-owc"):
-        return solver.load_module(arch)
-    return solver.derive_module(arch)
+        return loader.load_module(arch)
+    return loader.derive_module(arch)
 
 
 def constants(arch: str, shift: str, overrides: tuple = ()) -> dict:
@@ -141,8 +141,8 @@ def constants(arch: str, shift: str, overrides: tuple = ()) -> dict:
 
 def shift_and_scenario(arch: str, shift: str, kmh: float, a: float, overrides: tuple = ()):
     mod = module(arch)
-    sh = solver.shift_of(mod, shift, dict(mod.PARAMETERS) | dict(overrides))
-    return sh, solver.scenario(sh, VEH, MOTOR, kmh * KMH, a)
+    sh = adapters.shift_of(mod, shift, dict(mod.PARAMETERS) | dict(overrides))
+    return sh, adapters.scenario(sh, VEH, MOTOR, kmh * KMH, a)
 
 
 @functools.cache
@@ -184,12 +184,12 @@ def test_closed_forms_match_the_direct_model(arch, shift, overrides):
             assert got == pytest.approx(want, rel=1e-8, abs=1e-9 * scale)
 
         T_m_A, T_A_A = dm.stuck(0, w_out, dw_out, T_o)
-        got = solver.call(cform.stuck_A, c, state)
+        got = adapters.call(cform.stuck_A, c, state)
         close(got["T_m"], T_m_A, 1e3)
         close(got["T_A"], T_A_A, 1e3)
 
         T_m_B, T_B_B = dm.stuck(1, w_out, dw_out, T_o)
-        got = solver.call(cform.stuck_B, c, state)
+        got = adapters.call(cform.stuck_B, c, state)
         close(got["T_m"], T_m_B, 1e3)
         close(got["T_B"], T_B_B, 1e3)
 
@@ -198,19 +198,19 @@ def test_closed_forms_match_the_direct_model(arch, shift, overrides):
         A = np.array([[1.0, dm.B[0, 1]], [0.0, dm.B[1, 1]]])
         q, qd = np.array([r * w_out, w_out]), np.array([r * dw_out, dw_out])
         T_m1, T_B1 = np.linalg.solve(A, dm.M @ qd + dm.D @ q + np.array([0.0, T_o / dm.F]))
-        got = solver.call(cform.theorem1, c, state)
+        got = adapters.call(cform.theorem1, c, state)
         close(got["T_m"], T_m1, 1e3)
         close(got["T_B"], T_B1, 1e3)
         close(got["P_m"], T_m1 * r * w_out, 1e6)
 
         full = state | {"w_in": w_in, "T_m": T_m}
         dw_in, T_A_open = dm.open_B(w_in, w_out, dw_out, T_m, T_o)
-        got = solver.call(cform.open_B, c, full)
+        got = adapters.call(cform.open_B, c, full)
         close(got["dw_in"], dw_in, 1e4)
         close(got["T_A"], T_A_open, 1e3)
 
         dw_in, T_B_tr = dm.transfer(w_in, w_out, dw_out, T_m, T_o, T_A)
-        got = solver.call(cform.transfer, c, full | {"T_A": T_A})
+        got = adapters.call(cform.transfer, c, full | {"T_A": T_A})
         close(got["dw_in"], dw_in, 1e4)
         close(got["T_B"], T_B_tr, 1e3)
 
@@ -244,11 +244,11 @@ def test_theorem3_closed_form_matches_integration(arch, syncing, never):
         w_out0, a_out, T_o = dm.F * v / VEH.r_w, dm.F * a / VEH.r_w, wheel_load(v, a)
         state = {"w_in0": dm.r_A * w_out0, "w_out0": w_out0, "a_out": a_out,
                  "T_m": VEH.T_max, "T_o": T_o}
-        co = solver.call(cform.sync_coefficients, c, state)
+        co = adapters.call(cform.sync_coefficients, c, state)
         t_closed = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
         sh, sc = shift_and_scenario(arch, "2:1", 18, a)
         assert sc.T_o == pytest.approx(T_o, rel=1e-12)
-        verdict = solver.theorem3(sh, sc, MOTOR)
+        verdict = theorem3.theorem3(sh, sc, MOTOR)
         horizon = 300.0 if a in never else 60.0
         sol = integrate_inertia(dm, w_out0, a_out, T_o, VEH.T_max, horizon)
         if a in never:
@@ -263,7 +263,7 @@ def test_theorem3_closed_form_matches_integration(arch, syncing, never):
         assert closed == pytest.approx(t_s, rel=1e-6), a
         # The closed-form trajectory w_in(t) (Eq:thm3tpm generalised) along the way.
         for tt in np.linspace(0.0, t_s, 7):
-            got = solver.call(cform.sync_speed, c, state | {"t": tt})["w_in"]
+            got = adapters.call(cform.sync_speed, c, state | {"t": tt})["w_in"]
             assert got == pytest.approx(sol.sol(tt)[0], rel=1e-8, abs=1e-8), (a, tt)
 
 
@@ -286,13 +286,13 @@ def test_theorem1_is_eq_pttr(arch):
         p["i1"] = p["i2"] * rng.uniform(1.2, 3)
         c = mod.constants_1_2(**p)
         w_out, dw_out, T_o = rng.uniform(0, 150), rng.uniform(-20, 20), rng.uniform(0, 4000)
-        got = solver.call(cform.theorem1, c, {"w_out": w_out, "dw_out": dw_out, "T_o": T_o})
+        got = adapters.call(cform.theorem1, c, {"w_out": w_out, "dw_out": dw_out, "T_o": T_o})
         assert got["P_m"] == pytest.approx(eq_pttr(p, w_out, dw_out, T_o), rel=1e-10)
 
     # Through the solver, scenario 1: w_out(t_tr) = (v_i + a_r t_tr)/r_w.
     v, a = 65 * KMH, 1.0
     sh, sc = shift_and_scenario(arch, "1:2", 65, a)
-    verdict = solver.theorem1(sh, sc, MOTOR, T_TR)
+    verdict = theorem1.theorem1(sh, sc, MOTOR, T_TR)
     want = eq_pttr(mod.PARAMETERS, (v + a * T_TR) / VEH.r_w, a / VEH.r_w, wheel_load(v, a))
     assert verdict.values["required_power_W"] == pytest.approx(want, rel=1e-10)
 
@@ -324,7 +324,7 @@ def test_theorem3_is_eq_thm3(arch, a):
         want = eq_thm3_root(p, v, a)
         sh, sc = shift_and_scenario(arch, "down", 18, a, overrides)
         assert sh.name == "2:1"
-        got = solver.theorem3(sh, sc, MOTOR).values["sync_time_s"]
+        got = theorem3.theorem3(sh, sc, MOTOR).values["sync_time_s"]
         assert got == pytest.approx(want, rel=rel), (c_o, got, want)
 
 
@@ -496,7 +496,7 @@ def theorem2_verdict(case):
     sh, sc = shift_and_scenario(arch, "1:2", kmh, a)
     assert sc.T_o == pytest.approx(wheel_load(kmh * KMH, a), rel=1e-12)
     assert sc.T_m0 == pytest.approx(upshift(case).T_m0, rel=1e-10)
-    return solver.theorem2(sh, sc, MOTOR, T_TR, VEH.dTdt_max)
+    return theorem2.theorem2(sh, sc, MOTOR, T_TR, VEH.dTdt_max)
 
 
 @pytest.mark.parametrize(("case", "end"), [(DCT1, "speed limit"), (DBT1, "stall")],
@@ -519,8 +519,8 @@ def test_theorem2_other_actuation_reaches_less_delta_m(case):
     # The solver's own speed phase reaches this Delta_M at the same time.
     arch, kmh, a = case
     sh, sc = shift_and_scenario(arch, "1:2", kmh, a)
-    m = solver.theorem2_model(sh, sc, MOTOR, VEH.dTdt_max)
-    t_solver, _, why = solver._speed_phase(m, best)
+    m = theorem2.theorem2_model(sh, sc, MOTOR, VEH.dTdt_max)
+    t_solver, _, why = theorem2.speed_phase(m, best)
     assert why == "target" and t_solver == pytest.approx(t_f, rel=1e-6)
 
     rng = np.random.default_rng(2024)

@@ -18,7 +18,7 @@ import sympy.parsing.sympy_parser
 
 import gearsym
 from gearsym import GearsymError
-from gearsym.model import analyze
+from gearsym.symbolic.model import analyze
 
 ROOT = Path(__file__).resolve().parent.parent
 BAD = Path(__file__).resolve().parent / "bad"

@@ -60,7 +60,7 @@ def test_wheel_contains_the_generated_package(installed):
         assert f"gearsym/generated/c/{stem}.h" in names
     for rel in ("gearsym/generated/__init__.py", "gearsym/generated/cform.py",
                 "gearsym/generated/vehicle.py", "gearsym/builtin/dbt.toml",
-                "gearsym/vehicles/paper.toml", "gearsym/templates/arch.c.j2"):
+                "gearsym/vehicles/paper.toml", "gearsym/codegen/templates/arch.c.j2"):
         assert rel in names
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)
 

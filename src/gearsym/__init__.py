@@ -17,9 +17,10 @@ from collections.abc import Mapping
 
 import sympy as sp
 
+from .builtins import BUILTINS
 from .errors import GearsymError
-from .model import Analysis, ShiftModel, analyze
-from .topology import BUILTINS, Topology, load, parse
+from .symbolic.model import Analysis, ShiftModel, analyze
+from .symbolic.topology import Topology, load, parse
 
 __all__ = ["BUILTINS", "Analysis", "GearsymError", "ShiftModel", "Topology", "analyze",
            "evaluate", "load", "parse", "ratios", "shift_model"]

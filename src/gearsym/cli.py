@@ -16,10 +16,11 @@ from pathlib import Path
 import sympy as sp
 
 from . import __version__
+from .builtins import BUILTINS
 from .errors import GearsymError
 from .jsonable import jsonable
-from .model import Analysis, ShiftModel, analyze, w_in, w_out
-from .topology import BUILTINS, Topology, load
+from .symbolic.model import Analysis, ShiftModel, analyze, w_in, w_out
+from .symbolic.topology import Topology, load
 
 ARCH_HELP = f"a built-in architecture ({', '.join(BUILTINS)}) or the path of a topology file"
 
@@ -151,7 +152,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
 
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
-    from . import driveline
+    from .symbolic import driveline
 
     an, values = _load(args)
     sm = an.shift(args.shift)
@@ -204,55 +205,44 @@ def cmd_derive(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- check
-def _split_sets(items: Sequence[str], parameters: dict[str, float]) -> tuple[dict, dict]:
-    from .vehicle import KEYS
-
-    params, vehicle = dict(parameters), {}
-    for item in items:
-        name, _, value = _assignment(item)
-        if name in params:
-            params[name] = value
-        elif name in KEYS:
-            vehicle[name] = value
-        else:
-            raise GearsymError(
-                f"--set {item!r}: unknown name '{name}'; topology parameters: "
-                f"{', '.join(parameters)}; vehicle and motor: {', '.join(KEYS)}.")
-    return params, vehicle
+def _overrides(items: Sequence[str]) -> dict[str, float]:
+    """``--set NAME=VALUE`` as numbers by name (checked against the model by ``setup``)."""
+    return {name: number for name, _, number in map(_assignment, items)}
 
 
-def _generated_module(arch: str):
-    from . import solver
-    from .generated import ARCHITECTURES
+def _positive(name: str, value: float) -> None:
+    if not (value == value and abs(value) != float("inf")) or value <= 0:
+        raise GearsymError(f"{name} {value!r}: must be a positive number.")
 
-    if arch in ARCHITECTURES or Path(arch).is_dir() or arch.endswith(".py"):
-        return solver.load_module(arch)
-    return solver.derive_module(arch)
+
+def _setup(args: argparse.Namespace, shift: str, speed: float, accel: float | None,
+           dtd: float | None):
+    from .numeric.setup import setup
+
+    if speed != speed or abs(speed) == float("inf") or speed < 0:
+        raise GearsymError(f"--speed {speed!r}: must be a number >= 0.")
+    _positive("--transfer-time", args.transfer_time)
+    return setup(args.arch, shift, speed, accel=accel, dtd_percent=dtd,
+                 params=_overrides(args.set), vehicle=args.vehicle)
+
+
+def _architecture(arch: str, s) -> str:
+    return arch if arch in BUILTINS else s.shift.arch
 
 
 def cmd_check(args: argparse.Namespace) -> None:
-    from . import solver
-    from .vehicle import load_vehicle
+    from .numeric.check import check
 
-    module = _generated_module(args.arch)
-    params, overrides = _split_sets(args.set, module.PARAMETERS)
-    veh = load_vehicle(args.vehicle).with_overrides(overrides)
-    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = solver.shift_of(module, args.shift, params)
-    for name, value in (("--speed", args.speed), ("--transfer-time", args.transfer_time)):
-        if not (value == value and abs(value) != float("inf")) or value < 0 or (
-                name == "--transfer-time" and value == 0):
-            raise GearsymError(f"{name} {value!r}: must be a positive number.")
-    sc = solver.scenario(sh, veh, motor, args.speed * solver.KMH, accel=args.accel,
-                         dtd=None if args.dtd is None else args.dtd / 100)
-    v = solver.check(sh, sc, motor, args.transfer_time, veh.dTdt_max, args.max_sync_time)
-    v.architecture = args.arch if args.arch in BUILTINS else module.NAME
+    s = _setup(args, args.shift, args.speed, args.accel, args.dtd)
+    v = check(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max,
+              args.max_sync_time)
+    v.architecture = _architecture(args.arch, s)
     if args.format == "json":
         _emit_json(jsonable(v.as_json()))
         return
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
-    print(f"{v.architecture}, shift {v.shift} ({'up' if sh.upshift else 'down'}shift), "
+    print(f"{v.architecture}, shift {v.shift} ({'up' if s.shift.upshift else 'down'}shift), "
           f"{scn['speed_kmh']:.1f} km/h, {scn['accel_mps2']:.3f} m/s^2, "
           f"DTD {scn['dtd_percent']:.1f} %")
     label = "scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}"
@@ -376,16 +366,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
-    from . import report
+    from .paper import report
 
     files = report.reproduce(args.out)
     print(f"wrote {len(files)} files to {args.out}/; open {args.out / 'index.html'}")
 
 
 def cmd_trajectory(args: argparse.Namespace) -> None:
-    from . import report, solver, trajectory
-    from .scenarios import TABLE3
-    from .vehicle import load_vehicle
+    from .numeric import trajectory
+    from .paper.report import write_csv, write_json
+    from .paper.scenarios import TABLE3
 
     if args.scenario is not None:
         row = TABLE3[args.scenario - 1]
@@ -396,35 +386,23 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
         if args.shift is None or args.speed is None or args.accel is None:
             raise GearsymError("give --scenario N, or --shift, --speed and --accel.")
         shift, speed, accel = args.shift, args.speed, args.accel
-    module = _generated_module(args.arch)
-    params, overrides = _split_sets(args.set, module.PARAMETERS)
-    veh = load_vehicle(args.vehicle).with_overrides(overrides)
-    motor = solver.Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = solver.shift_of(module, shift, params)
-    sc = solver.scenario(sh, veh, motor, speed * solver.KMH, accel=accel)
-    t_tr = args.transfer_time
-    if sc.T_m0 < 0:
-        tr = trajectory.braking_downshift(sh, sc, motor, t_tr)
-    elif sh.upshift and sh.off_kind.startswith("one-way"):
-        tr = trajectory.one_way_upshift(sh, sc, motor, t_tr)
-    elif sh.upshift:
-        tr = trajectory.friction_upshift(sh, sc, motor, t_tr, veh.dTdt_max)
-    else:
-        tr = trajectory.power_on_downshift(sh, sc, motor, t_tr, veh.dTdt_max)
-    name = f"{module.NAME}_{sh.name.replace(':', '_')}"
+    s = _setup(args, shift, speed, accel, None)
+    tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
+                              s.vehicle.dTdt_max)
+    name = tr.name
     if args.out is not None:
-        from . import plots
+        from .paper import plots
 
         args.out.mkdir(parents=True, exist_ok=True)
-        written = [report.write_csv(args.out / f"{name}.csv", tr.columns()),
-                   report.write_json(args.out / f"{name}.json", report._summary(tr)),
+        written = [write_csv(args.out / f"{name}.csv", tr.columns()),
+                   write_json(args.out / f"{name}.json", tr.summary()),
                    *plots.save(plots.trajectory_figure(tr), args.out, name)]
         for path in written:
             print(path)
         return
     if args.format == "json":
-        _emit_json(jsonable({"summary": report._summary(tr),
-                           "columns": {k: list(v) for k, v in tr.columns().items()}}))
+        _emit_json(jsonable({"summary": tr.summary(),
+                             "columns": {k: list(v) for k, v in tr.columns().items()}}))
         return
     import csv
 

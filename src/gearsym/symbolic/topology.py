@@ -16,7 +16,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from .errors import GearsymError
+from ..builtins import BUILTINS
+from ..errors import GearsymError
 from .expr import IDENTIFIER, exact_number, parse_expression
 
 if sys.version_info >= (3, 11):
@@ -26,7 +27,6 @@ else:  # pragma: no cover
 
 TOPOLOGY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
 GEAR_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_]*\Z")
-BUILTINS = ("dct", "dct-owc", "dbt", "dbt-owc")
 ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
 HOUSING = None  # the `a` side of every brake
 

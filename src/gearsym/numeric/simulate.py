@@ -62,8 +62,8 @@ from functools import partial
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .generated import vehicle as vehicle_load
-from .solver import Scenario, Shift
+from ..generated import vehicle as vehicle_load
+from .types import Scenario, Shift
 from .vehicle import Vehicle
 
 Input = Callable[[float], float] | float

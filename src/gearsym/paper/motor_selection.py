@@ -35,12 +35,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import solver
-from .generated import vehicle as vehicle_load
-from .vehicle import RPM, Vehicle, load_vehicle
-
-KMH = 1 / 3.6  # m/s per km/h
-KW = 1000.0  # W per kW
+from ..generated import vehicle as vehicle_load
+from ..numeric import types
+from ..numeric.vehicle import Vehicle, load_vehicle
+from ..units import KMH, KW, RPM
 
 GROSS_MASS = 8500.0  # kg, the paper's gross vehicle mass used for the motor selection
 SINGLE_SPEED = (7.5,)  # the paper's single fixed total reduction ratio
@@ -97,7 +95,7 @@ PAPER_SPECS: tuple[Spec, ...] = (
 
 
 @dataclass(frozen=True)
-class Motor(solver.Motor):
+class Motor(types.Motor):
     """The solver's motor limits (``P_max`` W, ``T_max`` N m, ``w_max`` rad/s) with what a
     motor map needs: the speed limit in rpm, the map outside it, edge units."""
 

@@ -12,14 +12,14 @@ from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 
-from .errors import GearsymError
+from ..errors import GearsymError
+from ..units import RPM
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-RPM = 2 * math.pi / 60  # rad/s per rpm
 
 #: Key -> (meaning, may be negative, may be zero).
 KEYS = {

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import simulate
-from .scenarios import Setup
+from .setup import Setup
 from .trajectory import Trajectory
 
 HOLD_MARGIN = 1.5  # capacity / planned reaction while an element is meant to stay stuck

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import forward, limits, motor_selection, plots, trajectory
-from .jsonable import jsonable
+from ..jsonable import jsonable
+from ..numeric import forward, trajectory
+from . import limits, motor_selection, plots
 from .scenarios import paper_setup
 
 CAPTIONS = {
@@ -136,9 +137,9 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
         written.append(write_csv(out / f"{name}.csv", tr.columns()))
         if other is not None:
             written.append(write_csv(out / f"{name}_ideal.csv", other.columns()))
-        summaries[name] = _summary(tr)
+        summaries[name] = tr.summary()
         if other is not None:
-            summaries[f"{name} ideal"] = _summary(other)
+            summaries[f"{name} ideal"] = other.summary()
         entries.append({"name": name, "caption": CAPTIONS[name],
                         "csv": [f"{name}.csv"] + ([f"{name}_ideal.csv"] if other else [])})
     written.append(write_json(out / "trajectories.json", summaries))
@@ -183,16 +184,6 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
     return written
 
 
-def _summary(tr: trajectory.Trajectory) -> dict:
-    return {"architecture": tr.arch, "shift": tr.shift, "duration_s": float(tr.t[-1]),
-            "peak_motor_power_W": float(np.max(tr.P_m)),
-            "peak_motor_torque_Nm": float(np.max(np.abs(tr.T_m))),
-            "peak_T_A_Nm": float(np.max(np.abs(tr.T_A))),
-            "peak_T_B_Nm": float(np.max(np.abs(tr.T_B))),
-            "saturated_s": float(np.sum(tr.saturated) * trajectory.DT),
-            "feasible": bool(not tr.saturated.any()), **tr.info}
-
-
 def _table4_rows(t4: list[dict]) -> list[tuple[str, str, str]]:
     by = {(r["scenario"], r["architecture"]): r for r in t4}
 
@@ -204,7 +195,7 @@ def _table4_rows(t4: list[dict]) -> list[tuple[str, str, str]]:
 
     names = {1: "1: Upshift, driving motor", 2: "2: Downshift, driving motor",
              3: "3: Downshift, braking motor"}
-    return [(names[n], *(cell(n, a) for a in limits.BUILTINS)) for n in (1, 2, 3)]
+    return [(names[n], *(cell(n, a) for a in limits.TABLE4_COLUMNS)) for n in (1, 2, 3)]
 
 
 def _table2_rows(t2: dict) -> list[tuple[str, ...]]:
@@ -247,7 +238,7 @@ def _index(out: Path, entries, t4, summaries, t2: dict) -> Path:
     parts.append("<h2>Table 4: summary of fundamental no-jerk gearshift limitations</h2>")
     parts.append("<p>Each scenario of Table 3 checked on each built-in (table4.json).</p>")
     parts.append("<table><tr><th>Scenario</th>" + "".join(
-        f"<th>{a}</th>" for a in limits.BUILTINS) + "</tr>")
+        f"<th>{a}</th>" for a in limits.TABLE4_COLUMNS) + "</tr>")
     for row in _table4_rows(t4):
         parts.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>")
     parts.append("</table>")
@@ -270,8 +261,8 @@ def _markdown(out: Path, entries, t4, summaries) -> Path:
         lines += [f"![{e['name']}]({e['name']}.png)", "",
                   f"**Figure {i} ({e['name']}).** {e['caption']}", ""]
     lines += ["## Table 4: summary of limitations", "",
-              "| Scenario | " + " | ".join(limits.BUILTINS) + " |",
-              "|---" * (len(limits.BUILTINS) + 1) + "|"]
+              "| Scenario | " + " | ".join(limits.TABLE4_COLUMNS) + " |",
+              "|---" * (len(limits.TABLE4_COLUMNS) + 1) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in _table4_rows(t4)]
     lines += ["", "## Trajectories", "", "| trajectory | peak motor power [kW] | "
               "time over the motor limit [s] |", "|---|---|---|"]

@@ -8,10 +8,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import solver
-from .scenarios import TABLE3, paper_setup, setup
+from ..generated import vehicle as vehicle_load
+from ..numeric.check import check
+from ..numeric.setup import setup
+from ..numeric.theorem2 import delta_s, speed_phase, theorem2_model
+from ..numeric.theorem3 import theorem3_batch
+from ..numeric.types import DEFAULT_TRANSFER_TIME
+from ..units import KMH
+from .scenarios import TABLE3, paper_setup
 
-BUILTINS = ("dct-owc", "dct", "dbt-owc", "dbt")
+TABLE4_COLUMNS = ("dct-owc", "dct", "dbt-owc", "dbt")  # the paper's one-way / friction pairs
 
 
 def lim1(arch: str = "dct", speed_kmh: float = 65.0, accel: float = 1.0,
@@ -21,8 +27,8 @@ def lim1(arch: str = "dct", speed_kmh: float = 65.0, accel: float = 1.0,
     Returns time (s), Delta_M (rad/s), the largest reachable Delta_M and what stops it.
     """
     s = setup(arch, "up", speed_kmh, accel=accel)
-    m = solver.theorem2_model(s.shift, s.scenario, s.motor, s.vehicle.dTdt_max)
-    t_end, w_end, stop = solver._speed_phase(m, None, t_max=horizon)
+    m = theorem2_model(s.shift, s.scenario, s.motor, s.vehicle.dTdt_max)
+    t_end, w_end, stop = speed_phase(m, None, t_max=horizon)
     w0 = s.shift.consts["r_A"] * s.scenario.w_out0
     sol = solve_ivp(lambda t, y: [m.dw_speed(t, y[0])], (0, t_end), [w0], dense_output=True,
                     rtol=1e-9, atol=1e-9, max_step=0.01)
@@ -36,11 +42,11 @@ def lim2(arch: str = "dct", speed_kmh: float = 65.0, accel: float = 1.0,
          transfer_times=(0.1, 0.2, 0.3, 0.4), n: int = 25) -> dict:
     """LIM2: Delta_S after the torque transfer against the starting Delta_M, for several t_tr."""
     s = setup(arch, "up", speed_kmh, accel=accel)
-    m = solver.theorem2_model(s.shift, s.scenario, s.motor, s.vehicle.dTdt_max)
-    t_end, w_end, _ = solver._speed_phase(m, None)
+    m = theorem2_model(s.shift, s.scenario, s.motor, s.vehicle.dTdt_max)
+    t_end, w_end, _ = speed_phase(m, None)
     dm_max = float(m.delta(t_end, w_end))
     dm = np.linspace(0, dm_max, n)
-    curves = {t_tr: np.array([solver.delta_s(m, x, t_tr)[0] for x in dm])
+    curves = {t_tr: np.array([delta_s(m, x, t_tr)[0] for x in dm])
               for t_tr in transfer_times}
     return {"arch": arch, "speed_kmh": speed_kmh, "accel": accel, "delta_m": dm,
             "delta_s": curves, "delta_m_max": dm_max}
@@ -56,22 +62,20 @@ def lim_downshift(archs=("dct", "dbt"), speed_kmh: float = 18.0, accels=None) ->
         sh, veh = s.shift, s.vehicle
         F = sh.consts["F"]
         a = np.asarray(accels)
-        from .generated import vehicle as load
-
-        T_o = load.output_torque(veh.m, veh.r_w, veh.A_f, veh.C_d, veh.C_r, veh.rho, veh.g,
-                                 veh.alpha, speed_kmh * solver.KMH, a)["T_o"]
-        b = solver.theorem3_batch(sh, s.motor, s.scenario.w_out0, F * a / veh.r_w, T_o)
+        T_o = vehicle_load.output_torque(veh.m, veh.r_w, veh.A_f, veh.C_d, veh.C_r, veh.rho, veh.g,
+                                 veh.alpha, speed_kmh * KMH, a)["T_o"]
+        b = theorem3_batch(sh, s.motor, s.scenario.w_out0, F * a / veh.r_w, T_o)
         out["t_s"][arch] = np.where(b["feasible"], b["t_s"], np.nan)
     return out
 
 
-def table4(t_tr: float = solver.DEFAULT_TRANSFER_TIME) -> list[dict]:
+def table4(t_tr: float = DEFAULT_TRANSFER_TIME) -> list[dict]:
     """Table 4 (tbl:SummaryCap), computed: every scenario of Table 3 on every built-in."""
     rows = []
     for sc in TABLE3:
-        for arch in BUILTINS:
+        for arch in TABLE4_COLUMNS:
             s = paper_setup(sc.number, arch)
-            v = solver.check(s.shift, s.scenario, s.motor, t_tr, s.vehicle.dTdt_max)
+            v = check(s.shift, s.scenario, s.motor, t_tr, s.vehicle.dTdt_max)
             rows.append({"scenario": sc.number, "architecture": arch, "shift": v.shift,
                          "theorem": v.theorem, "feasible": v.feasible, "reason": v.reason,
                          "dtd_percent": v.values["scenario"]["dtd_percent"]})

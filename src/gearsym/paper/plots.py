@@ -11,9 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .trajectory import Trajectory  # noqa: E402
+from ..numeric.trajectory import Trajectory  # noqa: E402
+from ..units import RPM  # noqa: E402
 
-RPM = 60 / (2 * np.pi)
 plt.rcParams.update({"svg.hashsalt": "gearsym", "figure.dpi": 100, "font.size": 9})
 
 
@@ -48,12 +48,12 @@ def trajectory_figure(tr: Trajectory, other: Trajectory | None = None,
         ax.plot(traj.t, traj.T_m, style, color="tab:blue", label=f"T_m{suffix}")
         ax.plot(traj.t, traj.T_A, style, color="tab:orange", label=f"T_A{suffix}")
         ax.plot(traj.t, traj.T_B, style, color="tab:green", label=f"T_B{suffix}")
-        axes[1].plot(traj.t, traj.w_in * RPM, style, color="tab:blue", label=f"motor{suffix}")
+        axes[1].plot(traj.t, traj.w_in / RPM, style, color="tab:blue", label=f"motor{suffix}")
         axes[2].plot(traj.t, traj.P_m / 1e3, style, color="tab:blue", label=f"P_m{suffix}")
     axes[0].plot(tr.t, tr.T_avail, "--", color="0.4", lw=0.8, label="T_avail")
     axes[0].plot(tr.t, -tr.T_avail, "--", color="0.4", lw=0.8)
-    axes[1].plot(tr.t, tr.r_A * tr.w_out * RPM, "--", color="0.5", lw=0.8, label="gear A speed")
-    axes[1].plot(tr.t, tr.r_B * tr.w_out * RPM, "-.", color="0.5", lw=0.8, label="gear B speed")
+    axes[1].plot(tr.t, tr.r_A * tr.w_out / RPM, "--", color="0.5", lw=0.8, label="gear A speed")
+    axes[1].plot(tr.t, tr.r_B * tr.w_out / RPM, "-.", color="0.5", lw=0.8, label="gear B speed")
     axes[2].plot(tr.t, tr.T_avail * np.abs(tr.w_in) / 1e3, "--", color="0.4", lw=0.8,
                  label="motor limit")
     for ax, ylabel in zip(axes, ("torque [N m]", "speed [rpm]", "motor power [kW]")):

@@ -13,8 +13,8 @@ import sympy as sp
 from sympy.polys.constructor import construct_domain
 from sympy.polys.matrices import DomainMatrix
 
+from ..errors import GearsymError
 from .canonical import canonical_fraction
-from .errors import GearsymError
 from .topology import Topology
 
 

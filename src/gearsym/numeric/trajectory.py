@@ -16,17 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .generated import cform
-from .solver import (
-    Motor,
-    Scenario,
-    Shift,
-    _speed_phase,
-    call,
-    delta_s,
-    theorem2_model,
-    theorem2_search,
-)
+from ..generated import cform
+from .adapters import call
+from .check import theorem_for
+from .theorem2 import delta_s, speed_phase, theorem2_model, theorem2_search
+from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 
 DT = 1e-3  # s, sampling of the trajectories
 PRE = 0.05  # s in gear A before the shift starts (the paper's figures)
@@ -58,6 +52,17 @@ class Trajectory:
     @property
     def P_m(self) -> np.ndarray:
         return self.T_m * self.w_in
+
+    def summary(self) -> dict:
+        """Peak figures, the saturated time and the trajectory's own info (SI)."""
+        return {"architecture": self.arch, "shift": self.shift,
+                "duration_s": float(self.t[-1]),
+                "peak_motor_power_W": float(np.max(self.P_m)),
+                "peak_motor_torque_Nm": float(np.max(np.abs(self.T_m))),
+                "peak_T_A_Nm": float(np.max(np.abs(self.T_A))),
+                "peak_T_B_Nm": float(np.max(np.abs(self.T_B))),
+                "saturated_s": float(np.sum(self.saturated) * DT),
+                "feasible": bool(not self.saturated.any()), **self.info}
 
     def columns(self) -> dict[str, np.ndarray]:
         """The CSV columns, SI."""
@@ -232,7 +237,7 @@ class _Builder:
 
 
 # ------------------------------------------------------------------ strategies
-def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                     t_end: float = 0.50, name: str = "T01", caption: str = "") -> Trajectory:
     """Theorem 1's only trajectory (Fig. T01): torque phase at gear-A speed with the on-coming
     torque rising smoothly to its gear-B value, then the inertia phase to gear-B speed."""
@@ -245,8 +250,8 @@ def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
                                    "transfer_time_s": t_tr})
 
 
-def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
-                     dTdt_max: float = 20000.0, delta_m: float | None = None,
+def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
+                     dTdt_max: float = DEFAULT_DTDT_MAX, delta_m: float | None = None,
                      inertia: float = 0.2, name: str = "T02", caption: str = "") -> Trajectory:
     """Theorem 2's strategy (Figs. T02, Trajectory): speed phase at the motor limit to
     Delta_M, torque transfer over t_tr with T_A ramped to 0, inertia phase to gear B."""
@@ -262,7 +267,7 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
     t_s0 = b.t
     r_A = sh.consts["r_A"]
 
-    duration = _speed_phase(m, delta_m)[0] if delta_m > 0 else 0.0
+    duration = speed_phase(m, delta_m)[0] if delta_m > 0 else 0.0
     if duration > 0:
         b.integrate("speed", duration, lambda t, w: m.T_m(t - t_s0, w),
                     lambda t, w: {"T_B": 0.0}, "T_A")
@@ -280,8 +285,8 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
                                    "motor_ramp_rate_Nm_s": m.ramp_rate})
 
 
-def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
-                       dTdt_max: float = 20000.0, name: str = "T07",
+def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
+                       dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "T07",
                        caption: str = "") -> Trajectory:
     """Theorem 3's strategy (Fig. T07): inertia phase at the torque limit until the input
     synchronises with gear B, then the torque phase at gear-B speed."""
@@ -304,7 +309,7 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
                                    "sync_time_s": t_sync, "transfer_time_s": t_tr})
 
 
-def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
+def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                       inertia: float = 0.25, name: str = "T03",
                       caption: str = "") -> Trajectory:
     """Scenario 3 (Fig. T03): the on-coming element takes the braking torque at gear-A speed
@@ -316,3 +321,18 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = 0.2,
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
                                    "transfer_time_s": t_tr})
+
+
+def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
+              dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "", caption: str = "") -> Trajectory:
+    """The trajectory of the strategy that the deciding theorem's proof uses
+    (:func:`gearsym.numeric.check.theorem_for`)."""
+    which = theorem_for(sh, sc)
+    name = name or f"{sh.arch}_{sh.name.replace(':', '_')}"
+    if which == "regen":
+        return braking_downshift(sh, sc, motor, t_tr, name=name, caption=caption)
+    if which == "1":
+        return one_way_upshift(sh, sc, motor, t_tr, name=name, caption=caption)
+    if which == "2":
+        return friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
+    return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 
 import sympy as sp
 
-from .errors import GearsymError
+from ..errors import GearsymError
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 MAX_LENGTH = 500

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..errors import GearsymError
 from . import kinematics
-from .errors import GearsymError
 from .topology import Topology
 
 w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)

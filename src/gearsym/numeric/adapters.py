@@ -1,0 +1,103 @@
+"""Calls into the generated modules: arguments by name, affine maps, a shift's constants and
+a scenario's state (Definition 1)."""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from functools import cache
+from types import ModuleType
+
+import numpy as np
+
+from ..errors import GearsymError
+from ..generated import cform
+from ..generated import vehicle as vehicle_load
+from .types import Motor, Scenario, Shift, Verdict
+from .vehicle import Vehicle
+
+
+@cache
+def _argnames(fn: Callable) -> tuple[str, ...]:
+    return tuple(inspect.signature(fn).parameters)
+
+
+def call(fn: Callable, *sources: dict) -> dict:
+    """Call a generated function, taking each argument by name from ``sources``."""
+    merged: dict = {}
+    for s in sources:
+        merged.update(s)
+    return fn(**{a: merged[a] for a in _argnames(fn)})
+
+
+def affine(fn: Callable, consts: dict, output: str, variables: tuple[str, ...],
+           fixed: dict | None = None) -> tuple[float, np.ndarray]:
+    """``output`` of a generated function that is affine in ``variables``: (offset, gains)."""
+    base = {v: 0.0 for v in variables} | (fixed or {})
+    c0 = call(fn, consts, base)[output]
+    gains = np.array([call(fn, consts, base | {v: 1.0})[output] - c0 for v in variables])
+    return float(c0), gains
+
+
+def shift_of(module: ModuleType, shift: str, params: dict[str, float]) -> Shift:
+    """Resolve ``up``, ``down`` or ``A:B`` and evaluate the shift's constants."""
+    if shift in ("up", "down"):
+        r = module.ratios(**params)
+        forward = sorted((g for g in module.GEARS if r[g] > 0), key=lambda g: -r[g])
+        if len(forward) < 2:
+            raise GearsymError(f"{module.NAME} has fewer than two forward gears.")
+        low, second = forward[0], forward[1]
+        shift = f"{low}:{second}" if shift == "up" else f"{second}:{low}"
+    if shift not in module.SHIFTS:
+        known = ", ".join(module.SHIFTS) or "none"
+        raise GearsymError(f"--shift {shift!r}: not a single-transition shift of "
+                           f"{module.NAME} (shifts: {known}; or up, down).")
+    meta = module.SHIFTS[shift]
+    consts = getattr(module, meta["constants"])(**params)
+    return Shift(module.NAME, shift, meta["off"], meta["on"], meta["off_kind"],
+                 meta["on_kind"], consts)
+
+
+def scenario(sh: Shift, veh: Vehicle, motor: Motor, speed: float,
+             accel: float | None = None, dtd: float | None = None) -> Scenario:
+    """A scenario from (speed, acceleration) or (speed, driver torque demand as a fraction).
+
+    For a demand, the acceleration is solved from the model: in gear A the motor torque is
+    affine in the acceleration (stuck_A with Definition 1's load), so two evaluations fix it.
+    """
+    F, r_w = sh.consts["F"], veh.r_w
+    road = dict(m=veh.m, r_w=r_w, A_f=veh.A_f, C_d=veh.C_d, C_r=veh.C_r, rho=veh.rho,
+                g=veh.g, alpha=veh.alpha, v=speed)
+    T_v = vehicle_load.road_load(**road)["T_v"]
+    w_out0 = F * speed / r_w
+
+    def in_gear_A(a: float) -> dict:
+        T_o = vehicle_load.output_torque(**road, a_r=a)["T_o"]
+        return call(cform.stuck_A, sh.consts, {"w_out": w_out0, "dw_out": F * a / r_w,
+                                               "T_o": T_o}) | {"T_o": T_o}
+
+    w_in0 = sh.consts["r_A"] * w_out0
+    avail = motor.T_avail(w_in0)
+    if accel is None:
+        if dtd is None:
+            raise GearsymError("give the acceleration (--accel) or the demand (--dtd).")
+        s0, s1 = in_gear_A(0.0)["T_m"], in_gear_A(1.0)["T_m"]
+        accel = (dtd * avail - s0) / (s1 - s0)
+    state = in_gear_A(accel)
+    return Scenario(speed, accel, T_v, state["T_o"], w_out0, F * accel / r_w, state["T_m"],
+                    state["T_A"], state["T_m"] / avail)
+
+
+def conditions(sh: Shift) -> dict[str, float]:
+    return call(cform.conditions, sh.consts)
+
+
+def failed_conditions(cond: dict[str, float], names: tuple[str, ...]) -> list[str]:
+    return [n for n in names if not cond[n] > 0]
+
+
+def no_verdict(v: Verdict, failed: list[str]) -> Verdict:
+    v.feasible = None
+    v.reason = ("no verdict: the sufficiency proof needs " + "; ".join(
+        cform.CONDITIONS[n] for n in failed) + ", which does not hold for this shift.")
+    return v

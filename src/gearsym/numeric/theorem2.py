@@ -1,0 +1,206 @@
+"""Theorem 2: an upshift off a friction element; a speed phase at the motor limit to Delta_M,
+then a torque transfer that must end with Delta_S >= 0 (Eq:Th2E1-Eq:Th2T2)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from ..generated import cform
+from .adapters import affine, conditions, failed_conditions, no_verdict
+from .types import Motor, Scenario, Shift, Verdict
+
+
+@dataclass(frozen=True)
+class Theorem2Model:
+    """Affine phase maps of one shift and scenario, sampled from the generated functions.
+
+    Speed phase (T_B = 0): w_in' = a0 + a_w w_in + a_o w_out + a_T T_m, and the off-going
+    torque T_A = b0 + b_w w_in + b_o w_out + b_T T_m that keeps the output on its no-jerk
+    trajectory. Torque phase: w_in' = c0 + c_w w_in + c_o w_out + c_T T_m + c_A T_A.
+    """
+
+    sh: Shift
+    sc: Scenario
+    motor: Motor
+    ramp_rate: float  # largest dT_m/dt the clutch torque-rate limit allows, N m/s
+    speed: tuple[float, np.ndarray]
+    torque_A: tuple[float, np.ndarray]
+    transfer: tuple[float, np.ndarray]
+
+    def w_out(self, t):
+        return self.sc.w_out0 + self.sc.a_out * t
+
+    def T_m(self, t, w):
+        if math.isinf(self.ramp_rate):  # uncoupled (C5 = 0): the motor torque may jump
+            return self.motor.T_avail(w)
+        return min(self.sc.T_m0 + self.ramp_rate * t, self.motor.T_avail(w))
+
+    def dw_speed(self, t, w):
+        c0, g = self.speed
+        return c0 + g[0] * w + g[1] * self.w_out(t) + g[2] * self.T_m(t, w)
+
+    def T_A(self, t, w):
+        c0, g = self.torque_A
+        return c0 + g[0] * w + g[1] * self.w_out(t) + g[2] * self.T_m(t, w)
+
+    def dw_transfer(self, t, w, T_A):
+        c0, g = self.transfer
+        return c0 + g[0] * w + g[1] * self.w_out(t) + g[2] * self.T_m(t, w) + g[3] * T_A
+
+    def delta(self, t, w):
+        return w - self.sh.consts["r_A"] * self.w_out(t)
+
+
+def theorem2_model(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> Theorem2Model:
+    fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
+    speed = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
+    torque_A = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
+    transfer = affine(cform.transfer, sh.consts, "dw_in", ("w_in", "w_out", "T_m", "T_A"),
+                      fixed)
+    # In the speed phase T_A follows T_m with gain dT_A/dT_m (-C5/C7): a motor torque step
+    # would be a clutch torque step (section 4.2.2), so T_m ramps within the rate limit.
+    gain = abs(torque_A[1][2])
+    ramp = math.inf if gain < 1e-12 else dTdt_max / gain
+    return Theorem2Model(sh, sc, motor, ramp, speed, torque_A, transfer)
+
+
+def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
+    """Integrate the speed phase from gear-A speed until Delta_M = target, the motor speed
+    limit, or Delta_M stops growing. Returns (t1, w_in(t1), reason)."""
+    w0 = m.sh.consts["r_A"] * m.sc.w_out0
+
+    def rhs(t, y):
+        return [m.dw_speed(t, y[0])]
+
+    def reach(t, y):
+        return m.delta(t, y[0]) - target
+
+    def limit(t, y):
+        return y[0] - m.motor.w_max
+
+    def stall(t, y):  # d(Delta_M)/dt = 0 after the start
+        return m.dw_speed(t, y[0]) - m.sh.consts["r_A"] * m.sc.a_out if t > 1e-9 else 1.0
+
+    events = [limit, stall] + ([reach] if target is not None else [])
+    for e in events:
+        e.terminal = True
+    limit.direction, stall.direction = 1, -1
+    if target is not None:
+        reach.direction = 1
+        if target <= 0:
+            return 0.0, w0, "target"
+    sol = solve_ivp(rhs, (0.0, t_max), [w0], events=events, rtol=1e-9, atol=1e-9,
+                    max_step=0.05)
+    names = ["speed limit", "stall"] + (["target"] if target is not None else [])
+    for name, te, ye in zip(names, sol.t_events, sol.y_events):
+        if len(te):
+            return float(te[0]), float(ye[0][0]), name
+    return float(sol.t[-1]), float(sol.y[0, -1]), "time"
+
+
+def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float) -> tuple[float, float]:
+    """Torque transfer of duration t_tr from (t1, w1), T_A ramped linearly to zero.
+    Returns (Delta_S, smallest Delta_M during the transfer)."""
+    T_A1 = m.T_A(t1, w1)
+
+    def rhs(t, y):
+        return [m.dw_transfer(t, y[0], T_A1 * (1 - (t - t1) / t_tr))]
+
+    sol = solve_ivp(rhs, (t1, t1 + t_tr), [w1], rtol=1e-9, atol=1e-9, dense_output=True,
+                    max_step=t_tr / 20)
+    ts = np.linspace(t1, t1 + t_tr, 41)
+    deltas = m.delta(ts, sol.sol(ts)[0])
+    return float(deltas[-1]), float(deltas.min())
+
+
+def delta_s(m: Theorem2Model, delta_m: float, t_tr: float) -> tuple[float, float]:
+    """(Delta_S, smallest Delta_M during the transfer) for a torque transfer started at
+    Delta_M (Theorem 2). No jerk needs the smallest to stay >= 0: the off-going element must
+    not reverse its torque."""
+    t1, w1, _ = speed_phase(m, delta_m)
+    return transfer_phase(m, t1, w1, t_tr)
+
+
+def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
+    """The largest reachable Delta_M and the smallest sufficient one (Theorem 2).
+
+    Delta_S is not monotone in Delta_M where the speed phase stalls (the last rad/s take long
+    while the output speeds up and the power-limited torque falls), so every reachable
+    Delta_M counts: the transfer's smallest Delta_M is sampled on ``samples`` points of
+    [0, Delta_M_max] and the first sufficient one refined by brentq. The speed phase is
+    integrated once (dense output); each candidate transfer starts from it.
+    Returns (Delta_M_max, Delta_M_required or None, Delta_S from Delta_M_max, speed-phase
+    duration, what ended it).
+    """
+    t_max, w_max, stop = speed_phase(m, None)
+    dm_max = max(m.delta(t_max, w_max), 0.0)
+    tol = 1e-9 * (1 + abs(dm_max))
+    w0 = m.sh.consts["r_A"] * m.sc.w_out0
+    if t_max > 0:
+        dense = solve_ivp(lambda t, y: [m.dw_speed(t, y[0])], (0.0, t_max), [w0],
+                          dense_output=True, rtol=1e-9, atol=1e-9, max_step=0.05).sol
+    else:
+        def dense(t):
+            return np.array([w0])
+
+    def start(x: float) -> tuple[float, float]:  # first time the speed phase reaches x
+        if x <= 0 or t_max <= 0:
+            return 0.0, w0
+        if x >= dm_max:
+            return t_max, w_max
+        t1 = brentq(lambda t: m.delta(t, dense(t)[0]) - x, 0.0, t_max, xtol=1e-12)
+        return t1, float(dense(t1)[0])
+
+    def low(x: float) -> float:
+        return transfer_phase(m, *start(x), t_tr)[1]
+
+    ds_max = transfer_phase(m, t_max, w_max, t_tr)[0]
+    xs = np.linspace(0.0, dm_max, samples) if dm_max > 0 else np.zeros(1)
+    lows = [low(x) for x in xs]
+    first = next((i for i, lo in enumerate(lows) if lo >= -tol), None)
+    if first is None:
+        required = None
+    elif first == 0:
+        required = 0.0
+    else:
+        required = brentq(low, xs[first - 1], xs[first], xtol=1e-4)
+    return dm_max, required, ds_max, t_max, stop
+
+
+def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float) -> Verdict:
+    """Theorem 2: exists Delta_M >= 0 reachable at the motor limit with Delta_S >= 0."""
+    v = Verdict(sh.arch, sh.name, None, "2", "")
+    cond = conditions(sh)
+    v.conditions = cond
+    if sc.T_A0 * sh.consts["k_A"] <= 0:
+        v.reason = ("no verdict: the off-going element would have to slip against its torque "
+                    "to raise the motor speed (sign of T_A k_A), outside Theorem 2's strategy.")
+        return v
+    failed = failed_conditions(cond, ("transfer_slows_input", "motor_drives_input_B_open"))
+    if failed:
+        return no_verdict(v, failed)
+    m = theorem2_model(sh, sc, motor, dTdt_max)
+    dm_max, required, ds_max, t_max, stop = theorem2_search(m, t_tr)
+    v.feasible = required is not None
+    v.values = {"delta_m_max_rad_s": dm_max, "delta_m_required_rad_s": required,
+                "delta_s_rad_s": ds_max, "speed_phase_s": t_max,
+                "speed_phase_end": stop, "motor_ramp_rate_Nm_s": m.ramp_rate,
+                "transfer_time_s": t_tr}
+    why = {"speed limit": "the motor speed limit", "stall": "Delta_M stops growing",
+           "time": "the integration horizon"}[stop]
+    if v.feasible:
+        v.reason = (f"raising the motor speed at the motor limit reaches Delta_M = "
+                    f"{dm_max:.1f} rad/s ({why}); a {t_tr:g} s torque transfer started from "
+                    f"Delta_M = {required:.1f} rad/s (the smallest that suffices) ends with "
+                    "Delta_S >= 0.")
+    else:
+        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); a "
+                    f"{t_tr:g} s torque transfer from any reachable Delta_M reverses the "
+                    f"off-going torque (from the largest it ends at Delta_S = {ds_max:.1f} "
+                    "rad/s): jerk is unavoidable.")
+    return v

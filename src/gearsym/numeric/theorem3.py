@@ -1,0 +1,184 @@
+"""Theorem 3: a power-on downshift; the inertia phase at the torque limit synchronises
+(Eq:thm3, Eq:thm3adapt, by Lambert W), with the held-torque phase on coupled models."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from ..generated import cform
+from .adapters import affine, call, conditions, failed_conditions, no_verdict
+from .types import Motor, Scenario, Shift, Verdict
+
+
+def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
+    """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
+
+    Returns arrays ``t_s`` (s, nan where the motor never synchronises), ``w_sync`` (rad/s),
+    ``feasible`` (synchronises within the speed limit) and ``torque_limited`` (the closed
+    form's premise T_max w <= P_max holds up to synchronisation).
+    """
+    # The coefficients are affine in the scenario: sample them once, then apply to arrays.
+    names = ("w_out0", "a_out", "T_o")
+    fixed = {"T_m": motor.T_max}
+    r_A = sh.consts["r_A"]
+
+    def sampled(**state):
+        return call(cform.sync_coefficients, sh.consts, fixed,
+                    {**state, "w_in0": r_A * state["w_out0"]})
+
+    base = sampled(**{n: 0.0 for n in names})
+    gains = {n: sampled(**{m: float(m == n) for m in names}) for n in names}
+    values = {"w_out0": w_out0, "a_out": a_out, "T_o": T_o}
+    co = {c: base[c] + sum((gains[n][c] - base[c]) * values[n] for n in names)
+          for c in ("c0", "c1", "c2")}
+    co["k"] = base["k"] + 0 * co["c0"]
+    t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
+    w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
+    with np.errstate(invalid="ignore"):
+        feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)
+        torque_limited = ~np.isfinite(t_s) | (motor.T_max * w_sync <= motor.P_max)
+        admissible = ~np.isfinite(t_s) | _brakes_along(sh, motor, co, w_out0, a_out, T_o, t_s)
+    return {"t_s": t_s, "w_sync": w_sync, "feasible": feasible,
+            "torque_limited": torque_limited, "admissible": admissible, "coefficients": co}
+
+
+def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
+    """Whether the slipping off-going friction element only brakes (its torque has the sign
+    of its slip) along the closed-form inertia phase at T_max, on [0, t_s].
+
+    On the closed form w_in(t) = r_B w_out(t) + c0 + c1 t + c2 exp(-k t), and the off-going
+    torque of ``open_B`` is affine in w_in and w_out, so sign * T_A(t) = A + B t + C exp(-k t),
+    whose minimum on [0, t_s] is at an end or at its one stationary point.
+    """
+    r_B = sh.consts["r_B"]
+    sign = np.sign(sh.consts["k_A"])  # w_in rises above gear-A speed: slip has sign(k_A)
+    T0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), {"dw_out": 0.0,
+                                                                              "T_o": 0.0})
+    gd = affine(cform.open_B, sh.consts, "T_A", ("dw_out", "T_o"),
+                {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0})[1]
+    k = co["k"]
+    A = sign * (T0 + g[0] * (r_B * w_out0 + co["c0"]) + g[1] * w_out0 + g[2] * motor.T_max
+                + gd[0] * a_out + gd[1] * T_o)
+    B = sign * (g[0] * (r_B * a_out + co["c1"]) + g[1] * a_out)
+    C = sign * g[0] * co["c2"]
+
+    def value(t):
+        return A + B * t + C * np.exp(-k * t)
+
+    with np.errstate(all="ignore"):
+        ratio = B / (k * C)
+        t_star = np.where(ratio > 0, -np.log(np.where(ratio > 0, ratio, 1.0)) / k, 0.0)
+        t_star = np.clip(t_star, 0.0, np.where(np.isfinite(t_s), t_s, 0.0))
+        tol = -1e-9 * (1 + np.abs(A))
+        ends = np.where(np.isfinite(t_s), np.minimum(value(0.0), value(t_s)), value(0.0))
+        return np.minimum(ends, value(t_star)) >= tol
+
+
+def theorem3(sh: Shift, sc: Scenario, motor: Motor,
+             max_sync_time: float | None = None) -> Verdict:
+    """Theorem 3: the inertia phase at T_max synchronises (Eq:thm3adapt, Lambert W)."""
+    v = Verdict(sh.arch, sh.name, None, "3", "")
+    cond = conditions(sh)
+    v.conditions = cond
+    failed = failed_conditions(cond, ("motor_drives_input_B_open", "early_on_coming_slows_input"))
+    if failed:
+        return no_verdict(v, failed)
+    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    co = b["coefficients"]
+    t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
+    v.values = {"sync_time_s": t_s}
+    if t_s is not None:
+        f = lambda t: co["c0"] + co["c1"] * t + co["c2"] * math.exp(-co["k"] * t)  # noqa: E731
+        lo = 0.0 if f(0.0) != 0 else 1e-12
+        try:  # the cross-check of the Lambert W branch: the first sign change of f
+            v.values["sync_time_brentq_s"] = brentq(f, lo, t_s * (1 + 1e-9) + 1e-12,
+                                                    xtol=1e-12)
+        except ValueError:
+            v.values["sync_time_brentq_s"] = None
+    if t_s is None:
+        v.feasible = False
+        v.reason = ("at the torque limit the motor never reaches gear-B speed while the output "
+                    "follows the no-jerk trajectory: no no-jerk downshift.")
+        return v
+    w_sync = float(b["w_sync"])
+    v.values["sync_speed_rad_s"] = w_sync
+    adapted = None if bool(b["admissible"]) else _held_torque_sync(sh, sc, motor)
+    if adapted is not None:  # T_m = T_max would make the friction element drive
+        t_s, T_m_used = adapted
+        v.values.update({"sync_time_closed_form_s": v.values["sync_time_s"],
+                         "sync_time_s": t_s, "motor_torque_limited_to_Nm": T_m_used})
+        v.values.pop("sync_time_brentq_s", None)
+        if t_s is None:
+            v.feasible = False
+            v.reason = ("at T_max the off-going element would have to drive the input, which "
+                        "a friction element cannot; with the motor torque held where it only "
+                        "brakes, the motor never synchronises: no no-jerk downshift.")
+            return v
+        w_sync = sh.consts["r_B"] * (sc.w_out0 + sc.a_out * t_s)
+        v.values["sync_speed_rad_s"] = w_sync
+    if w_sync > motor.w_max:
+        v.feasible = False
+        v.reason = (f"the motor would synchronise only above its speed limit "
+                    f"({w_sync:.1f} > {motor.w_max:.1f} rad/s).")
+    elif motor.T_max * w_sync > motor.P_max:
+        v.reason = (f"no verdict: the motor leaves the torque-limited region before "
+                    f"synchronising (T_max w = {motor.T_max * w_sync / 1e3:.1f} kW > P_max), "
+                    "so Theorem 3's closed form does not apply.")
+    elif max_sync_time is not None and t_s > max_sync_time:
+        v.feasible = False
+        v.reason = f"the motor synchronises after {t_s:.3f} s, longer than {max_sync_time} s."
+    else:
+        v.feasible = True
+        v.reason = (f"at the torque limit the motor synchronises with gear "
+                    f"{sh.name.split(':')[1]} after t_s = {t_s:.3f} s.")
+        if adapted is not None:
+            v.reason = (f"the motor synchronises with gear {sh.name.split(':')[1]} after "
+                        f"t_s = {t_s:.3f} s, with its torque held below T_max where the "
+                        "off-going friction element would otherwise have to drive the input "
+                        "(coupled model, beyond the paper's closed form).")
+    return v
+
+
+def _held_torque_sync(sh: Shift, sc: Scenario, motor: Motor):
+    """Theorem 3's inertia phase on a coupled model where T_m = T_max would make the off-going
+    friction element carry torque against its slip (drive instead of brake; see
+    ``theorem3_batch``'s ``admissible``): the best admissible motor torque is the one that
+    brings that torque to zero, and the inertia phase is integrated numerically. Returns
+    None where the motor torque does not move the off-going torque, else (t_s or None, the
+    motor torque used at the start)."""
+    k_A, r_A, r_B = sh.consts["k_A"], sh.consts["r_A"], sh.consts["r_B"]
+    fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
+    c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
+    d0, h = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
+
+    def w_out(t):
+        return sc.w_out0 + sc.a_out * t
+
+    def T_A(t, w, T_m):
+        return c0 + g[0] * w + g[1] * w_out(t) + g[2] * T_m
+
+    sign = np.sign(k_A)  # slip_A = k_A (w_in - r_A w_out) and w_in rises above gear-A speed
+    if g[2] == 0:
+        return None
+
+    def T_m_of(t, wi):
+        best = motor.T_max
+        if sign * T_A(t, wi, best) < 0:
+            best = best - T_A(t, wi, best) / g[2]  # the torque that zeroes T_A
+        return min(best, motor.T_avail(wi))
+
+    def rhs(t, y):
+        return [d0 + h[0] * y[0] + h[1] * w_out(t) + h[2] * T_m_of(t, y[0])]
+
+    def sync(t, y):
+        return y[0] - r_B * w_out(t)
+    sync.terminal, sync.direction = True, 1
+
+    sol = solve_ivp(rhs, (0.0, 60.0), [r_A * sc.w_out0], events=[sync], rtol=1e-10,
+                    atol=1e-9, max_step=0.01)
+    t_new = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
+    return t_new, T_m_of(0.0, r_A * sc.w_out0)

@@ -1,0 +1,94 @@
+"""The numeric path's values: the motor limit, one shift at given parameters, one scenario,
+and the verdict of a check."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+DEFAULT_TRANSFER_TIME = 0.2  # s, t_tr of Theorem 2 (contract default)
+DEFAULT_DTDT_MAX = 20000.0  # N m/s, clutch torque-rate limit when a vehicle file has none
+
+
+@dataclass(frozen=True)
+class Motor:
+    """Motor limit T_avail(w) = min(T_max, P_max / w) and speed limit w_max (SI)."""
+
+    P_max: float
+    T_max: float
+    w_max: float
+
+    def T_avail(self, w):
+        if isinstance(w, (float, int)):  # the hot path inside the ODE right-hand sides
+            return min(self.T_max, self.P_max / w) if w > 0 else self.T_max
+        w = np.asarray(w, dtype=float)
+        with np.errstate(divide="ignore"):
+            out = np.minimum(self.T_max, np.where(w > 0, self.P_max / np.where(w > 0, w, 1),
+                                                  self.T_max))
+        return out if out.shape else float(out)
+
+
+@dataclass(frozen=True)
+class Shift:
+    """One shift of one architecture at given parameter values."""
+
+    arch: str
+    name: str
+    off: str
+    on: str
+    off_kind: str
+    on_kind: str
+    consts: dict[str, float]
+
+    @property
+    def off_one_way(self) -> bool:
+        """The off-going element is a one-way clutch or brake."""
+        return self.off_kind.startswith("one-way")
+
+    @property
+    def on_one_way(self) -> bool:
+        """The on-coming element is a one-way clutch or brake."""
+        return self.on_kind.startswith("one-way")
+
+    @property
+    def upshift(self) -> bool:
+        return self.consts["r_A"] > self.consts["r_B"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A gearshift scenario: start speed, prescribed acceleration, and what follows (SI).
+
+    ``T_o`` is the wheel load (Definition 1) and ``w_out0``, ``a_out`` the output-shaft speed
+    and acceleration of the no-jerk trajectory; ``T_m0`` and ``T_A0`` are the motor and
+    off-going torques in gear A at the start, ``dtd`` the driver torque demand (fraction).
+    """
+
+    v0: float
+    a: float
+    T_v: float
+    T_o: float
+    w_out0: float
+    a_out: float
+    T_m0: float
+    T_A0: float
+    dtd: float
+
+
+@dataclass
+class Verdict:
+    """The answer of ``gearsym check`` (contract keys plus details)."""
+
+    architecture: str
+    shift: str
+    feasible: bool | None
+    theorem: str
+    reason: str
+    values: dict = field(default_factory=dict)
+    conditions: dict = field(default_factory=dict)
+
+    def as_json(self) -> dict:
+        return {"architecture": self.architecture, "shift": self.shift,
+                "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
+                **self.values, "conditions": self.conditions}
