@@ -9,46 +9,43 @@ Notebook API::
     shift.coefficients["C3"]                  # closed form, a SymPy expression
     shift.mass_matrix, shift.forcing()        # mass-matrix form M q' = f
     gearsym.evaluate(shift.coefficients["C3"], top, {"I_r": 0})
+
+``import gearsym`` loads no SymPy: the names below are imported on first use, so the numeric
+path (built-in and cached models) starts without the symbolic layer.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
-import sympy as sp
+import importlib
 
 from .builtins import BUILTINS
 from .errors import GearsymError
-from .symbolic.model import Analysis, ShiftModel, analyze
-from .symbolic.topology import Topology, load, parse
 
-__all__ = ["BUILTINS", "Analysis", "GearsymError", "ShiftModel", "Topology", "analyze",
-           "evaluate", "load", "parse", "ratios", "shift_model"]
 __version__ = "0.1.0"
 
+#: Public name -> the module that defines it, imported on first access (one line a name).
+_LAZY = {
+    "Analysis": "gearsym.symbolic.model",
+    "ShiftModel": "gearsym.symbolic.model",
+    "analyze": "gearsym.symbolic.model",
+    "Topology": "gearsym.symbolic.topology",
+    "load": "gearsym.symbolic.topology",
+    "parse": "gearsym.symbolic.topology",
+    "evaluate": "gearsym.symbolic.notebook",
+    "ratios": "gearsym.symbolic.notebook",
+    "shift_model": "gearsym.symbolic.notebook",
+}
 
-def _topology(top: Topology | str) -> Topology:
-    return load(top) if isinstance(top, str) else top
+__all__ = ["BUILTINS", "GearsymError", *sorted(_LAZY)]
 
 
-def ratios(top: Topology | str) -> dict[str, sp.Expr]:
-    """Gear name to ratio omega_in / omega_out (closed form, without the final drive)."""
-    return {g.name: g.ratio for g in analyze(_topology(top)).gears}
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'gearsym' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
 
 
-def shift_model(top: Topology | str, shift: str | None = None) -> ShiftModel:
-    """The reduced model of shift ``"A:B"`` (default: the first two gears of the file)."""
-    return analyze(_topology(top)).shift(shift)
-
-
-def evaluate(expr: sp.Expr, top: Topology | str,
-             overrides: Mapping[str, float] | None = None) -> float:
-    """Evaluate a closed form at the topology's defaults, with ``overrides`` by name."""
-    top = _topology(top)
-    values = top.defaults()
-    for name, value in (overrides or {}).items():
-        if name not in top.symbols:
-            raise GearsymError(f"unknown parameter '{name}' (known: "
-                               f"{', '.join(sorted(top.symbols))}).")
-        values[top.symbols[name]] = sp.Rational(str(value))
-    return float(expr.xreplace(values))
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -12,15 +12,19 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from . import __version__
 from .builtins import BUILTINS
 from .errors import GearsymError
 from .jsonable import jsonable
-from .symbolic.model import Analysis, ShiftModel, analyze, w_in, w_out
-from .symbolic.topology import Topology, load
+from .numeric.types import DEFAULT_TRANSFER_TIME
+
+if TYPE_CHECKING:  # the commands that derive import SymPy themselves; check and the rest don't
+    import sympy as sp
+
+    from .symbolic.model import Analysis, ShiftModel
+    from .symbolic.topology import Topology
 
 ARCH_HELP = f"a built-in architecture ({', '.join(BUILTINS)}) or the path of a topology file"
 
@@ -41,6 +45,8 @@ def _assignment(item: str) -> tuple[str, str, float]:
 
 def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Rational]:
     """``--set NAME=VALUE`` overrides on top of the topology's defaults (exact values)."""
+    import sympy as sp
+
     values = top.defaults()
     for item in items:
         name, text, _ = _assignment(item)
@@ -54,6 +60,8 @@ def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Ratio
 
 
 def _value(expr: sp.Expr, values: dict) -> float:
+    import sympy as sp
+
     result = expr.xreplace(values)
     if result.has(sp.zoo, sp.nan) or not result.is_number:
         raise GearsymError(f"the closed form {expr} has no finite value at these parameters.")
@@ -66,6 +74,9 @@ def _emit_json(data: object) -> None:
 
 
 def _load(args: argparse.Namespace) -> tuple[Analysis, dict]:
+    from .symbolic.model import analyze
+    from .symbolic.topology import load
+
     top = load(args.arch)
     values = _parse_sets(args.set, top)
     return analyze(top), values
@@ -98,6 +109,8 @@ def cmd_ratios(args: argparse.Namespace) -> None:
 
 # ---------------------------------------------------------------- coeffs
 def _common_denominator(coefficients: dict[str, sp.Expr]) -> sp.Expr | None:
+    import sympy as sp
+
     dens = {sp.fraction(c)[1] for c in coefficients.values() if c != 0}
     if len(dens) == 1:
         (den,) = dens
@@ -121,6 +134,8 @@ def _header(sm: ShiftModel) -> list[str]:
 
 
 def cmd_coeffs(args: argparse.Namespace) -> None:
+    import sympy as sp
+
     an, values = _load(args)
     sm = an.shift(args.shift)
     top = an.topology
@@ -153,6 +168,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
     from .symbolic import driveline
+    from .symbolic.model import w_in, w_out
 
     an, values = _load(args)
     sm = an.shift(args.shift)
@@ -194,6 +210,7 @@ def cmd_equations(args: argparse.Namespace) -> None:
 # ---------------------------------------------------------------- derive
 def cmd_derive(args: argparse.Namespace) -> None:
     from . import codegen
+    from .symbolic.topology import load
 
     top = load(args.arch)
     if args.out.exists() and not args.out.is_dir():
@@ -322,8 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
     how.add_argument("--dtd", type=float, metavar="PERCENT",
                      help="driver torque demand at the start, percent of the motor torque "
                           "available")
-    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S",
-                   help="torque-transfer duration t_tr, s (default 0.2)")
+    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
+                   help=f"torque-transfer duration t_tr, s (default {DEFAULT_TRANSFER_TIME:g})")
     p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
                    help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
     p.add_argument("--vehicle", metavar="FILE",
@@ -354,7 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shift", metavar="up|down|A:B")
     p.add_argument("--speed", type=float, metavar="KMH")
     p.add_argument("--accel", type=float, metavar="MPS2")
-    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S")
+    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--vehicle", metavar="FILE")
     p.add_argument("--out", type=Path, metavar="DIR",
@@ -362,7 +379,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("csv", "json"), default="csv",
                    help="stdout format without --out (default csv)")
     p.set_defaults(func=cmd_trajectory)
+
+    p = sub.add_parser("cache", help="the folder of derived topology modules",
+                       description="Topology files are derived once per content and kept in "
+                                   "a cache folder ($GEARSYM_CACHE_DIR, else "
+                                   "$XDG_CACHE_HOME/gearsym, else ~/.cache/gearsym). Without "
+                                   "an action: print the folder and its size.")
+    p.add_argument("action", nargs="?", choices=("clear",),
+                   help="clear: remove every derived module")
+    p.set_defaults(func=cmd_cache)
     return parser
+
+
+def cmd_cache(args: argparse.Namespace) -> None:
+    from .numeric import loader
+
+    if args.action == "clear":
+        removed = loader.clear_cache()
+        print(f"removed {removed} file{'s' * (removed != 1)} from {loader.cache_dir()}")
+        return
+    info = loader.cache_info()
+    print(info.folder)
+    print(f"{info.entries} derived topology module{'s' * (info.entries != 1)}, "
+          f"{info.size / 1024:.1f} KiB")
 
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
