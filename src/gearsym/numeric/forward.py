@@ -1,5 +1,6 @@
-"""Drive the forward hybrid simulation (:mod:`gearsym.simulate`) with the actuator commands of
-an inverse-dynamics trajectory (:mod:`gearsym.trajectory`), and measure what a driver feels.
+"""Drive the forward hybrid simulation (:mod:`gearsym.numeric.simulate`) with the actuator
+commands of an inverse-dynamics trajectory (:mod:`gearsym.numeric.trajectory`), and measure what
+a driver feels.
 
 The commands are the trajectory's motor torque (clipped by the simulation to the motor limit)
 and clutch capacities: the planned torque where the element slips, the planned reaction with a

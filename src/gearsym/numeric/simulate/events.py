@@ -1,0 +1,205 @@
+"""The event machine of the simulation: element modes, the events that end a segment, the
+switches they cause, and the segment-wise integration (``solve_ivp`` with terminal events)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..types import Shift
+from ..vehicle import Vehicle
+from .model import FREE, N_STATE, QUADRATURES, SLIP_NEG, SLIP_POS, STUCK, Input, Model
+from .result import SimResult, Switch, sample
+
+
+def mode_events(model: Model, modes: dict[str, str]) -> list:
+    """Terminal events of ``modes``, each tagged with (element, what)."""
+    out = []
+    for e in "AB":
+        if modes[e] == STUCK:
+            if model.one_way[e]:
+                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes),
+                                  -1, e, "release-"))
+            else:
+                out.append(_event(
+                    lambda t, y, e=e: _margin(model, e, t, y, modes, +1), -1, e, "release+"))
+                out.append(_event(
+                    lambda t, y, e=e: _margin(model, e, t, y, modes, -1), -1, e, "release-"))
+        else:
+            direction = -1 if modes[e] == SLIP_POS else +1
+            out.append(_event(lambda t, y, e=e: model.slip(e, y[0], y[1]),
+                              direction, e, "slip zero"))
+    return out
+
+
+def _margin(model: Model, e, t, y, modes, sign):
+    cap = model.cap(e, t)
+    if math.isinf(cap):
+        return 1.0
+    return cap - sign * model.reaction(e, t, y, modes)
+
+
+def _event(fn, direction, element, what):
+    fn.terminal = True
+    fn.direction = direction
+    fn.tag = (element, what)
+    return fn
+
+
+def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
+    names = {"A": "A", "B": "B", sh.off: "A", sh.on: "B"}
+    out = set()
+    for s in stuck:
+        if s not in names:
+            raise ValueError(f"stuck: unknown element {s!r} (use 'A', 'B', {sh.off!r} or "
+                             f"{sh.on!r}).")
+        out.add(names[s])
+    if len(out) == 2:
+        raise ValueError("both shift elements stuck (a tie-up): not modelled.")
+    return out
+
+
+def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input,
+             capacity_B: Input, t_span: tuple[float, float], initial_state: Sequence[float],
+             stuck: Sequence[str] = ("A",), *, breaks: Sequence[float] = (), dt: float = 1e-4,
+             rtol: float = 1e-9, max_step: float = 1e-3, max_switches: int = 10000
+             ) -> SimResult:
+    """Integrate one shift from ``initial_state`` = (w_in, w_out, twist, w_v) over ``t_span``.
+
+    ``motor_torque``, ``capacity_A`` and ``capacity_B`` are functions of time (or constants):
+    the motor torque command (N m, clipped to ``[-T_max, T_avail(w_in)]``) and the capacities
+    (N m, >= 0; ignored for a one-way element, whose capacity is unlimited in the carrying
+    direction). ``stuck`` names the elements stuck at the start ("A"/"B" or the element
+    names); their slip must be zero (to 1e-9 relative) and is set exactly to zero. Elements
+    not listed slip in the direction of their initial slip (a one-way element must not have a
+    positive slip); at zero slip they stick if they can, as after a slip-zero event.
+    ``breaks`` are times where an input is discontinuous: the integration restarts there and
+    the modes are checked again. ``dt`` is the output sampling step, ``max_step`` the largest
+    integration step (keep it below the shortest input feature), ``rtol`` the relative
+    tolerance of the DOP853 integrator.
+
+    Use :func:`no_jerk_initial_state` for the no-jerk steady state of a scenario in gear A.
+    """
+    t0, t_end = float(t_span[0]), float(t_span[1])
+    if not t_end > t0:
+        raise ValueError(f"t_span {t_span!r}: the end must be after the start.")
+    model = Model(sh, vehicle, motor_torque, capacity_A, capacity_B)
+    x0 = np.asarray(initial_state, dtype=float)
+    if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"initial_state {initial_state!r}: expected four finite numbers "
+                         "(w_in, w_out, twist, w_v).")
+    y = np.concatenate([x0, np.zeros(len(QUADRATURES))])
+    model.window = (t0, t0)
+    modes = _initial_modes(model, t0, y, _parse_stuck(sh, stuck))
+    grid = t0 + dt * np.arange(int(math.floor((t_end - t0) / dt + 1e-9)) + 1)
+    cuts = sorted({float(b) for b in breaks if t0 < b < t_end} | {t_end})
+    atol = np.array([1e-9, 1e-9, 1e-12, 1e-9] + [1e-6] * len(QUADRATURES))
+    segments = []  # (t_start, t_stop, dense, modes, input window)
+    switches: list[Switch] = []
+    t = t0
+    n_switch = 0
+    while t < t_end:
+        t_stop = next(b for b in cuts if b > t)
+        model.window = (np.nextafter(t, t_stop), np.nextafter(t_stop, t))
+        modes = _settle(model, t, y, modes, switches)
+        events = mode_events(model, modes)
+        frozen = dict(modes)
+        sol = solve_ivp(lambda tt, yy, fm=frozen: model.rhs(tt, yy, fm), (t, t_stop), y,
+                        method="DOP853", rtol=rtol, atol=atol, max_step=max_step,
+                        events=events, dense_output=True)
+        if sol.status < 0:
+            raise RuntimeError(f"integration failed at t = {t:g} s: {sol.message}")
+        hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
+        if not hits:
+            segments.append((t, t_stop, sol.sol, frozen, model.window))
+            t, y = t_stop, sol.y[:, -1].copy()
+            continue
+        te, i = min(hits)
+        y = sol.y_events[i][0].copy()
+        segments.append((t, te, sol.sol, frozen, model.window))
+        element, what = events[i].tag
+        modes = _switch(model, te, y, modes, element, what, switches)
+        n_switch += 1
+        if n_switch > max_switches:
+            raise RuntimeError(f"more than {max_switches} element switches (chattering?) "
+                               f"by t = {te:g} s.")
+        t = te
+    return sample(model, segments, grid, switches)
+
+
+def _initial_modes(model: Model, t0: float, y, stuck: set[str]) -> dict[str, str]:
+    """Listed elements stuck (slip set exactly to zero); the others slip in the direction of
+    their slip, or, at zero slip, take the mode a slip-zero event would give them."""
+    modes: dict[str, str] = {}
+    zero = []
+    for e in sorted(stuck) + sorted(set("AB") - stuck):
+        s = model.slip(e, y[0], y[1])
+        scale = 1e-9 * (abs(model.kgain[e]) * (abs(y[0]) + abs(model.r[e] * y[1])) + 1.0)
+        if e in stuck:
+            if abs(s) > scale:
+                raise ValueError(f"element {e} is listed as stuck but slips at {s:g} rad/s.")
+            y[0] = model.r[e] * y[1]
+            modes[e] = STUCK
+        elif model.one_way[e] and s > scale:
+            raise ValueError(f"one-way element {e}: initial slip {s:g} rad/s > 0 cannot occur.")
+        elif abs(s) <= scale:
+            zero.append(e)
+            modes[e] = FREE if model.one_way[e] else SLIP_POS  # provisional
+        else:
+            modes[e] = FREE if model.one_way[e] else (SLIP_POS if s > 0 else SLIP_NEG)
+    for e in zero:
+        modes = _switch(model, t0, y, modes, e, "slip zero", [])
+    return modes
+
+
+def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
+    """Release stuck elements whose reaction is out of bounds at the start of a segment."""
+    modes = dict(modes)
+    for e in "AB":
+        if modes[e] != STUCK:
+            continue
+        T = model.reaction(e, t, y, modes)
+        if model.one_way[e]:
+            if T < 0:
+                switches.append(Switch(float(t), e, STUCK, FREE, "reaction negative"))
+                modes[e] = FREE
+        else:
+            cap = model.cap(e, t)
+            if abs(T) > cap * (1 + 1e-12) + 1e-12:
+                new = SLIP_POS if T > 0 else SLIP_NEG
+                switches.append(Switch(float(t), e, STUCK, new, "capacity exceeded"))
+                modes[e] = new
+    return modes
+
+
+def _switch(model: Model, t, y, modes, e, what, switches) -> dict[str, str]:
+    """Apply the transition of element ``e`` after its event ``what`` (y is updated)."""
+    modes = dict(modes)
+    old = modes[e]
+    if old == STUCK:  # a release event
+        if model.one_way[e]:
+            new, reason = FREE, "reaction negative"
+        else:
+            new, reason = (SLIP_POS if what == "release+" else SLIP_NEG), "capacity exceeded"
+    else:  # the slip reached zero: try to stick
+        other = "B" if e == "A" else "A"
+        if modes[other] == STUCK:
+            raise ValueError(f"t = {t:g} s: element {e} would stick while {other} is stuck "
+                             "(a tie-up, only at standstill): not modelled.")
+        T = model.reaction(e, t, y, modes)
+        if model.one_way[e]:
+            new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
+        elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
+            new, reason = STUCK, "slip zero: stick"
+        else:
+            new = SLIP_POS if T > 0 else SLIP_NEG
+            reason = "slip zero: slip reverses"
+        if new == STUCK:
+            y[0] = model.r[e] * y[1]
+    if new != old:
+        switches.append(Switch(float(t), e, old, new, reason))
+    modes[e] = new
+    return modes
