@@ -317,8 +317,10 @@ def _near(x, bound) -> np.ndarray:
 
 @pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
 def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
-    verdicts = []
+    verdicts, held = [], 0
     for params, motor, sh, sc in _theorem_inputs(stem, name, "T1"):
+        premise = premise_theorem1(sh.consts)
+        held += SCENARIOS * premise
         reqs = [request("1", stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
                         sc["T_o"][i], sc["t_tr"][i]) for i in range(SCENARIOS)]
         got = np.array(run_harness(harness, reqs))
@@ -327,6 +329,7 @@ def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
         np.testing.assert_allclose(P_req, b["P_m"], rtol=RTOL, atol=1e-6)
         np.testing.assert_allclose(P_lim, b["P_limit"], rtol=RTOL, atol=1e-6)
         cond = adapters.conditions(sh)["power_peaks_at_release"]
+        assert abs(cond) <= EDGE or (cond > 0) == premise, (stem, name, params, cond)
         want = np.where(b["feasible"], FEASIBLE, INFEASIBLE)
         if not cond > 0:
             want[:] = NO_VERDICT
@@ -337,10 +340,48 @@ def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
             f"{stem} {name}: C rc {rc[bad[:5]]}, Python {want[bad[:5]]} at scenarios "
             f"{bad[:5]} (params {params}, {motor})")
         verdicts.extend(rc.tolist())
-    # The random inputs reach both verdicts where the sign condition holds.
-    decided = set(verdicts) - {NO_VERDICT}
-    if decided:
-        assert decided == {FEASIBLE, INFEASIBLE}, sorted(decided)
+    _assert_decided(np.array(verdicts), held, both=True)
+
+
+def premise_theorem1(c: dict) -> bool:
+    """Theorem 1's sufficiency premise (section 4.2.1), by hand from the C-form: through the
+    torque phase (input and output accelerations prescribed) the motor power is largest at
+    T_A = 0 iff -(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0."""
+    return -(c["C3"] - c["C4"] * c["C7"] / c["C8"]) / (c["C1"] - c["C4"] * c["C5"] / c["C8"]) < 0
+
+
+def premise_theorem3(c: dict) -> bool:
+    """Theorem 3's premises (section 4.2.3), by hand from the C-form: in the inertia phase the
+    on-coming element is open and the off-going torque T_A holds the prescribed output
+    acceleration (T_A eliminated with the output row). The input acceleration must then rise
+    with the motor torque, (C1 - C3 C5/C7)/I_in > 0, and with the on-coming torque,
+    (C4 - C3 C8/C7)/I_in > 0, so that an early (negative) on-coming torque only slows it."""
+    with_motor = (c["C1"] - c["C3"] * c["C5"] / c["C7"]) / c["I_in"]
+    with_on_coming = (c["C4"] - c["C3"] * c["C8"] / c["C7"]) / c["I_in"]
+    return with_motor > 0 and with_on_coming > 0
+
+
+def _assert_decided(rc: np.ndarray, held: int, both: bool) -> None:
+    """Not a vacuous pass: where no parameter set meets the premise every code is NO_VERDICT;
+    otherwise a fair share of the scenarios where it holds is decided (both ways if
+    ``both``)."""
+    if held == 0:
+        assert np.all(rc == NO_VERDICT), sorted(set(rc.tolist()))
+        return
+    feasible, infeasible = int(np.sum(rc == FEASIBLE)), int(np.sum(rc == INFEASIBLE))
+    assert feasible + infeasible >= 0.25 * held, (feasible, infeasible, held)
+    if both:
+        assert min(feasible, infeasible) >= 0.05 * held, (feasible, infeasible, held)
+
+
+@pytest.mark.parametrize(("theorem", "premise"), [("T1", premise_theorem1),
+                                                  ("T3", premise_theorem3)])
+def test_random_inputs_mostly_meet_the_premises(theorem, premise):
+    """The random parameter sets exercise decided verdicts on most built-in shifts (so the
+    comparisons above are not mostly NO_VERDICT = NO_VERDICT)."""
+    cases = [any(premise(sh.consts) for _, _, sh, _ in _theorem_inputs(stem, name, theorem))
+             for stem, _, name in CASES]
+    assert sum(cases) >= 0.6 * len(cases), cases
 
 
 def test_theorem1_paper_scenario_1_is_infeasible(harness):
@@ -410,9 +451,16 @@ UNDERFLOW = -700.0
 
 @pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
 def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
-    compared = 0
+    compared, held = 0, 0
     verdicts = []
     for params, motor, sh, sc in _theorem_inputs(stem, name, "T3"):
+        premise = premise_theorem3(sh.consts)
+        held += SCENARIOS * premise
+        cond = adapters.conditions(sh)
+        near = min(abs(cond["motor_drives_input_B_open"]),
+                   abs(cond["early_on_coming_slows_input"])) <= EDGE
+        assert near or premise == (cond["motor_drives_input_B_open"] > 0
+                                   and cond["early_on_coming_slows_input"] > 0), (stem, name)
         reqs = [request("3", stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
                         sc["T_o"][i]) for i in range(SCENARIOS)]
         got = np.array(run_harness(harness, reqs))
@@ -437,7 +485,8 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
                                  f"{b['t_s'][worst]} (relative error {err[worst]})")
         compared += int(both.sum())
         verdicts.extend(rc.tolist())
-    if set(verdicts) != {NO_VERDICT}:
+    _assert_decided(np.array(verdicts), held, both=False)
+    if held:
         assert compared >= SCENARIOS, f"only {compared} synchronisation times compared"
 
 

@@ -51,14 +51,18 @@ def test_T05_full_model_couples_lengthens_and_loads_clutch_2(trajs):
     # the same Delta_M target, unless the full model cannot even reach it
     target = min(ideal.info["delta_m_rad_s"], full.info["delta_m_max_rad_s"])
     assert full.info["delta_m_rad_s"] == pytest.approx(target)
-    # coupling: in the speed phase T_1 moves with T_m in the full model, not in the ideal one
+    # coupling: in the speed phase T_1 moves with T_m in the full model, not in the ideal one.
+    # T_1 also follows the road load, which grows with the speed (smoothly in time): the
+    # coupling is the coefficient of T_m in a least-squares fit of T_1 on (1, T_m, t, t^2).
     def coupling(tr):
         speed = tr.phase == "speed"
-        dT_m, dT_A = np.diff(tr.T_m[speed]), np.diff(tr.T_A[speed])
-        big = np.abs(dT_m) > 1e-3
-        return np.median(np.abs(dT_A[big] / dT_m[big])) if big.any() else 0.0
+        t = tr.t[speed]
+        basis = np.column_stack([np.ones_like(t), tr.T_m[speed], t, t * t])
+        coef, *_ = np.linalg.lstsq(basis, tr.T_A[speed], rcond=None)
+        assert np.ptp(tr.T_m[speed]) > 1.0  # T_m varies: the fit can see a coupling
+        return abs(coef[1])
     assert coupling(full) > 0.1
-    assert coupling(ideal) < 1e-6 or ideal.info["motor_ramp_rate_Nm_s"] == float("inf")
+    assert coupling(ideal) < 1e-9
     assert full.info["speed_phase_s"] > ideal.info["speed_phase_s"]
     inertia_full = np.abs(full.T_B[full.phase == "inertia"]).max()
     inertia_ideal = np.abs(ideal.T_B[ideal.phase == "inertia"]).max()

@@ -19,6 +19,7 @@ import functools
 import json
 import math
 import subprocess
+import sys
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +37,7 @@ from gearsym.numeric.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs" / "topologies"
-GEARSYM = ROOT / ".venv" / "bin" / "gearsym"
+GEARSYM = [sys.executable, "-m", "gearsym"]  # the installed package of this interpreter
 KMH = 1 / 3.6
 VEH = load_vehicle()
 MOTOR = types.Motor(VEH.P_max, VEH.T_max, VEH.w_max)
@@ -147,7 +148,7 @@ def shift_and_scenario(arch: str, shift: str, kmh: float, a: float, overrides: t
 
 @functools.cache
 def cli(*args: str) -> dict:
-    proc = subprocess.run([str(GEARSYM), "check", *args, "--format", "json"],
+    proc = subprocess.run([*GEARSYM, "check", *args, "--format", "json"],
                           capture_output=True, text=True, check=False, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
