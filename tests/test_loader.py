@@ -156,6 +156,12 @@ def test_unwritable_cache_is_a_clean_error(cache, tmp_path, monkeypatch):
         loader.load_module(str(SIMPSON))
 
 
+def test_missing_file_is_named(cache, tmp_path):
+    with pytest.raises(GearsymError, match="neither a built-in architecture"):
+        loader.load_module(str(tmp_path / "no_such.toml"))
+    assert not (tmp_path / "cache").exists()
+
+
 def test_setup_of_a_topology_file(cache):
     """numeric.setup on a file: the shift's ratios are the closed forms' (SymPy) values."""
     import gearsym

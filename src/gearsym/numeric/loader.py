@@ -58,6 +58,10 @@ def derive_module(top_path: str) -> ModuleType:
     """The generated module of a user's topology file: from this process's modules, else from
     the cache, else derived by SymPy (once) and cached."""
     path = Path(top_path)
+    if not path.is_file():  # the parser's message: neither a built-in nor a file
+        from ..symbolic.topology import resolve
+
+        resolve(top_path)
     key = cache_key(_read(path), path.name)
     name = f"gearsym_topology_{key[:24]}"
     if name in sys.modules:
@@ -95,7 +99,8 @@ class CacheInfo:
 def cache_info() -> CacheInfo:
     """The cache folder, its number of entries and their total size (bytecode included)."""
     files = _owned(cache_dir())
-    return CacheInfo(cache_dir(), sum(p.suffix == ".py" for p in files),
+    return CacheInfo(cache_dir(), sum(p.name.startswith(_ENTRY) and p.suffix == ".py"
+                                      for p in files),
                      sum(p.stat().st_size for p in files))
 
 
