@@ -11,8 +11,10 @@ architecture module's ``constants_<shift>()``. T_A is the off-going element's to
 on-coming one's. Every function broadcasts over NumPy arrays. SI units throughout.
 """
 
-import numpy as _np
-from scipy.special import lambertw as _lambertw
+import numpy as _np  # noqa: F401
+
+from gearsym.runtime import broadcast as _broadcast
+from gearsym.runtime import sync_time  # noqa: F401  (Theorem 3's root, hand-written)
 
 CONSTANTS = (
     "C1",
@@ -38,23 +40,24 @@ CONSTANTS = (
 
 #: Sign conditions of the sufficiency proofs (each expression must be > 0).
 CONDITIONS = {
-    "power_peaks_at_release": "-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the torque phase is largest when the off-going element is released, T_A = 0 (Theorem 1 sufficiency, section 4.2.1)",
-    "transfer_slows_input": "d(w_in')/dT_A > 0: handing torque to the on-coming element decelerates the input, so Delta_S < Delta_M (Theorem 2)",
-    "motor_drives_input_B_open": "d(w_in')/dT_m > 0 with the on-coming element open: the motor can drive the speed phase (Theorem 2) and the inertia phase (Theorem 3)",
-    "early_on_coming_slows_input": "d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, with negative torque, only slows the input (Theorem 3 sufficiency)",
+    "power_peaks_at_release": ("-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the "
+                               "torque phase is largest when the off-going element is released, "
+                               "T_A = 0 (Theorem 1 sufficiency, section 4.2.1)"),
+    "transfer_slows_input": ("d(w_in')/dT_A > 0: handing torque to the on-coming element "
+                             "decelerates the input, so Delta_S < Delta_M (Theorem 2)"),
+    "motor_drives_input_B_open": ("d(w_in')/dT_m > 0 with the on-coming element open: the motor "
+                                  "can drive the speed phase (Theorem 2) and the inertia phase "
+                                  "(Theorem 3)"),
+    "early_on_coming_slows_input": ("d(w_in')/dT_B > 0: engaging the on-coming element before "
+                                    "synchronisation, with negative torque, only slows the input "
+                                    "(Theorem 3 sufficiency)"),
 }
 
-def _broadcast(out, *args):
-    """Every output as a float array of the arguments' broadcast shape (floats for scalars)."""
-    shape = _np.broadcast_shapes(*(_np.shape(a) for a in (*out.values(), *args)))
-    if not shape:
-        return {k: float(v) for k, v in out.items()}
-    return {k: _np.broadcast_to(_np.asarray(v, dtype=float), shape).copy()
-            for k, v in out.items()}
 
-
-def residuals(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in, w_out, dw_out, T_m, T_o, T_A, T_B):
-    """The C-form itself as two residuals that vanish on a motion of the shift (input, output equation); affine in every argument but the constants.
+def residuals(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in,
+              w_out, dw_out, T_m, T_o, T_A, T_B):
+    """The C-form itself as two residuals that vanish on a motion of the shift (input, output
+    equation); affine in every argument but the constants.
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -88,8 +91,55 @@ def residuals(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F
     return _broadcast({
         "input": C1*_t0 + C2*_t1 + C3*T_A + C4*T_B - I_in*dw_in,
         "output": C5*_t0 + C6*_t1 + C7*T_A + C8*T_B - I_out*dw_out,
-    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in, w_out, dw_out, T_m, T_o, T_A, T_B)
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, dw_in, w_out,
+     dw_out, T_m, T_o, T_A, T_B)
 
+def residuals_affine(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F):
+    """Exact offsets and gains of ``residuals``, affine in w_in, dw_in, w_out, dw_out, T_m, T_o,
+    T_A, T_B: key ``out`` is the output at zero state, ``out/x`` its derivative in x.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+
+    Returns a dict: input, input/w_in, input/dw_in, input/w_out, input/dw_out, input/T_m, input/T_o,
+                    input/T_A, input/T_B, output, output/w_in, output/dw_in, output/w_out,
+                    output/dw_out, output/T_m, output/T_o, output/T_A, output/T_B.
+    """
+    _t0 = F**(-1.0)
+    return _broadcast({
+        "input": 0,
+        "input/w_in": -C1*d11 - C2*d21,
+        "input/dw_in": -I_in,
+        "input/w_out": -C1*d12 - C2*d22,
+        "input/dw_out": 0,
+        "input/T_m": C1,
+        "input/T_o": -C2*_t0,
+        "input/T_A": C3,
+        "input/T_B": C4,
+        "output": 0,
+        "output/w_in": -C5*d11 - C6*d21,
+        "output/dw_in": 0,
+        "output/w_out": -C5*d12 - C6*d22,
+        "output/dw_out": -I_out,
+        "output/T_m": C5,
+        "output/T_o": -C6*_t0,
+        "output/T_A": C7,
+        "output/T_B": C8,
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F)
 
 def stuck_A(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o):
     """Gear A engaged (T_B = 0): motor torque and off-going element torque.
@@ -135,10 +185,54 @@ def stuck_A(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A, w_o
     _t17 = 1/(F*(-_t11 + _t4))
     _t18 = C5*r_A
     return _broadcast({
-        "T_m": _t17*(-C3*_t1 - C3*_t12 - C3*_t16 - C3*_t3 + C7*_t0 + C7*_t8 + _t10*_t9 - _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6),
+        "T_m": (_t17*(-C3*_t1 - C3*_t12 - C3*_t16 - C3*_t3 + C7*_t0 + C7*_t8 + _t10*_t9 -
+                _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6)),
         "T_A": _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t18 - _t15*_t18),
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o)
 
+def stuck_A_affine(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A):
+    """Exact offsets and gains of ``stuck_A``, affine in w_out, dw_out, T_o: key ``out`` is the
+    output at zero state, ``out/x`` its derivative in x.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_A: gear-A ratio, input / output-shaft speed
+
+    Returns a dict: T_m, T_m/w_out, T_m/dw_out, T_m/T_o, T_A, T_A/w_out, T_A/dw_out, T_A/T_o.
+    """
+    _t0 = C1*C7
+    _t1 = C3*C5
+    _t2 = (_t0 - _t1)**(-1.0)
+    _t3 = C2*C7
+    _t4 = C3*C6
+    _t5 = d11*r_A
+    _t6 = d21*r_A
+    _t7 = _t2/F
+    _t8 = C1*C6
+    _t9 = C2*C5
+    return _broadcast({
+        "T_m": 0,
+        "T_m/w_out": (_t2*(_t0*_t5 + _t0*d12 - _t1*_t5 - _t1*d12 + _t3*_t6 + _t3*d22 - _t4*_t6 -
+                      _t4*d22)),
+        "T_m/dw_out": _t2*(-C3*I_out + C7*I_in*r_A),
+        "T_m/T_o": _t7*(_t3 - _t4),
+        "T_A": 0,
+        "T_A/w_out": _t2*(_t6*_t8 - _t6*_t9 + _t8*d22 - _t9*d22),
+        "T_A/dw_out": _t2*(C1*I_out - C5*I_in*r_A),
+        "T_A/T_o": _t7*(_t8 - _t9),
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_A)
 
 def stuck_B(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B, w_out, dw_out, T_o):
     """Gear B engaged (T_A = 0): motor torque and on-coming element torque.
@@ -184,13 +278,14 @@ def stuck_B(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B, w_o
     _t17 = 1/(F*(-_t11 + _t4))
     _t18 = C5*r_B
     return _broadcast({
-        "T_m": _t17*(-C4*_t1 - C4*_t12 - C4*_t16 - C4*_t3 + C8*_t0 + C8*_t8 + _t10*_t9 - _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6),
+        "T_m": (_t17*(-C4*_t1 - C4*_t12 - C4*_t16 - C4*_t3 + C8*_t0 + C8*_t8 + _t10*_t9 -
+                _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6)),
         "T_B": _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t18 - _t15*_t18),
     }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B, w_out, dw_out, T_o)
 
-
 def theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o):
-    """End of the torque phase at gear-A speed with T_A = 0 (Theorem 1, Eq:Pttr): motor torque, on-coming torque, motor power.
+    """End of the torque phase at gear-A speed with T_A = 0 (Theorem 1, Eq:Pttr): motor torque,
+    on-coming torque, motor power.
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -231,7 +326,8 @@ def theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_
     _t15 = C2*_t5*d21
     _t16 = C6*_t13*d21
     _t17 = 1/(F*(-_t11 + _t4))
-    _t18 = _t17*(-C4*_t1 - C4*_t12 - C4*_t16 - C4*_t3 + C8*_t0 + C8*_t8 + _t10*_t9 - _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6)
+    _t18 = (_t17*(-C4*_t1 - C4*_t12 - C4*_t16 - C4*_t3 + C8*_t0 + C8*_t8 + _t10*_t9 - _t11*_t14 -
+            _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6))
     _t19 = C5*r_A
     return _broadcast({
         "T_m": _t18,
@@ -239,9 +335,10 @@ def theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_
         "P_m": _t18*r_A*w_out,
     }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o)
 
-
-def open_B(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m, T_o):
-    """On-coming element open (T_B = 0): input acceleration and the off-going torque that keeps the output on its no-jerk trajectory (speed/inertia phase).
+def open_B(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m,
+           T_o):
+    """On-coming element open (T_B = 0): input acceleration and the off-going torque that keeps
+    the output on its no-jerk trajectory (speed/inertia phase).
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -276,13 +373,58 @@ def open_B(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in, w_o
     _t8 = _t6*d22*w_out
     _t9 = 1/(C7*F)
     return _broadcast({
-        "dw_in": -_t9*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out - C1*C7*_t1 + C2*C7*F*d21*w_in + C2*C7*F*d22*w_out + C2*C7*T_o + C3*C5*F*T_m - C3*_t0 - C3*_t2 - C3*_t4 - C3*_t5 - C3*_t7 - C3*_t8)/I_in,
+        "dw_in": (-_t9*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out - C1*C7*_t1 + C2*C7*F*d21*w_in +
+                  C2*C7*F*d22*w_out + C2*C7*T_o + C3*C5*F*T_m - C3*_t0 - C3*_t2 - C3*_t4 - C3*_t5
+                  - C3*_t7 - C3*_t8)/I_in),
         "T_A": _t9*(-C5*_t1 + _t0 + _t2 + _t4 + _t5 + _t7 + _t8),
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m, T_o)
 
+def open_B_affine(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F):
+    """Exact offsets and gains of ``open_B``, affine in w_in, w_out, dw_out, T_m, T_o: key
+    ``out`` is the output at zero state, ``out/x`` its derivative in x.
 
-def transfer(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m, T_o, T_A):
-    """Torque phase with the off-going torque T_A given: input acceleration and on-coming torque (Theorem 2).
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+
+    Returns a dict: dw_in, dw_in/w_in, dw_in/w_out, dw_in/dw_out, dw_in/T_m, dw_in/T_o, T_A,
+                    T_A/w_in, T_A/w_out, T_A/dw_out, T_A/T_m, T_A/T_o.
+    """
+    _t0 = I_in**(-1.0)
+    _t1 = C7**(-1.0)
+    _t2 = I_out*_t1
+    _t3 = C5*_t1
+    _t4 = F**(-1.0)
+    return _broadcast({
+        "dw_in": 0,
+        "dw_in/w_in": _t0*(-C1*d11 - C2*d21 + C3*C5*_t1*d11 + C3*C6*_t1*d21),
+        "dw_in/w_out": _t0*(-C1*d12 - C2*d22 + C3*C5*_t1*d12 + C3*C6*_t1*d22),
+        "dw_in/dw_out": C3*_t0*_t2,
+        "dw_in/T_m": _t0*(C1 - C3*_t3),
+        "dw_in/T_o": _t0*_t4*(-C2 + C3*C6*_t1),
+        "T_A": 0,
+        "T_A/w_in": _t1*(C5*d11 + C6*d21),
+        "T_A/w_out": _t1*(C5*d12 + C6*d22),
+        "T_A/dw_out": _t2,
+        "T_A/T_m": -_t3,
+        "T_A/T_o": C6*_t1*_t4,
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F)
+
+def transfer(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out,
+             dw_out, T_m, T_o, T_A):
+    """Torque phase with the off-going torque T_A given: input acceleration and on-coming torque
+    (Theorem 2).
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -321,13 +463,64 @@ def transfer(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F,
     _t9 = _t7*d22*w_out
     _t10 = 1/(C8*F)
     return _broadcast({
-        "dw_in": -_t10*(C1*C8*F*d11*w_in + C1*C8*F*d12*w_out - C1*C8*_t1 + C2*C8*F*d21*w_in + C2*C8*F*d22*w_out + C2*C8*T_o - C3*C8*_t2 + C4*C5*F*T_m + C4*C7*F*T_A - C4*_t0 - C4*_t3 - C4*_t5 - C4*_t6 - C4*_t8 - C4*_t9)/I_in,
+        "dw_in": (-_t10*(C1*C8*F*d11*w_in + C1*C8*F*d12*w_out - C1*C8*_t1 + C2*C8*F*d21*w_in +
+                  C2*C8*F*d22*w_out + C2*C8*T_o - C3*C8*_t2 + C4*C5*F*T_m + C4*C7*F*T_A - C4*_t0 -
+                  C4*_t3 - C4*_t5 - C4*_t6 - C4*_t8 - C4*_t9)/I_in),
         "T_B": _t10*(-C5*_t1 - C7*_t2 + _t0 + _t3 + _t5 + _t6 + _t8 + _t9),
-    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m, T_o, T_A)
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out,
+     T_m, T_o, T_A)
 
+def transfer_affine(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F):
+    """Exact offsets and gains of ``transfer``, affine in w_in, w_out, dw_out, T_m, T_o, T_A:
+    key ``out`` is the output at zero state, ``out/x`` its derivative in x.
 
-def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m, T_o):
-    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+
+    Returns a dict: dw_in, dw_in/w_in, dw_in/w_out, dw_in/dw_out, dw_in/T_m, dw_in/T_o, dw_in/T_A,
+                    T_B, T_B/w_in, T_B/w_out, T_B/dw_out, T_B/T_m, T_B/T_o, T_B/T_A.
+    """
+    _t0 = I_in**(-1.0)
+    _t1 = C8**(-1.0)
+    _t2 = I_out*_t1
+    _t3 = C5*_t1
+    _t4 = F**(-1.0)
+    _t5 = C7*_t1
+    return _broadcast({
+        "dw_in": 0,
+        "dw_in/w_in": _t0*(-C1*d11 - C2*d21 + C4*C5*_t1*d11 + C4*C6*_t1*d21),
+        "dw_in/w_out": _t0*(-C1*d12 - C2*d22 + C4*C5*_t1*d12 + C4*C6*_t1*d22),
+        "dw_in/dw_out": C4*_t0*_t2,
+        "dw_in/T_m": _t0*(C1 - C4*_t3),
+        "dw_in/T_o": _t0*_t4*(-C2 + C4*C6*_t1),
+        "dw_in/T_A": _t0*(C3 - C4*_t5),
+        "T_B": 0,
+        "T_B/w_in": _t1*(C5*d11 + C6*d21),
+        "T_B/w_out": _t1*(C5*d12 + C6*d22),
+        "T_B/dw_out": _t2,
+        "T_B/T_m": -_t3,
+        "T_B/T_o": C6*_t1*_t4,
+        "T_B/T_A": -_t5,
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F)
+
+def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0,
+                      w_out0, a_out, T_m, T_o):
+    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is c0 + c1 t +
+    c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -416,7 +609,12 @@ def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F
     _t61 = _t57*w_out0
     _t62 = _t15*d12
     _t63 = _t18*d22
-    _t64 = -C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41 + _t12*_t44 + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 - _t21*_t48*d12 + _t22*_t40 - _t22*_t46 + _t23*_t50 + _t23*_t51 + _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50 + _t29*_t51 - _t30*_t47 - _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6 + _t45*_t7 - _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 + _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59
+    _t64 = (-C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41 + _t12*_t44
+            + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 - _t21*_t48*d12 + _t22*_t40 -
+            _t22*_t46 + _t23*_t50 + _t23*_t51 + _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50
+            + _t29*_t51 - _t30*_t47 - _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6
+            + _t45*_t7 - _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 +
+            _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59)
     _t65 = _t30 - _t32 + _t35 - _t37
     _t66 = 1/(F*_t65**2)
     _t67 = F*w_in0
@@ -424,14 +622,128 @@ def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F
     _t69 = _t67*_t8
     _t70 = _t25*w_in0
     return _broadcast({
-        "c0": -_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 + _t23*_t26 + _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9),
+        "c0": (-_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 +
+               _t23*_t26 + _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9)),
         "c1": -a_out*(_t31 - _t32*r_B + _t36 - _t37*r_B - _t54 - _t56 + _t62 + _t63)/_t65,
-        "c2": _t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 + _t28*_t70 - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64),
+        "c2": (_t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 +
+               _t28*_t70 - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64)),
         "k": _t65/(C7*I_in),
-    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m, T_o)
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m,
+     T_o)
 
+def sync_coefficients_affine(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B):
+    """Exact offsets and gains of ``sync_coefficients``, affine in w_in0, w_out0, a_out, T_m,
+    T_o: key ``out`` is the output at zero state, ``out/x`` its derivative in x.
 
-def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o, t):
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_B: gear-B ratio, input / output-shaft speed
+
+    Returns a dict: c0, c0/w_in0, c0/w_out0, c0/a_out, c0/T_m, c0/T_o, c1, c1/w_in0, c1/w_out0,
+                    c1/a_out, c1/T_m, c1/T_o, c2, c2/w_in0, c2/w_out0, c2/a_out, c2/T_m, c2/T_o, k,
+                    k/w_in0, k/w_out0, k/a_out, k/T_m, k/T_o.
+    """
+    _t0 = C3*C6
+    _t1 = _t0*d21
+    _t2 = C1*d11
+    _t3 = C7*_t2
+    _t4 = 2*_t3
+    _t5 = C3*C5
+    _t6 = _t5*d11
+    _t7 = C2*d21
+    _t8 = C7*_t7
+    _t9 = 2*_t8
+    _t10 = C7**2
+    _t11 = _t10*_t7
+    _t12 = 2*_t11*_t2
+    _t13 = d11**2
+    _t14 = C1*C7
+    _t15 = 2*_t5
+    _t16 = d21**2
+    _t17 = C5*d11
+    _t18 = C3**2
+    _t19 = C6*d21
+    _t20 = _t18*_t19
+    _t21 = 2*_t17*_t20
+    _t22 = C1**2*_t10
+    _t23 = _t13*_t22
+    _t24 = C2**2*_t10
+    _t25 = _t16*_t24
+    _t26 = C5**2*_t18
+    _t27 = _t13*_t26
+    _t28 = C6**2*_t18
+    _t29 = _t16*_t28
+    _t30 = ((-2*C2*C7*_t0*_t16 - _t1*_t4 + _t12 - _t13*_t14*_t15 + _t21 + _t23 + _t25 + _t27 + _t29
+            - _t6*_t9)**(-1.0))
+    _t31 = C2*d22
+    _t32 = _t10*_t2
+    _t33 = C1*d12
+    _t34 = C6*_t17*_t18
+    _t35 = C5*_t20
+    _t36 = _t5*d12
+    _t37 = _t0*d22
+    _t38 = C7*_t33
+    _t39 = C7*_t31
+    _t40 = _t22*d11
+    _t41 = _t24*d21
+    _t42 = _t26*d11
+    _t43 = _t28*d21
+    _t44 = (-_t1*_t38 + _t11*_t33 - _t3*_t37 + _t31*_t32 + _t34*d22 + _t35*d12 - _t36*_t4 -
+            _t36*_t8 - _t37*_t9 - _t39*_t6 + _t40*d12 + _t41*d22 + _t42*d12 + _t43*d22)
+    _t45 = C3*I_out
+    _t46 = I_in*_t10
+    _t47 = C7*I_in
+    _t48 = I_out*_t18
+    _t49 = (-_t17*_t48 - _t19*_t48 + _t3*_t45 + _t31*_t46 + _t33*_t46 - _t36*_t47 - _t37*_t47 +
+            _t45*_t8)
+    _t50 = C1*_t11 - _t1*_t14 - _t15*_t3 + _t35 + _t40 + _t42 - _t5*_t8
+    _t51 = -C1*C3*C6*C7*d11 - C2*C3*C5*C7*d11 - 2*C2*C3*C6*C7*d21 + C2*_t32 + _t34 + _t41 + _t43
+    _t52 = _t30/F
+    _t53 = C7**(-1.0)
+    return _broadcast({
+        "c0": 0,
+        "c0/w_in0": 0,
+        "c0/w_out0": (_t30*(2*C1*C3*C5*C7*_t13*r_B + 2*C1*C3*C6*C7*d11*d21*r_B +
+                      2*C2*C3*C5*C7*d11*d21*r_B + 2*C2*C3*C6*C7*_t16*r_B - _t12*r_B - _t21*r_B -
+                      _t23*r_B - _t25*r_B - _t27*r_B - _t29*r_B - _t44)),
+        "c0/a_out": _t30*_t49,
+        "c0/T_m": _t30*_t50,
+        "c0/T_o": -_t51*_t52,
+        "c1": 0,
+        "c1/w_in0": 0,
+        "c1/w_out0": 0,
+        "c1/a_out": ((C3*C5*d11*r_B + C3*C5*d12 + C3*C6*d21*r_B + C3*C6*d22 - _t3*r_B - _t38 -
+                     _t39 - _t8*r_B)/(-_t1 + _t3 - _t6 + _t8)),
+        "c1/T_m": 0,
+        "c1/T_o": 0,
+        "c2": 0,
+        "c2/w_in0": 1,
+        "c2/w_out0": _t30*_t44,
+        "c2/a_out": -_t30*_t49,
+        "c2/T_m": -_t30*_t50,
+        "c2/T_o": _t51*_t52,
+        "k": (-_t1*_t53 + _t2 - _t53*_t6 + _t7)/I_in,
+        "k/w_in0": 0,
+        "k/w_out0": 0,
+        "k/a_out": 0,
+        "k/T_m": 0,
+        "k/T_o": 0,
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B)
+
+def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out,
+               T_m, T_o, t):
     """Inertia phase: input speed w_in(t) in closed form (Eq:thm3tpm).
 
     Arguments (scalars or arrays; every output broadcasts over them):
@@ -469,15 +781,17 @@ def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0
     _t9 = _t4**2
     _t10 = _t9**(-1.0)
     _t11 = F*w_out0
-    _t12 = (C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out - F*T_m*_t0 - T_o*_t3 - _t11*_t6 - _t11*_t7)/F
+    _t12 = ((C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out -
+            F*T_m*_t0 - T_o*_t3 - _t11*_t6 - _t11*_t7)/F)
     _t13 = C7**2
     _t14 = I_in**2
     _t15 = 1/(C7*I_in)
     _t16 = 1/(_t13*_t14)
     return _broadcast({
-        "w_in": C7*I_in*_t10*_t8 + _t10*_t13*_t14*(_t12*_t16*_t4 - _t15*_t8 + _t16*_t9*w_in0)*_np.exp(-_t15*_t4*t) - _t12*_t5 - _t5*_t8*t,
-    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o, t)
-
+        "w_in": (C7*I_in*_t10*_t8 + _t10*_t13*_t14*(_t12*_t16*_t4 - _t15*_t8 +
+                 _t16*_t9*w_in0)*_np.exp(-_t15*_t4*t) - _t12*_t5 - _t5*_t8*t),
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o,
+     t)
 
 def conditions(C1, C3, C4, C5, C7, C8, I_in):
     """Sign conditions of the sufficiency proofs; each must be > 0.
@@ -491,7 +805,8 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in):
         C8: C-form coefficient (dimensionless)
         I_in: input shaft inertia, kg m^2
 
-    Returns a dict: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open, early_on_coming_slows_input.
+    Returns a dict: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open,
+                    early_on_coming_slows_input.
     """
     _t0 = C3*C8 - C4*C7
     _t1 = I_in**(-1.0)
@@ -504,59 +819,3 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in):
         "early_on_coming_slows_input": -_t2*_t3,
     }, C1, C3, C4, C5, C7, C8, I_in)
 
-
-def sync_time(c0, c1, c2, k):
-    """First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3); nan where there is none.
-
-    The roots are t = W_b(z)/k - c0/c1 with z = -(k c2/c1) exp(k c0/c1) on the Lambert W
-    branches b = 0 and b = -1; the smallest positive real one is the first crossing. Where
-    exp overflows, W_0 is found from log z instead. Requires k > 0 (damped input).
-    """
-    c0, c1, c2, k = (_np.asarray(x, dtype=float) for x in _np.broadcast_arrays(c0, c1, c2, k))
-    best = _np.full(c0.shape, _np.nan)
-    with _np.errstate(all="ignore"):
-        linear = c1 != 0
-        q = _np.where(linear, c0 / _np.where(linear, c1, 1.0), 0.0)
-        log_abs_z = _np.log(_np.abs(k * c2 / _np.where(linear, c1, 1.0))) + k * q
-        sign_z = -_np.sign(k * c2 * c1)
-        z = sign_z * _np.exp(log_abs_z)
-        for branch in (0, -1):
-            # only where the branch has a real value: z >= -1/e, and z < 0 for b = -1
-            use = linear & (k > 0) & _np.isfinite(z) & (z >= -_np.exp(-1.0) * (1 + 1e-12))
-            if branch == -1:
-                use &= (z < 0) & (log_abs_z >= -700.0)
-            idx = _np.flatnonzero(use)
-            if not idx.size:
-                continue
-            zi = _np.maximum(z.ravel()[idx], -_np.exp(-1.0))
-            w = _lambertw(zi, branch)
-            t = w.real / k.ravel()[idx] - q.ravel()[idx]
-            ok = (_np.abs(w.imag) < 1e-9) & (t > 0)
-            flat = best.ravel()
-            cur = flat[idx]
-            flat[idx] = _np.where(ok & ~(cur <= t), t, cur)
-            best = flat.reshape(best.shape)
-        # exp overflowed with z > 0: solve w + log w = log z for W_0 by Newton.
-        big = linear & ~_np.isfinite(z) & (sign_z > 0) & (k > 0)
-        if _np.any(big):
-            L = _np.where(big, log_abs_z, 1.0)
-            w = L - _np.log(L)
-            for _ in range(60):
-                w = w - (w + _np.log(w) - L) / (1.0 + 1.0 / w)
-            t = w / k - q
-            best = _np.where(big & (t > 0) & ~(best <= t), t, best)
-        # exp underflowed with z < 0: W_-1 from w + log(-w) = log|z| by Newton (W_0 is ~0,
-        # which the loop above already gave).
-        tiny = linear & (sign_z < 0) & (log_abs_z < -700.0) & (k > 0)
-        if _np.any(tiny):
-            L = _np.where(tiny, log_abs_z, -1000.0)
-            w = L - _np.log(-L)
-            for _ in range(60):
-                w = w - (w + _np.log(-w) - L) / (1.0 + 1.0 / w)
-            t = w / k - q
-            best = _np.where(tiny & (t > 0) & ~(best <= t), t, best)
-        # c1 = 0 (output speed constant): c0 + c2 exp(-k t) = 0.
-        ratio = -c0 / _np.where(c2 != 0, c2, _np.nan)
-        t = -_np.log(ratio) / k
-        best = _np.where(~linear & (ratio > 0) & (t > 0) & (k > 0), t, best)
-    return best if best.shape else float(best)

@@ -4,11 +4,14 @@
 Closed forms derived by gearsym from the topology file: gear ratios, the final drive and,
 for every single-transition shift, the constants of its C-form (C1..C8, I_in, I_out, the
 damping matrix d11..d22, the final drive F, the gear ratios r_A and r_B, the slip gains k_A
-and k_B). Every function takes the topology's parameters (SI units) and broadcasts over
-NumPy arrays. Use them with the C-form theorem functions of ``gearsym.generated.cform``.
+and k_B). Every function takes the topology parameters it uses (SI units; a Python keyword
+``k`` as ``_kw_k``) and broadcasts over NumPy arrays. Use them with the C-form theorem
+functions of ``gearsym.generated.cform``.
 """
 
-import numpy as _np
+import numpy as _np  # noqa: F401
+
+from gearsym.runtime import broadcast as _broadcast
 
 NAME = "dbt-owc"
 TITLE = "Two-speed dual-brake planetary transmission, one-way brake in first gear"
@@ -40,34 +43,21 @@ GEARS = {
 
 #: Single-transition shift "A:B" -> off-going and on-coming elements, constants function.
 SHIFTS = {
-    "1:2": {"off": "B1", "on": "B2", "off_kind": "one-way-brake",
-             "on_kind": "brake", "constants": "constants_1_2"},
-    "2:1": {"off": "B2", "on": "B1", "off_kind": "brake",
-             "on_kind": "one-way-brake", "constants": "constants_2_1"},
+    "1:2": {"off": "B1", "on": "B2",
+        "off_kind": "one-way-brake", "on_kind": "brake",
+        "constants": "constants_1_2"},
+    "2:1": {"off": "B2", "on": "B1",
+        "off_kind": "brake", "on_kind": "one-way-brake",
+        "constants": "constants_2_1"},
 }
 
-def _broadcast(out, *args):
-    """Every output as a float array of the arguments' broadcast shape (floats for scalars)."""
-    shape = _np.broadcast_shapes(*(_np.shape(a) for a in (*out.values(), *args)))
-    if not shape:
-        return {k: float(v) for k, v in out.items()}
-    return {k: _np.broadcast_to(_np.asarray(v, dtype=float), shape).copy()
-            for k, v in out.items()}
 
-
-def ratios(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
+def ratios(beta1, beta2):
     """Gear ratios input speed / output-shaft speed.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        I_r: parameter I_r of the topology (SI), default 0.03
-        I_s: parameter I_s of the topology (SI), default 0.03
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        beta1: parameter beta1 of the topology (SI), default 2
-        beta2: parameter beta2 of the topology (SI), default 4
-        I_F: parameter I_F of the topology (SI), default 7.2
+        beta1: ring/sun ratio of planetary set P1; default 2
+        beta2: ring/sun ratio of planetary set P2; default 4
 
     Returns a dict: 1, 2.
     """
@@ -75,47 +65,38 @@ def ratios(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     return _broadcast({
         "1": _t0,
         "2": _t0*beta1/beta2,
-    }, I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F)
+    }, beta1, beta2)
 
 
-
-def final_drive(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
+def final_drive(I_F):
     """Final drive: output-shaft speed / wheel speed.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        I_r: parameter I_r of the topology (SI), default 0.03
-        I_s: parameter I_s of the topology (SI), default 0.03
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        beta1: parameter beta1 of the topology (SI), default 2
-        beta2: parameter beta2 of the topology (SI), default 4
-        I_F: parameter I_F of the topology (SI), default 7.2
+        I_F: final drive; default 7.2
 
     Returns a dict: F.
     """
     return _broadcast({
         "F": I_F,
-    }, I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F)
-
+    }, I_F)
 
 
 def constants_1_2(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     """C-form constants of shift 1:2.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        I_r: parameter I_r of the topology (SI), default 0.03
-        I_s: parameter I_s of the topology (SI), default 0.03
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        beta1: parameter beta1 of the topology (SI), default 2
-        beta2: parameter beta2 of the topology (SI), default 4
-        I_F: parameter I_F of the topology (SI), default 7.2
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        I_r: inertia of shaft ring (kg m^2); default 0.03
+        I_s: inertia of shaft sun (kg m^2); default 0.03
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        beta1: ring/sun ratio of planetary set P1; default 2
+        beta2: ring/sun ratio of planetary set P2; default 4
+        I_F: final drive; default 7.2
 
-    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B, k_A, k_B.
+    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B,
+                    k_A, k_B.
     """
     _t0 = beta1**2
     _t1 = I_out*_t0
@@ -139,7 +120,10 @@ def constants_1_2(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     _t19 = I_s*beta1
     _t20 = I_m*_t3
     _t21 = I_s*_t3
-    _t22 = (I_m*_t1 + I_m*_t2 + I_m*_t7 + I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*beta1*beta2 + _t12 + _t13*_t15 + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 + _t2*_t20)**(-1.0)
+    _t22 = ((I_m*_t1 + I_m*_t2 + I_m*_t7 + I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 +
+            _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*beta1*beta2 + _t12 + _t13*_t15
+            + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 +
+            _t2*_t20)**(-1.0))
     _t23 = I_m*_t22
     _t24 = beta2 + 1
     _t25 = _t19*beta2
@@ -176,22 +160,22 @@ def constants_1_2(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
         "k_B": _t36*beta2,
     }, I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F)
 
-
 def constants_2_1(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     """C-form constants of shift 2:1.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        I_r: parameter I_r of the topology (SI), default 0.03
-        I_s: parameter I_s of the topology (SI), default 0.03
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        beta1: parameter beta1 of the topology (SI), default 2
-        beta2: parameter beta2 of the topology (SI), default 4
-        I_F: parameter I_F of the topology (SI), default 7.2
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        I_r: inertia of shaft ring (kg m^2); default 0.03
+        I_s: inertia of shaft sun (kg m^2); default 0.03
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        beta1: ring/sun ratio of planetary set P1; default 2
+        beta2: ring/sun ratio of planetary set P2; default 4
+        I_F: final drive; default 7.2
 
-    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B, k_A, k_B.
+    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B,
+                    k_A, k_B.
     """
     _t0 = beta1**2
     _t1 = I_out*_t0
@@ -215,7 +199,10 @@ def constants_2_1(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     _t19 = I_s*beta1
     _t20 = I_m*_t3
     _t21 = I_s*_t3
-    _t22 = (I_m*_t1 + I_m*_t2 + I_m*_t7 + I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*beta1*beta2 + _t12 + _t13*_t15 + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 + _t2*_t20)**(-1.0)
+    _t22 = ((I_m*_t1 + I_m*_t2 + I_m*_t7 + I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 +
+            _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*beta1*beta2 + _t12 + _t13*_t15
+            + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 +
+            _t2*_t20)**(-1.0))
     _t23 = I_m*_t22
     _t24 = beta2 + 1
     _t25 = _t19*beta2

@@ -4,11 +4,14 @@
 Closed forms derived by gearsym from the topology file: gear ratios, the final drive and,
 for every single-transition shift, the constants of its C-form (C1..C8, I_in, I_out, the
 damping matrix d11..d22, the final drive F, the gear ratios r_A and r_B, the slip gains k_A
-and k_B). Every function takes the topology's parameters (SI units) and broadcasts over
-NumPy arrays. Use them with the C-form theorem functions of ``gearsym.generated.cform``.
+and k_B). Every function takes the topology parameters it uses (SI units; a Python keyword
+``k`` as ``_kw_k``) and broadcasts over NumPy arrays. Use them with the C-form theorem
+functions of ``gearsym.generated.cform``.
 """
 
-import numpy as _np
+import numpy as _np  # noqa: F401
+
+from gearsym.runtime import broadcast as _broadcast
 
 NAME = "dct"
 TITLE = "Two-speed parallel-shaft dual-clutch transmission"
@@ -37,72 +40,53 @@ GEARS = {
 
 #: Single-transition shift "A:B" -> off-going and on-coming elements, constants function.
 SHIFTS = {
-    "1:2": {"off": "C1", "on": "C2", "off_kind": "clutch",
-             "on_kind": "clutch", "constants": "constants_1_2"},
-    "2:1": {"off": "C2", "on": "C1", "off_kind": "clutch",
-             "on_kind": "clutch", "constants": "constants_2_1"},
+    "1:2": {"off": "C1", "on": "C2",
+        "off_kind": "clutch", "on_kind": "clutch",
+        "constants": "constants_1_2"},
+    "2:1": {"off": "C2", "on": "C1",
+        "off_kind": "clutch", "on_kind": "clutch",
+        "constants": "constants_2_1"},
 }
 
-def _broadcast(out, *args):
-    """Every output as a float array of the arguments' broadcast shape (floats for scalars)."""
-    shape = _np.broadcast_shapes(*(_np.shape(a) for a in (*out.values(), *args)))
-    if not shape:
-        return {k: float(v) for k, v in out.items()}
-    return {k: _np.broadcast_to(_np.asarray(v, dtype=float), shape).copy()
-            for k, v in out.items()}
 
-
-def ratios(I_m, I_out, c_m, c_o, i1, i2):
+def ratios(i1, i2):
     """Gear ratios input speed / output-shaft speed.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        i1: parameter i1 of the topology (SI), default 12
-        i2: parameter i2 of the topology (SI), default 6
+        i1: ratio of the mesh g1-output; default 12
+        i2: ratio of the mesh g2-output; default 6
 
     Returns a dict: 1, 2.
     """
     return _broadcast({
         "1": i1,
         "2": i2,
-    }, I_m, I_out, c_m, c_o, i1, i2)
+    }, i1, i2)
 
 
-
-def final_drive(I_m, I_out, c_m, c_o, i1, i2):
+def final_drive():
     """Final drive: output-shaft speed / wheel speed.
-
-    Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        i1: parameter i1 of the topology (SI), default 12
-        i2: parameter i2 of the topology (SI), default 6
 
     Returns a dict: F.
     """
     return _broadcast({
         "F": 1,
-    }, I_m, I_out, c_m, c_o, i1, i2)
-
+    })
 
 
 def constants_1_2(I_m, I_out, c_m, c_o, i1, i2):
     """C-form constants of shift 1:2.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        i1: parameter i1 of the topology (SI), default 12
-        i2: parameter i2 of the topology (SI), default 6
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        i1: ratio of the mesh g1-output; default 12
+        i2: ratio of the mesh g2-output; default 6
 
-    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B, k_A, k_B.
+    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B,
+                    k_A, k_B.
     """
     return _broadcast({
         "C1": 1,
@@ -126,19 +110,19 @@ def constants_1_2(I_m, I_out, c_m, c_o, i1, i2):
         "k_B": 1,
     }, I_m, I_out, c_m, c_o, i1, i2)
 
-
 def constants_2_1(I_m, I_out, c_m, c_o, i1, i2):
     """C-form constants of shift 2:1.
 
     Arguments (scalars or arrays; every output broadcasts over them):
-        I_m: parameter I_m of the topology (SI), default 0.3
-        I_out: parameter I_out of the topology (SI), default 0.05
-        c_m: parameter c_m of the topology (SI), default 0.02
-        c_o: parameter c_o of the topology (SI), default 0.04
-        i1: parameter i1 of the topology (SI), default 12
-        i2: parameter i2 of the topology (SI), default 6
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        i1: ratio of the mesh g1-output; default 12
+        i2: ratio of the mesh g2-output; default 6
 
-    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B, k_A, k_B.
+    Returns a dict: C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, r_B,
+                    k_A, k_B.
     """
     return _broadcast({
         "C1": 1,

@@ -6,16 +6,9 @@ rolling-resistance coefficients, rho air density (kg/m^3), g gravity (m/s^2), al
 slope (rad), v vehicle speed (m/s), a_r prescribed vehicle acceleration (m/s^2).
 """
 
-import numpy as _np
+import numpy as _np  # noqa: F401
 
-def _broadcast(out, *args):
-    """Every output as a float array of the arguments' broadcast shape (floats for scalars)."""
-    shape = _np.broadcast_shapes(*(_np.shape(a) for a in (*out.values(), *args)))
-    if not shape:
-        return {k: float(v) for k, v in out.items()}
-    return {k: _np.broadcast_to(_np.asarray(v, dtype=float), shape).copy()
-            for k, v in out.items()}
-
+from gearsym.runtime import broadcast as _broadcast
 
 def road_load(m, r_w, A_f, C_d, C_r, rho, g, alpha, v):
     """Road-load torque on the wheel T_v (Eq:forces), N m.
@@ -38,6 +31,28 @@ def road_load(m, r_w, A_f, C_d, C_r, rho, g, alpha, v):
         "T_v": r_w*((1/2)*A_f*C_d*rho*v**2 + C_r*_t0*_np.cos(alpha) + _t0*_np.sin(alpha)),
     }, m, r_w, A_f, C_d, C_r, rho, g, alpha, v)
 
+def road_load_polynomial(m, r_w, A_f, C_d, C_r, rho, g, alpha):
+    """Coefficients of the road load in the speed: T_v = T_v0 + T_v1 v + T_v2 v^2 (Eq:forces),
+    exact.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        m: vehicle mass, kg
+        r_w: wheel radius, m
+        A_f: frontal area, m^2
+        C_d: aerodynamic drag coefficient
+        C_r: rolling-resistance coefficient
+        rho: air density, kg/m^3
+        g: gravity, m/s^2
+        alpha: road slope, rad
+
+    Returns a dict: T_v0, T_v1, T_v2.
+    """
+    _t0 = g*m*r_w
+    return _broadcast({
+        "T_v0": C_r*_t0*_np.cos(alpha) + _t0*_np.sin(alpha),
+        "T_v1": 0,
+        "T_v2": (1/2)*A_f*C_d*r_w*rho,
+    }, m, r_w, A_f, C_d, C_r, rho, g, alpha)
 
 def output_torque(m, r_w, A_f, C_d, C_r, rho, g, alpha, v, a_r):
     """Wheel load torque T_o = I_v a_r / r_w + T_v (Definition 1), N m.
@@ -58,5 +73,6 @@ def output_torque(m, r_w, A_f, C_d, C_r, rho, g, alpha, v, a_r):
     """
     _t0 = g*m
     return _broadcast({
-        "T_o": a_r*m*r_w + r_w*((1/2)*A_f*C_d*rho*v**2 + C_r*_t0*_np.cos(alpha) + _t0*_np.sin(alpha)),
+        "T_o": (a_r*m*r_w + r_w*((1/2)*A_f*C_d*rho*v**2 + C_r*_t0*_np.cos(alpha) +
+                _t0*_np.sin(alpha))),
     }, m, r_w, A_f, C_d, C_r, rho, g, alpha, v, a_r)

@@ -30,6 +30,7 @@ from gearsym.numeric.vehicle import load_vehicle
 ROOT = Path(__file__).resolve().parent.parent
 CDIR = ROOT / "generated" / "c"
 SOURCES = sorted(CDIR.glob("*.c"))
+SHARED = ("gearsym_cform", "gearsym_runtime")  # shipped once, next to every architecture
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CC = shutil.which("cc") or shutil.which("gcc")
 RTOL = 1e-9
@@ -44,8 +45,8 @@ MODULES = {stem: importlib.import_module(f"gearsym.generated.{stem}")
 
 
 def test_every_builtin_has_c_sources():
-    assert sorted(p.stem for p in SOURCES) == sorted(MODULES)
-    assert sorted(p.stem for p in CDIR.glob("*.h")) == sorted(MODULES)
+    assert sorted(p.stem for p in SOURCES) == sorted([*MODULES, *SHARED])
+    assert sorted(p.stem for p in CDIR.glob("*.h")) == sorted([*MODULES, *SHARED])
 
 
 # ------------------------------------------------------------------ the harness
@@ -56,9 +57,9 @@ def _harness_arch(stem: str) -> str:
     n = len(params)
     enums = ", ".join(f"GEARSYM_{stem.upper()}_SHIFT_{s.replace(':', '_').upper()}"
                       for s in mod.SHIFTS)
-    fill = "\n".join(f"    p.{name} = v[{i}];" for i, name in enumerate(params))
+    fill = "\n".join(f"    p.p_{name} = v[{i}];" for i, name in enumerate(params))
     put_c = "\n".join(f"        put(c.{k});" for k in cform.CONSTANTS)
-    put_p = "\n".join(f"        put(p.{k});" for k in params)
+    put_p = "\n".join(f"        put(p.p_{k});" for k in params)
     return f"""
 static int run_{stem}(const char *op, int shift)
 {{
@@ -76,7 +77,7 @@ static int run_{stem}(const char *op, int shift)
     }}
     if (strcmp(op, "W") == 0) {{
         if (!read_doubles(v, 2)) return 0;
-        put({P}_lambert_w(v[0], (int)v[1]));
+        put(gearsym_lambert_w(v[0], (int)v[1]));
         return 1;
     }}
     if (!read_doubles(v, {n} + 7)) return 0;
@@ -92,15 +93,15 @@ static int run_{stem}(const char *op, int shift)
 {put_c}
         }}
     }} else if (strcmp(op, "1") == 0) {{
-        printf("%d", {P}_theorem1(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], v[{n} + 6],
-                                  &a, &b));
+        printf("%d", gearsym_theorem1(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], v[{n} + 6],
+                                      &a, &b));
         put(a);
         put(b);
     }} else if (strcmp(op, "3") == 0) {{
-        printf("%d", {P}_theorem3(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], &a));
+        printf("%d", gearsym_theorem3(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], &a));
         put(a);
     }} else if (strcmp(op, "A") == 0) {{
-        put({P}_torque_available(&m, v[{n} + 3]));
+        put(gearsym_torque_available(&m, v[{n} + 3]));
     }} else {{
         return 0;
     }}
@@ -268,7 +269,7 @@ def test_constants_of_matches_the_numpy_module(harness, stem, index, name):
     fn = getattr(mod, mod.SHIFTS[name]["constants"])
     for params, row in zip(sets, got):
         assert row[0] == 0
-        want = fn(**params)
+        want = adapters.call(fn, params)
         assert list(want) == list(cform.CONSTANTS)
         np.testing.assert_allclose(row[1:], [want[k] for k in cform.CONSTANTS], rtol=RTOL,
                                    atol=1e-300, err_msg=f"{stem} {name} at {params}")

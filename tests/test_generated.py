@@ -50,11 +50,19 @@ def gearsym_command() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "gearsym"]
 
 
+RUNTIME = ("gearsym_runtime.h", "gearsym_runtime.c")  # hand-written, copied next to the C
+COPIED = re.compile(r"^// Copied by gearsym from gearsym/runtime/(?P<name>[\w.]+) \(hand-written, "
+                    r"shipped once\)\. Do not edit: regenerate with `(?P<command>[^`]+)`\.$")
+SHARED_C = ["c/gearsym_cform.c", "c/gearsym_cform.h", "c/gearsym_runtime.c",
+            "c/gearsym_runtime.h"]
+
+
 def expected_template(rel: str) -> str:
     """The template a generated file must name, from its path."""
     name = Path(rel).name
     fixed = {"__init__.py": "init.py.j2", "cform.py": "cform.py.j2",
-             "vehicle.py": "vehicle.py.j2"}
+             "vehicle.py": "vehicle.py.j2", "gearsym_cform.h": "cform.h.j2",
+             "gearsym_cform.c": "cform.c.j2"}
     if name in fixed:
         return fixed[name]
     return {".py": "arch.py.j2", ".h": "arch.h.j2", ".c": "arch.c.j2"}[Path(name).suffix]
@@ -161,6 +169,12 @@ def _versions() -> list[str]:
 def test_generated_file_header(rel):
     text = (GENERATED / rel).read_text(encoding="utf-8")
     first = text.splitlines()[0]
+    if Path(rel).name in RUNTIME:
+        m = COPIED.match(first)
+        assert m and m["name"] == Path(rel).name and m["command"] == "make generate", first
+        source = ROOT / "src" / "gearsym" / "runtime" / Path(rel).name
+        assert text.split("\n", 1)[1] == source.read_text(encoding="utf-8")
+        return
     m = HEADER.match(first)
     assert m, f"generated/{rel}: first line is not the do-not-edit header: {first!r}"
     assert m["comment"] == ("//" if rel.endswith((".c", ".h")) else "#")
@@ -195,11 +209,18 @@ def test_derive_writes_numpy_module_and_c_sources(runs):
     assert r.returncode == 0, r.stderr
     derived = runs["derived"]
     files = files_under(derived)
-    assert sorted(files) == ["c/simpson.c", "c/simpson.h", "simpson.py"]
+    assert sorted(files) == sorted(["c/simpson.c", "c/simpson.h", "simpson.py", *SHARED_C])
     assert sorted(Path(line).resolve() for line in r.stdout.split()) == sorted(
         (derived / rel).resolve() for rel in files)
+    command = f"gearsym derive {Path(SIMPSON).name} --out DIR"
     for rel, content in files.items():
         first = content.decode().splitlines()[0]
+        if Path(rel).name in RUNTIME:
+            assert COPIED.match(first)["command"] == command
+            continue
+        if Path(rel).name.startswith("gearsym_cform"):
+            assert HEADER.match(first)["command"] == command
+            continue
         m = HEADER.match(first)
         assert m, f"{rel}: {first!r}"
         assert m["what"] == "topology 'simpson'"
@@ -207,8 +228,10 @@ def test_derive_writes_numpy_module_and_c_sources(runs):
         # the header names the file, not where it was or goes: the same bytes anywhere
         assert m["command"] == f"gearsym derive {Path(SIMPSON).name} --out DIR"
     c_text = files["c/simpson.c"].decode()
-    for fn in ("theorem1", "theorem3", "constants_of", "lambert_w"):
+    for fn in ("default_params", "constants_of"):
         assert f"gearsym_simpson_{fn}(" in c_text
+    for fn in ("theorem1", "theorem3", "lambert_w", "sync_time"):
+        assert f" gearsym_{fn}(" in files["c/gearsym_runtime.c"].decode()
     assert '#include "simpson.h"' in c_text
 
 
@@ -233,11 +256,12 @@ def test_derived_c_sources_compile(runs, tmp_path):
     if cc is None:
         pytest.skip("no C compiler")
     assert runs["derive"].returncode == 0, runs["derive"].stderr
-    src = runs["derived"] / "c" / "simpson.c"
-    r = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
-                        "-c", str(src), "-o", str(tmp_path / "simpson.o")],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
+    for name in ("simpson", "gearsym_cform", "gearsym_runtime"):
+        src = runs["derived"] / "c" / f"{name}.c"
+        r = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
+                            "-c", str(src), "-o", str(tmp_path / f"{name}.o")],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
 
 
 @pytest.mark.parametrize("bad", ["gear_two_dof", "invalid_toml", "undeclared_shaft"])

@@ -136,7 +136,7 @@ def module(arch: str):
 def constants(arch: str, shift: str, overrides: tuple = ()) -> dict:
     mod = module(arch)
     params = dict(mod.PARAMETERS) | dict(overrides)
-    return getattr(mod, mod.SHIFTS[shift]["constants"])(**params)
+    return adapters.call(getattr(mod, mod.SHIFTS[shift]["constants"]), params)
 
 
 def shift_and_scenario(arch: str, shift: str, kmh: float, a: float, overrides: tuple = ()):
@@ -284,7 +284,7 @@ def test_theorem1_is_eq_pttr(arch):
         p.update(I_m=rng.uniform(0.05, 1), I_out=rng.uniform(0.01, 0.5),
                  c_m=rng.uniform(0, 0.1), c_o=rng.uniform(0, 0.1), i2=rng.uniform(2, 8))
         p["i1"] = p["i2"] * rng.uniform(1.2, 3)
-        c = mod.constants_1_2(**p)
+        c = adapters.call(mod.constants_1_2, p)
         w_out, dw_out, T_o = rng.uniform(0, 150), rng.uniform(-20, 20), rng.uniform(0, 4000)
         got = adapters.call(cform.theorem1, c, {"w_out": w_out, "dw_out": dw_out, "T_o": T_o})
         assert got["P_m"] == pytest.approx(eq_pttr(p, w_out, dw_out, T_o), rel=1e-10)

@@ -5,520 +5,150 @@
 
 void gearsym_dbt_default_params(gearsym_dbt_params *p)
 {
-    p->I_m = 0.29999999999999999;
-    p->I_out = 0.050000000000000003;
-    p->I_r = 0.029999999999999999;
-    p->I_s = 0.029999999999999999;
-    p->c_m = 0.02;
-    p->c_o = 0.040000000000000001;
-    p->beta1 = 2;
-    p->beta2 = 4;
-    p->I_F = 7.2000000000000002;
+    p->p_I_m = 0.29999999999999999;
+    p->p_I_out = 0.050000000000000003;
+    p->p_I_r = 0.029999999999999999;
+    p->p_I_s = 0.029999999999999999;
+    p->p_c_m = 0.02;
+    p->p_c_o = 0.040000000000000001;
+    p->p_beta1 = 2;
+    p->p_beta2 = 4;
+    p->p_I_F = 7.2000000000000002;
 }
 
 int gearsym_dbt_constants_of(gearsym_dbt_shift s,
-                                   const gearsym_dbt_params *p,
-                                   gearsym_dbt_constants *c)
+                             const gearsym_dbt_params *p,
+                             gearsym_dbt_constants *c)
 {
+    (void)p;
     switch (s) {
     case GEARSYM_DBT_SHIFT_1_2: { /* 1:2 */
-        const double _t0 = pow(p->beta1, 2);
-        const double _t1 = p->I_out*_t0;
-        const double _t2 = p->I_s*_t0;
-        const double _t3 = pow(p->beta2, 2);
+        const double _t0 = pow(p->p_beta1, 2);
+        const double _t1 = p->p_I_out*_t0;
+        const double _t2 = p->p_I_s*_t0;
+        const double _t3 = pow(p->p_beta2, 2);
         const double _t4 = _t2*_t3;
-        const double _t5 = p->I_out*p->beta1;
-        const double _t6 = _t2*p->beta2;
-        const double _t7 = p->I_out*_t3;
-        const double _t8 = 2*p->I_r;
-        const double _t9 = p->I_r*_t3 + p->I_r + _t7 + _t8*p->beta2;
-        const double _t10 = p->I_m*p->I_r;
-        const double _t11 = p->I_out*p->I_r;
-        const double _t12 = p->I_r*p->I_s;
-        const double _t13 = 2*p->beta2;
-        const double _t14 = 2*p->beta1;
+        const double _t5 = p->p_I_out*p->p_beta1;
+        const double _t6 = _t2*p->p_beta2;
+        const double _t7 = p->p_I_out*_t3;
+        const double _t8 = 2*p->p_I_r;
+        const double _t9 = p->p_I_r*_t3 + p->p_I_r + _t7 + _t8*p->p_beta2;
+        const double _t10 = p->p_I_m*p->p_I_r;
+        const double _t11 = p->p_I_out*p->p_I_r;
+        const double _t12 = p->p_I_r*p->p_I_s;
+        const double _t13 = 2*p->p_beta2;
+        const double _t14 = 2*p->p_beta1;
         const double _t15 = _t0*_t12;
         const double _t16 = _t12*_t3;
-        const double _t17 = p->I_m*p->beta2;
+        const double _t17 = p->p_I_m*p->p_beta2;
         const double _t18 = 2*_t17;
-        const double _t19 = p->I_s*p->beta1;
-        const double _t20 = p->I_m*_t3;
-        const double _t21 = p->I_s*_t3;
-        const double _t22 = 1.0/(p->I_m*_t1 + p->I_m*_t2 + p->I_m*_t7 + p->I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*p->beta1*p->beta2 + _t12 + _t13*_t15 + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 + _t2*_t20);
-        const double _t23 = p->I_m*_t22;
-        const double _t24 = p->beta2 + 1;
-        const double _t25 = _t19*p->beta2;
-        const double _t26 = p->I_r + _t25;
-        const double _t27 = p->beta1 + 1;
+        const double _t19 = p->p_I_s*p->p_beta1;
+        const double _t20 = p->p_I_m*_t3;
+        const double _t21 = p->p_I_s*_t3;
+        const double _t22 = 1.0/(p->p_I_m*_t1 + p->p_I_m*_t2 + p->p_I_m*_t7 + p->p_I_s*_t7 +
+                            _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 +
+                            _t12*_t13 + _t12*_t14 + 4*_t12*p->p_beta1*p->p_beta2 + _t12 + _t13*_t15
+                            + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7
+                            + _t2*_t20);
+        const double _t23 = p->p_I_m*_t22;
+        const double _t24 = p->p_beta2 + 1;
+        const double _t25 = _t19*p->p_beta2;
+        const double _t26 = p->p_I_r + _t25;
+        const double _t27 = p->p_beta1 + 1;
         const double _t28 = _t23*_t27;
         const double _t29 = 2*_t25;
         const double _t30 = _t19*_t3;
-        const double _t31 = p->I_out*_t22;
+        const double _t31 = p->p_I_out*_t22;
         const double _t32 = _t24*_t31;
-        const double _t33 = p->I_m*p->beta1*p->beta2;
-        const double _t34 = p->I_m*_t0 + p->I_r*_t0 + p->I_r + _t8*p->beta1;
+        const double _t33 = p->p_I_m*p->p_beta1*p->p_beta2;
+        const double _t34 = p->p_I_m*_t0 + p->p_I_r*_t0 + p->p_I_r + _t8*p->p_beta1;
         const double _t35 = _t24/_t27;
-        const double _t36 = _t27/(p->beta1 - p->beta2);
-        c->C1 = _t23*(_t1 + _t2 + _t4 - 2*_t5*p->beta2 + 2*_t6 + _t9);
+        const double _t36 = _t27/(p->p_beta1 - p->p_beta2);
+        c->C1 = _t23*(_t1 + _t2 + _t4 - 2*_t5*p->p_beta2 + 2*_t6 + _t9);
         c->C2 = _t24*_t26*_t28;
-        c->C3 = _t28*(-p->I_out*p->beta2 + _t19 + _t29 + _t30 + _t5);
-        c->C4 = -_t28*(p->I_out*p->beta1*p->beta2 - _t9);
+        c->C3 = _t28*(-p->p_I_out*p->p_beta2 + _t19 + _t29 + _t30 + _t5);
+        c->C4 = -_t28*(p->p_I_out*p->p_beta1*p->p_beta2 - _t9);
         c->C5 = _t26*_t27*_t32;
         c->C6 = _t31*(_t20 + _t21 + 2*_t30 - 2*_t33 + _t34 + _t4);
-        c->C7 = -_t32*(p->I_m*p->beta1 - p->I_s*p->beta2 - _t17 - _t29 - _t6);
+        c->C7 = -_t32*(p->p_I_m*p->p_beta1 - p->p_I_s*p->p_beta2 - _t17 - _t29 - _t6);
         c->C8 = _t32*(-_t33 + _t34);
-        c->I_in = p->I_m;
-        c->I_out = p->I_out;
-        c->d11 = p->c_m;
+        c->I_in = p->p_I_m;
+        c->I_out = p->p_I_out;
+        c->d11 = p->p_c_m;
         c->d12 = 0;
         c->d21 = 0;
-        c->d22 = p->c_o;
-        c->F = p->I_F;
+        c->d22 = p->p_c_o;
+        c->F = p->p_I_F;
         c->r_A = _t35;
-        c->r_B = _t35*p->beta1/p->beta2;
+        c->r_B = _t35*p->p_beta1/p->p_beta2;
         c->k_A = -_t36;
-        c->k_B = _t36*p->beta2;
+        c->k_B = _t36*p->p_beta2;
         return 0;
     }
     case GEARSYM_DBT_SHIFT_2_1: { /* 2:1 */
-        const double _t0 = pow(p->beta1, 2);
-        const double _t1 = p->I_out*_t0;
-        const double _t2 = p->I_s*_t0;
-        const double _t3 = pow(p->beta2, 2);
+        const double _t0 = pow(p->p_beta1, 2);
+        const double _t1 = p->p_I_out*_t0;
+        const double _t2 = p->p_I_s*_t0;
+        const double _t3 = pow(p->p_beta2, 2);
         const double _t4 = _t2*_t3;
-        const double _t5 = p->I_out*p->beta1;
-        const double _t6 = _t2*p->beta2;
-        const double _t7 = p->I_out*_t3;
-        const double _t8 = 2*p->I_r;
-        const double _t9 = p->I_r*_t3 + p->I_r + _t7 + _t8*p->beta2;
-        const double _t10 = p->I_m*p->I_r;
-        const double _t11 = p->I_out*p->I_r;
-        const double _t12 = p->I_r*p->I_s;
-        const double _t13 = 2*p->beta2;
-        const double _t14 = 2*p->beta1;
+        const double _t5 = p->p_I_out*p->p_beta1;
+        const double _t6 = _t2*p->p_beta2;
+        const double _t7 = p->p_I_out*_t3;
+        const double _t8 = 2*p->p_I_r;
+        const double _t9 = p->p_I_r*_t3 + p->p_I_r + _t7 + _t8*p->p_beta2;
+        const double _t10 = p->p_I_m*p->p_I_r;
+        const double _t11 = p->p_I_out*p->p_I_r;
+        const double _t12 = p->p_I_r*p->p_I_s;
+        const double _t13 = 2*p->p_beta2;
+        const double _t14 = 2*p->p_beta1;
         const double _t15 = _t0*_t12;
         const double _t16 = _t12*_t3;
-        const double _t17 = p->I_m*p->beta2;
+        const double _t17 = p->p_I_m*p->p_beta2;
         const double _t18 = 2*_t17;
-        const double _t19 = p->I_s*p->beta1;
-        const double _t20 = p->I_m*_t3;
-        const double _t21 = p->I_s*_t3;
-        const double _t22 = 1.0/(p->I_m*_t1 + p->I_m*_t2 + p->I_m*_t7 + p->I_s*_t7 + _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 + _t12*_t13 + _t12*_t14 + 4*_t12*p->beta1*p->beta2 + _t12 + _t13*_t15 + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7 + _t2*_t20);
-        const double _t23 = p->I_m*_t22;
-        const double _t24 = p->beta2 + 1;
-        const double _t25 = _t19*p->beta2;
-        const double _t26 = p->I_r + _t25;
-        const double _t27 = p->beta1 + 1;
+        const double _t19 = p->p_I_s*p->p_beta1;
+        const double _t20 = p->p_I_m*_t3;
+        const double _t21 = p->p_I_s*_t3;
+        const double _t22 = 1.0/(p->p_I_m*_t1 + p->p_I_m*_t2 + p->p_I_m*_t7 + p->p_I_s*_t7 +
+                            _t0*_t11 + _t1*_t21 + _t10*_t13 + _t10*_t3 + _t10 + _t11*_t14 + _t11 +
+                            _t12*_t13 + _t12*_t14 + 4*_t12*p->p_beta1*p->p_beta2 + _t12 + _t13*_t15
+                            + _t14*_t16 + _t15*_t3 + _t15 + _t16 + _t18*_t2 - _t18*_t5 + 2*_t19*_t7
+                            + _t2*_t20);
+        const double _t23 = p->p_I_m*_t22;
+        const double _t24 = p->p_beta2 + 1;
+        const double _t25 = _t19*p->p_beta2;
+        const double _t26 = p->p_I_r + _t25;
+        const double _t27 = p->p_beta1 + 1;
         const double _t28 = _t23*_t27;
         const double _t29 = 2*_t25;
         const double _t30 = _t19*_t3;
-        const double _t31 = p->I_out*_t22;
+        const double _t31 = p->p_I_out*_t22;
         const double _t32 = _t24*_t31;
-        const double _t33 = p->I_m*p->beta1*p->beta2;
-        const double _t34 = p->I_m*_t0 + p->I_r*_t0 + p->I_r + _t8*p->beta1;
+        const double _t33 = p->p_I_m*p->p_beta1*p->p_beta2;
+        const double _t34 = p->p_I_m*_t0 + p->p_I_r*_t0 + p->p_I_r + _t8*p->p_beta1;
         const double _t35 = _t24/_t27;
-        const double _t36 = _t27/(p->beta1 - p->beta2);
-        c->C1 = _t23*(_t1 + _t2 + _t4 - 2*_t5*p->beta2 + 2*_t6 + _t9);
+        const double _t36 = _t27/(p->p_beta1 - p->p_beta2);
+        c->C1 = _t23*(_t1 + _t2 + _t4 - 2*_t5*p->p_beta2 + 2*_t6 + _t9);
         c->C2 = _t24*_t26*_t28;
-        c->C3 = -_t28*(p->I_out*p->beta1*p->beta2 - _t9);
-        c->C4 = _t28*(-p->I_out*p->beta2 + _t19 + _t29 + _t30 + _t5);
+        c->C3 = -_t28*(p->p_I_out*p->p_beta1*p->p_beta2 - _t9);
+        c->C4 = _t28*(-p->p_I_out*p->p_beta2 + _t19 + _t29 + _t30 + _t5);
         c->C5 = _t26*_t27*_t32;
         c->C6 = _t31*(_t20 + _t21 + 2*_t30 - 2*_t33 + _t34 + _t4);
         c->C7 = _t32*(-_t33 + _t34);
-        c->C8 = -_t32*(p->I_m*p->beta1 - p->I_s*p->beta2 - _t17 - _t29 - _t6);
-        c->I_in = p->I_m;
-        c->I_out = p->I_out;
-        c->d11 = p->c_m;
+        c->C8 = -_t32*(p->p_I_m*p->p_beta1 - p->p_I_s*p->p_beta2 - _t17 - _t29 - _t6);
+        c->I_in = p->p_I_m;
+        c->I_out = p->p_I_out;
+        c->d11 = p->p_c_m;
         c->d12 = 0;
         c->d21 = 0;
-        c->d22 = p->c_o;
-        c->F = p->I_F;
-        c->r_A = _t35*p->beta1/p->beta2;
+        c->d22 = p->p_c_o;
+        c->F = p->p_I_F;
+        c->r_A = _t35*p->p_beta1/p->p_beta2;
         c->r_B = _t35;
-        c->k_A = _t36*p->beta2;
+        c->k_A = _t36*p->p_beta2;
         c->k_B = -_t36;
         return 0;
     }
     default:
         return -1;
     }
-}
-
-double gearsym_dbt_torque_available(const gearsym_dbt_motor *m, double w)
-{
-    const double by_power = w > 0.0 ? m->P_max / w : m->T_max;
-    return by_power < m->T_max ? by_power : m->T_max;
-}
-
-double gearsym_dbt_lambert_w(double z, int branch)
-{
-    const double e_inv = 0.36787944117144233;
-    double w;
-    int i;
-    if (z < -e_inv || (branch == -1 && z >= 0.0) || isnan(z)) {
-        return NAN;
-    }
-    if (z == -e_inv) {
-        return -1.0;
-    }
-    if (branch == 0) {
-        if (fabs(z) < 0.25) {
-            w = z - z * z;
-        } else if (z < 1.0) {
-            w = -1.0 + sqrt(2.0 * (1.0 + 2.718281828459045 * z));
-        } else {
-            w = log(z);
-            if (z >= 3.0) {
-                w -= log(w);
-            }
-        }
-        if (z == 0.0) {
-            return 0.0;
-        }
-    } else {
-        w = z > -0.25 ? log(-z) - log(-log(-z))
-                      : -1.0 - sqrt(2.0 * (1.0 + 2.718281828459045 * z));
-    }
-    for (i = 0; i < 100; ++i) {
-        const double ew = exp(w);
-        const double f = w * ew - z;
-        const double wp1 = w + 1.0;
-        double step;
-        if (wp1 == 0.0) {
-            break;
-        }
-        step = f / (ew * wp1 - (w + 2.0) * f / (2.0 * wp1));
-        w -= step;
-        if (fabs(step) <= 1e-15 * fabs(w)) {
-            break;
-        }
-    }
-    return w;
-}
-
-static void cform_theorem1(const gearsym_dbt_constants *c, double w_out, double dw_out,
-                           double T_o, double out[3])
-{
-    const double C1 = c->C1;
-    const double C2 = c->C2;
-    const double C4 = c->C4;
-    const double C5 = c->C5;
-    const double C6 = c->C6;
-    const double C8 = c->C8;
-    const double I_in = c->I_in;
-    const double I_out = c->I_out;
-    const double d11 = c->d11;
-    const double d12 = c->d12;
-    const double d21 = c->d21;
-    const double d22 = c->d22;
-    const double F = c->F;
-    const double r_A = c->r_A;
-    const double _t0 = C2*T_o;
-    const double _t1 = C6*T_o;
-    const double _t2 = F*dw_out;
-    const double _t3 = I_out*_t2;
-    const double _t4 = C1*C8;
-    const double _t5 = F*w_out;
-    const double _t6 = _t5*d12;
-    const double _t7 = _t5*d22;
-    const double _t8 = C2*_t7;
-    const double _t9 = C8*r_A;
-    const double _t10 = I_in*_t2;
-    const double _t11 = C4*C5;
-    const double _t12 = C6*_t7;
-    const double _t13 = _t5*r_A;
-    const double _t14 = _t13*d11;
-    const double _t15 = C2*_t5*d21;
-    const double _t16 = C6*_t13*d21;
-    const double _t17 = 1/(F*(-_t11 + _t4));
-    const double _t18 = _t17*(-C4*_t1 - C4*_t12 - C4*_t16 - C4*_t3 + C8*_t0 + C8*_t8 + _t10*_t9 - _t11*_t14 - _t11*_t6 + _t14*_t4 + _t15*_t9 + _t4*_t6);
-    const double _t19 = C5*r_A;
-    out[0] = _t18; /* T_m */
-    out[1] = _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t19 - _t15*_t19); /* T_B */
-    out[2] = _t18*r_A*w_out; /* P_m */
-
-}
-
-static void cform_conditions(const gearsym_dbt_constants *c,
-                             double out[4])
-{
-    const double C1 = c->C1;
-    const double C3 = c->C3;
-    const double C4 = c->C4;
-    const double C5 = c->C5;
-    const double C7 = c->C7;
-    const double C8 = c->C8;
-    const double I_in = c->I_in;
-    const double _t0 = C3*C8 - C4*C7;
-    const double _t1 = 1.0/I_in;
-    const double _t2 = _t0*_t1;
-    const double _t3 = 1.0/C7;
-    out[0] = _t0/(C1*C8 - C4*C5); /* power_peaks_at_release */
-    out[1] = _t2/C8; /* transfer_slows_input */
-    out[2] = _t1*_t3*(C1*C7 - C3*C5); /* motor_drives_input_B_open */
-    out[3] = -_t2*_t3; /* early_on_coming_slows_input */
-
-}
-
-static void cform_open_B(const gearsym_dbt_constants *c, double w_in, double w_out,
-                         double dw_out, double T_m, double T_o, double out[2])
-{
-    const double C1 = c->C1;
-    const double C2 = c->C2;
-    const double C3 = c->C3;
-    const double C5 = c->C5;
-    const double C6 = c->C6;
-    const double C7 = c->C7;
-    const double I_in = c->I_in;
-    const double I_out = c->I_out;
-    const double d11 = c->d11;
-    const double d12 = c->d12;
-    const double d21 = c->d21;
-    const double d22 = c->d22;
-    const double F = c->F;
-    const double _t0 = C6*T_o;
-    const double _t1 = F*T_m;
-    const double _t2 = F*I_out*dw_out;
-    const double _t3 = C5*F;
-    const double _t4 = _t3*d11*w_in;
-    const double _t5 = _t3*d12*w_out;
-    const double _t6 = C6*F;
-    const double _t7 = _t6*d21*w_in;
-    const double _t8 = _t6*d22*w_out;
-    const double _t9 = 1/(C7*F);
-    out[0] = -_t9*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out - C1*C7*_t1 + C2*C7*F*d21*w_in + C2*C7*F*d22*w_out + C2*C7*T_o + C3*C5*F*T_m - C3*_t0 - C3*_t2 - C3*_t4 - C3*_t5 - C3*_t7 - C3*_t8)/I_in; /* dw_in */
-    out[1] = _t9*(-C5*_t1 + _t0 + _t2 + _t4 + _t5 + _t7 + _t8); /* T_A */
-
-}
-
-/* Whether the slipping off-going friction element only brakes (torque with the sign of its
- * slip) along the closed-form inertia phase at T_max on [0, t_s]: there
- * sign * T_A(t) = A + B t + C exp(-k t), whose minimum is at an end or its stationary point.
- * On coupled models T_max can make it drive instead; then the closed form does not apply. */
-static int brakes_along(const gearsym_dbt_constants *c,
-                        const gearsym_dbt_motor *m, const double s[4], double w_out0,
-                        double a_out, double T_o, double t_s)
-{
-    double base[2], e[2], gw, go, gd, gT, gTo, A, B, C, lo, v1, ratio;
-    const double sign = c->k_A > 0.0 ? 1.0 : (c->k_A < 0.0 ? -1.0 : 0.0), k = s[3];
-    cform_open_B(c, 0.0, 0.0, 0.0, 0.0, 0.0, base);
-    cform_open_B(c, 1.0, 0.0, 0.0, 0.0, 0.0, e);
-    gw = e[1] - base[1];
-    cform_open_B(c, 0.0, 1.0, 0.0, 0.0, 0.0, e);
-    go = e[1] - base[1];
-    cform_open_B(c, 0.0, 0.0, 1.0, 0.0, 0.0, e);
-    gd = e[1] - base[1];
-    cform_open_B(c, 0.0, 0.0, 0.0, 1.0, 0.0, e);
-    gT = e[1] - base[1];
-    cform_open_B(c, 0.0, 0.0, 0.0, 0.0, 1.0, e);
-    gTo = e[1] - base[1];
-    A = sign * (base[1] + gw * (c->r_B * w_out0 + s[0]) + go * w_out0 + gT * m->T_max
-                + gd * a_out + gTo * T_o);
-    B = sign * (gw * (c->r_B * a_out + s[1]) + go * a_out);
-    C = sign * gw * s[2];
-    lo = A + C;
-    v1 = A + B * t_s + C * exp(-k * t_s);
-    if (v1 < lo) {
-        lo = v1;
-    }
-    ratio = B / (k * C);
-    if (C != 0.0 && ratio > 0.0) {
-        const double t_star = -log(ratio) / k;
-        if (t_star > 0.0 && t_star < t_s) {
-            const double vs = A + B * t_star + C * exp(-k * t_star);
-            if (vs < lo) {
-                lo = vs;
-            }
-        }
-    }
-    return lo >= -1e-9 * (1.0 + fabs(A));
-}
-
-static void cform_sync_coefficients(const gearsym_dbt_constants *c, double w_in0,
-                                    double w_out0, double a_out, double T_m, double T_o,
-                                    double out[4])
-{
-    const double C1 = c->C1;
-    const double C2 = c->C2;
-    const double C3 = c->C3;
-    const double C5 = c->C5;
-    const double C6 = c->C6;
-    const double C7 = c->C7;
-    const double I_in = c->I_in;
-    const double I_out = c->I_out;
-    const double d11 = c->d11;
-    const double d12 = c->d12;
-    const double d21 = c->d21;
-    const double d22 = c->d22;
-    const double F = c->F;
-    const double r_B = c->r_B;
-    const double _t0 = pow(C7, 2);
-    const double _t1 = pow(C1, 2)*_t0;
-    const double _t2 = _t1*w_out0;
-    const double _t3 = pow(d11, 2);
-    const double _t4 = F*r_B;
-    const double _t5 = _t3*_t4;
-    const double _t6 = pow(C2, 2)*_t0;
-    const double _t7 = _t6*w_out0;
-    const double _t8 = pow(d21, 2);
-    const double _t9 = _t4*_t8;
-    const double _t10 = pow(C3, 2);
-    const double _t11 = pow(C5, 2)*_t10;
-    const double _t12 = _t11*w_out0;
-    const double _t13 = pow(C6, 2)*_t10;
-    const double _t14 = _t13*w_out0;
-    const double _t15 = C1*C7;
-    const double _t16 = C3*C5;
-    const double _t17 = 2*_t15*_t16;
-    const double _t18 = C2*C7;
-    const double _t19 = C3*C6;
-    const double _t20 = 2*_t18*_t19;
-    const double _t21 = C1*_t0;
-    const double _t22 = C2*_t21;
-    const double _t23 = _t22*w_out0;
-    const double _t24 = F*d11;
-    const double _t25 = 2*_t24*d21;
-    const double _t26 = _t25*r_B;
-    const double _t27 = C5*_t10;
-    const double _t28 = C6*_t27;
-    const double _t29 = _t28*w_out0;
-    const double _t30 = _t15*d11;
-    const double _t31 = _t30*r_B;
-    const double _t32 = _t19*d21;
-    const double _t33 = F*w_out0;
-    const double _t34 = _t32*_t33;
-    const double _t35 = _t18*d21;
-    const double _t36 = _t35*r_B;
-    const double _t37 = _t16*d11;
-    const double _t38 = _t33*_t37;
-    const double _t39 = T_o*d21;
-    const double _t40 = T_o*d11;
-    const double _t41 = T_m*_t24;
-    const double _t42 = I_out*a_out;
-    const double _t43 = F*d21;
-    const double _t44 = _t24*d12;
-    const double _t45 = _t43*d22;
-    const double _t46 = T_m*_t43;
-    const double _t47 = T_o*_t19;
-    const double _t48 = F*I_in*a_out;
-    const double _t49 = 2*_t35;
-    const double _t50 = _t24*d22;
-    const double _t51 = _t43*d12;
-    const double _t52 = F*T_m;
-    const double _t53 = _t16*_t52;
-    const double _t54 = _t16*d12;
-    const double _t55 = C7*_t48;
-    const double _t56 = _t19*d22;
-    const double _t57 = F*_t30;
-    const double _t58 = C3*_t42;
-    const double _t59 = F*_t35;
-    const double _t60 = 2*_t30;
-    const double _t61 = _t57*w_out0;
-    const double _t62 = _t15*d12;
-    const double _t63 = _t18*d22;
-    const double _t64 = -C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41 + _t12*_t44 + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 - _t21*_t48*d12 + _t22*_t40 - _t22*_t46 + _t23*_t50 + _t23*_t51 + _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50 + _t29*_t51 - _t30*_t47 - _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6 + _t45*_t7 - _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 + _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59;
-    const double _t65 = _t30 - _t32 + _t35 - _t37;
-    const double _t66 = 1/(F*pow(_t65, 2));
-    const double _t67 = F*w_in0;
-    const double _t68 = _t3*_t67;
-    const double _t69 = _t67*_t8;
-    const double _t70 = _t25*w_in0;
-    out[0] = -_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 + _t23*_t26 + _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9); /* c0 */
-    out[1] = -a_out*(_t31 - _t32*r_B + _t36 - _t37*r_B - _t54 - _t56 + _t62 + _t63)/_t65; /* c1 */
-    out[2] = _t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 + _t28*_t70 - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64); /* c2 */
-    out[3] = _t65/(C7*I_in); /* k */
-
-}
-
-int gearsym_dbt_theorem1(const gearsym_dbt_constants *c,
-                               const gearsym_dbt_motor *m, double w_out0,
-                               double a_out, double T_o, double t_tr, double *P_required,
-                               double *P_limit)
-{
-    double end[3], cond[4];
-    const double w_out = w_out0 + a_out * t_tr;
-    const double w_in = c->r_A * w_out;
-    cform_theorem1(c, w_out, a_out, T_o, end);
-    *P_required = end[2];
-    *P_limit = w_in * gearsym_dbt_torque_available(m, w_in);
-    cform_conditions(c, cond);
-    if (!(cond[0] > 0.0)) { /* T_A = 0 maximises P_m */
-        return GEARSYM_NO_VERDICT;
-    }
-    return (end[0] <= gearsym_dbt_torque_available(m, w_in) && w_in <= m->w_max)
-               ? GEARSYM_FEASIBLE : GEARSYM_INFEASIBLE;
-}
-
-int gearsym_dbt_theorem3(const gearsym_dbt_constants *c,
-                               const gearsym_dbt_motor *m, double w_out0,
-                               double a_out, double T_o, double *t_s)
-{
-    double s[4], cond[4];
-    double best = -1.0, q, log_abs_z, sign_z, w_sync;
-    int branch;
-    cform_conditions(c, cond);
-    *t_s = -1.0;
-    if (!(cond[2] > 0.0 &&
-          cond[3] > 0.0)) {
-        return GEARSYM_NO_VERDICT;
-    }
-    cform_sync_coefficients(c, c->r_A * w_out0, w_out0, a_out, m->T_max, T_o, s);
-    if (!(s[3] > 0.0)) {
-        return GEARSYM_NO_VERDICT;
-    }
-    if (s[1] == 0.0) {
-        const double ratio = -s[0] / s[2];
-        if (ratio > 0.0 && -log(ratio) / s[3] > 0.0) {
-            best = -log(ratio) / s[3];
-        }
-    } else {
-        q = s[0] / s[1];
-        log_abs_z = log(fabs(s[3] * s[2] / s[1])) + s[3] * q;
-        sign_z = (s[3] * s[2] * s[1] > 0.0) ? -1.0 : 1.0;
-        if (log_abs_z < -700.0) {
-            if (sign_z < 0.0) { /* W_-1 from w + log(-w) = log|z|; W_0 ~ 0 */
-                double w = log_abs_z - log(-log_abs_z);
-                int i;
-                for (i = 0; i < 60; ++i) {
-                    w -= (w + log(-w) - log_abs_z) / (1.0 + 1.0 / w);
-                }
-                if (w / s[3] - q > 0.0) {
-                    best = w / s[3] - q;
-                }
-            }
-            if (-q > 0.0 && (best < 0.0 || -q < best)) {
-                best = -q;
-            }
-        } else if (log_abs_z > 700.0) {
-            if (sign_z > 0.0) { /* W_0 from w + log w = log z */
-                double w = log_abs_z - log(log_abs_z);
-                int i;
-                for (i = 0; i < 60; ++i) {
-                    w -= (w + log(w) - log_abs_z) / (1.0 + 1.0 / w);
-                }
-                best = w / s[3] - q;
-            }
-        } else {
-            const double z = sign_z * exp(log_abs_z);
-            for (branch = 0; branch >= -1; --branch) {
-                const double w = gearsym_dbt_lambert_w(z, branch);
-                const double t = w / s[3] - q;
-                if (!isnan(w) && t > 0.0 && (best < 0.0 || t < best)) {
-                    best = t;
-                }
-            }
-        }
-    }
-    if (best <= 0.0) {
-        return GEARSYM_INFEASIBLE;
-    }
-    *t_s = best;
-    w_sync = c->r_B * (w_out0 + a_out * best);
-    if (w_sync > m->w_max) {
-        return GEARSYM_INFEASIBLE;
-    }
-    if (m->T_max * w_sync > m->P_max || !brakes_along(c, m, s, w_out0, a_out, T_o, best)) {
-        return GEARSYM_NOT_APPLICABLE;
-    }
-    return GEARSYM_FEASIBLE;
 }

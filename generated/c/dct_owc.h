@@ -2,52 +2,30 @@
 /*
  * dct-owc: Two-speed parallel-shaft transmission, one-way clutch in first gear.
  *
- * No-jerk gearshift checks for a transmission control unit: Theorem 1 (off-going one-way
- * element, upshift) and Theorem 3 (torque-limited downshift) of Beaudoin & Boulet, on the
- * C-form of every single-transition shift. C99, no allocation, libm only. SI units.
+ * Parameters and the C-form constants of every single-transition shift, C99, no allocation.
+ * The no-jerk checks (Theorem 1: off-going one-way element, upshift; Theorem 3:
+ * torque-limited downshift; Beaudoin & Boulet) are gearsym_theorem1() and gearsym_theorem3()
+ * of gearsym_runtime.h, on the constants this file's constants_of() fills. Link with
+ * gearsym_runtime.c and gearsym_cform.c (shipped next to this file) and libm. SI units.
+ * Every parameter x is the field p_x (so that names such as NAN or int compile).
  */
 #ifndef GEARSYM_DCT_OWC_H
 #define GEARSYM_DCT_OWC_H
 
+#include "gearsym_runtime.h"
+
 /* Topology parameters (SI). */
 typedef struct {
-    double I_m;
-    double I_out;
-    double c_m;
-    double c_o;
-    double i1;
-    double i2;
+    double p_I_m; /* inertia of shaft input (kg m^2); default 0.3 */
+    double p_I_out; /* inertia of shaft output (kg m^2); default 0.05 */
+    double p_c_m; /* damping of shaft input (N m s/rad); default 0.02 */
+    double p_c_o; /* damping of shaft output (N m s/rad); default 0.04 */
+    double p_i1; /* ratio of the mesh g1-output; default 12 */
+    double p_i2; /* ratio of the mesh g2-output; default 6 */
 } gearsym_dct_owc_params;
 
-/* C-form constants of one shift A -> B (see gearsym.generated.cform). */
-typedef struct {
-    double C1;
-    double C2;
-    double C3;
-    double C4;
-    double C5;
-    double C6;
-    double C7;
-    double C8;
-    double I_in;
-    double I_out;
-    double d11;
-    double d12;
-    double d21;
-    double d22;
-    double F;
-    double r_A;
-    double r_B;
-    double k_A;
-    double k_B;
-} gearsym_dct_owc_constants;
-
-/* Motor limits: T_avail(w) = min(T_max, P_max / w), speed limit w_max (rad/s). */
-typedef struct {
-    double P_max;
-    double T_max;
-    double w_max;
-} gearsym_dct_owc_motor;
+typedef gearsym_constants gearsym_dct_owc_constants;
+typedef gearsym_motor gearsym_dct_owc_motor;
 
 typedef enum {
     GEARSYM_DCT_OWC_SHIFT_1_2 = 0, /* 1:2: C1 off, C2 on */
@@ -55,43 +33,11 @@ typedef enum {
     GEARSYM_DCT_OWC_N_SHIFTS = 2
 } gearsym_dct_owc_shift;
 
-/* Result codes of the checks. */
-#define GEARSYM_FEASIBLE 1
-#define GEARSYM_INFEASIBLE 0
-#define GEARSYM_NO_VERDICT (-1)       /* a sign condition of the sufficiency proof fails */
-#define GEARSYM_NOT_APPLICABLE (-2)   /* the closed form's premise fails: the motor leaves the
-                                         torque-limited region, or (coupled models) T_max
-                                         would make the off-going friction element drive */
-
 void gearsym_dct_owc_default_params(gearsym_dct_owc_params *p);
 
 /* Fill c with the constants of shift s; returns 0, or -1 for an unknown shift. */
 int gearsym_dct_owc_constants_of(gearsym_dct_owc_shift s,
-                                   const gearsym_dct_owc_params *p,
-                                   gearsym_dct_owc_constants *c);
-
-double gearsym_dct_owc_torque_available(const gearsym_dct_owc_motor *m, double w);
-
-/* Lambert W on branch 0 or -1 by Halley iteration; NAN outside the real domain. */
-double gearsym_dct_owc_lambert_w(double z, int branch);
-
-/*
- * Theorem 1: the motor power needed at the end of a torque phase of duration t_tr, the input
- * still at gear-A speed and the off-going element released (Eq:Pttr, adapted), against the
- * motor limit. w_out0, a_out: output-shaft speed (rad/s) and acceleration (rad/s^2) at the
- * start; T_o: wheel load torque (N m). Writes the required power and the limit (W).
- */
-int gearsym_dct_owc_theorem1(const gearsym_dct_owc_constants *c,
-                               const gearsym_dct_owc_motor *m, double w_out0,
-                               double a_out, double T_o, double t_tr, double *P_required,
-                               double *P_limit);
-
-/*
- * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
- * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none.
- */
-int gearsym_dct_owc_theorem3(const gearsym_dct_owc_constants *c,
-                               const gearsym_dct_owc_motor *m, double w_out0,
-                               double a_out, double T_o, double *t_s);
+                                 const gearsym_dct_owc_params *p,
+                                 gearsym_dct_owc_constants *c);
 
 #endif

@@ -5,15 +5,20 @@ The link after :mod:`gearsym.theorems`. Expressions are common-subexpression-eli
 templates in ``templates/``. The output depends only on the topology file's content: no
 date, version or path, so the same input gives byte-identical files on any machine.
 
-Identifiers in the output: parameter names are validated by :mod:`gearsym.topology` (letters,
-digits, underscores, no Python or C keyword, never a leading underscore); everything this
-module introduces starts with an underscore, so the two never collide.
+Text and names from a topology file are untrusted. Every string that reaches the output goes
+through one function per language: :func:`py_literal` (a Python string literal; its inside,
+``py_text``, is also what comments and docstrings get) and :func:`c_text` (C comment text that
+nothing can close or continue). Every name is mangled: in Python a keyword ``lambda`` becomes
+``_kw_lambda`` (:func:`gearsym.runtime.python_name`), in C every parameter is ``p_<name>``, so
+macros such as ``NAN`` and keywords such as ``int`` compile; what this module introduces
+starts with an underscore, which a topology name never does.
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import jinja2
@@ -21,6 +26,8 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
+from ..errors import GearsymError
+from ..runtime import IDENTIFIER, python_name
 from ..symbolic import driveline, theorems
 from ..symbolic.model import analyze
 from ..symbolic.topology import Topology
@@ -32,15 +39,77 @@ REGENERATE_BUILTINS = "`make generate`"
 
 def module_name(topology_name: str) -> str:
     """Python module / C file stem for a topology name (``dct-owc`` -> ``dct_owc``)."""
-    return topology_name.replace("-", "_")
+    stem = topology_name.replace("-", "_")
+    if not IDENTIFIER.match(stem):
+        raise ValueError(f"not a topology name: {topology_name!r}")
+    return stem
+
+
+_PY_SAFE = frozenset(chr(i) for i in range(0x20, 0x7F)) - {'"', "\\"}
+
+
+def py_literal(text: str) -> str:
+    """The one way a string reaches generated Python: a double-quoted literal whose value is
+    ``text``, holding only printable ASCII; quotes, backslashes and everything else escaped.
+    Its inside (``py_text``) holds no quote, backslash-newline or line break either, so it is
+    inert in a comment or a docstring too."""
+    out = []
+    for ch in str(text):
+        o = ord(ch)
+        out.append(ch if ch in _PY_SAFE else f"\\x{o:02x}" if o < 0x100 else
+                   f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}")
+    return '"' + "".join(out) + '"'
+
+
+def py_text(text: str) -> str:
+    """:func:`py_literal` without its quotes: for comments and docstrings."""
+    return py_literal(text)[1:-1]
+
+
+_C_BREAK = re.compile(r"\*/|/\*|\?\?")
+
+
+def c_text(text: str) -> str:
+    """The one way a string reaches generated C: comment text nothing can close or continue.
+    Printable ASCII but the backslash and the double quote is kept; anything else becomes
+    ``<U+XXXX>``; ``*/``, ``/*`` and ``??`` (trigraphs) are broken by a space."""
+    s = "".join(ch if ch in _PY_SAFE else f"<U+{ord(ch):04X}>" for ch in str(text))
+    while _C_BREAK.search(s):
+        s = _C_BREAK.sub(lambda m: m[0][0] + " " + m[0][1], s)
+    return s
+
+
+def c_name(name: str) -> str:
+    """The C identifier of a topology parameter: ``p_<name>`` (``NAN``, ``int`` compile)."""
+    if not IDENTIFIER.match(name):
+        raise ValueError(f"not an identifier: {name!r}")
+    return "p_" + name
+
+
+def _big_integer(n: int) -> str | None:
+    """A double's text for an integer beyond 2^53 (as C integer constants they would wrap)."""
+    if abs(n) <= 2**53:
+        return None
+    try:
+        return repr(float(n))
+    except OverflowError:
+        raise GearsymError(f"an integer constant with {len(str(abs(n)))} digits is beyond "
+                           "double precision.") from None
 
 
 class _NumPy(NumPyPrinter):
-    def __init__(self) -> None:
+    def __init__(self, names: dict[str, str] | None = None) -> None:
         super().__init__({"fully_qualified_modules": True, "inline": True})
+        self._names = names or {}
 
     def doprint(self, expr, assign_to=None):  # noqa: D102
         return re.sub(r"\bnumpy\.", "_np.", super().doprint(expr, assign_to))
+
+    def _print_Symbol(self, expr):  # topology names mangled, never SymPy's own renaming
+        return self._names.get(expr.name, expr.name)
+
+    def _print_Integer(self, expr):
+        return _big_integer(int(expr)) or super()._print_Integer(expr)
 
 
 class _C(C99CodePrinter):
@@ -48,46 +117,133 @@ class _C(C99CodePrinter):
         super().__init__()
         self._struct, self._names = struct, set(names)
 
-    def _print_Symbol(self, expr):  # parameters live in a struct
+    def _print_Symbol(self, expr):  # parameters live in a struct, mangled
         if self._struct and expr.name in self._names:
-            return f"{self._struct}->{expr.name}"
-        return super()._print_Symbol(expr)
+            return f"{self._struct}->{c_name(expr.name)}"
+        return expr.name
+
+    def _print_Integer(self, expr):
+        return _big_integer(int(expr)) or super()._print_Integer(expr)
+
+
+def _wrap(text: str, first: int, indent: int, width: int = 100, sep: str = " ") -> str:
+    """``text`` broken after each ``sep`` so that no line passes ``width`` characters, where
+    the first line starts at column ``first`` and the others at ``indent`` (spaces added)."""
+    glue = sep.rstrip(" ")
+    lines, cur, col = [], [], first
+    for word in text.split(sep):
+        if cur and col + len(sep) + len(word) + len(glue) > width:
+            lines.append(sep.join(cur) + glue)
+            cur, col = [word], indent + len(word)
+        else:
+            col += len(word) + (len(sep) if cur else 0)
+            cur.append(word)
+    lines.append(sep.join(cur))
+    return ("\n" + " " * indent).join(lines)
+
+
+def py_expr(text: str, first: int, width: int = 100) -> str:
+    """A Python expression from column ``first`` on, in parentheses where it needs lines."""
+    if first + len(text) <= width:
+        return text
+    return "(" + _wrap(text, first + 1, first + 1, width - 1) + ")"
+
+
+def py_strings(text: str, first: int, width: int = 99) -> str:
+    """A long text as implicitly concatenated :func:`py_literal` pieces in parentheses."""
+    if first + len(py_literal(text)) <= width:
+        return py_literal(text)
+    words, pieces, cur = text.split(" "), [], ""
+    for w in words:
+        cand = f"{cur} {w}" if cur else w
+        if cur and first + 1 + len(py_literal(cand + " ")) > width:
+            pieces.append(cur + " ")
+            cur = w
+        else:
+            cur = cand
+    pieces.append(cur)
+    return "(" + ("\n" + " " * (first + 1)).join(map(py_literal, pieces)) + ")"
+
+
+def c_expr(text: str, first: int, width: int = 100) -> str:
+    """An expression (C, or Python inside brackets) from column ``first`` on, continuation
+    lines aligned under its start."""
+    return _wrap(text, first, first, width)
 
 
 @dataclass(frozen=True)
 class Function:
-    """One generated function: arguments, CSE temporaries and named outputs."""
+    """One generated function: arguments (as printed, and the names they stand for), CSE
+    temporaries and named outputs."""
 
     name: str
     doc: str
     args: tuple[str, ...]
     temps: tuple[tuple[str, str], ...]
     outputs: tuple[tuple[str, str], ...]
+    sources: tuple[str, ...] = ()
+
+    def arg_docs(self, units: dict[str, str]) -> list[tuple[str, str]]:
+        """(argument, what it is) for the docstring."""
+        return [(a, units.get(src, "see the module docstring"))
+                for a, src in zip(self.args, self.sources or self.args)]
 
 
 def _function(name: str, doc: str, outputs: dict[str, sp.Expr], args: tuple[sp.Symbol, ...],
-              printer) -> Function:
+              printer, used_only: bool = False, rename=None) -> Function:
+    """CSE and print ``outputs``; with ``used_only`` the arguments are the ``args`` the outputs
+    use, in order; ``rename`` maps a symbol name to its printed argument name."""
     exprs = [sp.Integer(v) if isinstance(v, int) else v for v in outputs.values()]
     free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
     missing = free - set(args)
     if missing:
         raise ValueError(f"{name}: free symbols {sorted(map(str, missing))} not in arguments")
+    if used_only:
+        args = tuple(a for a in args if a in free)
     temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_t"), order="canonical")
-    return Function(name, doc, tuple(str(a) for a in args),
+    rename = rename or (lambda n: n)
+    return Function(name, doc, tuple(rename(str(a)) for a in args),
                     tuple((str(s), printer.doprint(e)) for s, e in temps),
-                    tuple((k, printer.doprint(e)) for k, e in zip(outputs, reduced)))
+                    tuple((k, printer.doprint(e)) for k, e in zip(outputs, reduced)),
+                    tuple(str(a) for a in args))
+
+
+def affine_parts(name: str, outputs: dict[str, sp.Expr], variables: tuple[sp.Symbol, ...]
+                 ) -> dict[str, sp.Expr]:
+    """Offset and gains of outputs that are affine in ``variables``: ``{out: offset,
+    "out/v": d out / d v}``, exact (``linear_eq_to_matrix``). Raises ValueError if an output
+    is not affine in them: the numeric side relies on it."""
+    parts: dict[str, sp.Expr] = {}
+    for out, expr in outputs.items():
+        try:
+            A, b = sp.linear_eq_to_matrix([sp.expand(expr)], list(variables))
+        except sp.matrices.exceptions.NonlinearError as exc:
+            raise ValueError(f"{name}: output {out} is not affine in "
+                             f"{', '.join(map(str, variables))}") from exc
+        parts[out] = sp.factor_terms(-b[0])
+        for v, gain in zip(variables, A):
+            parts[f"{out}/{v}"] = sp.factor_terms(gain)
+    return parts
 
 
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.PackageLoader("gearsym.codegen", "templates"), keep_trailing_newline=True,
         trim_blocks=True, lstrip_blocks=True, undefined=jinja2.StrictUndefined,
         autoescape=False,
     )
+    env.filters.update(pystr=py_literal, pytext=py_text, ctext=c_text, cname=c_name,
+                       pyname=python_name, pyexpr=py_expr, cexpr=c_expr,
+                       pystrs=py_strings, format_arg=lambda a: f"double {a}",
+                       cargs=lambda text, first, width=99: _wrap(text, first, first, width,
+                                                                 ", "),
+                       wraptext=lambda text, first, indent: _wrap(text, first, indent, 96))
+    return env
 
 
 def _header(template: str, what: str, command: str, comment: str) -> str:
-    return f"{comment} " + DO_NOT_EDIT.format(what=what, template=template, command=command)
+    text = DO_NOT_EDIT.format(what=what, template=template, command=command)
+    return f"{comment} " + (c_text(text) if comment == "//" else py_text(text))
 
 
 # The generic C-form functions (gearsym.theorems), shared by every architecture.
@@ -118,10 +274,18 @@ _VEHICLE_UNITS = {
     "v": "vehicle speed, m/s", "a_r": "prescribed vehicle acceleration, m/s^2",
 }
 
+#: C-form functions whose outputs are affine in their state: the state, for ``<name>_affine``.
+AFFINE = {
+    "residuals": ("w_in", "dw_in", "w_out", "dw_out", "T_m", "T_o", "T_A", "T_B"),
+    "stuck_A": ("w_out", "dw_out", "T_o"),
+    "open_B": ("w_in", "w_out", "dw_out", "T_m", "T_o"),
+    "transfer": ("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A"),
+    "sync_coefficients": ("w_in0", "w_out0", "a_out", "T_m", "T_o"),
+}
 
-def _cform_functions(printer) -> list[Function]:
+
+def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
     th = theorems.theorems()
-    c = theorems.CONSTANTS
     S = {s.name: s for s in (theorems.w_in, theorems.dw_in, theorems.w_out, theorems.dw_out,
                              theorems.T_m,
                              theorems.T_o, theorems.T_A, theorems.T_B, theorems.w_in0,
@@ -162,11 +326,25 @@ def _cform_functions(printer) -> list[Function]:
     ]
     out = []
     for name, doc, outputs, st in specs:
-        used = set().union(*(e.free_symbols for e in outputs.values()))
+        out.append((name, doc, outputs, st))
+        if name in AFFINE:
+            variables = tuple(S[n] for n in AFFINE[name])
+            assert set(variables) <= set(st), name
+            out.append((f"{name}_affine", f"Exact offsets and gains of ``{name}``, affine in "
+                        f"{', '.join(AFFINE[name])}: key ``out`` is the output at zero state, "
+                        "``out/x`` its derivative in x.",
+                        affine_parts(name, outputs, variables), ()))
+    return out
+
+
+def _cform_functions(printer) -> list[Function]:
+    c = theorems.CONSTANTS
+    out = []
+    for name, doc, outputs, st in _cform_specs():
+        used = set().union(*(sp.sympify(e).free_symbols for e in outputs.values()))
         args = tuple(s for s in c if s in used) + tuple(s for s in st if s in used or
                                                          s in (theorems.t,))
-        fn = _function(name, doc, outputs, args, printer)
-        out.append(fn)
+        out.append(_function(name, doc, outputs, args, printer))
     return out
 
 
@@ -182,6 +360,40 @@ def render_cform() -> str:
     )
 
 
+def _cform_c_context() -> dict:
+    cform = {f.name: f for f in _cform_functions(_C())}
+    return {"cform": cform, "constants": [str(s) for s in theorems.CONSTANTS],
+            "cidx": {cd.name: i for i, cd in enumerate(theorems.theorems().conditions)},
+            "conditions": [(cd.name, cd.meaning) for cd in theorems.theorems().conditions],
+            "affine": AFFINE}
+
+
+def render_cform_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:
+    """``gearsym_cform.h`` and ``gearsym_cform.c``: the generic C-form functions in C99,
+    shared by every architecture (the runtime's Theorem 1 and 3 checks call them)."""
+    env = _environment()
+    what = "gearsym.theorems (the generic C-form)"
+    ctx = _cform_c_context()
+    h = env.get_template("cform.h.j2").render(
+        header=_header("cform.h.j2", what, command, "//"), **ctx)
+    c = env.get_template("cform.c.j2").render(
+        header=_header("cform.c.j2", what, command, "//"), **ctx)
+    return h, c
+
+
+def runtime_c_files(command: str = REGENERATE_BUILTINS) -> dict[str, str]:
+    """The hand-written C runtime (``gearsym/runtime/gearsym_runtime.{h,c}``) and the
+    generated C-form, by name: what every generated C source needs next to it."""
+    h, c = render_cform_c(command)
+    files = {"gearsym_cform.h": h, "gearsym_cform.c": c}
+    for name in ("gearsym_runtime.h", "gearsym_runtime.c"):
+        text = resources.files("gearsym.runtime").joinpath(name).read_text(encoding="utf-8")
+        files[name] = "// " + c_text(
+            f"Copied by gearsym from gearsym/runtime/{name} (hand-written, shipped once). "
+            f"Do not edit: regenerate with {command}.") + "\n" + text
+    return files
+
+
 def render_vehicle() -> str:
     """``generated/vehicle.py``: road load and wheel load torque (section 2.1), NumPy."""
     red = driveline.no_jerk_reduction()
@@ -189,11 +401,19 @@ def render_vehicle() -> str:
     args = (v.m, v.r_w, v.A_f, v.C_d, v.C_r, v.rho, v.g, v.alpha, v.v)
     T_v = driveline.road_load()
     T_o = red.output_torque_vehicle
+    poly = sp.Poly(T_v, v.v)
+    if poly.degree() > 2:
+        raise ValueError("the road load is not quadratic in the speed")
+    coeffs = {f"T_v{i}": poly.coeff_monomial(v.v**i) for i in range(3)}
     fns = [
         _function("road_load", "Road-load torque on the wheel T_v (Eq:forces), N m.",
-                  {"T_v": T_v}, args, _NumPy()),
+                  {"T_v": T_v}, args, _NumPy(), used_only=True),
+        _function("road_load_polynomial", "Coefficients of the road load in the speed: "
+                  "T_v = T_v0 + T_v1 v + T_v2 v^2 (Eq:forces), exact.", coeffs, args[:-1],
+                  _NumPy(), used_only=True),
         _function("output_torque", "Wheel load torque T_o = I_v a_r / r_w + T_v "
-                  "(Definition 1), N m.", {"T_o": T_o}, (*args, v.a_r), _NumPy()),
+                  "(Definition 1), N m.", {"T_o": T_o}, (*args, v.a_r), _NumPy(),
+                  used_only=True),
     ]
     env = _environment()
     tpl = "vehicle.py.j2"
@@ -202,28 +422,60 @@ def render_vehicle() -> str:
         units=_VEHICLE_UNITS)
 
 
-def _arch_context(top: Topology, printer_for) -> dict:
+def _parameter_units(top: Topology) -> dict[str, str]:
+    """What each parameter is, from where the topology uses it."""
+    uses: dict[str, list[str]] = {n: [] for n in top.parameters}
+
+    def note(expr, what: str) -> None:
+        for sym in sp.sympify(expr).free_symbols:
+            if sym.name in uses and what not in uses[sym.name]:
+                uses[sym.name].append(what)
+
+    for sh in top.shafts:
+        note(sh.inertia, f"inertia of shaft {sh.name} (kg m^2)")
+        note(sh.damping, f"damping of shaft {sh.name} (N m s/rad)")
+    for ps in top.planetary:
+        note(ps.ratio, f"ring/sun ratio of planetary set {ps.name}")
+    for me in top.meshes:
+        note(me.ratio, f"ratio of the mesh {me.a}-{me.b}")
+    note(top.final_drive, "final drive")
+    return {n: f"{' and '.join(u) or 'parameter'}; default {float(v):g}"
+            for n, v in top.parameters.items() for u in (uses[n],)}
+
+
+def _shift_suffix(name: str) -> str:
+    """Identifier part of shift ``A:B``: underscores of the gear names doubled, so that two
+    shifts never share one (``1_2:3`` -> ``1__2_3``, ``1:2_3`` -> ``1_2__3``)."""
+    a, b = name.split(":")
+    return f"{a.replace('_', '__')}_{b.replace('_', '__')}"
+
+
+def _arch_context(top: Topology, printer_for, rename=None) -> dict:
     an = analyze(top)
     params = tuple(top.symbols[n] for n in top.parameters)
     shifts = []
     for name, sm in an.shifts.items():
         consts = theorems.shift_constants(sm)
         outputs = {str(k): v for k, v in consts.items()}
-        suffix = name.replace(":", "_")
-        fn = _function(f"constants_{suffix}", f"C-form constants of shift {name}.", outputs,
-                       params, printer_for())
+        suffix = _shift_suffix(name)
+        fn = _function(f"constants_{suffix}", f"C-form constants of shift {py_text(name)}.",
+                       outputs, params, printer_for(), used_only=True, rename=rename)
         shifts.append({"name": name, "suffix": suffix, "function": fn,
                        "off": sm.element_a, "on": sm.element_b,
                        "off_kind": top.element(sm.element_a).kind,
                        "on_kind": top.element(sm.element_b).kind})
+    enums = [s["suffix"].upper() for s in shifts]
+    if len(set(enums)) != len(enums):
+        raise GearsymError(f"{top.name}: gear names that differ only in case give two shifts "
+                           "one C name; rename a gear.")
     ratios = _function("ratios", "Gear ratios input speed / output-shaft speed.",
-                       {g.name: g.ratio for g in an.gears}, params, printer_for())
+                       {g.name: g.ratio for g in an.gears}, params, printer_for(),
+                       used_only=True, rename=rename)
     final = _function("final_drive", "Final drive: output-shaft speed / wheel speed.",
-                      {"F": top.final_drive}, params, printer_for())
-    units = {n: f"parameter {n} of the topology (SI), default {float(v):g}"
-             for n, v in top.parameters.items()}
+                      {"F": top.final_drive}, params, printer_for(), used_only=True,
+                      rename=rename)
     return {
-        "units": units,
+        "units": _parameter_units(top),
         "name": top.name, "module": module_name(top.name), "title": top.title,
         "parameters": [(n, float(v)) for n, v in top.parameters.items()],
         "gears": [(g.name, list(g.engaged)) for g in an.gears],
@@ -235,25 +487,23 @@ def _arch_context(top: Topology, printer_for) -> dict:
 def render_numpy(top: Topology, command: str) -> str:
     """``<name>.py``: constants of every shift, ratios and metadata of one topology."""
     tpl = "arch.py.j2"
-    ctx = _arch_context(top, _NumPy)
+    names = {n: python_name(n) for n in top.parameters}
+    ctx = _arch_context(top, lambda: _NumPy(names), rename=names.get)
     return _environment().get_template(tpl).render(
         header=_header(tpl, f"topology '{top.name}'", command, "#"), **ctx)
 
 
 def render_c(top: Topology, command: str) -> tuple[str, str]:
-    """``<name>.h`` and ``<name>.c``: Theorem 1 and 3 checks in C99 (libm only)."""
+    """``<name>.h`` and ``<name>.c``: parameters, defaults and the C-form constants of every
+    shift in C99; the checks are the runtime's (``gearsym_runtime.h``)."""
     names = tuple(top.parameters)
     ctx = _arch_context(top, lambda: _C("p", names))
-    cform = {f.name: f for f in _cform_functions(_C())}
     env = _environment()
     what = f"topology '{top.name}'"
-    cidx = {cd.name: i for i, cd in enumerate(theorems.theorems().conditions)}
     h = env.get_template("arch.h.j2").render(
-        header=_header("arch.h.j2", what, command, "//"), cform=cform,
-        constants=[str(s) for s in theorems.CONSTANTS], **ctx)
+        header=_header("arch.h.j2", what, command, "//"), **ctx)
     c = env.get_template("arch.c.j2").render(
-        header=_header("arch.c.j2", what, command, "//"), cform=cform, cidx=cidx,
-        constants=[str(s) for s in theorems.CONSTANTS], **ctx)
+        header=_header("arch.c.j2", what, command, "//"), **ctx)
     return h, c
 
 
@@ -273,10 +523,13 @@ def write(files: dict[str, str], out: Path) -> list[Path]:
 
 
 def architecture_files(top: Topology, command: str) -> dict[str, str]:
-    """Every generated file of one topology, by relative path."""
+    """Every generated file of one topology, by relative path, with the C runtime and C-form
+    its C source needs (so that the folder compiles on its own)."""
     stem = module_name(top.name)
     h, c = render_c(top, command)
-    return {f"{stem}.py": render_numpy(top, command), f"c/{stem}.h": h, f"c/{stem}.c": c}
+    files = {f"{stem}.py": render_numpy(top, command), f"c/{stem}.h": h, f"c/{stem}.c": c}
+    files.update({f"c/{k}": v for k, v in runtime_c_files(command).items()})
+    return files
 
 
 def builtin_files(tops: list[Topology]) -> dict[str, str]:

@@ -13,6 +13,7 @@ import numpy as np
 from ..errors import GearsymError
 from ..generated import cform
 from ..generated import vehicle as vehicle_load
+from ..runtime import source_name
 from .types import Motor, Scenario, Shift, Verdict
 from .vehicle import Vehicle
 
@@ -23,26 +24,29 @@ def _argnames(fn: Callable) -> tuple[str, ...]:
 
 
 def call(fn: Callable, *sources: dict) -> dict:
-    """Call a generated function, taking each argument by name from ``sources``."""
+    """Call a generated function, taking each argument by name from ``sources`` (a mangled
+    argument such as ``_kw_lambda`` from the topology name ``lambda``)."""
     merged: dict = {}
     for s in sources:
         merged.update(s)
-    return fn(**{a: merged[a] for a in _argnames(fn)})
+    return fn(**{a: merged[source_name(a)] for a in _argnames(fn)})
 
 
 def affine(fn: Callable, consts: dict, output: str, variables: tuple[str, ...],
            fixed: dict | None = None) -> tuple[float, np.ndarray]:
-    """``output`` of a generated function that is affine in ``variables``: (offset, gains)."""
-    base = {v: 0.0 for v in variables} | (fixed or {})
-    c0 = call(fn, consts, base)[output]
-    gains = np.array([call(fn, consts, base | {v: 1.0})[output] - c0 for v in variables])
-    return float(c0), gains
+    """``output`` of a C-form function that is affine in its state: (offset with the other
+    state in ``fixed``, gains in ``variables``), from the exact gains SymPy derived
+    (``cform.<fn>_affine``)."""
+    parts = call(getattr(cform, fn.__name__ + "_affine"), consts)
+    offset = parts[output] + sum(parts[f"{output}/{v}"] * x for v, x in (fixed or {}).items()
+                                 if v not in variables)
+    return float(offset), np.array([parts[f"{output}/{v}"] for v in variables])
 
 
 def shift_of(module: ModuleType, shift: str, params: dict[str, float]) -> Shift:
     """Resolve ``up``, ``down`` or ``A:B`` and evaluate the shift's constants."""
     if shift in ("up", "down"):
-        r = module.ratios(**params)
+        r = call(module.ratios, params)
         forward = sorted((g for g in module.GEARS if r[g] > 0), key=lambda g: -r[g])
         if len(forward) < 2:
             raise GearsymError(f"{module.NAME} has fewer than two forward gears.")
@@ -53,7 +57,7 @@ def shift_of(module: ModuleType, shift: str, params: dict[str, float]) -> Shift:
         raise GearsymError(f"--shift {shift!r}: not a single-transition shift of "
                            f"{module.NAME} (shifts: {known}; or up, down).")
     meta = module.SHIFTS[shift]
-    consts = getattr(module, meta["constants"])(**params)
+    consts = call(getattr(module, meta["constants"]), params)
     return Shift(module.NAME, shift, meta["off"], meta["on"], meta["off_kind"],
                  meta["on_kind"], consts)
 
@@ -63,7 +67,7 @@ def scenario(sh: Shift, veh: Vehicle, motor: Motor, speed: float,
     """A scenario from (speed, acceleration) or (speed, driver torque demand as a fraction).
 
     For a demand, the acceleration is solved from the model: in gear A the motor torque is
-    affine in the acceleration (stuck_A with Definition 1's load), so two evaluations fix it.
+    affine in the acceleration (stuck_A with Definition 1's load; exact gains from SymPy).
     """
     F, r_w = sh.consts["F"], veh.r_w
     road = dict(m=veh.m, r_w=r_w, A_f=veh.A_f, C_d=veh.C_d, C_r=veh.C_r, rho=veh.rho,
@@ -81,8 +85,12 @@ def scenario(sh: Shift, veh: Vehicle, motor: Motor, speed: float,
     if accel is None:
         if dtd is None:
             raise GearsymError("give the acceleration (--accel) or the demand (--dtd).")
-        s0, s1 = in_gear_A(0.0)["T_m"], in_gear_A(1.0)["T_m"]
-        accel = (dtd * avail - s0) / (s1 - s0)
+        g = call(cform.stuck_A_affine, sh.consts)
+        T_o0 = vehicle_load.output_torque(**road, a_r=0.0)["T_o"]
+        T_o1 = vehicle_load.output_torque(**road, a_r=1.0)["T_o"] - T_o0  # Definition 1: affine
+        s0 = g["T_m"] + g["T_m/w_out"] * w_out0 + g["T_m/T_o"] * T_o0
+        s1 = g["T_m/dw_out"] * F / r_w + g["T_m/T_o"] * T_o1
+        accel = (dtd * avail - s0) / s1
     state = in_gear_A(accel)
     return Scenario(speed, accel, T_v, state["T_o"], w_out0, F * accel / r_w, state["T_m"],
                     state["T_A"], state["T_m"] / avail)

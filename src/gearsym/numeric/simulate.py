@@ -159,17 +159,13 @@ def _as_function(x: Input, name: str) -> Callable[[float], float]:
     return lambda t: value
 
 
-def _quadratic(fn: Callable) -> tuple[float, float, float]:
-    """(c0, c1, c2) of fn(v) = c0 + c1 v + c2 v^2, sampled from the generated road load
-    (Eq:forces is quadratic in v; calling it inside the integrator would cost ~0.1 ms per
-    call). Checked against two further speeds."""
-    f0, fp, fm = (float(fn(v)) for v in (0.0, 1.0, -1.0))
-    c = (f0, (fp - fm) / 2, (fp + fm) / 2 - f0)
-    for v in (7.5, 45.0):
-        exact = float(fn(v))
-        if abs(c[0] + c[1] * v + c[2] * v * v - exact) > 1e-9 * (1 + abs(exact)):
-            raise RuntimeError("the generated road load is not quadratic in the speed.")
-    return c
+def _quadratic(veh: Vehicle) -> tuple[float, float, float]:
+    """(c0, c1, c2) of the road load T_v = c0 + c1 v + c2 v^2 (Eq:forces), exact from SymPy
+    (``road_load_polynomial``); calling the road load inside the integrator would cost ~0.1 ms
+    per call."""
+    c = vehicle_load.road_load_polynomial(m=veh.m, r_w=veh.r_w, A_f=veh.A_f, C_d=veh.C_d,
+                                          C_r=veh.C_r, rho=veh.rho, g=veh.g, alpha=veh.alpha)
+    return c["T_v0"], c["T_v1"], c["T_v2"]
 
 
 class _Model:
@@ -192,7 +188,7 @@ class _Model:
                      "B": _as_function(capacity_B, "capacity_B")}
         self.road = partial(vehicle_load.road_load, veh.m, veh.r_w, veh.A_f, veh.C_d, veh.C_r,
                             veh.rho, veh.g, veh.alpha)
-        self.road_poly = _quadratic(lambda v: self.road(v)["T_v"])
+        self.road_poly = _quadratic(veh)
         # Inputs are evaluated at times clamped into the current integration segment, one ulp
         # inside its ends: at a breakpoint or a switch the segment ending there sees the
         # input's limit from the left, the next one the limit from the right.

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..generated import cform
+from ..runtime import sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
 from .types import Motor, Scenario, Shift, Verdict
 
@@ -21,22 +22,13 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     ``feasible`` (synchronises within the speed limit) and ``torque_limited`` (the closed
     form's premise T_max w <= P_max holds up to synchronisation).
     """
-    # The coefficients are affine in the scenario: sample them once, then apply to arrays.
-    names = ("w_out0", "a_out", "T_o")
-    fixed = {"T_m": motor.T_max}
+    # The coefficients are affine in the scenario, with exact gains from SymPy.
+    g = call(cform.sync_coefficients_affine, sh.consts)
     r_A = sh.consts["r_A"]
-
-    def sampled(**state):
-        return call(cform.sync_coefficients, sh.consts, fixed,
-                    {**state, "w_in0": r_A * state["w_out0"]})
-
-    base = sampled(**{n: 0.0 for n in names})
-    gains = {n: sampled(**{m: float(m == n) for m in names}) for n in names}
-    values = {"w_out0": w_out0, "a_out": a_out, "T_o": T_o}
-    co = {c: base[c] + sum((gains[n][c] - base[c]) * values[n] for n in names)
-          for c in ("c0", "c1", "c2")}
-    co["k"] = base["k"] + 0 * co["c0"]
-    t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
+    co = {c: g[c] + (g[f"{c}/w_in0"] * r_A + g[f"{c}/w_out0"]) * w_out0 + g[f"{c}/a_out"] * a_out
+          + g[f"{c}/T_m"] * motor.T_max + g[f"{c}/T_o"] * T_o for c in ("c0", "c1", "c2")}
+    co["k"] = g["k"] + 0 * co["c0"]
+    t_s = sync_time(co["c0"], co["c1"], co["c2"], co["k"])
     w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
     with np.errstate(invalid="ignore"):
         feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)

@@ -74,15 +74,13 @@ class Trajectory:
 
 def solve_phase(sh: Shift, sc: Scenario, known: dict[str, np.ndarray],
                 unknowns: tuple[str, str]) -> dict[str, np.ndarray]:
-    """Solve the C-form residuals for two unknowns, pointwise over arrays of ``known``."""
-    base = {u: 0.0 for u in unknowns}
+    """Solve the C-form residuals for two unknowns, pointwise over arrays of ``known``; the
+    residuals are affine in the state, with exact gains from SymPy (``residuals_affine``)."""
     state = {"T_o": sc.T_o, "dw_out": sc.a_out, **known}
-    r0 = call(cform.residuals, sh.consts, state, base)
-    cols = []
-    for u in unknowns:
-        r = call(cform.residuals, sh.consts, state, base | {u: 1.0})
-        cols.append((r["input"] - r0["input"], r["output"] - r0["output"]))
-    (a11, a21), (a12, a22) = cols
+    g = call(cform.residuals_affine, sh.consts)
+    r0 = {eq: g[eq] + sum(g[f"{eq}/{v}"] * x for v, x in state.items() if v not in unknowns)
+          for eq in ("input", "output")}
+    (a11, a21), (a12, a22) = ((g[f"input/{u}"], g[f"output/{u}"]) for u in unknowns)
     b1, b2 = -r0["input"], -r0["output"]
     det = a11 * a22 - a12 * a21
     return {unknowns[0]: (b1 * a22 - a12 * b2) / det, unknowns[1]: (a11 * b2 - a21 * b1) / det}

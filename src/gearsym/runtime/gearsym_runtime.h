@@ -1,0 +1,58 @@
+/*
+ * gearsym's C runtime: the hand-written numerics of the no-jerk checks, shared by every
+ * generated architecture (Beaudoin & Boulet). C99, no allocation, libm only. SI units.
+ *
+ * Theorem 1 (off-going one-way element, upshift) and Theorem 3 (torque-limited power-on
+ * downshift) on the C-form constants that an architecture's <name>_constants_of() fills.
+ */
+#ifndef GEARSYM_RUNTIME_H
+#define GEARSYM_RUNTIME_H
+
+#include "gearsym_cform.h"
+
+/* Motor limits: T_avail(w) = min(T_max, P_max / w), speed limit w_max (rad/s). */
+typedef struct {
+    double P_max;
+    double T_max;
+    double w_max;
+} gearsym_motor;
+
+/* Result codes of the checks. */
+#define GEARSYM_FEASIBLE 1
+#define GEARSYM_INFEASIBLE 0
+#define GEARSYM_NO_VERDICT (-1)     /* a sign condition of the sufficiency proof fails */
+#define GEARSYM_NOT_APPLICABLE (-2) /* the closed form's premise fails: the motor leaves the
+                                       torque-limited region, or (coupled models) T_max
+                                       would make the off-going friction element drive */
+#define GEARSYM_BAD_INPUT (-3)      /* an input or motor limit is NaN or infinite (a motor
+                                       limit may be +INFINITY: no limit) */
+
+/* min(T_max, P_max / w), T_max for w <= 0; NAN for a NAN speed. */
+double gearsym_torque_available(const gearsym_motor *m, double w);
+
+/* Lambert W on branch 0 or -1 (initial guess and Halley steps); NAN outside the real domain
+ * or for a NAN z; W_0(+INFINITY) = +INFINITY. */
+double gearsym_lambert_w(double z, int branch);
+
+/* First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Eq:thm3adapt), or -1 if there is none or
+ * k <= 0. Continuous in c1 through 0. */
+double gearsym_sync_time(double c0, double c1, double c2, double k);
+
+/*
+ * Theorem 1: the motor power needed at the end of a torque phase of duration t_tr, the input
+ * still at gear-A speed and the off-going element released (Eq:Pttr, adapted), against the
+ * motor limit. w_out0, a_out: output-shaft speed (rad/s) and acceleration (rad/s^2) at the
+ * start; T_o: wheel load torque (N m). Writes the required power and the limit (W).
+ */
+int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                     double a_out, double T_o, double t_tr, double *P_required,
+                     double *P_limit);
+
+/*
+ * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
+ * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none.
+ */
+int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                     double a_out, double T_o, double *t_s);
+
+#endif
