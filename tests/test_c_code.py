@@ -599,3 +599,100 @@ def test_lambert_w_principal_branch_is_relatively_accurate_near_zero(harness):
     wrong = [(z, w) for z, w in zip(zs, got)
              if w != pytest.approx(_reference_w(z, 0), rel=RTOL, abs=1e-300)]
     assert not wrong, f"{len(wrong)} of {len(zs)} inaccurate, e.g. {wrong[:3]}"
+
+
+# ------------------------------------------------------------------ non-finite inputs
+BAD_INPUT = -3
+
+
+def test_non_finite_inputs_get_the_bad_input_code(harness):
+    """theorem1 once said FEASIBLE for T_o = -inf and torque_available(NaN) gave T_max."""
+    mod = MODULES["dct"]
+    veh = load_vehicle(None)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    inf, nan = math.inf, math.nan
+    bad = [(inf, 1.0, 100.0), (nan, 1.0, 100.0), (50.0, inf, 100.0), (50.0, -inf, 100.0),
+           (50.0, nan, 100.0), (50.0, 1.0, -inf), (50.0, 1.0, inf), (50.0, 1.0, nan)]
+    reqs = []
+    for w, a, T in bad:
+        reqs.append(request("1", "dct", 0, mod.PARAMETERS, motor, w, a, T, 0.2))
+        reqs.append(request("3", "dct", 1, mod.PARAMETERS, motor, w, a, T))
+    reqs.append(request("1", "dct", 0, mod.PARAMETERS, motor, 50.0, 1.0, 100.0, nan))
+    got = run_harness(harness, reqs)
+    assert [int(row[0]) for row in got] == [BAD_INPUT] * len(reqs)
+    for row in got:
+        assert all(math.isnan(x) for x in row[1:]) or row[1:] == [-1.0]
+    nan_motor = types.Motor(nan, veh.T_max, veh.w_max)
+    (row,) = run_harness(harness, [request("3", "dct", 1, mod.PARAMETERS, nan_motor, 50.0,
+                                           1.0, 100.0)])
+    assert int(row[0]) == BAD_INPUT
+    (avail,), = run_harness(harness, [request("A", "dct", 0, mod.PARAMETERS, motor, nan)])
+    assert math.isnan(avail)
+    (w_inf,), (w_nan,) = run_harness(harness, [["W", "dct", 0, inf, 0],
+                                               ["W", "dct", 0, nan, 0]])
+    assert w_inf == inf and math.isnan(w_nan)
+
+
+# ------------------------------------------------------------------ continuity at a_out -> 0
+def _sync_root(sh: types.Shift, motor: types.Motor, sc) -> float:
+    """First t > 0 with w_in(t) = r_B w_out(t) on the closed-form inertia phase at T_max
+    (cform.sync_speed, not the c0, c1, c2 of sync_time), by a scan and brentq."""
+    from scipy.optimize import brentq
+
+    def f(t):
+        w = adapters.call(cform.sync_speed, sh.consts, {
+            "w_in0": sh.consts["r_A"] * sc.w_out0, "w_out0": sc.w_out0, "a_out": sc.a_out,
+            "T_m": motor.T_max, "T_o": sc.T_o, "t": t})["w_in"]
+        return w - sh.consts["r_B"] * (sc.w_out0 + sc.a_out * t)
+
+    ts = np.linspace(1e-6, 5.0, 5001)
+    vals = np.array([f(t) for t in ts])
+    i = int(np.flatnonzero(np.sign(vals[1:]) != np.sign(vals[:-1]))[0])
+    return brentq(f, ts[i], ts[i + 1], xtol=1e-15, rtol=1e-14)
+
+
+@pytest.mark.parametrize("accel", [0.0, 1e-16, -1e-16, 1e-14, -1e-14, 1e-12, 1e-10, 1e-8,
+                                   1e-6, 1e-4, -1e-4, 1e-2])
+def test_theorem3_is_continuous_in_the_acceleration(harness, accel):
+    """dct power-on downshift at 18 km/h: 0.0712 s at 0 m/s^2, and the same near it.
+
+    Fails at gearsym 0.1.0: 1e-14 m/s^2 gave "never" (5.1e16 s, the wrong Lambert W branch)
+    and 1e-12 gave 0.0625 s (12 % low, cancellation in W/k - c0/c1)."""
+    mod = MODULES["dct"]
+    veh = load_vehicle(None)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = adapters.shift_of(mod, "down", dict(mod.PARAMETERS))
+    sc = adapters.scenario(sh, veh, motor, 18 * units.KMH, accel=accel)
+    root = _sync_root(sh, motor, sc)
+    assert root == pytest.approx(0.0712, abs=1e-3)
+    v = dispatch.check(sh, sc, motor)
+    assert v.theorem == "3" and v.feasible is True
+    assert v.values["sync_time_s"] == pytest.approx(root, rel=1e-9)
+    index = list(mod.SHIFTS).index(sh.name)
+    ((rc, t_s),) = run_harness(harness, [
+        request("3", "dct", index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
+    assert rc == FEASIBLE
+    assert t_s == pytest.approx(root, rel=1e-9)
+
+
+def test_sync_time_matches_brentq_on_random_coefficients():
+    """gearsym.runtime.sync_time (guess + two Halley steps) against a scan and brentq, over
+    coefficients spanning many decades, c1 down to 1e-12 of c0."""
+    from gearsym.runtime import sync_time
+
+    rng = rng_for("sync")
+    n = 400
+    c0 = rng.normal(size=n) * 10 ** rng.uniform(-2, 2, n)
+    c1 = rng.normal(size=n) * 10 ** rng.uniform(-12, 2, n)
+    c2 = rng.normal(size=n) * 10 ** rng.uniform(-2, 2, n)
+    k = 10 ** rng.uniform(-0.5, 1.5, n)
+    got = sync_time(c0, c1, c2, k)
+    compared = 0
+    for i in range(n):
+        want = first_root(c0[i], c1[i], c2[i], k[i], horizon=50.0)
+        if math.isnan(want):
+            assert math.isnan(got[i]) or got[i] > 49.9, (c0[i], c1[i], c2[i], k[i], got[i])
+            continue
+        assert got[i] == pytest.approx(want, rel=1e-9, abs=1e-12), (c0[i], c1[i], c2[i], k[i])
+        compared += 1
+    assert compared > n // 5
