@@ -102,9 +102,9 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < n; ++i) { /* verdicts, to check against Python */
         double P, L, t;
-        feasible1 += gearsym_dct_owc_theorem1(&c1, &m1, w[i], a[i], T[i], 0.2, &P, &L) ==
+        feasible1 += gearsym_theorem1(&c1, &m1, w[i], a[i], T[i], 0.2, &P, &L) ==
                      GEARSYM_FEASIBLE;
-        feasible3 += gearsym_dct_theorem3(&c3, &m3, w[n + i], a[n + i], T[n + i], &t) ==
+        feasible3 += gearsym_theorem3(&c3, &m3, w[n + i], a[n + i], T[n + i], &t) ==
                      GEARSYM_FEASIBLE;
     }
     for (r = 0; r < repeats; ++r) {
@@ -112,20 +112,20 @@ int main(int argc, char **argv)
         t0 = now();
         for (k = 0; k < calls; ++k) {
             i = (int)(k % n);
-            sink += gearsym_dct_owc_theorem1(&c1, &m1, w[i], a[i], T[i], 0.2, &P, &L) + P;
+            sink += gearsym_theorem1(&c1, &m1, w[i], a[i], T[i], 0.2, &P, &L) + P;
         }
         t0 = now() - t0;
         best1 = t0 < best1 ? t0 : best1;
         t0 = now();
         for (k = 0; k < calls; ++k) {
             i = n + (int)(k % n);
-            sink += gearsym_dct_theorem3(&c3, &m3, w[i], a[i], T[i], &t) + t;
+            sink += gearsym_theorem3(&c3, &m3, w[i], a[i], T[i], &t) + t;
         }
         t0 = now() - t0;
         best3 = t0 < best3 ? t0 : best3;
         t0 = now();
         for (k = 0; k < calls; ++k) {
-            p3.I_m = 0.3 + 1e-12 * (double)(k & 7);
+            p3.p_I_m = 0.3 + 1e-12 * (double)(k & 7);
             sink += gearsym_dct_constants_of(GEARSYM_DCT_SHIFT_2_1, &p3, &c3) + c3.C1;
         }
         t0 = now() - t0;
@@ -239,7 +239,8 @@ def bench_c(args, batch: dict) -> dict | None:
         src, exe = Path(tmp) / "bench.c", Path(tmp) / "bench"
         src.write_text(HARNESS, encoding="utf-8")
         cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I",
-               str(CDIR), str(src), str(CDIR / "dct.c"), str(CDIR / "dct_owc.c"), "-o",
+               str(CDIR), str(src), str(CDIR / "dct.c"), str(CDIR / "dct_owc.c"),
+               str(CDIR / "gearsym_runtime.c"), str(CDIR / "gearsym_cform.c"), "-o",
                str(exe), "-lm"]
         subprocess.run(cmd, check=True)
         lines = [f"{motor.P_max!r} {motor.T_max!r} {motor.w_max!r} {n}"]
@@ -336,7 +337,7 @@ def main() -> None:
         if c:
             ns = c[th]
             arch = r["arch"].replace("-", "_")
-            print(f"| {label}, C `gearsym_{arch}_{fn}` (-O2) | {ns:.0f} ns a call, "
+            print(f"| {label}, C `gearsym_{fn}` on {arch} constants (-O2) | {ns:.0f} ns a call, "
                   f"{r['t_naive'] / (1e-9 * ns):,.0f}x the scalar Python call |")
     if c:
         print(f"| C `gearsym_dct_constants_of` (one shift's C-form constants) | "

@@ -60,26 +60,43 @@ _THRESHOLD = 1e3  # |c0 / c1| k beyond which the root near the c1 = 0 one is gue
 def _w_guess(L, negative, lower):
     """A starting value for u = W_b(z), z = +-exp(L), b = -1 where ``lower`` (relative error
     within a few per cent, enough for two Halley steps); computed from L = log|z| so that
-    neither a huge nor a tiny z overflows."""
-    with np.errstate(all="ignore"):
-        x = np.exp(np.minimum(L, 700.0))
-        z = np.where(negative, -x, x)
-        # z > 0, branch 0: Winitzki's approximation; asymptotic series for huge z.
-        l1 = np.log1p(x)
-        pos = l1 * (1.0 - np.log1p(l1) / (2.0 + l1))
-        big = L - np.log(np.maximum(L, 1.0)) + np.log(np.maximum(L, 1.0)) / np.maximum(L, 1.0)
-        pos = np.where(L > 30.0, big, pos)
-        # z in [-1/e, 0): branch-point series in p = sqrt(2 (1 + e z)), either branch.
-        p = np.sqrt(np.maximum(2.0 * (1.0 + _E * z), 0.0))
-        pp = np.where(lower, -p, p)
-        series = -1.0 + pp * (1.0 + pp * (-1.0 / 3.0 + pp * (11.0 / 72.0 - pp * 43.0 / 540.0)))
-        # branch 0 near 0: a Pade approximant; branch -1 near 0: the asymptotic series.
-        pade = z * (1.0 + 4.0 / 3.0 * z) / (1.0 + z * (7.0 / 3.0 + 5.0 / 6.0 * z))
-        l2 = np.log(np.maximum(-L, 1e-300))
-        asym = L - l2 + l2 / L + l2 * (l2 - 2.0) / (2.0 * L * L)
-        neg0 = np.where(z < -0.32, series, pade)
-        neg1 = np.where(L > -1.3862943611198906, series, asym)
-    return np.where(negative, np.where(lower, neg1, neg0), pos)
+    neither a huge nor a tiny z overflows. Only the formulas some element needs are run."""
+    u = np.empty_like(L)
+    pos = ~negative
+    if pos.any():  # z > 0, branch 0: Winitzki's approximation; asymptotic for huge z
+        Lp = L[pos]
+        l1 = np.log1p(np.exp(np.minimum(Lp, 30.0)))
+        w = l1 * (1.0 - np.log1p(l1) / (2.0 + l1))
+        big = Lp > 30.0
+        if big.any():
+            Lb = Lp[big]
+            w[big] = Lb - np.log(Lb) + np.log(Lb) / Lb
+        u[pos] = w
+    if negative.any():  # z in [-1/e, 0)
+        Ln, lo = L[negative], lower[negative]
+        z = -np.exp(Ln)
+        w = np.empty_like(Ln)
+        series = (lo & (Ln > -1.3862943611198906)) | (~lo & (z < -0.32))
+        if series.any():  # branch-point series in p = sqrt(2 (1 + e z)), either branch
+            zs = z[series]
+            p = np.sqrt(np.maximum(2.0 * (1.0 + _E * zs), 0.0))
+            p = np.where(lo[series], -p, p)
+            w[series] = -1.0 + p * (1.0 + p * (-1.0 / 3.0 + p * (11.0 / 72.0
+                                                                 - p * 43.0 / 540.0)))
+        pade = ~lo & ~series
+        if pade.any():  # branch 0 near 0: a Pade approximant
+            zp = z[pade]
+            w[pade] = zp * (1.0 + 4.0 / 3.0 * zp) / (1.0 + zp * (7.0 / 3.0 + 5.0 / 6.0 * zp))
+        asym = lo & ~series
+        if asym.any():  # branch -1 near 0: the asymptotic series
+            La = Ln[asym]
+            l2 = np.log(-La)
+            w[asym] = La - l2 + l2 / La + l2 * (l2 - 2.0) / (2.0 * La * La)
+        u[negative] = w
+    return u
+
+
+_BLOCK = 8192  # scenarios at a time: the temporaries stay in cache
 
 
 def sync_time(c0, c1, c2, k):
@@ -95,30 +112,42 @@ def sync_time(c0, c1, c2, k):
     to the c1 = 0 root s = log(-c/a).
     """
     c0, c1, c2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (c0, c1, c2, k)))
+    shape = c0.shape
+    c0, c1, c2, k = (np.ravel(x) for x in (c0, c1, c2, k))
+    t = np.empty(c0.shape)
     with np.errstate(all="ignore"):
-        a, b, c = c0, c1 / k, c2
-        q = a / b
-        negative = c * b > 0  # z < 0
-        L = np.log(np.abs(c / b)) + q
-        lower = negative & (q < -1.0) & (b * (a + c) > 0)
-        u = _w_guess(L, negative, lower)
-        # Near the c1 = 0 root (|a/b| large, u ~ a/b) s = u - a/b cancels: there iterate on s
-        # itself, from that root; elsewhere on u (where u is tiny, a + b s would cancel).
-        near = (b == 0) | (np.abs(q) > _THRESHOLD) & (q * np.where(lower, -1.0, 1.0) > 0)
-        s_near = np.log(-c / a)
-        s_near = np.where(b == 0, s_near, np.log(np.abs(c / (a + b * s_near))))
-        x = np.where(near, s_near, u)
-        alpha, beta = np.where(near, a, 0.0), np.where(near, b, 1.0)
-        const = np.where(near, np.log(np.abs(c)), L)
-        for _ in range(2):  # Halley on g(x) = x + log|alpha + beta x| - const
-            r = beta / (alpha + beta * x)
-            g = x + np.log(np.abs(alpha + beta * x)) - const
-            d1 = 1.0 + r
-            den = 2.0 * d1 * d1 + g * r * r
-            step = np.where(den != 0, 2.0 * g * d1 / den, 0.0)
-            x = np.where(np.isfinite(step), x - step, x)
-        s = np.where(near, x, x - q)
-        exists = ~negative | (L <= -1.0) | (b == 0)
-        ok = (k > 0) & exists & (s > 0)
-        t = np.where(ok, s / k, np.nan)
+        for i in range(0, c0.size, _BLOCK):
+            j = slice(i, i + _BLOCK)
+            t[j] = _sync_block(c0[j], c1[j], c2[j], k[j])
+    t = t.reshape(shape)
     return t if t.shape else float(t)
+
+
+def _sync_block(a, c1, c, k):
+    b = c1 / k
+    q = a / b
+    negative = c * b > 0  # z < 0
+    L = np.log(np.abs(c / b)) + q
+    lower = negative & (q < -1.0) & (b * (a + c) > 0)
+    # Near the c1 = 0 root (|a/b| large, u ~ a/b) s = u - a/b cancels: there iterate on s
+    # itself, from that root; elsewhere on u (where u is tiny, a + b s would cancel).
+    near = (b == 0) | (np.abs(q) > _THRESHOLD) & (np.where(lower, -q, q) > 0)
+    x = _w_guess(L, negative, lower)
+    alpha, beta, const = np.zeros_like(a), np.ones_like(a), L
+    if near.any():
+        an, bn, cn = a[near], b[near], c[near]
+        s0 = np.log(-cn / an)
+        x[near] = np.where(bn == 0, s0, np.log(np.abs(cn / (an + bn * s0))))
+        alpha[near], beta[near] = an, bn
+        const = np.where(near, np.log(np.abs(c)), L)
+    for _ in range(2):  # Halley on g(x) = x + log|alpha + beta x| - const
+        v = alpha + beta * x
+        r = beta / v
+        g = x + np.log(np.abs(v)) - const
+        d1 = 1.0 + r
+        den = 2.0 * d1 * d1 + g * r * r
+        step = 2.0 * g * d1 / den
+        x = np.where(np.isfinite(step), x - step, x)
+    s = np.where(near, x, x - q)
+    exists = ~negative | (L <= -1.0) | (b == 0)
+    return np.where((k > 0) & exists & (s > 0), s / k, np.nan)
