@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
+from ..runtime import torque_available
 
 DEFAULT_TRANSFER_TIME = 0.2  # s, t_tr of Theorem 2 (contract default)
 DEFAULT_DTDT_MAX = 20000.0  # N m/s, clutch torque-rate limit when a vehicle file has none
@@ -22,11 +22,7 @@ class Motor:
     def T_avail(self, w):
         if isinstance(w, (float, int)):  # the hot path inside the ODE right-hand sides
             return min(self.T_max, self.P_max / w) if w > 0 else self.T_max
-        w = np.asarray(w, dtype=float)
-        with np.errstate(divide="ignore"):
-            out = np.minimum(self.T_max, np.where(w > 0, self.P_max / np.where(w > 0, w, 1),
-                                                  self.T_max))
-        return out if out.shape else float(out)
+        return torque_available(self.T_max, self.P_max, w)
 
 
 @dataclass(frozen=True)
