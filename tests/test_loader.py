@@ -18,7 +18,7 @@ import pytest
 
 from gearsym import cli
 from gearsym.errors import GearsymError
-from gearsym.numeric import loader
+from gearsym.numeric import adapters, loader
 from gearsym.numeric.setup import setup
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -85,8 +85,8 @@ def test_cached_module_is_the_derivation(cache, tmp_path):
     p = cached.PARAMETERS
     for gear, expr in gearsym.ratios(str(SIMPSON)).items():
         exact = gearsym.evaluate(expr, str(SIMPSON))
-        assert math.isclose(float(cached.ratios(**p)[gear]), exact, rel_tol=1e-12)
-        assert math.isclose(float(derived.ratios(**p)[gear]), exact, rel_tol=1e-12)
+        assert math.isclose(float(adapters.call(cached.ratios, p)[gear]), exact, rel_tol=1e-12)
+        assert math.isclose(float(adapters.call(derived.ratios, p)[gear]), exact, rel_tol=1e-12)
 
 
 def test_changed_file_is_derived_again(cache, tmp_path):
