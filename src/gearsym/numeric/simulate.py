@@ -63,6 +63,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..generated import vehicle as vehicle_load
+from .comfort import comfort_metrics
 from .types import Scenario, Shift
 from .vehicle import Vehicle
 
@@ -526,7 +527,9 @@ def metrics(result: SimResult, a_target: float, hole_tol: float = 0.02) -> dict:
     * ``E_clutch_A``, ``E_clutch_B``: dissipated energy per element, integral of
       |T slip| dt, J.
     * ``vdv``: vibration dose value (integral of (a - a_target)^4 dt)^(1/4), m/s^1.75, of the
-      vehicle acceleration deviation. Unweighted: no ISO 2631-1 frequency weighting.
+      vehicle acceleration deviation. Unweighted; ``vdv_wd`` and ``rms_wd`` are the ISO
+      2631-1 W_d-weighted VDV (m/s^1.75) and RMS (m/s^2), ``peak_jerk_filtered`` the peak
+      jerk after a 10 Hz two-pole low-pass (``jerk_cutoff_hz``), see :mod:`.comfort`.
     * ``clipped_time``: how long the motor command was clipped, s; ``clip_start``: first
       clipped sample (None if never).
     * ``accel_min``, ``accel_max``, m/s^2.
@@ -555,4 +558,5 @@ def metrics(result: SimResult, a_target: float, hole_tol: float = 0.02) -> dict:
         "clip_start": float(t[clips[0]]) if len(clips) else None,
         "accel_min": float(np.min(r.accel)),
         "accel_max": float(np.max(r.accel)),
+        **comfort_metrics(t, a_dev, r.jerk),
     }
