@@ -9,6 +9,8 @@ Notebook API::
     shift.coefficients["C3"]                  # closed form, a SymPy expression
     shift.mass_matrix, shift.forcing()        # mass-matrix form M q' = f
     gearsym.evaluate(shift.coefficients["C3"], top, {"I_r": 0})
+    gearsym.substitute(shift.coefficients["C3"], top, {"I_r": 0, "I_s": 0})  # symbolic
+    top.symbols["I_r"]                        # the (real-valued) SymPy symbol of a parameter
 """
 
 from __future__ import annotations
@@ -20,10 +22,11 @@ import sympy as sp
 from .builtins import BUILTINS
 from .errors import GearsymError
 from .symbolic.model import Analysis, ShiftModel, analyze
+from .symbolic.subs import substitute
 from .symbolic.topology import Topology, load, parse
 
 __all__ = ["BUILTINS", "Analysis", "GearsymError", "ShiftModel", "Topology", "analyze",
-           "evaluate", "load", "parse", "ratios", "shift_model"]
+           "evaluate", "load", "parse", "ratios", "shift_model", "substitute"]
 __version__ = "0.1.0"
 
 

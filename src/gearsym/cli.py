@@ -97,83 +97,68 @@ def cmd_ratios(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- coeffs
-def _common_denominator(coefficients: dict[str, sp.Expr]) -> sp.Expr | None:
-    dens = {sp.fraction(c)[1] for c in coefficients.values() if c != 0}
-    if len(dens) == 1:
-        (den,) = dens
-        if den != 1:
-            return den
-    return None
+def _shift_model(args: argparse.Namespace) -> tuple[ShiftModel, dict, str]:
+    """The shift's model with ``--subs`` applied, the ``--set`` values and a note of both."""
+    from .symbolic.subs import parse_subs, substitute_model
 
-
-def _header(sm: ShiftModel) -> list[str]:
-    top = sm.topology
-    X, Y = sm.xy()
-    return [
-        f"{top.name}, shift {sm.name}: {sm.element_a} off (T_A = {sm.T_A}), "
-        f"{sm.element_b} on (T_B = {sm.T_B})"
-        + (f", {', '.join(sm.common)} locked" if sm.common else ""),
-        f"  {top.input.inertia}*w_in'  = C1*X + C2*Y + C3*T_A + C4*T_B",
-        f"  {top.output.inertia}*w_out' = C5*X + C6*Y + C7*T_A + C8*T_B",
-        f"  X = {X}",
-        f"  Y = {Y}",
-    ]
+    an, values = _load(args)
+    sm = an.shift(args.shift)
+    mapping = parse_subs(args.subs, an.topology)
+    note = ("substituted: " + ", ".join(f"{k} = {v}" for k, v in mapping.items())
+            if mapping else "")
+    return substitute_model(sm, mapping), values, note
 
 
 def cmd_coeffs(args: argparse.Namespace) -> None:
-    an, values = _load(args)
-    sm = an.shift(args.shift)
-    top = an.topology
-    C = sm.coefficients
+    from .symbolic import printing
+
+    sm, values, note = _shift_model(args)
+    top = sm.topology
     if args.format == "json":
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b,
-            "coefficients": {k: {"expr": str(v), "latex": sp.latex(v), "value": _value(v, values)}
-                             for k, v in C.items()},
+            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            **printing.coefficients_json(sm, lambda v: _value(v, values)),
         })
         return
     if args.format == "latex":
-        lines = [r"\begin{align}"]
-        for i, (k, v) in enumerate(C.items()):
-            end = r" \\" if i < len(C) - 1 else ""
-            lines.append(f"  C_{{{k[1:]}}} &= {sp.latex(v)}{end}")
-        lines.append(r"\end{align}")
-        print("\n".join(lines))
+        print(printing.coefficients_latex(sm, note))
         return
-    print("\n".join(_header(sm)))
-    den = _common_denominator(C)
-    if den is not None:
-        print(f"with the common denominator\n  Delta = {den}\n    = {_value(den, values):.6g}")
-    for k, v in C.items():
-        shown = f"({sp.fraction(v)[0]})/Delta" if den is not None and v != 0 else str(v)
-        print(f"{k} = {shown}\n    = {_value(v, values):.6g}")
+    if note:
+        print(note)
+    print(printing.coefficients_text(sm, lambda v: _value(v, values)))
 
 
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
-    from .symbolic import driveline
+    from .symbolic import driveline, printing
 
-    an, values = _load(args)
-    sm = an.shift(args.shift)
-    top = an.topology
+    sm, values, note = _shift_model(args)
+    top = sm.topology
     M, D, B = sm.mass_matrix, sm.damping_matrix, sm.element_matrix
     rhs = sm.c_form()
+    mn = printing.meaning(sm)
     if args.format == "json":
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b, "locked": list(sm.common),
+            "substitutions": dict(a.split("=", 1) for a in args.subs),
             "speeds": {k: [str(a), str(b)] for k, (a, b) in sm.speed.items()},
             "mass_matrix": [[str(x) for x in M.row(i)] for i in range(2)],
             "damping_matrix": [[str(x) for x in D.row(i)] for i in range(2)],
             "element_matrix": [[str(x) for x in B.row(i)] for i in range(2)],
             "forcing": [str(f) for f in sm.forcing()],
-            "c_form": {"X": str(sm.xy()[0]), "Y": str(sm.xy()[1]),
+            "c_form": {"X": str(mn.X), "Y": str(mn.Y),
+                       "damped_intermediate_shafts": list(mn.damped_intermediate),
+                       "T_A": {"symbol": mn.T_A, "paper": mn.paper_T_A},
+                       "T_B": {"symbol": mn.T_B, "paper": mn.paper_T_B},
                        "input": str(rhs[0]), "output": str(rhs[1])},
             "driveline": driveline.describe(),
         })
         return
-    out = _header(sm)[:1]
+    header = printing.describe_text(sm)
+    out = ([note] if note else []) + header[:1]
     out.append("\nShaft speeds (kinematics, in the free speeds w_in, w_out):")
     for shaft, (a, b) in sm.speed.items():
         out.append(f"  w_{shaft} = {a * w_in + b * w_out}")
@@ -183,9 +168,7 @@ def cmd_equations(args: argparse.Namespace) -> None:
         for i in range(2):
             out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
     out.append("\nC-form (paper, Eq:DBTcom1-2):")
-    out += _header(sm)[1:]
-    for k, v in sm.coefficients.items():
-        out.append(f"  {k} = {v}")
+    out += printing.coefficients_text(sm).splitlines()[1:]
     out.append("\nVehicle, driveline and no-jerk conditions (paper, section 2.1):")
     out.append(driveline.describe())
     print("\n".join(out))
@@ -280,12 +263,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ratios)
 
     shift_help = "the shift A:B from gear A to gear B (default: the first two gears)"
+    subs_help = ("substitute a parameter symbolically before the closed forms are cancelled, "
+                 "e.g. I_r=0 or beta2=2*beta1 (numbers, parameter names, + - * / ** only); "
+                 "repeatable")
     p = sub.add_parser("coeffs", help="closed-form C1-C8 of a shift",
                        description="The reduced equations of a shift in the paper's C-form: "
                                    "I_in w_in' = C1 X + C2 Y + C3 T_A + C4 T_B, "
                                    "I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.")
     common(p, ("text", "latex", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)
     p.set_defaults(func=cmd_coeffs)
 
     p = sub.add_parser("equations", help="reduced equations of a shift, driveline, no-jerk",
@@ -293,6 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the vehicle/driveline model with the no-jerk conditions.")
     common(p, ("text", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)
     p.set_defaults(func=cmd_equations)
 
     p = sub.add_parser("derive", help="generate NumPy and C modules for a topology",
