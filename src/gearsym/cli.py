@@ -223,18 +223,19 @@ def cmd_check(args: argparse.Namespace) -> None:
     if args.format == "json":
         _emit_json(jsonable(v.as_json()))
         return
+    from .numeric.check import value_lines
+
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
     print(f"{v.architecture}, shift {v.shift} ({'up' if s.shift.upshift else 'down'}shift), "
           f"{scn['speed_kmh']:.1f} km/h, {scn['accel_mps2']:.3f} m/s^2, "
           f"DTD {scn['dtd_percent']:.1f} %")
-    label = "scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}"
+    label = ("scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}")
+    label = v.values.get("blocked_by", label)
     print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
-    for key, value in v.values.items():
-        if key != "scenario":
-            shown = f"{value:.6g}" if isinstance(value, float) else value
-            print(f"  {key} = {shown}")
+    for line in value_lines(v):
+        print(f"  {line}")
 
 
 # ---------------------------------------------------------------- parser

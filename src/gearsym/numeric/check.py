@@ -40,10 +40,78 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         "motor_torque_Nm": sc.T_m0, "motor_torque_available_Nm": motor.T_avail(w_in0)}}
     if w_in0 > motor.w_max:
         v.feasible = False
+        v.values["blocked_by"] = "motor speed limit"
         v.reason = (f"the motor would already exceed its speed limit in gear "
-                    f"{sh.name.split(':')[0]} ({w_in0:.1f} > {motor.w_max:.1f} rad/s).")
+                    f"{sh.name.split(':')[0]} ({w_in0:.1f} > {motor.w_max:.1f} rad/s) before "
+                    f"the shift starts, so Theorem {which} is not reached.")
     elif sc.dtd > 1 + 1e-9:
         v.feasible = False
+        v.values["blocked_by"] = "torque demand over 100 %"
         v.reason = (f"the scenario needs {100 * sc.dtd:.0f} % of the motor torque available "
-                    "before the shift starts.")
+                    f"before the shift starts, so Theorem {which} is not reached.")
     return v
+
+
+# What each figure of a verdict is, for people: key -> (label, unit, scale from SI).
+LABELS: dict[str, tuple[str, str, float]] = {
+    "required_power_W": ("motor power the torque phase needs at its end", "kW", 1e-3),
+    "power_limit_W": ("motor power limit", "kW", 1e-3),
+    "required_torque_Nm": ("motor torque needed then", "N m", 1.0),
+    "motor_speed_rad_s": ("motor speed then", "rad/s", 1.0),
+    "delta_m_max_rad_s": ("largest reachable Delta_M (motor speed above the gear-{a} speed, "
+                          "end of the speed phase)", "rad/s", 1.0),
+    "delta_m_required_rad_s": ("smallest Delta_M that keeps Delta_S >= 0", "rad/s", 1.0),
+    "delta_s_rad_s": ("Delta_S (motor speed above the gear-{a} speed) after the torque transfer "
+                      "started from the largest Delta_M, {delta_m_max_rad_s:.1f} rad/s",
+                      "rad/s", 1.0),
+    "speed_phase_s": ("duration of the speed phase up to the largest Delta_M", "s", 1.0),
+    "speed_phase_end": ("what ends the speed phase", "", 1.0),
+    "motor_ramp_rate_Nm_s": ("motor torque ramp-rate limit", "N m/s", 1.0),
+    "transfer_time_s": ("torque-transfer time t_tr", "s", 1.0),
+    "sync_time_s": ("time until the motor synchronises with gear {b}", "s", 1.0),
+    "sync_speed_rad_s": ("motor speed at synchronisation (gear {b})", "rad/s", 1.0),
+    "sync_time_closed_form_s": ("synchronisation time by the paper's closed form "
+                                "(Eq:thm3adapt)", "s", 1.0),
+    "sync_time_brentq_s": ("synchronisation time by root finding", "s", 1.0),
+    "motor_torque_limited_to_Nm": ("motor torque held below", "N m", 1.0),
+    "off_going_torque_Nm": ("off-going element torque at the start", "N m", 1.0),
+    "on_coming_torque_Nm": ("on-coming element torque at the end", "N m", 1.0),
+    "motor_torque_Nm": ("motor torque at the start", "N m", 1.0),
+}
+_NONE = {"delta_m_required_rad_s": "none (no Delta_M keeps Delta_S >= 0)",
+         "sync_time_s": "never (the motor does not synchronise)",
+         "motor_ramp_rate_Nm_s": "unlimited"}
+_SUFFIXES = (("_Nm_s", "N m/s"), ("_rad_s", "rad/s"), ("_Nm", "N m"), ("_W", "W"),
+             ("_s", "s"))
+
+
+def value_lines(v: Verdict) -> list[str]:
+    """Each figure of a verdict as ``label: value unit`` (the text of ``gearsym check``);
+    none of the theorem's figures when the scenario is blocked before the theorem applies."""
+    if "blocked_by" in v.values:
+        return [f"blocked by: {v.values['blocked_by']} (before the shift; the theorem's "
+                "figures do not apply)"]
+    a, _, b = v.shift.partition(":")
+    fields = {k: x for k, x in v.values.items() if isinstance(x, (int, float))}
+    fields.setdefault("delta_m_max_rad_s", float("nan"))
+    out = []
+    for key, value in v.values.items():
+        if key == "scenario":
+            continue
+        label, unit, scale = LABELS.get(key, (None, "", 1.0))
+        if label is None:
+            label = key.replace("_", " ")
+            for suffix, u in _SUFFIXES:
+                if key.endswith(suffix):
+                    label, unit = key[: -len(suffix)].replace("_", " "), u
+                    break
+        label = label.format(a=a, b=b, **fields)
+        if value is None or (isinstance(value, float) and value == float("inf")
+                             and key in _NONE):
+            shown = _NONE.get(key, "none")
+        elif isinstance(value, float):
+            shown = f"{value * scale:.4g} {unit}".rstrip()
+        else:
+            shown = f"{value} {unit}".rstrip()
+        out.append(f"{label}: {shown}")
+    return out
