@@ -6,10 +6,14 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean venv generate check-generated
 
+# pip's and setuptools' chatter goes to $(VENV)/install.log, shown only if the install fails.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,plots]'
+	$(BIN)/python -m pip install --quiet --upgrade pip >$(VENV)/install.log 2>&1 \
+		|| { cat $(VENV)/install.log; exit 1; }
+	$(BIN)/python -m pip install --quiet -e '.[test,plots]' >>$(VENV)/install.log 2>&1 \
+		|| { cat $(VENV)/install.log; exit 1; }
+	@echo "installed gearsym into $(VENV) (log: $(VENV)/install.log)"
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -17,7 +17,7 @@ import sympy as sp
 
 from . import __version__
 from .builtins import BUILTINS
-from .errors import GearsymError
+from .errors import GearsymError, did_you_mean
 from .jsonable import jsonable
 from .symbolic.model import Analysis, ShiftModel, analyze, w_in, w_out
 from .symbolic.topology import Topology, load
@@ -46,7 +46,8 @@ def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Ratio
         name, text, _ = _assignment(item)
         if name not in top.symbols:
             raise GearsymError(
-                f"--set {item!r}: unknown parameter '{name}' for {top.source}; known: "
+                f"--set {item!r}: unknown parameter '{name}' for {top.source}"
+                f"{did_you_mean(name, top.symbols)}; known: "
                 f"{', '.join(top.symbols)}."
             )
         values[top.symbols[name]] = sp.Rational(text)
@@ -319,14 +320,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a topology, vehicle or motor parameter (n_max in rpm)")
-    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
                        description="Recompute the paper's trajectories (T01, T02, T07, T03, "
-                                   "T05), limit figures (LIM1, LIM2, LIMdownshift) and Table 4 "
-                                   "for its example vehicle; write PNG, SVG, CSV, JSON, "
-                                   "index.html and report.md.")
+                                   "T05), limit figures (LIM1, LIM2, LIMdownshift), motor maps "
+                                   "(MAP1, MAP2) and Tables 2 and 4 for its example vehicle; "
+                                   "write PNG, SVG, CSV, JSON, index.html and report.md.")
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                    help="output folder (default: results/)")
     p.set_defaults(func=cmd_reproduce)
@@ -340,12 +342,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
     p.add_argument("--scenario", type=int, choices=(1, 2, 3),
                    help="a scenario of the paper's Table 3")
-    p.add_argument("--shift", metavar="up|down|A:B")
-    p.add_argument("--speed", type=float, metavar="KMH")
-    p.add_argument("--accel", type=float, metavar="MPS2")
-    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    p.add_argument("--vehicle", metavar="FILE")
+    p.add_argument("--shift", metavar="up|down|A:B",
+                   help="up/down: between the two lowest gears; or A:B (overrides the "
+                        "scenario's)")
+    p.add_argument("--speed", type=float, metavar="KMH",
+                   help="vehicle speed at the start of the shift, km/h")
+    p.add_argument("--accel", type=float, metavar="MPS2",
+                   help="prescribed vehicle acceleration, m/s^2")
+    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S",
+                   help="torque-transfer duration t_tr, s (default 0.2)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="write NAME.csv, NAME.png, NAME.svg and NAME.json there")
     p.add_argument("--format", choices=("csv", "json"), default="csv",

@@ -10,7 +10,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..errors import GearsymError
+from ..errors import GearsymError, did_you_mean
 from ..generated import cform
 from ..generated import vehicle as vehicle_load
 from .types import Motor, Scenario, Shift, Verdict
@@ -51,7 +51,8 @@ def shift_of(module: ModuleType, shift: str, params: dict[str, float]) -> Shift:
     if shift not in module.SHIFTS:
         known = ", ".join(module.SHIFTS) or "none"
         raise GearsymError(f"--shift {shift!r}: not a single-transition shift of "
-                           f"{module.NAME} (shifts: {known}; or up, down).")
+                           f"{module.NAME}{did_you_mean(shift, [*module.SHIFTS, 'up', 'down'])}"
+                           f" (shifts: {known}; or up, down).")
     meta = module.SHIFTS[shift]
     consts = getattr(module, meta["constants"])(**params)
     return Shift(module.NAME, shift, meta["off"], meta["on"], meta["off_kind"],

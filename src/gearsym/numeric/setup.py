@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from ..errors import GearsymError
+from ..errors import GearsymError, did_you_mean
 from ..units import KMH, PERCENT
 from .adapters import scenario, shift_of
 from .loader import load_module
@@ -39,7 +39,8 @@ def split_overrides(values: Mapping[str, float], parameters: Mapping[str, float]
             vehicle[name] = value
         else:
             raise GearsymError(
-                f"{where} {name}={value!r}: unknown name '{name}'; topology parameters: "
+                f"{where} {name}={value!r}: unknown name '{name}'"
+                f"{did_you_mean(name, [*parameters, *KEYS])}; topology parameters: "
                 f"{', '.join(parameters)}; vehicle and motor: {', '.join(KEYS)}.")
     return params, vehicle
 

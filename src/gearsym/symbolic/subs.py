@@ -16,21 +16,13 @@ from collections.abc import Mapping, Sequence
 import sympy as sp
 from sympy.polys.constructor import construct_domain
 
-from ..errors import GearsymError
+from ..errors import GearsymError, did_you_mean
 from .canonical import canonical_fraction
 from .expr import exact_number, parse_expression
 from .model import ShiftModel
 from .topology import Topology
 
 Value = sp.Expr | int | float | str
-
-
-def did_you_mean(name: str, known: Sequence[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest known name, or an empty string."""
-    import difflib
-
-    close = difflib.get_close_matches(name, list(known), n=1)
-    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 def substitutions(top: Topology, subs: Mapping[str, Value],

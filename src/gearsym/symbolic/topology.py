@@ -17,7 +17,7 @@ from pathlib import Path
 import sympy as sp
 
 from ..builtins import BUILTINS
-from ..errors import GearsymError
+from ..errors import GearsymError, did_you_mean
 from .expr import IDENTIFIER, exact_number, parse_expression
 
 if sys.version_info >= (3, 11):
@@ -115,7 +115,8 @@ class Topology:
             if gear == name:
                 return engaged
         known = ", ".join(g for g, _ in self.gears)
-        raise GearsymError(f"{self.source}: no gear '{name}' (gears: {known}).")
+        raise GearsymError(f"{self.source}: no gear '{name}'"
+                           f"{did_you_mean(name, [g for g, _ in self.gears])} (gears: {known}).")
 
     @property
     def input(self) -> Shaft:
@@ -174,7 +175,7 @@ def resolve(arch: str) -> tuple[str, str]:
     if not path.is_file():
         raise GearsymError(
             f"'{arch}' is neither a built-in architecture ({', '.join(BUILTINS)}) "
-            "nor a topology file that exists."
+            f"nor a topology file that exists{did_you_mean(arch, BUILTINS)}."
         )
     try:
         return path.read_text(encoding="utf-8"), str(path)
