@@ -210,7 +210,7 @@ def test_figures_written(written):
             data = p.read_bytes()
             assert data[:8] == b"\x89PNG\r\n\x1a\n"
             width, height = struct.unpack(">II", data[16:24])
-            assert (width, height) == (960, 720)
+            assert (width, height) == (1140, 720)  # 7.6 x 4.8 in at 150 dpi (legend outside)
             assert len(data) > 20000  # a drawn figure, not a blank canvas
 
 

@@ -394,7 +394,9 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
                    write_json(args.out / f"{name}.json", tr.summary()),
-                   *plots.save(plots.trajectory_figure(tr), args.out, name)]
+                   *plots.save(plots.trajectory_figure(tr, title=(
+                       f"{Path(args.arch).name}, shift {tr.shift}, {speed:g} km/h, "
+                       f"{accel:g} m/s^2")), args.out, name)]
         for path in written:
             print(path)
         return

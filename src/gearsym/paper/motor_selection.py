@@ -39,6 +39,7 @@ from ..generated import vehicle as vehicle_load
 from ..numeric import types
 from ..numeric.vehicle import Vehicle, load_vehicle
 from ..units import KMH, KW, RPM
+from .labels import annotate_clear
 
 GROSS_MASS = 8500.0  # kg, the paper's gross vehicle mass used for the motor selection
 SINGLE_SPEED = (7.5,)  # the paper's single fixed total reduction ratio
@@ -311,7 +312,9 @@ def plot_motor_map(vehicle: Vehicle, ratios: Sequence[float], motor: Motor,
     ``w_max``; the peak-power hyperbola at the wheel; road-load curves at 0, 5 and 20 % grade
     (generated road load, the vehicle's mass); the spec points as markers. Artists carry SVG
     ids: ``envelope-<k>`` (k = 1 for the largest ratio), ``power-limit``, ``road-load-<grade>``,
-    ``spec-<n>``. Returns ``ax`` (a new figure's if ``None``).
+    ``spec-<n>``, ``spec-label-<n>``. The legend sits right of the axes and each spec label
+    where no curve crosses it (:func:`.labels.annotate_clear`). Returns ``ax`` (a new
+    figure's if ``None``).
     """
     if ax is None:
         from matplotlib.figure import Figure
@@ -336,17 +339,15 @@ def plot_motor_map(vehicle: Vehicle, ratios: Sequence[float], motor: Motor,
                 gid=f"road-load-{grade:g}")
         ax.annotate(f"{grade:g} %", (v[-1] / KMH, T[-1] / 1e3), xytext=(3, 0),
                     textcoords="offset points", va="center", fontsize=8)
+    points = []
     for s in specs:
         T = float(wheel_torque(vehicle, s.v, s.alpha))
         P = T * s.v / vehicle.r_w
         ax.plot([s.v_kmh], [T / 1e3], ls="none", marker="o", ms=7, color="C3",
                 markeredgecolor="k", gid=f"spec-{s.number}",
                 label="design specifications" if s is specs[0] else None)
-        ax.annotate(f"{s.number}: {s.v_kmh:g} km/h, {s.grade:g} %, {P / KW:.0f} kW",
-                    (s.v_kmh, T / 1e3), xytext=(7, -7), textcoords="offset points", fontsize=8,
-                    va="top",
-                    bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
-                          "alpha": 0.8})
+        points.append((f"{s.number}: {s.v_kmh:g} km/h, {s.grade:g} %, {P / KW:.0f} kW",
+                       (s.v_kmh, T / 1e3), ax.lines[-1], s.number))
     ax.set_xlim(0.0, 1.12 * v_end / KMH)
     ax.set_ylim(0.0, 1.1 * T_top / 1e3)
     ax.set_xlabel("vehicle speed (km/h)")
@@ -354,7 +355,13 @@ def plot_motor_map(vehicle: Vehicle, ratios: Sequence[float], motor: Motor,
     ax.set_title(f"{motor.P_max / KW:.0f} kW, {motor.T_max:.0f} N m, {motor.n_max:.0f} rpm; "
                  f"m = {vehicle.m:.0f} kg", fontsize=10)
     ax.grid(True, lw=0.3)
-    ax.legend(loc="center right", bbox_to_anchor=(1.0, 0.6), fontsize=8)
+    # The legend outside the curves, the spec labels where no curve passes through them.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8)
+    ax.figure.tight_layout()
+    for text, xy, marker, number in points:
+        annotate_clear(ax, text, xy, skip=(marker,), fontsize=8, gid=f"spec-label-{number}",
+                       bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
+                             "alpha": 0.8})
     return ax
 
 
@@ -383,7 +390,7 @@ def figures(out_dir: str | Path, vehicle: Vehicle | None = None,
     paths = []
     with matplotlib.rc_context(_RC):
         for name, req in (("map1", single), ("map2", two)):
-            fig = Figure(figsize=(6.4, 4.8))
+            fig = Figure(figsize=(7.6, 4.8))
             FigureCanvasAgg(fig)
             ax = fig.add_subplot()
             plot_motor_map(v, req["ratios"], req["motor"], PAPER_SPECS, ax)

@@ -36,74 +36,115 @@ def _shade(ax, tr: Trajectory) -> None:
         ax.axvspan(tr.t[i0], tr.t[min(i1, len(tr.t) - 1)], color="tab:red", alpha=0.15, lw=0)
 
 
+def _legend_outside(ax) -> None:
+    """The legend right of the axes, so it never covers a trace."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+
+
 def trajectory_figure(tr: Trajectory, other: Trajectory | None = None,
-                      labels: tuple[str, str] = ("", "")):
+                      labels: tuple[str, str] = ("", ""), title: str | None = None):
     """Motor torque, element torques, speeds and power against time (the paper's T01-T07).
-    ``other`` is drawn dotted (T05: the I_r = I_s = 0 model)."""
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 6.6), sharex=True, constrained_layout=True)
+    ``other`` is drawn dotted (T05: the I_r = I_s = 0 model). Element torques carry the
+    paper's names: T_n is the element that gear n engages (T_A of shift 2:1 is T_2).
+    ``title`` defaults to the figure's name, architecture and shift."""
+    gear_a, _, gear_b = tr.shift.partition(":")
+    name_a, name_b = f"$T_{{{gear_a}}}$ (off-going)", f"$T_{{{gear_b}}}$ (on-coming)"
+    fig, axes = plt.subplots(3, 1, figsize=(7.8, 6.6), sharex=True, constrained_layout=True)
     for traj, style, suffix in ((tr, "-", labels[0]), (other, ":", labels[1])):
         if traj is None:
             continue
         ax = axes[0]
-        ax.plot(traj.t, traj.T_m, style, color="tab:blue", label=f"T_m{suffix}")
-        ax.plot(traj.t, traj.T_A, style, color="tab:orange", label=f"T_A{suffix}")
-        ax.plot(traj.t, traj.T_B, style, color="tab:green", label=f"T_B{suffix}")
+        ax.plot(traj.t, traj.T_m, style, color="tab:blue", label=f"$T_m${suffix}")
+        ax.plot(traj.t, traj.T_A, style, color="tab:orange", label=f"{name_a}{suffix}")
+        ax.plot(traj.t, traj.T_B, style, color="tab:green", label=f"{name_b}{suffix}")
         axes[1].plot(traj.t, traj.w_in / RPM, style, color="tab:blue", label=f"motor{suffix}")
-        axes[2].plot(traj.t, traj.P_m / 1e3, style, color="tab:blue", label=f"P_m{suffix}")
-    axes[0].plot(tr.t, tr.T_avail, "--", color="0.4", lw=0.8, label="T_avail")
+        axes[2].plot(traj.t, traj.P_m / 1e3, style, color="tab:blue", label=f"$P_m${suffix}")
+    axes[0].plot(tr.t, tr.T_avail, "--", color="0.4", lw=0.8, label="$\\pm T_{avail}$")
     axes[0].plot(tr.t, -tr.T_avail, "--", color="0.4", lw=0.8)
-    axes[1].plot(tr.t, tr.r_A * tr.w_out / RPM, "--", color="0.5", lw=0.8, label="gear A speed")
-    axes[1].plot(tr.t, tr.r_B * tr.w_out / RPM, "-.", color="0.5", lw=0.8, label="gear B speed")
+    axes[1].plot(tr.t, tr.r_A * tr.w_out / RPM, "--", color="0.5", lw=0.8,
+                 label=f"gear {gear_a} speed")
+    axes[1].plot(tr.t, tr.r_B * tr.w_out / RPM, "-.", color="0.5", lw=0.8,
+                 label=f"gear {gear_b} speed")
     axes[2].plot(tr.t, tr.T_avail * np.abs(tr.w_in) / 1e3, "--", color="0.4", lw=0.8,
                  label="motor limit")
     for ax, ylabel in zip(axes, ("torque [N m]", "speed [rpm]", "motor power [kW]")):
         _shade(ax, tr)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=3, loc="best")
+        _legend_outside(ax)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(f"{tr.name}: {tr.arch}, shift {tr.shift}", fontsize=9)
+    axes[0].set_title(title or f"{tr.name}: {tr.arch}, shift {tr.shift}", fontsize=9)
     return fig
 
 
 def lim1_figure(d: dict):
-    fig, ax = plt.subplots(figsize=(5.2, 3.4), constrained_layout=True)
-    ax.plot(d["t"], d["delta_m"], color="tab:blue", label="Delta_M at the motor limit")
+    fig, ax = plt.subplots(figsize=(6.6, 3.4), constrained_layout=True)
+    ax.plot(d["t"], d["delta_m"], color="tab:blue", label="$\\Delta_M$ at the motor limit")
     ax.axhline(d["delta_m_max"], ls="--", color="tab:red",
                label=f"largest reachable ({d['stop']}): {d['delta_m_max']:.1f} rad/s")
     ax.set_xlabel("time in the speed phase [s]")
-    ax.set_ylabel("Delta_M [rad/s]")
+    ax.set_ylabel("$\\Delta_M$ [rad/s]")
     ax.set_title(f"LIM1: {d['arch']}, {d['speed_kmh']:g} km/h, {d['accel']:g} m/s^2",
                  fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend_outside(ax)
     return fig
 
 
 def lim2_figure(d: dict):
-    fig, ax = plt.subplots(figsize=(5.2, 3.4), constrained_layout=True)
+    """LIM2: Delta_S against the starting Delta_M per t_tr; Delta_S < 0 (the off-going torque
+    reverses: jerk) shaded, the largest reachable Delta_M marked, beyond it unreachable."""
+    fig, ax = plt.subplots(figsize=(6.6, 3.6), constrained_layout=True)
+    dm_max = d["delta_m_max"]
     for t_tr, ds in d["delta_s"].items():
-        ax.plot(d["delta_m"], ds, label=f"t_tr = {t_tr:g} s")
+        ax.plot(d["delta_m"], ds, label=f"$t_{{tr}}$ = {t_tr:g} s")
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlabel("Delta_M at the start of the torque transfer [rad/s]")
-    ax.set_ylabel("Delta_S at its end [rad/s]")
+    x_hi = 1.15 * dm_max if dm_max > 0 else 1.0
+    ax.set_xlim(0, x_hi)
+    lo = min(float(np.nanmin(ds)) for ds in d["delta_s"].values())
+    hi = max(float(np.nanmax(ds)) for ds in d["delta_s"].values())
+    pad = 0.08 * (hi - lo or 1.0)
+    ax.set_ylim(min(lo, 0) - pad, max(hi, 0) + pad)
+    ax.axhspan(min(lo, 0) - pad, 0, color="tab:red", alpha=0.10, lw=0, gid="delta-s-negative",
+               label="$\\Delta_S < 0$: off-going torque reverses")
+    ax.axvline(dm_max, color="tab:red", ls="--", lw=1, gid="delta-m-max",
+               label=f"largest reachable $\\Delta_M$ = {dm_max:.1f} rad/s")
+    ax.axvspan(dm_max, x_hi, color="0.5", alpha=0.12, lw=0, hatch="//",
+               label="$\\Delta_M$ not reachable")
+    ax.set_xlabel("$\\Delta_M$ at the start of the torque transfer [rad/s]")
+    ax.set_ylabel("$\\Delta_S$ at its end [rad/s]")
     ax.set_title(f"LIM2: {d['arch']}, {d['speed_kmh']:g} km/h, {d['accel']:g} m/s^2",
                  fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend_outside(ax)
     return fig
 
 
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    return list(zip(edges[::2], edges[1::2] - 1))
+
+
 def lim_downshift_figure(d: dict):
-    fig, ax = plt.subplots(figsize=(5.2, 3.4), constrained_layout=True)
-    for arch, ts in d["t_s"].items():
-        ax.plot(d["accel"], ts, marker=".", ms=3, label=arch)
-    ax.set_xlabel("vehicle acceleration a_r [m/s^2]")
-    ax.set_ylabel("synchronisation time t_s [s]")
-    ax.set_title(f"LIMdownshift: power-on downshift at {d['speed_kmh']:g} km/h "
-                 "(gaps: never synchronises)", fontsize=9)
+    """LIMdownshift over the whole acceleration range computed; where an architecture never
+    synchronises, the range is shaded in its colour."""
+    fig, ax = plt.subplots(figsize=(6.6, 3.6), constrained_layout=True)
+    a = np.asarray(d["accel"])
+    half = 0.5 * (a[1] - a[0]) if len(a) > 1 else 0.05
+    for k, (arch, ts) in enumerate(d["t_s"].items()):
+        color = f"C{k}"
+        ax.plot(a, ts, marker=".", ms=3, color=color, label=f"{arch}: $t_s$")
+        never = ~np.isfinite(np.asarray(ts, dtype=float))
+        for n, (i0, i1) in enumerate(_runs(never)):
+            ax.axvspan(a[i0] - half, a[i1] + half, color=color, alpha=0.12, lw=0,
+                       gid=f"never-{arch}",
+                       label=f"{arch}: never synchronises" if n == 0 else None)
+    ax.set_xlim(a[0] - half, a[-1] + half)
+    ax.set_xlabel("vehicle acceleration $a_r$ [m/s^2]")
+    ax.set_ylabel("synchronisation time $t_s$ [s]")
+    ax.set_title(f"LIMdownshift: power-on downshift at {d['speed_kmh']:g} km/h", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend_outside(ax)
     return fig
 
 
@@ -118,9 +159,11 @@ def simulation_figure(runs: dict):
             ax.fill_between(res.t, ax.get_ylim()[0], ax.get_ylim()[1], where=res.clipped,
                             color="tab:red", alpha=0.15, lw=0, label="motor clipped")
         ax.set_ylabel("a [m/s^2]")
-        ax.set_title(f"{name}: peak jerk {m['peak_jerk']:.1f} m/s^3, VDV {m['vdv']:.3f} "
-                     f"m/s^1.75, torque hole {m['hole_duration']:.3f} s", fontsize=8)
+        ax.set_title(f"{name}: peak jerk {m['peak_jerk']:.1f} m/s^3 "
+                     f"({m['peak_jerk_filtered']:.1f} after a {m['jerk_cutoff_hz']:g} Hz "
+                     f"low-pass), VDV {m['vdv']:.3f} (W_d-weighted {m['vdv_wd']:.3f}) "
+                     f"m/s^1.75,\ntorque hole {m['hole_duration']:.3f} s", fontsize=8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, loc="lower right")
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1, 0].set_xlabel("time [s]")
     return fig
