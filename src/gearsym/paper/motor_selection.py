@@ -318,7 +318,7 @@ def plot_motor_map(vehicle: Vehicle, ratios: Sequence[float], motor: Motor,
     """
     if ax is None:
         from matplotlib.figure import Figure
-        ax = Figure(figsize=(6.4, 4.8)).add_subplot()
+        ax = Figure(figsize=(7.6, 4.8)).add_subplot()
     ratios = sorted(ratios, reverse=True)
     v_top = motor.w_max * vehicle.r_w / min(ratios)
     v_end = 1.05 * max(v_top, max(s.v for s in specs))

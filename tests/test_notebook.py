@@ -1,0 +1,63 @@
+"""examples/two_speed_planetary.ipynb runs top to bottom (nbclient), and what it prints is
+right: the ratios against the planetary hand formula, the verdict against ``gearsym check``."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient")
+
+NOTEBOOK = Path(__file__).resolve().parents[1] / "examples" / "two_speed_planetary.ipynb"
+
+
+def _text(cell) -> str:
+    return "".join(o.get("text", "") for o in cell.get("outputs", []) if o.get("name") == "stdout")
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    client = nbclient.NotebookClient(nb, timeout=120, kernel_name="python3",
+                                     resources={"metadata": {
+                                         "path": str(tmp_path_factory.mktemp("nb"))}})
+    client.execute()  # raises CellExecutionError if any cell fails
+    return nb
+
+
+def test_every_code_cell_ran_without_error(executed):
+    code = [c for c in executed.cells if c.cell_type == "code"]
+    assert code and all(c.get("execution_count") for c in code)
+    assert not [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    images = [o for c in code for o in c.get("outputs", []) if "image/png" in o.get("data", {})]
+    assert images  # the figure is inline
+    maths = [o for c in code for o in c.get("outputs", []) if "text/latex" in o.get("data", {})]
+    assert any(r"\beta_1" in o["data"]["text/latex"] for o in maths)
+
+
+def test_ratios_are_the_planetary_hand_formula(executed):
+    # Gear 1 (B1 holds the ring): (1 + b2)/(1 + b1); gear 2 (B2 holds the sun):
+    # b1 (1 + b2) / (b2 (1 + b1)); b1 = 2.5, b2 = 5 in the notebook's file.
+    out = next(_text(c) for c in executed.cells if "gear 1:" in _text(c))
+    values = dict(re.findall(r"gear (\d): .* = ([\d.]+)", out))
+    b1, b2 = 2.5, 5.0
+    assert float(values["1"]) == pytest.approx((1 + b2) / (1 + b1), abs=1e-4)
+    assert float(values["2"]) == pytest.approx(b1 * (1 + b2) / (b2 * (1 + b1)), abs=1e-4)
+
+
+def test_the_notebooks_verdict_is_the_command_lines(executed, tmp_path, capsys):
+    from gearsym.cli import main
+
+    src = executed.cells[2].source
+    toml = src.split('TOPOLOGY = """', 1)[1].split('"""', 1)[0]
+    path = tmp_path / "my_dbt.toml"
+    path.write_text(toml)
+    assert main(["check", str(path), "--shift", "1:2", "--speed", "65", "--accel", "1.0",
+                 "--format", "json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    out = next(_text(c) for c in executed.cells if "feasible:" in _text(c))
+    assert f"feasible: {cli['feasible']} (Theorem {cli['theorem']})" in out
