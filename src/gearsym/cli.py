@@ -169,7 +169,8 @@ def cmd_equations(args: argparse.Namespace) -> None:
         for i in range(2):
             out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
     out.append("\nC-form (paper, Eq:DBTcom1-2):")
-    out += printing.coefficients_text(sm).splitlines()[1:]
+    out += [ln if ln.startswith("  ") else f"  {ln}"
+            for ln in printing.coefficients_text(sm).splitlines()[1:]]
     out.append("\nVehicle, driveline and no-jerk conditions (paper, section 2.1):")
     out.append(driveline.describe())
     print("\n".join(out))
