@@ -119,3 +119,13 @@ def test_map_labels_cross_no_curve(which):
             assert not hit.any(), (text.get_text(), line.get_gid() or line.get_label())
     legend = ax.get_legend().get_window_extent(r)
     assert not legend.overlaps(frame)
+
+
+def test_lim_figures_keep_legends_off_the_axes():
+    d1 = limits.lim1()
+    d2 = limits.lim2(n=5)
+    for fig in (plots.lim1_figure(d1), plots.lim2_figure(d2)):
+        r = _renderer(fig)
+        (ax,) = fig.axes
+        legend = (fig.legends or [ax.get_legend()])[0].get_window_extent(r)
+        assert not legend.overlaps(ax.get_window_extent(r))

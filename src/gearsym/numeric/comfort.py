@@ -1,6 +1,6 @@
 """Ride-comfort figures as NVH engineers use them: ISO 2631-1 weighting and filtered jerk.
 
-ISO 2631-1:1997, Annex A (Table A.2) defines each frequency weighting as a product of analog
+ISO 2631-1:1997, Annex A, defines each frequency weighting as a product of analog
 filters; for W_d (horizontal x/y acceleration, seated; the vehicle's longitudinal axis):
 
 * band limiting, a two-pole Butterworth high-pass at f1 = 0.4 Hz and low-pass at f2 = 100 Hz,
@@ -21,7 +21,7 @@ import numpy as np
 from scipy import signal
 
 W_D = {"f1": 0.4, "f2": 100.0, "f3": 2.0, "f4": 2.0, "Q4": 0.63}
-"""The W_d parameters of ISO 2631-1:1997 Table A.2 (Hz; Q4 dimensionless)."""
+"""The W_d parameters of ISO 2631-1:1997, Annex A (Hz; Q4 dimensionless)."""
 
 DEFAULT_FS = 4000.0
 JERK_CUTOFF_HZ = 10.0

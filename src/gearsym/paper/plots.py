@@ -78,7 +78,7 @@ def trajectory_figure(tr: Trajectory, other: Trajectory | None = None,
 
 
 def lim1_figure(d: dict):
-    fig, ax = plt.subplots(figsize=(6.6, 3.4), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(5.6, 3.8), layout="constrained")
     ax.plot(d["t"], d["delta_m"], color="tab:blue", label="$\\Delta_M$ at the motor limit")
     ax.axhline(d["delta_m_max"], ls="--", color="tab:red",
                label=f"largest reachable ({d['stop']}): {d['delta_m_max']:.1f} rad/s")
@@ -87,7 +87,7 @@ def lim1_figure(d: dict):
     ax.set_title(f"LIM1: {d['arch']}, {d['speed_kmh']:g} km/h, {d['accel']:g} m/s^2",
                  fontsize=9)
     ax.grid(alpha=0.3)
-    _legend_outside(ax)
+    fig.legend(loc="outside lower center", ncol=2, fontsize=7)  # below, off the curve
     return fig
 
 
