@@ -9,6 +9,8 @@ Notebook API::
     shift.coefficients["C3"]                  # closed form, a SymPy expression
     shift.mass_matrix, shift.forcing()        # mass-matrix form M q' = f
     gearsym.evaluate(shift.coefficients["C3"], top, {"I_r": 0})
+    gearsym.substitute(shift.coefficients["C3"], top, {"I_r": 0, "I_s": 0})  # symbolic
+    top.symbols["I_r"]                        # the (real-valued) SymPy symbol of a parameter
 
 ``import gearsym`` loads no SymPy: the names below are imported on first use, so the numeric
 path (built-in and cached models) starts without the symbolic layer.
@@ -34,6 +36,7 @@ _LAZY = {
     "evaluate": "gearsym.symbolic.notebook",
     "ratios": "gearsym.symbolic.notebook",
     "shift_model": "gearsym.symbolic.notebook",
+    "substitute": "gearsym.symbolic.subs",
 }
 
 __all__ = ["BUILTINS", "GearsymError", *sorted(_LAZY)]

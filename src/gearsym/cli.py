@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from . import __version__
 from .builtins import BUILTINS
-from .errors import GearsymError
+from .errors import GearsymError, did_you_mean
 from .jsonable import jsonable
 from .numeric.types import DEFAULT_TRANSFER_TIME
 
@@ -52,7 +52,8 @@ def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Ratio
         name, text, _ = _assignment(item)
         if name not in top.symbols:
             raise GearsymError(
-                f"--set {item!r}: unknown parameter '{name}' for {top.source}; known: "
+                f"--set {item!r}: unknown parameter '{name}' for {top.source}"
+                f"{did_you_mean(name, top.symbols)}; known: "
                 f"{', '.join(top.symbols)}."
             )
         values[top.symbols[name]] = sp.Rational(text)
@@ -108,88 +109,69 @@ def cmd_ratios(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- coeffs
-def _common_denominator(coefficients: dict[str, sp.Expr]) -> sp.Expr | None:
-    import sympy as sp
-
-    dens = {sp.fraction(c)[1] for c in coefficients.values() if c != 0}
-    if len(dens) == 1:
-        (den,) = dens
-        if den != 1:
-            return den
-    return None
-
-
-def _header(sm: ShiftModel) -> list[str]:
-    top = sm.topology
-    X, Y = sm.xy()
-    return [
-        f"{top.name}, shift {sm.name}: {sm.element_a} off (T_A = {sm.T_A}), "
-        f"{sm.element_b} on (T_B = {sm.T_B})"
-        + (f", {', '.join(sm.common)} locked" if sm.common else ""),
-        f"  {top.input.inertia}*w_in'  = C1*X + C2*Y + C3*T_A + C4*T_B",
-        f"  {top.output.inertia}*w_out' = C5*X + C6*Y + C7*T_A + C8*T_B",
-        f"  X = {X}",
-        f"  Y = {Y}",
-    ]
-
-
-def cmd_coeffs(args: argparse.Namespace) -> None:
-    import sympy as sp
+def _shift_model(args: argparse.Namespace) -> tuple[ShiftModel, dict, str]:
+    """The shift's model with ``--subs`` applied, the ``--set`` values and a note of both."""
+    from .symbolic.subs import parse_subs, substitute_model
 
     an, values = _load(args)
     sm = an.shift(args.shift)
-    top = an.topology
-    C = sm.coefficients
+    mapping = parse_subs(args.subs, an.topology)
+    note = ("substituted: " + ", ".join(f"{k} = {v}" for k, v in mapping.items())
+            if mapping else "")
+    return substitute_model(sm, mapping), values, note
+
+
+def cmd_coeffs(args: argparse.Namespace) -> None:
+    from .symbolic import printing
+
+    sm, values, note = _shift_model(args)
+    top = sm.topology
     if args.format == "json":
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b,
-            "coefficients": {k: {"expr": str(v), "latex": sp.latex(v), "value": _value(v, values)}
-                             for k, v in C.items()},
+            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            **printing.coefficients_json(sm, lambda v: _value(v, values)),
         })
         return
     if args.format == "latex":
-        lines = [r"\begin{align}"]
-        for i, (k, v) in enumerate(C.items()):
-            end = r" \\" if i < len(C) - 1 else ""
-            lines.append(f"  C_{{{k[1:]}}} &= {sp.latex(v)}{end}")
-        lines.append(r"\end{align}")
-        print("\n".join(lines))
+        print(printing.coefficients_latex(sm, note))
         return
-    print("\n".join(_header(sm)))
-    den = _common_denominator(C)
-    if den is not None:
-        print(f"with the common denominator\n  Delta = {den}\n    = {_value(den, values):.6g}")
-    for k, v in C.items():
-        shown = f"({sp.fraction(v)[0]})/Delta" if den is not None and v != 0 else str(v)
-        print(f"{k} = {shown}\n    = {_value(v, values):.6g}")
+    if note:
+        print(note)
+    print(printing.coefficients_text(sm, lambda v: _value(v, values)))
 
 
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
-    from .symbolic import driveline
+    from .symbolic import driveline, printing
     from .symbolic.model import w_in, w_out
 
-    an, values = _load(args)
-    sm = an.shift(args.shift)
-    top = an.topology
+    sm, values, note = _shift_model(args)
+    top = sm.topology
     M, D, B = sm.mass_matrix, sm.damping_matrix, sm.element_matrix
     rhs = sm.c_form()
+    mn = printing.meaning(sm)
     if args.format == "json":
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b, "locked": list(sm.common),
+            "substitutions": dict(a.split("=", 1) for a in args.subs),
             "speeds": {k: [str(a), str(b)] for k, (a, b) in sm.speed.items()},
             "mass_matrix": [[str(x) for x in M.row(i)] for i in range(2)],
             "damping_matrix": [[str(x) for x in D.row(i)] for i in range(2)],
             "element_matrix": [[str(x) for x in B.row(i)] for i in range(2)],
             "forcing": [str(f) for f in sm.forcing()],
-            "c_form": {"X": str(sm.xy()[0]), "Y": str(sm.xy()[1]),
+            "c_form": {"X": str(mn.X), "Y": str(mn.Y),
+                       "damped_intermediate_shafts": list(mn.damped_intermediate),
+                       "T_A": {"symbol": mn.T_A, "paper": mn.paper_T_A},
+                       "T_B": {"symbol": mn.T_B, "paper": mn.paper_T_B},
                        "input": str(rhs[0]), "output": str(rhs[1])},
             "driveline": driveline.describe(),
         })
         return
-    out = _header(sm)[:1]
+    header = printing.describe_text(sm)
+    out = ([note] if note else []) + header[:1]
     out.append("\nShaft speeds (kinematics, in the free speeds w_in, w_out):")
     for shaft, (a, b) in sm.speed.items():
         out.append(f"  w_{shaft} = {a * w_in + b * w_out}")
@@ -199,9 +181,8 @@ def cmd_equations(args: argparse.Namespace) -> None:
         for i in range(2):
             out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
     out.append("\nC-form (paper, Eq:DBTcom1-2):")
-    out += _header(sm)[1:]
-    for k, v in sm.coefficients.items():
-        out.append(f"  {k} = {v}")
+    out += [ln if ln.startswith("  ") else f"  {ln}"
+            for ln in printing.coefficients_text(sm).splitlines()[1:]]
     out.append("\nVehicle, driveline and no-jerk conditions (paper, section 2.1):")
     out.append(driveline.describe())
     print("\n".join(out))
@@ -257,18 +238,19 @@ def cmd_check(args: argparse.Namespace) -> None:
     if args.format == "json":
         _emit_json(jsonable(v.as_json()))
         return
+    from .numeric.check import value_lines
+
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
     print(f"{v.architecture}, shift {v.shift} ({'up' if s.shift.upshift else 'down'}shift), "
           f"{scn['speed_kmh']:.1f} km/h, {scn['accel_mps2']:.3f} m/s^2, "
           f"DTD {scn['dtd_percent']:.1f} %")
-    label = "scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}"
+    label = ("scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}")
+    label = v.values.get("blocked_by", label)
     print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
-    for key, value in v.values.items():
-        if key != "scenario":
-            shown = f"{value:.6g}" if isinstance(value, float) else value
-            print(f"  {key} = {shown}")
+    for line in value_lines(v):
+        print(f"  {line}")
 
 
 # ---------------------------------------------------------------- parser
@@ -297,12 +279,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ratios)
 
     shift_help = "the shift A:B from gear A to gear B (default: the first two gears)"
+    subs_help = ("substitute a parameter symbolically before the closed forms are cancelled, "
+                 "e.g. I_r=0 or beta2=2*beta1 (numbers, parameter names, + - * / ** only); "
+                 "repeatable")
     p = sub.add_parser("coeffs", help="closed-form C1-C8 of a shift",
                        description="The reduced equations of a shift in the paper's C-form: "
                                    "I_in w_in' = C1 X + C2 Y + C3 T_A + C4 T_B, "
                                    "I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.")
     common(p, ("text", "latex", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)
     p.set_defaults(func=cmd_coeffs)
 
     p = sub.add_parser("equations", help="reduced equations of a shift, driveline, no-jerk",
@@ -310,6 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the vehicle/driveline model with the no-jerk conditions.")
     common(p, ("text", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
+    p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)
     p.set_defaults(func=cmd_equations)
 
     p = sub.add_parser("derive", help="generate NumPy and C modules for a topology",
@@ -347,14 +334,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a topology, vehicle or motor parameter (n_max in rpm)")
-    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
                        description="Recompute the paper's trajectories (T01, T02, T07, T03, "
-                                   "T05), limit figures (LIM1, LIM2, LIMdownshift) and Table 4 "
-                                   "for its example vehicle; write PNG, SVG, CSV, JSON, "
-                                   "index.html and report.md.")
+                                   "T05), limit figures (LIM1, LIM2, LIMdownshift), motor maps "
+                                   "(MAP1, MAP2) and Tables 2 and 4 for its example vehicle; "
+                                   "write PNG, SVG, CSV, JSON, index.html and report.md.")
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                    help="output folder (default: results/)")
     p.set_defaults(func=cmd_reproduce)
@@ -368,12 +356,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
     p.add_argument("--scenario", type=int, choices=(1, 2, 3),
                    help="a scenario of the paper's Table 3")
-    p.add_argument("--shift", metavar="up|down|A:B")
-    p.add_argument("--speed", type=float, metavar="KMH")
-    p.add_argument("--accel", type=float, metavar="MPS2")
-    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    p.add_argument("--vehicle", metavar="FILE")
+    p.add_argument("--shift", metavar="up|down|A:B",
+                   help="up/down: between the two lowest gears; or A:B (overrides the "
+                        "scenario's)")
+    p.add_argument("--speed", type=float, metavar="KMH",
+                   help="vehicle speed at the start of the shift, km/h")
+    p.add_argument("--accel", type=float, metavar="MPS2",
+                   help="prescribed vehicle acceleration, m/s^2")
+    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME,
+                   metavar="S", help="torque-transfer duration t_tr, s (default 0.2)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="write NAME.csv, NAME.png, NAME.svg and NAME.json there")
     p.add_argument("--format", choices=("csv", "json"), default="csv",
@@ -435,7 +430,9 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
                    write_json(args.out / f"{name}.json", tr.summary()),
-                   *plots.save(plots.trajectory_figure(tr), args.out, name)]
+                   *plots.save(plots.trajectory_figure(tr, title=(
+                       f"{Path(args.arch).name}, shift {tr.shift}, {speed:g} km/h, "
+                       f"{accel:g} m/s^2")), args.out, name)]
         for path in written:
             print(path)
         return
