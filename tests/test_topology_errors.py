@@ -1,4 +1,4 @@
-"""Every rejection rule of the topology format (../shared/spec/topology-format.md).
+"""Every rejection rule of the topology format (docs/topology-format.md).
 
 One small bad file per rule in ``tests/bad/``; each must raise :class:`GearsymError` whose
 message names the file, the offending key and (where there is one) the offending value.
@@ -57,9 +57,14 @@ PARSE_ERRORS = [
     ("non_identifier_parameter", ["key 'parameters.2i' = '2i'", "must be an identifier"]),
     ("non_identifier_element", ["key 'elements.C 2' = 'C 2'", "must be an identifier"]),
     ("non_identifier_planetary", ["key 'planetary[1].name' = 'P.2'", "must be an identifier"]),
-    ("keyword_parameter", ["key 'parameters.lambda' = 'lambda'", "Python or C keyword"]),
-    ("keyword_shaft", ["key 'shafts.static' = 'static'", "Python or C keyword"]),
-    ("reserved_parameter", ["key 'parameters.T_C1' = 'T_C1'", "reserved"]),
+    # The housing (format v2): reserved, speed 0, never declared, never braked.
+    ("housing_declared", ["key 'shafts.housing' = 'housing'", "already used by the housing"]),
+    ("brake_on_housing", ["key 'elements.B2.shaft' = 'housing'", "cannot brake the housing"]),
+    ("planetary_two_on_housing",
+     ["key 'planetary.P1'", "three different shafts", "got housing, housing, input"]),
+    ("clutch_housing_to_housing",
+     ["key 'elements.C2' = 'housing'", "two different shafts"]),
+    ("mesh_housing_to_housing", ["key 'mesh[0]' = 'housing'", "two different shafts"]),
     ("bad_topology_name", ["key 'name' = '2-speed'", "must match [A-Za-z][A-Za-z0-9_-]*"]),
     ("bad_topology_name_space", ["key 'name' = 'my dct'", "must match"]),
     ("missing_name", ["key 'name'", "is required"]),

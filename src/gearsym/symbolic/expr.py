@@ -8,6 +8,7 @@ read exactly (``0.05`` becomes ``1/20``) so derivations stay rational and reprod
 from __future__ import annotations
 
 import ast
+import keyword
 import re
 from collections.abc import Mapping
 
@@ -16,6 +17,7 @@ import sympy as sp
 from ..errors import GearsymError
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+_NAME = re.compile(r"(?<![\w.])[A-Za-z_]\w*")  # a name token, not a digit run's tail
 MAX_LENGTH = 500
 MAX_DIGITS = 60  # largest number a power may build, in decimal digits
 MAX_EXPONENT = 16
@@ -47,8 +49,15 @@ def parse_expression(
         raise GearsymError(f"{context}: expected an expression string, got {text!r}.")
     if len(text) > MAX_LENGTH:
         raise GearsymError(f"{context}: expression longer than {MAX_LENGTH} characters.")
+    # A declared parameter may be a Python keyword (``lambda``): hand ast an alias for it.
+    # An alias starts with "_", which no declared name does; one typed in the text stays
+    # undeclared.
+    typed = set(_NAME.findall(text))
+    aliases = {f"_kw_{n}": symbols[n] for n in symbols
+               if keyword.iskeyword(n) and f"_kw_{n}" not in typed}
+    code = _NAME.sub(lambda m: f"_kw_{m[0]}" if f"_kw_{m[0]}" in aliases else m[0], text)
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        tree = ast.parse(code.strip(), mode="eval")
     except SyntaxError:
         raise GearsymError(f"{context}: {text!r} is not a valid expression.") from None
 
@@ -56,6 +65,8 @@ def parse_expression(
         if isinstance(node, ast.Constant) and type(node.value) in (int, float):
             return exact_number(node.value)
         if isinstance(node, ast.Name):
+            if node.id in aliases:
+                return aliases[node.id]
             if node.id not in symbols:
                 known = ", ".join(sorted(symbols)) or "none"
                 raise GearsymError(

@@ -15,7 +15,7 @@ from sympy.polys.matrices import DomainMatrix
 
 from ..errors import GearsymError
 from .canonical import canonical_fraction
-from .topology import Topology
+from .topology import HOUSING, Topology
 
 
 @dataclass(frozen=True)
@@ -24,6 +24,11 @@ class Constraint:
 
     origin: str
     coefficients: tuple[tuple[str, sp.Expr], ...]
+
+
+def _row(origin: str, coefs) -> Constraint:
+    """A constraint without the terms on the housing, whose speed is 0 (format v2)."""
+    return Constraint(origin, tuple((s, c) for s, c in coefs if s is not HOUSING))
 
 
 def constraints(top: Topology) -> list[Constraint]:
@@ -35,19 +40,16 @@ def constraints(top: Topology) -> list[Constraint]:
             coefs = ((p.sun, sp.Integer(1)), (p.ring, b), (p.carrier, -(1 + b)))
         else:  # omega_s - b omega_r - (1 - b) omega_c = 0
             coefs = ((p.sun, sp.Integer(1)), (p.ring, -b), (p.carrier, -(1 - b)))
-        rows.append(Constraint(f"planetary.{p.name}", coefs))
+        rows.append(_row(f"planetary.{p.name}", coefs))
     for m in top.meshes:  # omega_a - ratio omega_b = 0
-        rows.append(Constraint(f"mesh[{m.index}]", ((m.a, sp.Integer(1)), (m.b, -m.ratio))))
+        rows.append(_row(f"mesh[{m.index}]", ((m.a, sp.Integer(1)), (m.b, -m.ratio))))
     return rows
 
 
 def lock(top: Topology, element: str) -> Constraint:
     """Slip of a locked element is zero: ``omega_a - omega_b = 0`` (housing speed 0)."""
     e = top.element(element)
-    coefs = [(e.b, sp.Integer(-1))]
-    if e.a is not None:
-        coefs.insert(0, (e.a, sp.Integer(1)))
-    return Constraint(f"elements.{element}", tuple(coefs))
+    return _row(f"elements.{element}", ((e.a, sp.Integer(1)), (e.b, sp.Integer(-1))))
 
 
 class Field:

@@ -22,7 +22,7 @@ import sympy as sp
 
 from ..errors import GearsymError
 from . import kinematics
-from .topology import Topology
+from .topology import HOUSING, Topology
 
 w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)
 COEFFICIENTS = tuple(f"C{i}" for i in range(1, 9))
@@ -114,8 +114,7 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
 
     def column(element: str):
         e = top.element(element)
-        sb = kin.speed[e.b]
-        sa = kin.speed[e.a] if e.a is not None else (zero, zero)
+        sa, sb = (kin.speed[x] if x is not HOUSING else (zero, zero) for x in (e.a, e.b))
         return [sb[0] - sa[0], sb[1] - sa[1]]
 
     ca, cb = column(kin.element_a), column(kin.element_b)

@@ -181,8 +181,7 @@ def shift_constants(sm: ShiftModel) -> dict[sp.Symbol, sp.Expr]:
 
     def ratio_and_gain(element: str) -> tuple[sp.Expr, sp.Expr]:
         e = top.element(element)
-        sb = sm.speed[e.b]
-        sa = sm.speed[e.a] if e.a is not None else (sp.Integer(0), sp.Integer(0))
+        sa, sb = (sm.speed.get(x, (sp.Integer(0), sp.Integer(0))) for x in (e.a, e.b))
         s_in, s_out = sa[0] - sb[0], sa[1] - sb[1]  # slip = omega_a - omega_b
         return sp.factor(-s_out / s_in), sp.factor(s_in)
 
