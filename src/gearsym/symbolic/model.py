@@ -24,7 +24,19 @@ from ..errors import GearsymError
 from . import kinematics
 from .topology import HOUSING, Topology
 
-w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)
+
+class ModelSymbol(sp.Symbol):
+    """The model's own variables (speeds, external torques, X, Y, t): a class apart, so that
+    an element named ``m`` (torque ``T_m``) or a parameter named ``X`` is never one of them.
+    Sorts and prints as a plain Symbol."""
+
+    @classmethod
+    def class_key(cls):  # noqa: D102
+        return sp.Symbol.class_key()
+
+
+w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True,
+                                            cls=ModelSymbol)
 COEFFICIENTS = tuple(f"C{i}" for i in range(1, 9))
 
 
