@@ -204,6 +204,20 @@ def cmd_derive(args: argparse.Namespace) -> None:
         print(path)
 
 
+# ---------------------------------------------------------------- init
+def cmd_init(args: argparse.Namespace) -> None:
+    from .symbolic.starter import STARTERS
+
+    if args.file.exists():
+        raise GearsymError(f"{args.file}: already exists; gearsym init never overwrites a file.")
+    try:
+        with open(args.file, "x", encoding="utf-8", newline="\n") as f:
+            f.write(STARTERS[args.kind])
+    except OSError as exc:
+        raise GearsymError(f"{args.file}: cannot be written ({exc.strerror}).") from None
+    print(f"wrote {args.file}: a {args.kind} starter; try `gearsym ratios {args.file}`")
+
+
 # ---------------------------------------------------------------- check
 def _overrides(items: Sequence[str]) -> dict[str, float]:
     """``--set NAME=VALUE`` as numbers by name (checked against the model by ``setup``)."""
@@ -302,6 +316,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("arch", metavar="FILE", help=ARCH_HELP)
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="target folder")
     p.set_defaults(func=cmd_derive)
+
+    p = sub.add_parser("init", help="write a commented starter topology file",
+                       description="Write a commented topology file that passes `check`, to "
+                                   "edit into your own gearbox (docs/topology-format.md).")
+    p.add_argument("--kind", choices=("planetary", "parallel"), default="planetary",
+                   help="a planetary two-speed (default) or a parallel-shaft dual-clutch")
+    p.add_argument("file", type=Path, metavar="FILE", help="the file to create (never "
+                   "overwritten)")
+    p.set_defaults(func=cmd_init)
 
     p = sub.add_parser(
         "check", help="can this gearshift be made without jerk?",
