@@ -32,7 +32,7 @@ ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
 HOUSING_NAME = "housing"  # the reserved shaft name of the transmission case (speed 0)
 HOUSING = None  # how a parsed topology holds the housing: a brake's `a`, any side or member
 
-_TOP_KEYS = {"name", "title", "final_drive", "parameters", "shafts", "planetary", "mesh",
+TOP_KEYS = {"name", "title", "final_drive", "parameters", "shafts", "planetary", "mesh",
              "elements", "gears"}
 
 
@@ -251,7 +251,7 @@ def _toml(text: str, source: str) -> dict:
         at, lines = re.search(r"at line (\d+)", str(exc)), text.split("\n")
         shown = f": {lines[int(at[1]) - 1].strip()!r}" if at and int(at[1]) <= len(lines) else ""
         raise GearsymError(f"{source}: not valid TOML ({exc}){shown}.") from None
-    _check_keys(source, "", data, _TOP_KEYS)
+    _check_keys(source, "", data, TOP_KEYS)
     for required in ("name", "shafts", "elements", "gears"):
         if required not in data:
             raise _fail(source, required, None, "is required.")
