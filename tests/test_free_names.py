@@ -47,7 +47,7 @@ KEYWORDS = {
 # SymPy's special names and the model's own, none a keyword of Python or C: generated code
 # needs no mangling for these, so `check` runs on them in this branch.
 SPECIAL = {
-    "parameters": ["I", "E", "pi", "S", "N", "beta", "gamma", "zoo", "oo", "nan", "Q", "X",
+    "parameters": ["I", "E", "pi", "S", "N", "oo", "zoo", "nan", "Q", "beta", "gamma", "X",
                    "t", "T_m", "T_o", "w_in", "Y", "O", "C1", "F"],
     "shafts": ["Symbol", "Integer", "w_out", "Float", "Rational"],
     "planetary": ["Ravigneaux", "Pow", "Mul", "Add"],
@@ -226,3 +226,24 @@ def test_check_on_keyword_names(tmp_path: Path) -> None:
     (tmp_path / "renamed.toml").write_text(renamed_text, encoding="utf-8")
     _close(_check_json(tmp_path / "plain.toml", tmp_path / "plain"),
            _check_json(tmp_path / "renamed.toml", tmp_path / "renamed"))
+
+
+def test_special_names_are_symbols_not_constants(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every name becomes a real symbol by construction, never by parsing it: sympify and
+    parse_expr refuse during the parse, and I, E, pi, oo, zoo, nan stay symbols."""
+    import sympy.parsing.sympy_parser
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("sympify or parse_expr was called")
+
+    text, _ = resolve("dbt")
+    renamed_text, old = _rename(text, SPECIAL)
+    monkeypatch.setattr(sp, "sympify", refuse)
+    monkeypatch.setattr(sympy.parsing.sympy_parser, "parse_expr", refuse)
+    top = gearsym.parse(renamed_text, "<renamed>")
+    for name in ("I", "E", "pi", "oo", "zoo", "nan", "S", "N"):
+        s = top.symbols[name]
+        assert s.is_Symbol and s.name == name and not s.is_number and s.is_real, name
+        assert s not in (sp.I, sp.E, sp.pi, sp.oo, sp.zoo, sp.nan)
+    new = {v: k for k, v in old.items()}
+    assert top.final_drive == top.symbols[new["I_F"]]  # the parameter, not a constant
