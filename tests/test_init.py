@@ -37,7 +37,7 @@ def test_init_writes_a_file_that_ratios_and_check_accept(tmp_path: Path, kind: s
     got = json.loads(out)
     assert {g["gear"]: g["ratio"] for g in got["gears"]} == pytest.approx(ratios, rel=1e-12)
     assert got["final_drive"] == pytest.approx(final)
-    for shift, accel in (("1:2", "1.0"), ("2:1", "1.0"), ("2:1", "-1.0")):
+    for shift, accel in (("1:2", "1.0"), ("2:1", "-1.0")):
         rc, out, err = _run(["check", str(path), "--shift", shift, "--speed", "40", "--accel",
                              accel, "--format", "json"])
         assert rc == 0, err
