@@ -23,7 +23,7 @@ import sympy as sp
 
 import gearsym
 from gearsym import cli
-from gearsym.symbolic.model import analyze
+from gearsym.symbolic.model import analyze, element_torque
 from gearsym.symbolic.topology import resolve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -106,7 +106,7 @@ def _back(renamed: gearsym.Topology, plain: gearsym.Topology, old: dict[str, str
     """Symbols of the renamed file -> the plain file's: parameters and element torques."""
     back = {renamed.symbols[n]: plain.symbols[old[n]] for n in renamed.symbols}
     for e in renamed.elements:
-        back[sp.Symbol(f"T_{e.name}", real=True)] = sp.Symbol(f"T_{old[e.name]}", real=True)
+        back[element_torque(e.name)] = element_torque(old[e.name])
     return back
 
 

@@ -25,7 +25,7 @@ from _analysis_cache import DOCS, analysis
 from sympy.polys.matrices import DomainMatrix
 
 import gearsym
-from gearsym.symbolic.model import T_m, T_o, X, Y, w_in, w_out
+from gearsym.symbolic.model import T_m, T_o, X, Y, element_torque, w_in, w_out
 
 
 def zero(expr) -> bool:
@@ -208,7 +208,7 @@ def lagrange(top, shift, values, state):
     tau = [-sub(sh.damping) * omega[index[sh.name]] for sh in top.shafts]
     tau[index[inp]] += state[T_m]
     tau[index[outp]] += -state[T_o] / sub(top.final_drive)
-    T_A, T_B = sp.Symbol(f"T_{off}", real=True), sp.Symbol(f"T_{on}", real=True)
+    T_A, T_B = element_torque(off), element_torque(on)
     for name, torque in ((off, state[T_A]), (on, state[T_B])):
         e = top.element(name)
         tau[index[e.b]] += torque
@@ -275,7 +275,7 @@ def test_lagrange_at_random_points(arch):
 def test_lagrange_dbt_symbolic_matches_paper_route():
     """The two derivations of this file agree with each other too (exact, symbolic)."""
     top = gearsym.load("dbt")
-    T1, T2 = sp.Symbol("T_B1", real=True), sp.Symbol("T_B2", real=True)
+    T1, T2 = element_torque("B1"), element_torque("B2")
     state = {w_in: w_in, w_out: w_out, T_m: T_m, T_o: T_o, T1: T1, T2: T2}
     for a, b in zip(lagrange(top, "1:2", {}, state), paper_dbt("dbt", T1, T2),
                     strict=True):

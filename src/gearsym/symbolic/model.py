@@ -24,19 +24,24 @@ from ..errors import GearsymError
 from . import kinematics
 from .topology import HOUSING, Topology
 
+w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)
 
-class ModelSymbol(sp.Symbol):
-    """The model's own variables (speeds, external torques, X, Y, t): a class apart, so that
-    an element named ``m`` (torque ``T_m``) or a parameter named ``X`` is never one of them.
-    Sorts and prints as a plain Symbol."""
+
+class ElementTorque(sp.Symbol):
+    """An element's torque ``T_<element>``: a class apart, so that an element named ``m`` or
+    ``o`` is never the motor torque ``T_m`` or the load ``T_o`` (parameters are apart too,
+    :class:`~gearsym.symbolic.topology.Parameter`). Sorts and prints as a plain Symbol."""
 
     @classmethod
     def class_key(cls):  # noqa: D102
         return sp.Symbol.class_key()
 
 
-w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True,
-                                            cls=ModelSymbol)
+def element_torque(element: str) -> sp.Symbol:
+    """The torque symbol of a shift element (the format's sign convention: -T on a, +T on b)."""
+    return ElementTorque(f"T_{element}", real=True)
+
+
 COEFFICIENTS = tuple(f"C{i}" for i in range(1, 9))
 
 
@@ -69,11 +74,11 @@ class ShiftModel:
 
     @property
     def T_A(self) -> sp.Symbol:
-        return sp.Symbol(f"T_{self.element_a}", real=True)
+        return element_torque(self.element_a)
 
     @property
     def T_B(self) -> sp.Symbol:
-        return sp.Symbol(f"T_{self.element_b}", real=True)
+        return element_torque(self.element_b)
 
     @property
     def q(self) -> sp.Matrix:
