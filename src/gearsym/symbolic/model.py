@@ -22,9 +22,26 @@ import sympy as sp
 
 from ..errors import GearsymError
 from . import kinematics
-from .topology import Topology
+from .topology import HOUSING, Topology
 
 w_in, w_out, T_m, T_o, X, Y, t = sp.symbols("w_in w_out T_m T_o X Y t", real=True)
+
+
+class ElementTorque(sp.Symbol):
+    """An element's torque ``T_<element>``: a class apart, so that an element named ``m`` or
+    ``o`` is never the motor torque ``T_m`` or the load ``T_o`` (parameters are apart too,
+    :class:`~gearsym.symbolic.topology.Parameter`). Sorts and prints as a plain Symbol."""
+
+    @classmethod
+    def class_key(cls):  # noqa: D102
+        return sp.Symbol.class_key()
+
+
+def element_torque(element: str) -> sp.Symbol:
+    """The torque symbol of a shift element (the format's sign convention: -T on a, +T on b)."""
+    return ElementTorque(f"T_{element}", real=True)
+
+
 COEFFICIENTS = tuple(f"C{i}" for i in range(1, 9))
 
 
@@ -57,11 +74,11 @@ class ShiftModel:
 
     @property
     def T_A(self) -> sp.Symbol:
-        return sp.Symbol(f"T_{self.element_a}", real=True)
+        return element_torque(self.element_a)
 
     @property
     def T_B(self) -> sp.Symbol:
-        return sp.Symbol(f"T_{self.element_b}", real=True)
+        return element_torque(self.element_b)
 
     @property
     def q(self) -> sp.Matrix:
@@ -114,8 +131,7 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
 
     def column(element: str):
         e = top.element(element)
-        sb = kin.speed[e.b]
-        sa = kin.speed[e.a] if e.a is not None else (zero, zero)
+        sa, sb = (kin.speed[x] if x is not HOUSING else (zero, zero) for x in (e.a, e.b))
         return [sb[0] - sa[0], sb[1] - sa[1]]
 
     ca, cb = column(kin.element_a), column(kin.element_b)
