@@ -217,8 +217,6 @@ def test_check_on_sympy_special_names(tmp_path: Path) -> None:
     _close(plain, renamed)
 
 
-@pytest.mark.xfail(reason="generated Python and C mangle names in the codegen branch; until "
-                          "then `def f(lambda, ...)` is not Python", strict=False)
 def test_check_on_keyword_names(tmp_path: Path) -> None:
     text, _ = resolve("dbt")
     renamed_text, _ = _rename(text, KEYWORDS)
