@@ -238,7 +238,7 @@ def cmd_check(args: argparse.Namespace) -> None:
               args.max_sync_time)
     v.architecture = _architecture(args.arch, s)
     if args.format == "json":
-        _emit_json(jsonable(v.as_json()))
+        _emit_json(v.to_dict())
         return
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
@@ -362,6 +362,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("csv", "json"), default="csv",
                    help="stdout format without --out (default csv)")
     p.set_defaults(func=cmd_trajectory)
+
+    from .envelope_cli import add_commands  # map and sweep (the operating envelope)
+
+    add_commands(sub)
     return parser
 
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..jsonable import jsonable
+
 DEFAULT_TRANSFER_TIME = 0.2  # s, t_tr of Theorem 2 (contract default)
 DEFAULT_DTDT_MAX = 20000.0  # N m/s, clutch torque-rate limit when a vehicle file has none
 
@@ -92,3 +94,7 @@ class Verdict:
         return {"architecture": self.architecture, "shift": self.shift,
                 "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
                 **self.values, "conditions": self.conditions}
+
+    def to_dict(self) -> dict:
+        """The JSON of ``gearsym check --format json`` (plain Python, null for inf/nan)."""
+        return jsonable(self.as_json())

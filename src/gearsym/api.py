@@ -1,0 +1,339 @@
+"""The Python API of the numeric path: ``check``, ``map``, ``boundary`` and ``sweep``.
+
+The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (the verdict's
+``to_dict()`` is exactly the JSON of ``check``). No SymPy is imported here: a built-in or a
+``gearsym derive`` folder runs on the generated modules alone.
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .builtins import BUILTINS
+from .errors import GearsymError
+from .jsonable import jsonable
+
+Range = str | tuple[float, float, int] | Sequence[float] | np.ndarray
+
+
+def _values(r: Range, option: str) -> np.ndarray:
+    """A grid axis from ``"LO:HI:N"``, ``(LO, HI, N)`` or explicit values."""
+    from .numeric.envelope import parse_range
+
+    if isinstance(r, str):
+        return parse_range(r, option)
+    if isinstance(r, tuple) and len(r) == 3 and isinstance(r[2], (int, np.integer)) \
+            and not isinstance(r[2], bool):
+        return parse_range(f"{r[0]}:{r[1]}:{r[2]}", option)
+    a = np.atleast_1d(np.asarray(r, dtype=float))
+    if a.ndim != 1 or not len(a) or not np.isfinite(a).all():
+        raise GearsymError(f"{option} {r!r}: expected LO:HI:N or a list of finite numbers.")
+    return a
+
+
+def architecture_name(arch: str, module_name: str) -> str:
+    """The ``architecture`` of the JSON: the built-in's name, else the topology's name."""
+    return arch if arch in BUILTINS else module_name
+
+
+def _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params):
+    from .numeric.setup import setup
+
+    for name, x in (("speed_kmh", speed_kmh), ("transfer_time", transfer_time)):
+        if not isinstance(x, (int, float)) or x != x or abs(x) == float("inf"):
+            raise GearsymError(f"{name} {x!r}: must be a finite number.")
+    if speed_kmh < 0:
+        raise GearsymError(f"speed_kmh {speed_kmh!r}: must be >= 0.")
+    if transfer_time <= 0:
+        raise GearsymError(f"transfer_time {transfer_time!r}: must be positive.")
+    if (accel is None) == (dtd is None):
+        raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
+    return setup(arch, shift, speed_kmh, accel=accel, dtd_percent=dtd, params=params,
+                 vehicle=vehicle)
+
+
+def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None,
+          dtd: float | None = None, transfer_time: float = 0.2, vehicle=None,
+          params: Mapping[str, float] | None = None,
+          max_sync_time: float | None = None):
+    """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
+    check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
+
+    ``arch``: a built-in name, a topology file or a ``gearsym derive`` folder; ``shift``:
+    ``up``, ``down`` or ``A:B``; ``accel`` in m/s^2 or ``dtd`` in percent; ``params``
+    overrides topology, vehicle and motor parameters by name (SI, ``n_max`` in rpm);
+    ``vehicle`` a vehicle file or :class:`gearsym.numeric.vehicle.Vehicle`. Returns a
+    :class:`gearsym.numeric.types.Verdict`: ``feasible`` (True, False or None for no verdict),
+    ``theorem``, ``reason``, ``values``; ``to_dict()`` is the JSON of ``check``.
+    """
+    from .numeric.check import check as run
+
+    s = _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params)
+    v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time)
+    v.architecture = architecture_name(arch, s.shift.arch)
+    return v
+
+
+@dataclass(frozen=True)
+class ShiftMap:
+    """The verdict of ``check`` on a grid speed x acceleration (or demand) for one shift.
+
+    ``fields`` holds one NumPy array of shape (speeds, values) per field: ``feasible`` (1.0,
+    0.0, nan for no verdict), ``theorem``, ``binding`` (the deciding limit), ``margin`` (its
+    distance in ``margin_unit``, > 0 on the feasible side) and the theorem's figures.
+    """
+
+    architecture: str
+    shift: str
+    speed_kmh: np.ndarray
+    axis: str  # "accel_mps2" or "dtd_percent"
+    values: np.ndarray
+    fields: dict[str, np.ndarray]
+    paper_vehicle: bool = False
+    boundary: dict | None = None
+    upshift: bool = True
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.fields["feasible"]
+
+    @property
+    def coverage(self) -> float:
+        """The fraction of the grid's points where a no-jerk shift is feasible."""
+        return float(np.mean(self.fields["feasible"] == 1.0))
+
+    def to_dict(self) -> dict:
+        """The JSON of ``gearsym map`` (grids indexed [speed][value]; null = no verdict)."""
+        f = self.fields
+        feasible = np.where(np.isnan(f["feasible"]), None, f["feasible"] == 1.0)
+        other = "dtd_percent" if self.axis == "accel_mps2" else "accel_mps2"
+        out = {"architecture": self.architecture, "shift": self.shift,
+               "speed_kmh": self.speed_kmh, self.axis: self.values,
+               "feasible": feasible.tolist(), "theorem": f["theorem"], "binding": f["binding"],
+               "margin": f["margin"], "margin_unit": f["margin_unit"], other: f[other],
+               "coverage": self.coverage}
+        for k in ("motor_torque_Nm", "required_power_W", "power_limit_W",
+                  "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
+                  "sync_time_s"):
+            if np.isfinite(f[k]).any():
+                out[k] = f[k]
+        if self.boundary is not None:
+            out["boundary"] = self.boundary
+        return jsonable(out)
+
+    def to_rows(self) -> list[dict]:
+        """A row per point (speed-major): the table that ``--out`` writes as CSV."""
+        f = self.fields
+        keys = ("theorem", "binding", "margin", "margin_unit", "accel_mps2", "dtd_percent",
+                "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
+                "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s")
+        rows = []
+        for i, v in enumerate(self.speed_kmh):
+            for j in range(len(self.values)):
+                fe = f["feasible"][i, j]
+                row = {"shift": self.shift, "speed_kmh": float(v),
+                       "feasible": None if fe != fe else bool(fe == 1.0)}
+                for k in keys:
+                    x = f[k][i, j]
+                    row[k] = x.item() if isinstance(x, np.generic) else x
+                rows.append(row)
+        return jsonable(rows)
+
+
+class _Progress:
+    """A progress bar on stderr, shown once the work has run for more than a second."""
+
+    def __init__(self, label: str, enabled: bool):
+        import time
+
+        self.label, self.enabled, self.t0, self.shown = label, enabled, time.monotonic(), False
+        self._time = time.monotonic
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or (not self.shown and self._time() - self.t0 < 1.0 and
+                                done < total):
+            return
+        if not self.shown and done >= total:
+            return
+        self.shown = True
+        width = 30
+        k = int(width * done / max(total, 1))
+        sys.stderr.write(f"\r{self.label} [{'#' * k}{'.' * (width - k)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _shifts(module, shift: str) -> list[str]:
+    return list(module.SHIFTS) if shift == "all" else [shift]
+
+
+def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
+        dtd: Range | None = None, transfer_time: float = 0.2, vehicle=None,
+        params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
+        boundary: bool = True, progress: bool = False) -> ShiftMap | dict[str, ShiftMap]:
+    """``check`` on every point of the grid ``speed_kmh`` x ``accel`` (m/s^2) or ``dtd``
+    (percent), each ``"LO:HI:N"``, ``(LO, HI, N)`` or a list of values. ``shift="all"`` maps
+    every single-transition shift and returns ``{shift: ShiftMap}``. With ``boundary`` each
+    map carries :func:`boundary`'s curves."""
+    from .numeric.envelope import grid_verdicts
+    from .numeric.loader import load_module
+
+    if (accel is None) == (dtd is None):
+        raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
+    speeds = _values(speed_kmh, "--speed")
+    if (speeds < 0).any():
+        raise GearsymError(f"--speed {speed_kmh!r}: speeds must be >= 0.")
+    axis = "accel_mps2" if accel is not None else "dtd_percent"
+    values = _values(accel if accel is not None else dtd,
+                     "--accel" if accel is not None else "--dtd")
+    _setup_checks(transfer_time)
+    names = _shifts(load_module(arch), shift)
+    maps = {}
+    for name in names:
+        s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
+        bar = _Progress(f"map {s.shift.name}", progress)
+        f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis, transfer_time,
+                          max_sync_time, bar)
+        b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time)
+             if boundary else None)
+        maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
+                                      speeds, axis, values, f,
+                                      vehicle is None and s.vehicle.name == "paper"
+                                      and not _vehicle_params(params), b, s.shift.upshift)
+    return maps if shift == "all" else next(iter(maps.values()))
+
+
+def _vehicle_params(params) -> bool:
+    from .numeric.vehicle import KEYS
+
+    return any(k in KEYS for k in (params or {}))
+
+
+def _setup_checks(transfer_time) -> None:
+    if not isinstance(transfer_time, (int, float)) or not transfer_time > 0 \
+            or transfer_time == float("inf"):
+        raise GearsymError(f"--transfer-time {transfer_time!r}: must be a positive number.")
+
+
+def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
+             dtd: Range | None = None, transfer_time: float = 0.2, vehicle=None,
+             params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
+             tol: float = 1e-3) -> dict | dict[str, dict]:
+    """The feasibility boundary for a TCU: for each speed, the largest acceleration (and the
+    driver demand there) at which a no-jerk shift is feasible, and the smallest (the most
+    negative, braking), searched on the ``accel`` (or ``dtd``) range and refined by
+    bisection on the verdict to ``tol`` (m/s^2 or percent). ``nan`` where no point of the
+    range is feasible; a value at the range's end means the range did not reach the limit."""
+    m = map(arch, shift, speed_kmh=speed_kmh, accel=accel, dtd=dtd,
+            transfer_time=transfer_time, vehicle=vehicle, params=params,
+            max_sync_time=max_sync_time, boundary=False)
+    maps = m if isinstance(m, dict) else {m.shift: m}
+    out = {}
+    for name, sm in maps.items():
+        s = _setup(arch, name, float(sm.speed_kmh[0]), 0.0, None, transfer_time, vehicle,
+                   params)
+        out[name] = _boundary(s, sm.speed_kmh, sm.values, sm.axis, sm.fields, transfer_time,
+                              max_sync_time, tol)
+    return out if isinstance(m, dict) else out[m.shift]
+
+
+def _boundary(s, speeds, values, axis, fields, t_tr, max_sync, tol: float = 1e-3) -> dict:
+    from .numeric.envelope import boundary_search
+
+    return boundary_search(s.shift, s.vehicle, s.motor, speeds, values, axis,
+                           fields["feasible"], t_tr, max_sync, tol)
+
+
+# ---------------------------------------------------------------- sweep
+def sweep_designs(vary: Mapping[str, Range]) -> list[dict[str, float]]:
+    """Every combination of the varied parameters' values."""
+    axes = {name: _values(r, f"--vary {name}") for name, r in vary.items()}
+    return [dict(zip(axes, (float(x) for x in combo)))
+            for combo in itertools.product(*axes.values())]
+
+
+def _design(arch, shift, speeds, values, axis, transfer_time, vehicle, params, design,
+            max_sync_time) -> dict:
+    """Coverage of one design (runs on a Dask worker)."""
+    kw = {"accel" if axis == "accel_mps2" else "dtd": values}
+    maps = map(arch, shift, speed_kmh=speeds, transfer_time=transfer_time, vehicle=vehicle,
+               params={**(params or {}), **design}, max_sync_time=max_sync_time,
+               boundary=False, **kw)
+    maps = maps if isinstance(maps, dict) else {maps.shift: maps}
+    per = {k: m.coverage for k, m in maps.items()}
+    return {"params": design, "coverage": float(np.mean(list(per.values()))),
+            "coverage_by_shift": per}
+
+
+def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
+          accel: Range | None = None, dtd: Range | None = None, transfer_time: float = 0.2,
+          vehicle=None, params: Mapping[str, float] | None = None,
+          max_sync_time: float | None = None, scheduler: str | None = None,
+          workers: int | None = None, progress: bool = False) -> dict:
+    """A map for every combination of ``vary`` (``{NAME: "LO:HI:N" | (LO, HI, N) | values}``,
+    topology, vehicle or motor parameters) and each design's coverage, ranked (highest
+    first). Runs on Dask distributed: a local cluster of ``workers`` processes by default,
+    or the cluster at ``scheduler`` (``tcp://HOST:PORT``); the result is the same."""
+    from .numeric.loader import load_module
+    from .numeric.setup import split_overrides
+
+    if not vary:
+        raise GearsymError("--vary: give at least one NAME=LO:HI:N.")
+    if (accel is None) == (dtd is None):
+        raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
+    module = load_module(arch)
+    split_overrides({k: 0.0 for k in vary}, module.PARAMETERS, "--vary")
+    designs = sweep_designs(vary)
+    speeds = _values(speed_kmh, "--speed")
+    axis = "accel_mps2" if accel is not None else "dtd_percent"
+    values = _values(accel if accel is not None else dtd,
+                     "--accel" if accel is not None else "--dtd")
+    _setup_checks(transfer_time)
+    _setup(arch, _shifts(module, shift)[0], float(speeds[0]), 0.0, None, transfer_time,
+           vehicle, params)  # bad input fails here, before any cluster starts
+    results = _run_dask(designs, scheduler, workers, progress,
+                        lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
+                                   params, d, max_sync_time))
+    ranked = sorted(results, key=lambda r: -r["coverage"])
+    out = {"architecture": architecture_name(arch, module.NAME), "shift": shift,
+           "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked}
+    return jsonable(out)
+
+
+def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - the sweep extra is missing
+        raise GearsymError("gearsym sweep needs Dask distributed: pip install "
+                           "'gearsym[sweep]'.") from None
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout=10)
+    except OSError as exc:
+        raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
+    try:
+        futures = [client.submit(_design, *args(d), pure=False) for d in designs]
+        bar = _Progress("sweep", progress)
+        done = 0
+        for _ in as_completed(futures):
+            done += 1
+            bar(done, len(futures))
+        return client.gather(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

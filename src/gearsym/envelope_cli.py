@@ -1,0 +1,234 @@
+"""``gearsym map`` and ``gearsym sweep``: the operating envelope on the command line
+(the version-2 part of the CLI contract). Registered by :func:`add_commands`."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import sys
+from pathlib import Path
+
+from .errors import GearsymError
+
+ARCH_HELP = ("a built-in architecture (dct, dct-owc, dbt, dbt-owc), the path of a topology "
+             "file, or a folder written by `gearsym derive`")
+
+
+def _map_options(p: argparse.ArgumentParser) -> None:
+    # A range may start with a minus (--accel -2:3:26): let argparse take it as a value, as
+    # it does plain negative numbers.
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.eE+-]*:")
+    p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
+    p.add_argument("--shift", required=True, metavar="up|down|A:B|all",
+                   help="up/down: between the two lowest gears; A:B; or all (every "
+                        "single-transition shift)")
+    p.add_argument("--speed", required=True, metavar="LO:HI:N",
+                   help="vehicle speeds, km/h: N values from LO to HI, both included")
+    how = p.add_mutually_exclusive_group(required=True)
+    how.add_argument("--accel", metavar="LO:HI:N", help="vehicle accelerations, m/s^2")
+    how.add_argument("--dtd", metavar="LO:HI:N",
+                     help="driver torque demands, percent of the motor torque available")
+    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S",
+                   help="torque-transfer duration t_tr, s (default 0.2)")
+    p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
+                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="also write CSV (a row per point), JSON and a figure (PNG, SVG) there")
+
+
+def add_commands(sub) -> None:
+    """Add ``map`` and ``sweep`` to the ``gearsym`` parser's subcommands."""
+    p = sub.add_parser(
+        "map", help="check's verdict on a grid over the operating envelope",
+        description="The verdict of `gearsym check` on every point of a speed x acceleration "
+                    "(or driver demand) grid, with the limit that decides each point, its "
+                    "margin, and the feasibility boundary (largest and smallest feasible "
+                    "acceleration or demand per speed).",
+        epilog="Example: gearsym map dct --shift 1:2 --speed 5:120:60 --accel 0:3:61 "
+               "--out map/")
+    _map_options(p)
+    p.add_argument("--boundary", action="store_true",
+                   help="print the feasibility boundary per speed instead of the grid")
+    p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser(
+        "sweep", help="maps over every combination of varied design parameters",
+        description="A map for every combination of the varied parameters and each design's "
+                    "coverage (the fraction of the envelope's points where a no-jerk shift "
+                    "is feasible, per shift and overall), ranked. Runs on Dask distributed: "
+                    "a local cluster by default, or --scheduler tcp://HOST:PORT.",
+        epilog="Example: gearsym sweep dct --shift 1:2 --vary P_max=150e3:250e3:5 "
+               "--vary i2=5:7:5 --speed 5:120:40 --accel 0:3:31")
+    _map_options(p)
+    p.add_argument("--vary", action="append", default=[], required=True,
+                   metavar="NAME=LO:HI:N", help="a varied parameter (repeatable)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler, tcp://HOST:PORT (default: a local "
+                        "cluster)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local cluster: number of worker processes (default 1)")
+    p.set_defaults(func=cmd_sweep)
+
+
+def _sets(items) -> dict[str, float]:
+    from .cli import _overrides
+
+    return _overrides(items)
+
+
+def _kw(args) -> dict:
+    kw = {"speed_kmh": args.speed, "transfer_time": args.transfer_time,
+          "vehicle": args.vehicle, "params": _sets(args.set),
+          "max_sync_time": args.max_sync_time}
+    kw["accel" if args.accel is not None else "dtd"] = (args.accel if args.accel is not None
+                                                         else args.dtd)
+    return kw
+
+
+def _out_dir(path: Path | None) -> None:
+    if path is not None and path.exists() and not path.is_dir():
+        raise GearsymError(f"--out {str(path)!r}: exists and is not a folder.")
+
+
+def _emit(data) -> None:
+    json.dump(data, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+def _file_name(shift: str) -> str:
+    return "map_" + shift.replace(":", "-")
+
+
+def cmd_map(args: argparse.Namespace) -> None:
+    from . import api
+
+    _out_dir(args.out)
+    maps = api.map(args.arch, args.shift, progress=True, **_kw(args))
+    maps = maps if isinstance(maps, dict) else {maps.shift: maps}
+    if args.out is not None:
+        from .jsonable import jsonable
+        from .paper import map_figure
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        for name, m in maps.items():
+            base = _file_name(name)
+            rows = m.to_rows()
+            with open(args.out / f"{base}.csv", "w", newline="", encoding="utf-8") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+                w.writeheader()
+                w.writerows(rows)
+            (args.out / f"{base}.json").write_text(json.dumps(m.to_dict(), indent=1) + "\n",
+                                                   encoding="utf-8")
+            map_figure.save(map_figure.map_figure(m), args.out, base)
+            (args.out / f"{base}_boundary.json").write_text(
+                json.dumps(jsonable(m.boundary), indent=1) + "\n", encoding="utf-8")
+    if args.boundary:
+        _print_boundary(args, maps)
+        return
+    if args.format == "json":
+        if len(maps) == 1 and args.shift != "all":
+            _emit(next(iter(maps.values())).to_dict())
+        else:
+            first = next(iter(maps.values()))
+            _emit({"architecture": first.architecture, "shift": "all",
+                   "maps": [m.to_dict() for m in maps.values()]})
+        return
+    for m in maps.values():
+        _print_map(m)
+    if args.out is not None:
+        print(f"wrote CSV, JSON and figures to {args.out}/")
+
+
+def _print_boundary(args, maps) -> None:
+    from .jsonable import jsonable
+
+    if args.format == "json":
+        data = {"architecture": next(iter(maps.values())).architecture,
+                "boundary": {k: jsonable(m.boundary) for k, m in maps.items()}}
+        _emit(data)
+        return
+    for name, m in maps.items():
+        b = m.boundary
+        print(f"{m.architecture}, shift {name}: feasibility boundary per speed "
+              "('>=' / '<=': the limit lies beyond the grid's range)")
+        print(f"{'km/h':>8} {'a_max m/s2':>11} {'DTD_max %':>10} {'a_min m/s2':>11} "
+              f"{'DTD_min %':>10}")
+        for i, v in enumerate(b["speed_kmh"]):
+            cells = [_bound_cell(b, key, edge, i) for key, edge in (
+                ("accel_max_mps2", "max_at_range_end"), ("dtd_max_percent", "max_at_range_end"),
+                ("accel_min_mps2", "min_at_range_end"), ("dtd_min_percent", "min_at_range_end"))]
+            print(f"{v:8.2f} {cells[0]:>11} {cells[1]:>10} {cells[2]:>11} {cells[3]:>10}")
+
+
+def _bound_cell(b: dict, key: str, edge: str, i: int) -> str:
+    x = b[key][i]
+    if x != x:
+        return "-"
+    return ((">=" if "max" in key else "<=") if b[edge][i] else "") + f"{x:.3f}"
+
+
+def _print_map(m) -> None:
+    import numpy as np
+
+    f = m.fields
+    unit = "m/s^2" if m.axis == "accel_mps2" else "%"
+    print(f"{m.architecture}, shift {m.shift}: {100 * m.coverage:.1f} % of "
+          f"{f['feasible'].size} points feasible ('#' feasible, '.' not, '?' no verdict); "
+          f"rows: {m.axis.split('_')[0]} ({unit}) high to low, columns: speed (km/h) low to "
+          "high")
+    step = max(1, len(m.speed_kmh) // 100)
+    for j in range(len(m.values) - 1, -1, -1):
+        col = f["feasible"][::step, j]
+        line = "".join("?" if x != x else ("#" if x == 1.0 else ".") for x in col)
+        print(f"{m.values[j]:9.3f} {line}")
+    print(f"{'':9} {m.speed_kmh[0]:g} .. {m.speed_kmh[-1]:g} km/h")
+    names, counts = np.unique(f["binding"], return_counts=True)
+    print("deciding limit: " + "; ".join(f"{n} {c}" for n, c in zip(names, counts)))
+
+
+def cmd_sweep(args: argparse.Namespace) -> None:
+    from . import api
+    from .numeric.envelope import parse_range
+
+    vary = {}
+    for item in args.vary:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise GearsymError(f"--vary {item!r}: expected NAME=LO:HI:N.")
+        parse_range(text, f"--vary {name.strip()}")
+        vary[name.strip()] = text
+    if args.workers is not None and args.workers < 1:
+        raise GearsymError(f"--workers {args.workers}: must be at least 1.")
+    _out_dir(args.out)
+    result = api.sweep(args.arch, args.shift, vary=vary, scheduler=args.scheduler,
+                       workers=args.workers, progress=True, **_kw(args))
+    if args.out is not None:
+        from .paper import map_figure
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "sweep.json").write_text(json.dumps(result, indent=1) + "\n",
+                                             encoding="utf-8")
+        with open(args.out / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            shifts = list(result["designs"][0]["coverage_by_shift"])
+            w.writerow([*result["varied"], "coverage", *(f"coverage_{s}" for s in shifts)])
+            for d in result["designs"]:
+                w.writerow([*d["params"].values(), d["coverage"],
+                            *d["coverage_by_shift"].values()])
+        map_figure.save(map_figure.sweep_figure(result), args.out, "sweep")
+    if args.format == "json":
+        _emit(result)
+        return
+    print(f"{result['architecture']}, shift {result['shift']}: {len(result['designs'])} "
+          "designs, ranked by coverage (fraction of envelope points feasible)")
+    for rank, d in enumerate(result["designs"], 1):
+        params = ", ".join(f"{k}={v:g}" for k, v in d["params"].items())
+        per = "; ".join(f"{k}: {100 * v:.1f} %" for k, v in d["coverage_by_shift"].items())
+        print(f"{rank:4d}. {100 * d['coverage']:5.1f} %  {params}  ({per})")

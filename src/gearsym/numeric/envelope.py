@@ -1,0 +1,328 @@
+"""The verdict of ``check`` on every point of a grid over the operating envelope, batched.
+
+Each cell is what :func:`.check.check` decides at that point (same theorem, same premises,
+same figures within the batch solvers' tolerance): the regen shift, Theorem 1
+(:func:`.theorem1.theorem1_batch`), Theorem 2 (:mod:`.theorem2_batch`) and Theorem 3
+(:func:`.theorem3.theorem3_batch`) over arrays, and the scalar :func:`.check.check` for the few
+cells no closed form covers (Theorem 3 with the motor torque held below T_max). On top of the
+verdict each cell names the limit that decides it (``binding``) and how far it is from it
+(``margin``, in that limit's unit, ``margin_unit``; > 0 on the feasible side).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GearsymError
+from ..generated import cform
+from ..units import KMH, PERCENT
+from . import theorem2_batch
+from .adapters import call, conditions, failed_conditions, scenario
+from .check import check, theorem_for
+from .theorem1 import theorem1_batch
+from .theorem3 import theorem3_batch
+from .types import Motor, Scenario, Shift
+from .vehicle import Vehicle
+
+#: What ``binding`` may say: the limit that decides a cell.
+BINDINGS = {
+    "none": "feasible: no limit binds (margin: the slack of the theorem's criterion)",
+    "motor power": "the motor power limit P_max",
+    "motor torque": "the motor torque limit T_max",
+    "motor speed": "the motor speed limit n_max",
+    "delta_s < 0 after the transfer": "Theorem 2: every reachable Delta_M ends the torque "
+                                      "transfer with the off-going torque reversed",
+    "never synchronises": "Theorem 3: the motor never reaches gear-B speed",
+    "off-going element would have to drive": "the friction element would have to drive "
+                                             "instead of brake (a premise of the strategy)",
+    "one-way element would carry negative torque": "regen: a one-way element cannot brake",
+    "demand over 100 %": "the scenario needs more than the motor torque available",
+    "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
+    "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+}
+
+#: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
+FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
+           "power_limit_W", "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
+           "sync_time_s")
+CHUNK = 8192  # points per batch: memory stays at the grid's outputs plus one chunk
+
+
+def parse_range(text: str, option: str) -> np.ndarray:
+    """``LO:HI:N``: N evenly spaced values from LO to HI, both included (N = 1: LO, LO = HI)."""
+    parts = str(text).split(":")
+    if len(parts) != 3:
+        raise GearsymError(f"{option} {text!r}: expected LO:HI:N (e.g. 0:120:61).")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+        n = int(parts[2])
+    except ValueError:
+        raise GearsymError(f"{option} {text!r}: LO and HI must be numbers and N a whole "
+                           "number.") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise GearsymError(f"{option} {text!r}: LO and HI must be finite.")
+    if n < 1:
+        raise GearsymError(f"{option} {text!r}: N must be at least 1.")
+    if hi < lo:
+        raise GearsymError(f"{option} {text!r}: HI ({hi:g}) is below LO ({lo:g}).")
+    if n == 1 and hi != lo:
+        raise GearsymError(f"{option} {text!r}: one point (N = 1) needs LO = HI.")
+    return np.linspace(lo, hi, n)
+
+
+@dataclass(frozen=True)
+class Cells:
+    """Batched verdicts of one shift over flat arrays of points."""
+
+    feasible: np.ndarray  # float: 1 feasible, 0 not, nan no verdict
+    theorem: np.ndarray  # str
+    binding: np.ndarray  # str
+    margin_unit: np.ndarray  # str
+    figures: dict[str, np.ndarray]
+
+
+def _empty(n: int) -> dict:
+    return {"feasible": np.full(n, np.nan), "theorem": np.full(n, "", dtype="<U5"),
+            "binding": np.full(n, "none", dtype="<U44"),
+            "margin_unit": np.full(n, "", dtype="<U8"),
+            **{k: np.full(n, np.nan) for k in FIGURES}}
+
+
+def _set(out: dict, where: np.ndarray, **fields) -> None:
+    for k, v in fields.items():
+        out[k][where] = v[where] if isinstance(v, np.ndarray) and v.shape == where.shape else v
+
+
+def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
+             t_tr: float = 0.2, max_sync_time: float | None = None,
+             figures: bool = True) -> Cells:
+    """``check``'s verdict at every point (speed m/s, acceleration m/s^2 or demand as a
+    fraction; flat arrays of one length), with the deciding limit and its margin. Without
+    ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only)."""
+    speed = np.asarray(speed, float)
+    n = speed.size
+    sc = scenario(sh, veh, motor, speed, accel=None if accel is None else np.asarray(accel, float),
+                  dtd=None if dtd is None else np.asarray(dtd, float))
+    sc = Scenario(*(np.broadcast_to(np.asarray(getattr(sc, f), float), (n,))
+                    for f in Scenario.__dataclass_fields__))
+    out = _empty(n)
+    out["accel_mps2"][:] = sc.a
+    out["dtd_percent"][:] = sc.dtd / PERCENT
+    out["motor_torque_Nm"][:] = sc.T_m0
+    regen = sc.T_m0 < 0
+    which = theorem_for(sh, Scenario(*(1.0 for _ in Scenario.__dataclass_fields__)))
+    out["theorem"][:] = np.where(regen, "regen", which)
+    if regen.any():
+        _regen(out, sh, sc, regen)
+    rest = ~regen
+    if rest.any():
+        {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
+            out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
+    _pre_shift(out, sh, sc, motor)
+    return Cells(out.pop("feasible"), out.pop("theorem"), out.pop("binding"),
+                 out.pop("margin_unit"), out)
+
+
+def _regen(out, sh: Shift, sc: Scenario, m: np.ndarray) -> None:
+    end = call(cform.stuck_B, sh.consts, {"w_out": sc.w_out0, "dw_out": sc.a_out,
+                                          "T_o": sc.T_o})
+    worst = np.full(len(m), np.inf)
+    if sh.off_kind.startswith("one-way"):
+        worst = np.minimum(worst, sc.T_A0)
+    if sh.on_kind.startswith("one-way"):
+        worst = np.minimum(worst, end["T_B"])
+    bad = m & (worst < 0)
+    good = m & ~bad
+    _set(out, bad, feasible=0.0, binding="one-way element would carry negative torque",
+         margin=worst, margin_unit="N m")
+    _set(out, good, feasible=1.0, binding="none", margin=worst, margin_unit="N m")
+
+
+def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
+    if sh.consts["k_A"] <= 0 or failed_conditions(conditions(sh), ("power_peaks_at_release",)):
+        _set(out, m, binding="premise")
+        return
+    b = theorem1_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_tr)
+    over = b["w_in"] > motor.w_max
+    _set(out, m, required_power_W=b["P_m"], power_limit_W=b["P_limit"],
+         feasible=b["feasible"].astype(float))
+    avail = motor.T_avail(b["w_in"])
+    power = b["P_limit"] < motor.T_max * b["w_in"] - 1e-9  # past the corner: P_max binds
+    _set(out, m & over, binding="motor speed", margin=motor.w_max - b["w_in"],
+         margin_unit="rad/s")
+    rest = m & ~over
+    _set(out, rest & power, margin=b["P_limit"] - b["P_m"], margin_unit="W")
+    _set(out, rest & ~power, margin=avail - b["T_m"], margin_unit="N m")
+    bad = rest & ~b["feasible"]
+    _set(out, bad & power, binding="motor power")
+    _set(out, bad & ~power, binding="motor torque")
+
+
+def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
+    if failed_conditions(conditions(sh), ("transfer_slows_input", "motor_drives_input_B_open")):
+        _set(out, m, binding="premise")
+        return
+    drive = m & (sc.T_A0 * sh.consts["k_A"] <= 0)
+    _set(out, drive, binding="off-going element would have to drive")
+    m = m & ~drive
+    idx = np.flatnonzero(m)
+    if not len(idx):
+        return
+    b = theorem2_batch.Batch(sh, motor, veh.dTdt_max, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0)
+    r = theorem2_batch.search(b, idx, t_tr, refine=figures)
+    ok = np.isfinite(r["delta_m_required"])
+    out["feasible"][idx] = ok.astype(float)
+    out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
+    out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
+    out["delta_s_rad_s"][idx] = r["delta_s"]
+    out["margin"][idx] = np.where(ok, r["delta_m_max"] - r["delta_m_required"], r["best_low"])
+    out["margin_unit"][idx] = "rad/s"
+    # Infeasible: a Delta_M that never grows is the motor's fault (torque or power at the
+    # start); otherwise every transfer ends reversed.
+    w0 = sh.consts["r_A"] * sc.w_out0[idx]
+    power = motor.P_max < motor.T_max * w0
+    binding = np.where(r["delta_m_max"] <= 0,
+                       np.where(power, "motor power", "motor torque"),
+                       np.where(r["speed_phase_end"] == 0, "motor speed",
+                                "delta_s < 0 after the transfer"))
+    out["binding"][idx] = np.where(ok, "none", binding)
+
+
+def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
+    if failed_conditions(conditions(sh), ("motor_drives_input_B_open",
+                                          "early_on_coming_slows_input")):
+        _set(out, m, binding="premise")
+        return
+    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    t_s, w_sync = b["t_s"], b["w_sync"]
+    never = m & ~np.isfinite(t_s)
+    _set(out, never, feasible=0.0, binding="never synchronises")
+    m = m & ~never
+    held = m & ~b["admissible"]
+    m = m & b["admissible"]
+    _set(out, m, sync_time_s=t_s)
+    over = m & (w_sync > motor.w_max)
+    _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w_sync,
+         margin_unit="rad/s")
+    m = m & ~over
+    corner = m & (motor.T_max * w_sync > motor.P_max)
+    _set(out, corner, binding="motor power", margin=motor.P_max - motor.T_max * w_sync,
+         margin_unit="W")
+    m = m & ~corner
+    if max_sync is not None:
+        slow = m & (t_s > max_sync)
+        _set(out, slow, feasible=0.0, binding="sync time", margin=max_sync - t_s,
+             margin_unit="s")
+        m = m & ~slow
+    _set(out, m, feasible=1.0, binding="none", margin=motor.w_max - w_sync,
+         margin_unit="rad/s")
+    for i in np.flatnonzero(held):  # no closed form: the scalar check, point by point
+        one = Scenario(*(float(getattr(sc, f)[i]) for f in Scenario.__dataclass_fields__))
+        v = check(sh, one, motor, max_sync_time=max_sync)
+        t = v.values.get("sync_time_s")
+        out["sync_time_s"][i] = np.nan if t is None else t
+        out["feasible"][i] = np.nan if v.feasible is None else float(v.feasible)
+        w = v.values.get("sync_speed_rad_s")
+        if t is None:
+            out["binding"][i] = "off-going element would have to drive"
+        elif w is not None and w > motor.w_max:
+            out["binding"][i], out["margin"][i] = "motor speed", motor.w_max - w
+            out["margin_unit"][i] = "rad/s"
+        elif v.feasible is None:
+            out["binding"][i] = "motor power"
+        elif not v.feasible:
+            out["binding"][i], out["margin"][i] = "sync time", max_sync - t
+            out["margin_unit"][i] = "s"
+        else:
+            out["margin"][i], out["margin_unit"][i] = motor.w_max - w, "rad/s"
+
+
+def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
+    """check's overrides: the motor already over speed in gear A, or a demand over 100 %."""
+    w0 = sh.consts["r_A"] * sc.w_out0
+    over = w0 > motor.w_max
+    demand = ~over & (sc.dtd > 1 + 1e-9)
+    _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w0,
+         margin_unit="rad/s")
+    _set(out, demand, feasible=0.0, binding="demand over 100 %", margin=100 * (1 - sc.dtd),
+         margin_unit="%")
+
+
+def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
+                  values: np.ndarray, axis: str, t_tr: float = 0.2,
+                  max_sync_time: float | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> dict:
+    """Verdicts on the grid speed_kmh x values (``axis`` ``accel_mps2`` or ``dtd_percent``),
+    in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values)."""
+    shape = (len(speed_kmh), len(values))
+    n = shape[0] * shape[1]
+    out = _empty(n)
+    sp = np.repeat(np.asarray(speed_kmh, float), shape[1])
+    vs = np.tile(np.asarray(values, float), shape[0])
+    for lo in range(0, n, CHUNK):
+        hi = min(lo + CHUNK, n)
+        kw = ({"accel": vs[lo:hi]} if axis == "accel_mps2"
+              else {"dtd": vs[lo:hi] * PERCENT})
+        c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
+                     **kw)
+        out["feasible"][lo:hi], out["theorem"][lo:hi] = c.feasible, c.theorem
+        out["binding"][lo:hi], out["margin_unit"][lo:hi] = c.binding, c.margin_unit
+        for k in FIGURES:
+            out[k][lo:hi] = c.figures[k]
+        if progress is not None:
+            progress(hi, n)
+    return {k: v.reshape(shape) for k, v in out.items()}
+
+
+def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
+                    values: np.ndarray, axis: str, feasible: np.ndarray, t_tr: float = 0.2,
+                    max_sync_time: float | None = None, tol: float = 1e-4) -> dict:
+    """The feasibility boundary per speed (for a TCU): the largest and the smallest value of
+    the grid's axis (acceleration m/s^2 or demand %) where the verdict is feasible, refined by
+    bisection on the batched verdict between the last feasible grid value and the next one.
+
+    Returns arrays by speed: ``accel_max_mps2``, ``dtd_max_percent`` (the demand at that
+    point), ``accel_min_mps2``, ``dtd_min_percent`` (nan where nothing is feasible) and
+    ``max_at_range_end``, ``min_at_range_end`` (the limit lies beyond the range).
+    """
+    ok = feasible == 1.0
+    S, V = ok.shape
+    speed_kmh = np.asarray(speed_kmh, float)
+    any_ok = ok.any(axis=1)
+    j_hi = np.where(any_ok, V - 1 - ok[:, ::-1].argmax(axis=1), 0)
+    j_lo = np.where(any_ok, ok.argmax(axis=1), 0)
+
+    def feasible_at(rows, x):
+        kw = {"accel": x} if axis == "accel_mps2" else {"dtd": x * PERCENT}
+        c = verdicts(sh, veh, motor, speed_kmh[rows] * KMH, t_tr=t_tr,
+                     max_sync_time=max_sync_time, figures=False, **kw)
+        return c.feasible == 1.0, c
+
+    def refine(good, bad_idx):
+        rows = np.flatnonzero(any_ok & (bad_idx >= 0) & (bad_idx < V))
+        x = np.where(any_ok, values[good], np.nan)
+        a, b = values[good[rows]], values[np.clip(bad_idx[rows], 0, V - 1)]
+        for _ in range(64):
+            if not len(rows) or np.max(np.abs(b - a)) <= tol:
+                break
+            mid = 0.5 * (a + b)
+            f, _ = feasible_at(rows, mid)
+            a, b = np.where(f, mid, a), np.where(f, b, mid)
+        x[rows] = a
+        return x
+
+    x_hi = refine(j_hi, np.where(j_hi < V - 1, j_hi + 1, -1))
+    x_lo = refine(j_lo, np.where(j_lo > 0, j_lo - 1, -1))
+    out = {"speed_kmh": speed_kmh, "max_at_range_end": any_ok & (j_hi == V - 1),
+           "min_at_range_end": any_ok & (j_lo == 0)}
+    for side, x in (("max", x_hi), ("min", x_lo)):
+        rows = np.flatnonzero(any_ok)
+        acc, dem = np.full(S, np.nan), np.full(S, np.nan)
+        if len(rows):
+            _, c = feasible_at(rows, x[rows])
+            acc[rows], dem[rows] = c.figures["accel_mps2"], c.figures["dtd_percent"]
+        out[f"accel_{side}_mps2"], out[f"dtd_{side}_percent"] = acc, dem
+    return out

@@ -1,0 +1,378 @@
+"""Theorem 2 for many scenarios at once (Eq:Th2E1-Eq:Th2T2): the speed phase at the motor
+limit and the torque transfer integrated for every point together.
+
+The scalar solver (:mod:`.theorem2`) integrates one scenario with ``solve_ivp``. Here a
+fixed-step classical Runge-Kutta scheme advances every point of a batch in the same NumPy
+operations; each point keeps its own events (motor speed limit, stall of Delta_M, the
+integration horizon, the start of each candidate transfer), located between two steps by
+interpolation. The search is the scalar one, point by point: 17 candidate Delta_M evenly on
+[0, Delta_M_max], the first whose transfer keeps Delta_M >= 0 refined to the smallest
+sufficient one (here by the Illinois method instead of brentq). ``docs/envelope.md`` gives the
+agreement with the scalar solver.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..generated import cform
+from .adapters import affine, call
+from .types import Motor, Shift
+
+#: The transfer takes ``TRANSFER_STEPS`` fixed RK4 steps (its 41 sample points are the scalar
+#: solver's).
+TRANSFER_STEPS = 80
+HORIZON = 20.0  # s, the scalar speed_phase's t_max
+SAMPLES = 17
+
+
+def _gains(sh: Shift, fn, output: str, variables: tuple[str, ...]) -> np.ndarray:
+    return affine(fn, sh.consts, output, variables, {"dw_out": 0.0, "T_o": 0.0})[1]
+
+
+class Batch:
+    """The affine phase maps of one shift over arrays of scenarios (see Theorem2Model)."""
+
+    def __init__(self, sh: Shift, motor: Motor, dTdt_max: float, w_out0, a_out, T_o, T_m0):
+        self.sh, self.motor = sh, motor
+        self.r_A = sh.consts["r_A"]
+        self.w_out0, self.a_out = np.asarray(w_out0, float), np.asarray(a_out, float)
+        self.T_m0 = np.asarray(T_m0, float)
+        state = {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0, "dw_out": self.a_out, "T_o": T_o}
+        ob = call(cform.open_B, sh.consts, state)
+        tr = call(cform.transfer, sh.consts, state | {"T_A": 0.0})
+        self.s0, self.sg = ob["dw_in"], _gains(sh, cform.open_B, "dw_in", ("w_in", "w_out", "T_m"))
+        self.a0, self.ag = ob["T_A"], _gains(sh, cform.open_B, "T_A", ("w_in", "w_out", "T_m"))
+        self.t0 = tr["dw_in"]
+        self.tg = _gains(sh, cform.transfer, "dw_in", ("w_in", "w_out", "T_m", "T_A"))
+        gain = abs(self.ag[2])
+        self.ramp = math.inf if gain < 1e-12 else dTdt_max / gain
+
+    def T_m(self, idx, t, w):
+        m = self.motor
+        with np.errstate(divide="ignore", invalid="ignore"):
+            avail = np.where(w > 0, np.minimum(m.T_max, m.P_max / np.where(w > 0, w, 1.0)),
+                             m.T_max)
+        if math.isinf(self.ramp):
+            return avail
+        return np.minimum(self.T_m0[idx] + self.ramp * t, avail)
+
+    def w_out(self, idx, t):
+        return self.w_out0[idx] + self.a_out[idx] * t
+
+    def dw_speed(self, idx, t, w):
+        g = self.sg
+        return self.s0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
+
+    def T_A(self, idx, t, w):
+        g = self.ag
+        return self.a0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
+
+    def dw_transfer(self, idx, t, w, T_A):
+        g = self.tg
+        return (self.t0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
+                + g[3] * T_A)
+
+    def delta(self, idx, t, w):
+        return w - self.r_A * self.w_out(idx, t)
+
+
+def _rk4(f, t, w, h):
+    k1 = f(t, w)
+    k2 = f(t + h / 2, w + h / 2 * k1)
+    k3 = f(t + h / 2, w + h / 2 * k2)
+    k4 = f(t + h, w + h * k3)
+    return w + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+# Dormand-Prince 5(4): nodes, stages, and the error weights (fifth minus fourth order).
+_C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0)
+_A = ((), (1 / 5,), (3 / 40, 9 / 40), (44 / 45, -56 / 15, 32 / 9),
+      (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+      (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656))
+_B = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84)
+_E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
+RTOL, ATOL = 1e-9, 1e-9  # the scalar solver's
+MAX_STEP = 0.05  # s, the scalar solver's
+
+
+def _dopri(f, t, w, d, h):
+    """One Dormand-Prince step per point (``d`` = f(t, w)): new w, its slope, error norm."""
+    k = [d]
+    for i in range(1, 6):
+        k.append(f(t + _C[i] * h, w + h * sum(a * kk for a, kk in zip(_A[i], k))))
+    w_new = w + h * sum(bb * kk for bb, kk in zip(_B, k) if bb)
+    d_new = f(t + h, w_new)
+    k.append(d_new)
+    err = h * sum(e * kk for e, kk in zip(_E, k) if e)
+    scale = ATOL + RTOL * np.maximum(np.abs(w), np.abs(w_new))
+    return w_new, d_new, np.abs(err) / scale
+
+
+def _hermite(w0, d0, w1, d1, h, s):
+    """Cubic Hermite interpolant between two steps at fraction ``s`` of the step."""
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * w0 + (s3 - 2 * s2 + s) * h * d0
+            + (-2 * s3 + 3 * s2) * w1 + (s3 - s2) * h * d1)
+
+
+def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
+                t0=None, w0=None, until_last: bool = False):
+    """Integrate the speed phase of points ``idx`` (adaptive Dormand-Prince, a step size per
+    point) from gear-A speed (or per-point ``t0``, ``w0``) until the motor speed limit, the
+    stall of Delta_M or the horizon (the scalar ``speed_phase`` with no target).
+
+    Returns (t_end, w_end, reason code 0 speed limit / 1 stall / 2 time / 3 last threshold)
+    and, with ``thresholds`` (shape (len(idx), K), increasing Delta_M values per point), the
+    first time at which Delta_M reaches each (nan where it does not); ``until_last`` stops
+    each point at its last threshold.
+    """
+    n = len(idx)
+    r_A, w_lim = b.r_A, b.motor.w_max
+    t = np.zeros(n) if t0 is None else np.array(t0, float, copy=True)
+    w = r_A * b.w_out0[idx] if w0 is None else np.array(w0, float, copy=True)
+    d = b.dw_speed(idx, t, w)
+    a_r_all = r_A * b.a_out[idx]
+    t_end, w_end = t.copy(), w.copy()
+    code = np.full(n, 2, dtype=np.int8)
+    K = 0 if thresholds is None else thresholds.shape[1]
+    t_hit = np.full((n, K), np.nan)
+    next_k = np.zeros(n, dtype=np.int64)
+    if K:  # thresholds at or below the start are reached at once
+        dl = w - r_A * b.w_out(idx, t)
+        at_once = thresholds <= dl[:, None]
+        t_hit[at_once] = np.broadcast_to(t[:, None], (n, K))[at_once]
+        next_k = at_once.sum(axis=1)
+    stalled = (d - a_r_all <= 0) if t0 is None else np.zeros(n, bool)
+    code[stalled] = 1  # Delta_M falls from the start: the phase ends at once
+    done = stalled | ((next_k >= K) if (until_last and K) else False)
+    code[done & ~stalled] = 3
+    live = np.flatnonzero(~done)
+    h = np.full(n, 1e-3)
+    for _ in range(1_000_000):
+        if not len(live):
+            break
+        cur = live
+        ii = idx[live]
+        tt, ww, dd = t[live], w[live], d[live]
+        hh = np.minimum(np.minimum(h[live], MAX_STEP), HORIZON - tt)
+
+        def f(ts, ws, ii=ii):
+            return b.dw_speed(ii, ts, ws)
+
+        w_new, d_new, err = _dopri(f, tt, ww, dd, hh)
+        h[live] = hh * np.clip(0.9 * np.maximum(err, 1e-10) ** -0.2, 0.2, 5.0)
+        acc = err <= 1.0
+        if not acc.any():
+            continue
+        live, ii, tt, ww, dd, hh = live[acc], ii[acc], tt[acc], ww[acc], dd[acc], hh[acc]
+        w_new, d_new = w_new[acc], d_new[acc]
+        t_new = tt + hh
+        a_r = a_r_all[live]
+        stall_prev, stall_new = dd - a_r, d_new - a_r
+        lim_prev, lim_new = ww - w_lim, w_new - w_lim
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_lim = np.where((lim_prev < 0) & (lim_new >= 0),
+                             _cross(ww, dd, w_new, d_new, hh, w_lim), np.inf)
+            s_stall = np.where((stall_prev > 0) & (stall_new <= 0),
+                               stall_prev / (stall_prev - stall_new), np.inf)
+        st = np.flatnonzero(np.isfinite(s_stall))
+        if len(st):  # the stall time to the interpolant's accuracy: regula falsi on the RHS
+            s_stall[st] = _stall_root(lambda ts, ws, j=ii[st]: b.dw_speed(j, ts, ws), tt[st],
+                                      ww[st], dd[st], w_new[st], d_new[st], hh[st], a_r[st])
+        s_time = np.where(t_new >= HORIZON - 1e-12, 1.0, np.inf)
+        s = np.minimum(np.minimum(s_lim, s_stall), s_time)
+        ended = np.isfinite(s)
+        if K:
+            dl_prev = ww - r_A * b.w_out(ii, tt)
+            dl_new = w_new - r_A * b.w_out(ii, t_new)
+            stop = np.where(ended, s, 1.0)
+            for _ in range(K):  # each pass records at most one threshold per point
+                k = np.minimum(next_k[live], K - 1)
+                x = thresholds[live, k]
+                can = (next_k[live] < K) & (dl_new >= x)
+                if not can.any():
+                    break
+                sx = _cross(dl_prev, stall_prev, dl_new, stall_new, hh, x)
+                hit = can & (sx <= stop)
+                if not hit.any():
+                    break
+                rows = live[hit]
+                t_hit[rows, k[hit]] = tt[hit] + sx[hit] * hh[hit]
+                next_k[rows] += 1
+            if until_last:
+                last = ~ended & (next_k[live] >= K)
+                ended = ended | last
+                s = np.where(last, 1.0, s)
+        if ended.any():
+            e = ended
+            se = np.clip(s[e], 0.0, 1.0)
+            rows = live[e]
+            t_end[rows] = tt[e] + se * hh[e]
+            interp = _hermite(ww[e], dd[e], w_new[e], d_new[e], hh[e], se)
+            by_limit = s_lim[e] <= np.minimum(s_stall[e], s_time[e])
+            w_end[rows] = np.where(by_limit & np.isfinite(s_lim[e]), w_lim, interp)
+            code[rows] = np.where(np.isfinite(s_lim[e]) & by_limit, 0,
+                                  np.where(s_stall[e] <= s_time[e], 1,
+                                           np.where(np.isfinite(s_time[e]), 2, 3)))
+        keep = ~ended
+        rows = live[keep]
+        t[rows], w[rows], d[rows] = t_new[keep], w_new[keep], d_new[keep]
+        done[live[ended]] = True
+        live = cur[~done[cur]]
+    if thresholds is None:
+        return t_end, w_end, code
+    return t_end, w_end, code, t_hit
+
+
+def _stall_root(f, t, w0, d0, w1, d1, h, a_r):
+    """Fraction of the step where dDelta_M/dt = f(t, w) - r_A a_out, on the Hermite
+    interpolant of w, falls to zero (Illinois regula falsi, bracket [0, 1])."""
+    lo, hi = np.zeros(len(t)), np.ones(len(t))
+    flo, fhi = d0 - a_r, d1 - a_r
+
+    def g(s):
+        return f(t + s * h, _hermite(w0, d0, w1, d1, h, s)) - a_r
+
+    s = lo
+    for _ in range(8):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(flo != fhi, lo - flo * (hi - lo) / (fhi - flo), 0.5 * (lo + hi))
+        s = np.clip(s, lo, hi)
+        fs = g(s)
+        left = np.sign(fs) == np.sign(flo)
+        lo, flo, fhi = np.where(left, s, lo), np.where(left, fs, flo), np.where(left, fhi * 0.5,
+                                                                                fhi)
+        hi, fhi = np.where(left, hi, s), np.where(left, fhi, fs)
+        flo = np.where(left, flo, flo * 0.5)
+    return s
+
+
+def _cross(y0, d0, y1, d1, h, x):
+    """Fraction of the step where the Hermite interpolant of an increasing y reaches x."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.where(y1 > y0, (x - y0) / (y1 - y0), 0.0), 0.0, 1.0)
+        for _ in range(4):  # Newton on the cubic
+            y = _hermite(y0, d0, y1, d1, h, s) - x
+            s2 = s * s
+            dy = ((6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
+                  + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1)
+            s = np.clip(np.where(np.abs(dy) > 0, s - y / dy, s), 0.0, 1.0)
+    return s
+
+
+def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
+    """The torque transfer of duration t_tr from (t1, w1) for points ``idx``, T_A ramped to
+    zero. Returns (Delta_S, smallest Delta_M on the scalar solver's 41 sample times)."""
+    T_A1 = b.T_A(idx, t1, w1)
+    h = t_tr / TRANSFER_STEPS
+    every = TRANSFER_STEPS // 40
+
+    def f(tt, ww):
+        return b.dw_transfer(idx, tt, ww, T_A1 * (1 - (tt - t1) / t_tr))
+
+    w, t = np.asarray(w1, float), np.asarray(t1, float)
+    low = b.delta(idx, t, w)
+    for step in range(1, TRANSFER_STEPS + 1):
+        w = _rk4(f, t, w, h)
+        t = t1 + step * h
+        if step % every == 0:
+            low = np.minimum(low, b.delta(idx, t, w))
+    return b.delta(idx, t, w), low
+
+
+def _start(b: Batch, idx, x, t_a, w_a):
+    """First time and speed at which the speed phase, restarted from (t_a, w_a) below
+    Delta_M = x, reaches x (points ``idx``)."""
+    *_, hit = speed_phase(b, idx, x[:, None], t0=t_a, w0=w_a, until_last=True)
+    t1 = hit[:, 0]
+    return t1, x + b.r_A * b.w_out(idx, t1)
+
+
+def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
+           refine: bool = True) -> dict:
+    """Theorem 2's search (the scalar ``theorem2_search``) for points ``idx``.
+
+    Returns arrays ``delta_m_max``, ``delta_m_required`` (nan where none suffices),
+    ``delta_s``, ``best_low`` (largest smallest-Delta_M over the candidates, rad/s),
+    ``speed_phase_s`` and ``speed_phase_end`` (0 speed limit, 1 stall, 2 time). Without
+    ``refine`` a sufficient Delta_M is the first sufficient candidate (the verdict is the
+    same; only the figure is coarser).
+    """
+    n = len(idx)
+    t_max, w_max, code = speed_phase(b, idx)
+    dm_max = np.maximum(b.delta(idx, t_max, w_max), 0.0)
+    tol = 1e-9 * (1 + np.abs(dm_max))
+    ds_max, _ = transfer_phase(b, idx, t_max, w_max, t_tr)
+    w0 = b.r_A * b.w_out0[idx]
+    _, low0 = transfer_phase(b, idx, np.zeros(n), w0, t_tr)
+    lows = np.full((n, samples), -np.inf)
+    lows[:, 0] = low0
+    starts_t = np.zeros((n, samples))
+    need = np.flatnonzero((low0 < -tol) & (dm_max > 0))
+    if len(need):
+        j = idx[need]
+        fr = np.linspace(0.0, 1.0, samples)
+        xs = dm_max[need, None] * fr[None, :]
+        _, _, _, t_hit = speed_phase(b, j, xs[:, 1:-1])
+        # A candidate the integration did not reach (round-off at the end) starts at the end.
+        t_hit = np.where(np.isnan(t_hit), t_max[need, None], t_hit)
+        t_c = np.concatenate([t_hit, t_max[need, None]], axis=1)
+        starts_t[need, 1:] = t_c
+        rows = np.repeat(j, samples - 1)
+        wc = xs[:, 1:] + b.r_A * b.w_out(j[:, None], t_c)
+        wc[:, -1] = w_max[need]
+        _, lc = transfer_phase(b, rows, t_c.ravel(), wc.ravel(), t_tr)
+        lows[need, 1:] = lc.reshape(len(need), samples - 1)
+    ok = lows >= -tol[:, None]
+    any_ok = ok.any(axis=1)
+    first = np.where(any_ok, ok.argmax(axis=1), -1)
+    required = np.where(any_ok, 0.0, np.nan)
+    ref = np.flatnonzero(first > 0)
+    if len(ref) and refine:
+        required[ref] = _refine(b, idx, ref, first[ref], dm_max[ref], lows[ref], starts_t[ref],
+                                t_tr, samples)
+    return {"delta_m_max": dm_max, "delta_m_required": required, "delta_s": ds_max,
+            "best_low": lows.max(axis=1), "speed_phase_s": t_max, "speed_phase_end": code}
+
+
+def _refine(b, idx, ref, first, dm_max, lows, starts_t, t_tr, samples, xtol: float = 1e-4):
+    """The root of the transfer's smallest Delta_M between the last insufficient and the
+    first sufficient candidate (Illinois method), restarting the speed phase from the last
+    insufficient candidate's start."""
+    j = idx[ref]
+    k = np.arange(len(ref))
+    step = dm_max / (samples - 1)
+    a, c = (first - 1) * step, first * step
+    fa, fc = lows[k, first - 1], lows[k, first]
+    t_a = starts_t[k, first - 1]
+    w_a = a + b.r_A * b.w_out(j, t_a)
+    side = np.zeros(len(ref), dtype=np.int8)
+    x = c.copy()
+    for _ in range(60):
+        live = np.flatnonzero(np.abs(c - a) > xtol)
+        if not len(live):
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xl = np.where(fc[live] != fa[live],
+                          c[live] - fc[live] * (c[live] - a[live]) / (fc[live] - fa[live]),
+                          0.5 * (a[live] + c[live]))
+        lo, hi = np.minimum(a[live], c[live]), np.maximum(a[live], c[live])
+        xl = np.where((xl > lo) & (xl < hi), xl, 0.5 * (lo + hi))
+        t1, w1 = _start(b, j[live], xl, t_a[live], w_a[live])
+        fx = transfer_phase(b, j[live], t1, w1, t_tr)[1]
+        x[live] = xl
+        same = np.sign(fx) == np.sign(fc[live])
+        # Illinois: keep the bracket [a, c] with f(a) f(c) < 0
+        rl = live
+        upd_c = same
+        a_new = np.where(upd_c, a[rl], c[rl])
+        fa_new = np.where(upd_c, fa[rl] * np.where(side[rl] == 1, 0.5, 1.0), fc[rl])
+        side[rl] = np.where(upd_c, 1, -1)
+        a[rl], fa[rl] = a_new, fa_new
+        c[rl], fc[rl] = xl, fx
+        converged = fx == 0
+        a[rl[converged]] = c[rl[converged]]
+    return x
