@@ -26,6 +26,11 @@ __all__ = ["BUILTINS", "Analysis", "GearsymError", "ShiftModel", "Topology", "an
            "evaluate", "load", "parse", "ratios", "shift_model"]
 __version__ = "0.1.0"
 
+# The numeric API (no SymPy): check, map, boundary, sweep (see README, "Python API").
+from .api import boundary, check, map, sweep  # noqa: E402, A004
+
+__all__ += ["boundary", "check", "map", "sweep"]
+
 
 def _topology(top: Topology | str) -> Topology:
     return load(top) if isinstance(top, str) else top

@@ -50,11 +50,14 @@ class Batch:
         gain = abs(self.ag[2])
         self.ramp = math.inf if gain < 1e-12 else dTdt_max / gain
 
-    def T_m(self, idx, t, w):
+    def T_avail(self, w):
         m = self.motor
         with np.errstate(divide="ignore", invalid="ignore"):
-            avail = np.where(w > 0, np.minimum(m.T_max, m.P_max / np.where(w > 0, w, 1.0)),
-                             m.T_max)
+            return np.where(w > 0, np.minimum(m.T_max, m.P_max / np.where(w > 0, w, 1.0)),
+                            m.T_max)
+
+    def T_m(self, idx, t, w):
+        avail = self.T_avail(w)
         if math.isinf(self.ramp):
             return avail
         return np.minimum(self.T_m0[idx] + self.ramp * t, avail)
@@ -145,8 +148,13 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         at_once = thresholds <= dl[:, None]
         t_hit[at_once] = np.broadcast_to(t[:, None], (n, K))[at_once]
         next_k = at_once.sum(axis=1)
-    stalled = (d - a_r_all <= 0) if t0 is None else np.zeros(n, bool)
-    code[stalled] = 1  # Delta_M falls from the start: the phase ends at once
+    # Delta_M falling at the start ends the phase at once (the scalar event fires at
+    # t = 1e-9), unless the motor torque is still ramping up: then it dips and recovers, and
+    # the stall event is armed once Delta_M grows.
+    falling = (d - a_r_all <= 0) if t0 is None else np.zeros(n, bool)
+    stalled = falling & (b.T_m(idx, t, w) >= b.T_avail(w) - 1e-12)
+    armed = ~falling
+    code[stalled] = 1
     done = stalled | ((next_k >= K) if (until_last and K) else False)
     code[done & ~stalled] = 3
     live = np.flatnonzero(~done)
@@ -176,13 +184,17 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         with np.errstate(divide="ignore", invalid="ignore"):
             s_lim = np.where((lim_prev < 0) & (lim_new >= 0),
                              _cross(ww, dd, w_new, d_new, hh, w_lim), np.inf)
-            s_stall = np.where((stall_prev > 0) & (stall_new <= 0),
+            s_stall = np.where(armed[live] & (stall_prev > 0) & (stall_new <= 0),
                                stall_prev / (stall_prev - stall_new), np.inf)
         st = np.flatnonzero(np.isfinite(s_stall))
         if len(st):  # the stall time to the interpolant's accuracy: regula falsi on the RHS
             s_stall[st] = _stall_root(lambda ts, ws, j=ii[st]: b.dw_speed(j, ts, ws), tt[st],
                                       ww[st], dd[st], w_new[st], d_new[st], hh[st], a_r[st])
         s_time = np.where(t_new >= HORIZON - 1e-12, 1.0, np.inf)
+        # Still falling when the ramp has reached the motor limit: a stall from the start.
+        dead = ~armed[live] & (stall_new <= 0) & (b.T_m(ii, t_new, w_new)
+                                                  >= b.T_avail(w_new) - 1e-12)
+        armed[live] |= stall_new > 0
         s = np.minimum(np.minimum(s_lim, s_stall), s_time)
         ended = np.isfinite(s)
         if K:
@@ -206,6 +218,12 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
                 last = ~ended & (next_k[live] >= K)
                 ended = ended | last
                 s = np.where(last, 1.0, s)
+        if dead.any():
+            rows = live[dead]
+            t_end[rows], code[rows] = (0.0 if t0 is None else t0[rows]), 1
+            w_end[rows] = r_A * b.w_out0[idx[rows]] if w0 is None else w0[rows]
+            ended = ended & ~dead
+            done[rows] = True
         if ended.any():
             e = ended
             se = np.clip(s[e], 0.0, 1.0)
