@@ -25,6 +25,14 @@ COLOURS = {
 LABELS = {"none": "feasible", "delta_s < 0 after the transfer": "ΔS < 0 after transfer"}
 
 
+def _edges(v: np.ndarray) -> np.ndarray:
+    """Cell edges around the grid values (the values at the cells' centres)."""
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
 def _pyplot():
     import matplotlib
 
@@ -53,14 +61,8 @@ def map_figure(m, title: str | None = None):
     fig, ax = plt.subplots(figsize=(8.0, 5.4), dpi=110)
     x, y = m.speed_kmh, m.values
 
-    def edges(v):
-        if len(v) == 1:
-            return np.array([v[0] - 0.5, v[0] + 0.5])
-        mid = 0.5 * (v[1:] + v[:-1])
-        return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
-
     cmap = ListedColormap([COLOURS[k] for k in names])
-    ax.pcolormesh(edges(x), edges(y), code.T, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
+    ax.pcolormesh(_edges(x), _edges(y), code.T, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
                   shading="flat")
     for i, k in enumerate(names):  # a label in the largest patch of each region
         lab, n = ndimage.label(code == i)
@@ -103,8 +105,8 @@ def map_figure(m, title: str | None = None):
                   else "driver torque demand (% of the motor torque available)")
     ax.set_title(title or f"{m.architecture}, shift {m.shift}: no-jerk feasibility "
                           f"({100 * m.coverage:.0f} % of the grid feasible)")
-    ax.set_xlim(edges(x)[0], edges(x)[-1])
-    ax.set_ylim(edges(y)[0], edges(y)[-1])
+    ax.set_xlim(_edges(x)[0], _edges(x)[-1])
+    ax.set_ylim(_edges(y)[0], _edges(y)[-1])
     fig.tight_layout()
     return fig
 
@@ -123,9 +125,12 @@ def sweep_figure(result: dict):
         for d, c in zip(designs, cov):
             grid[ys.index(d["params"][names[1]]), xs.index(d["params"][names[0]])] = c
         fig, ax = plt.subplots(figsize=(6.5, 5.0), dpi=110)
-        im = ax.imshow(100 * grid, origin="lower", aspect="auto", cmap="viridis",
-                       extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1
-                       else None)
+        im = ax.pcolormesh(_edges(np.array(xs)), _edges(np.array(ys)), 100 * grid,
+                           cmap="viridis", shading="flat")
+        if grid.size <= 400:
+            for (r, c), val in np.ndenumerate(grid):
+                ax.text(xs[c], ys[r], f"{100 * val:.0f}", ha="center", va="center",
+                        fontsize=7, color="white" if val < np.nanmean(grid) else "black")
         fig.colorbar(im, ax=ax, label="coverage (% of envelope points feasible)")
         ax.set_xlabel(names[0])
         ax.set_ylabel(names[1])
