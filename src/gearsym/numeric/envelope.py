@@ -48,7 +48,7 @@ BINDINGS = {
 FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
            "power_limit_W", "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
            "sync_time_s")
-CHUNK = 8192  # points per batch: memory stays at the grid's outputs plus one chunk
+CHUNK = 16384  # points per batch: memory stays at the grid's outputs plus one chunk
 
 
 def parse_range(text: str, option: str) -> np.ndarray:

@@ -50,33 +50,58 @@ class Batch:
         gain = abs(self.ag[2])
         self.ramp = math.inf if gain < 1e-12 else dTdt_max / gain
 
+        self._fold()
+
+    def _fold(self):
+        """Per-point constants of the right-hand sides, w_out(t) folded in."""
+        g, h, k = self.sg, self.ag, self.tg
+        self.sp0, self.sp1 = self.s0 + g[1] * self.w_out0, g[1] * self.a_out
+        self.ap0, self.ap1 = self.a0 + h[1] * self.w_out0, h[1] * self.a_out
+        self.tp0, self.tp1 = self.t0 + k[1] * self.w_out0, k[1] * self.a_out
+
+    _PER_POINT = ("w_out0", "a_out", "T_m0", "s0", "a0", "t0", "sp0", "sp1", "ap0", "ap1",
+                  "tp0", "tp1")
+
+    def take(self, idx) -> Batch:
+        """The same maps for the points ``idx`` only (so the right-hand sides index
+        nothing)."""
+        sub = object.__new__(Batch)
+        sub.__dict__.update(self.__dict__)
+        for name in self._PER_POINT:
+            setattr(sub, name, getattr(self, name)[idx])
+        return sub
+
+    def _at(self, name, idx):
+        a = getattr(self, name)
+        return a if idx is None else a[idx]
+
     def T_avail(self, w):
-        m = self.motor
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(w > 0, np.minimum(m.T_max, m.P_max / np.where(w > 0, w, 1.0)),
-                            m.T_max)
+        m = self.motor  # P_max / w is huge for w <= 0, so T_max holds there
+        return np.minimum(m.T_max, m.P_max / np.maximum(w, 1e-300))
 
     def T_m(self, idx, t, w):
         avail = self.T_avail(w)
         if math.isinf(self.ramp):
             return avail
-        return np.minimum(self.T_m0[idx] + self.ramp * t, avail)
+        return np.minimum(self._at("T_m0", idx) + self.ramp * t, avail)
 
     def w_out(self, idx, t):
-        return self.w_out0[idx] + self.a_out[idx] * t
+        return self._at("w_out0", idx) + self._at("a_out", idx) * t
 
     def dw_speed(self, idx, t, w):
         g = self.sg
-        return self.s0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
+        return (self._at("sp0", idx) + self._at("sp1", idx) * t + g[0] * w
+                + g[2] * self.T_m(idx, t, w))
 
     def T_A(self, idx, t, w):
         g = self.ag
-        return self.a0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
+        return (self._at("ap0", idx) + self._at("ap1", idx) * t + g[0] * w
+                + g[2] * self.T_m(idx, t, w))
 
     def dw_transfer(self, idx, t, w, T_A):
         g = self.tg
-        return (self.t0[idx] + g[0] * w + g[1] * self.w_out(idx, t) + g[2] * self.T_m(idx, t, w)
-                + g[3] * T_A)
+        return (self._at("tp0", idx) + self._at("tp1", idx) * t + g[0] * w
+                + g[2] * self.T_m(idx, t, w) + g[3] * T_A)
 
     def delta(self, idx, t, w):
         return w - self.r_A * self.w_out(idx, t)
@@ -167,14 +192,18 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         tt, ww, dd = t[live], w[live], d[live]
         hh = np.minimum(np.minimum(h[live], MAX_STEP), HORIZON - tt)
 
-        def f(ts, ws, ii=ii):
-            return b.dw_speed(ii, ts, ws)
+        sub = b.take(ii)
+
+        def f(ts, ws, sub=sub):
+            return sub.dw_speed(None, ts, ws)
 
         w_new, d_new, err = _dopri(f, tt, ww, dd, hh)
         h[live] = hh * np.clip(0.9 * np.maximum(err, 1e-10) ** -0.2, 0.2, 5.0)
         acc = err <= 1.0
         if not acc.any():
             continue
+        if not acc.all():
+            sub = sub.take(acc)
         live, ii, tt, ww, dd, hh = live[acc], ii[acc], tt[acc], ww[acc], dd[acc], hh[acc]
         w_new, d_new = w_new[acc], d_new[acc]
         t_new = tt + hh
@@ -188,18 +217,18 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
                                stall_prev / (stall_prev - stall_new), np.inf)
         st = np.flatnonzero(np.isfinite(s_stall))
         if len(st):  # the stall time to the interpolant's accuracy: regula falsi on the RHS
-            s_stall[st] = _stall_root(lambda ts, ws, j=ii[st]: b.dw_speed(j, ts, ws), tt[st],
+            s_stall[st] = _stall_root(lambda ts, ws, j=st, q=sub: q.dw_speed(j, ts, ws), tt[st],
                                       ww[st], dd[st], w_new[st], d_new[st], hh[st], a_r[st])
         s_time = np.where(t_new >= HORIZON - 1e-12, 1.0, np.inf)
         # Still falling when the ramp has reached the motor limit: a stall from the start.
-        dead = ~armed[live] & (stall_new <= 0) & (b.T_m(ii, t_new, w_new)
+        dead = ~armed[live] & (stall_new <= 0) & (sub.T_m(None, t_new, w_new)
                                                   >= b.T_avail(w_new) - 1e-12)
         armed[live] |= stall_new > 0
         s = np.minimum(np.minimum(s_lim, s_stall), s_time)
         ended = np.isfinite(s)
         if K:
-            dl_prev = ww - r_A * b.w_out(ii, tt)
-            dl_new = w_new - r_A * b.w_out(ii, t_new)
+            dl_prev = ww - r_A * sub.w_out(None, tt)
+            dl_new = w_new - r_A * sub.w_out(None, t_new)
             stop = np.where(ended, s, 1.0)
             for _ in range(K):  # each pass records at most one threshold per point
                 k = np.minimum(next_k[live], K - 1)
@@ -207,10 +236,15 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
                 can = (next_k[live] < K) & (dl_new >= x)
                 if not can.any():
                     break
-                sx = _cross(dl_prev, stall_prev, dl_new, stall_new, hh, x)
-                hit = can & (sx <= stop)
+                c = np.flatnonzero(can)
+                sx = _cross(dl_prev[c], stall_prev[c], dl_new[c], stall_new[c], hh[c], x[c])
+                hit = np.zeros(len(live), bool)
+                hit[c] = sx <= stop[c]
                 if not hit.any():
                     break
+                sx_full = np.zeros(len(live))
+                sx_full[c] = sx
+                sx = sx_full
                 rows = live[hit]
                 t_hit[rows, k[hit]] = tt[hit] + sx[hit] * hh[hit]
                 next_k[rows] += 1
@@ -284,21 +318,23 @@ def _cross(y0, d0, y1, d1, h, x):
 def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     """The torque transfer of duration t_tr from (t1, w1) for points ``idx``, T_A ramped to
     zero. Returns (Delta_S, smallest Delta_M on the scalar solver's 41 sample times)."""
-    T_A1 = b.T_A(idx, t1, w1)
+    b = b.take(idx)
+    T_A1 = b.T_A(None, t1, w1)
     h = t_tr / TRANSFER_STEPS
     every = TRANSFER_STEPS // 40
+    slope = T_A1 / t_tr
 
     def f(tt, ww):
-        return b.dw_transfer(idx, tt, ww, T_A1 * (1 - (tt - t1) / t_tr))
+        return b.dw_transfer(None, tt, ww, T_A1 - slope * (tt - t1))
 
     w, t = np.asarray(w1, float), np.asarray(t1, float)
-    low = b.delta(idx, t, w)
+    low = b.delta(None, t, w)
     for step in range(1, TRANSFER_STEPS + 1):
         w = _rk4(f, t, w, h)
         t = t1 + step * h
         if step % every == 0:
-            low = np.minimum(low, b.delta(idx, t, w))
-    return b.delta(idx, t, w), low
+            low = np.minimum(low, b.delta(None, t, w))
+    return b.delta(None, t, w), low
 
 
 def _start(b: Batch, idx, x, t_a, w_a):
