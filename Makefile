@@ -29,6 +29,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_derive.py
 	$(BIN)/python bench/bench_theorems.py
+	$(BIN)/python bench/bench_envelope.py
 
 generate: $(STAMP)
 	$(BIN)/python derive/generate.py

@@ -63,7 +63,8 @@ def test_map_cells_are_check(maps, key):
         assert m["theorem"][i, j] == d["theorem"]
         fe = m.feasible[i, j]
         cell = None if fe != fe else bool(fe == 1.0)
-        if d["theorem"] == "2" and d.get("delta_m_max_rad_s") is not None:
+        already = "already exceed its speed limit" in d["reason"]  # figures not computed
+        if d["theorem"] == "2" and d.get("delta_m_max_rad_s") is not None and not already:
             assert _same_figure(m["delta_m_max_rad_s"][i, j], d["delta_m_max_rad_s"], DM_TOL)
             assert _same_figure(m["delta_s_rad_s"][i, j], d["delta_s_rad_s"], DM_TOL)
             req = d["delta_m_required_rad_s"]

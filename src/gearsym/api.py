@@ -179,11 +179,13 @@ def _shifts(module, shift: str) -> list[str]:
 def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         dtd: Range | None = None, transfer_time: float = 0.2, vehicle=None,
         params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
-        boundary: bool = True, progress: bool = False) -> ShiftMap | dict[str, ShiftMap]:
+        boundary: bool = True, progress: bool = False,
+        figures: bool = True) -> ShiftMap | dict[str, ShiftMap]:
     """``check`` on every point of the grid ``speed_kmh`` x ``accel`` (m/s^2) or ``dtd``
     (percent), each ``"LO:HI:N"``, ``(LO, HI, N)`` or a list of values. ``shift="all"`` maps
     every single-transition shift and returns ``{shift: ShiftMap}``. With ``boundary`` each
-    map carries :func:`boundary`'s curves."""
+    map carries :func:`boundary`'s curves; without ``figures`` Theorem 2's smallest
+    sufficient Delta_M is not refined (same verdicts, faster: what a sweep needs)."""
     from .numeric.envelope import grid_verdicts
     from .numeric.loader import load_module
 
@@ -202,7 +204,7 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
         bar = _Progress(f"map {s.shift.name}", progress)
         f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis, transfer_time,
-                          max_sync_time, bar)
+                          max_sync_time, bar, figures)
         b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time)
              if boundary else None)
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
@@ -267,7 +269,7 @@ def _design(arch, shift, speeds, values, axis, transfer_time, vehicle, params, d
     kw = {"accel" if axis == "accel_mps2" else "dtd": values}
     maps = map(arch, shift, speed_kmh=speeds, transfer_time=transfer_time, vehicle=vehicle,
                params={**(params or {}), **design}, max_sync_time=max_sync_time,
-               boundary=False, **kw)
+               boundary=False, figures=False, **kw)
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     per = {k: m.coverage for k, m in maps.items()}
     return {"params": design, "coverage": float(np.mean(list(per.values()))),

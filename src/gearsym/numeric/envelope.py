@@ -167,7 +167,9 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
         return
     drive = m & (sc.T_A0 * sh.consts["k_A"] <= 0)
     _set(out, drive, binding="off-going element would have to drive")
-    m = m & ~drive
+    # Where the motor is over its speed limit before the shift, check's verdict is decided
+    # there (_pre_shift): no speed phase is integrated and its figures stay nan.
+    m = m & ~drive & ~(sh.consts["r_A"] * sc.w_out0 > motor.w_max)
     idx = np.flatnonzero(m)
     if not len(idx):
         return
@@ -254,7 +256,8 @@ def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
 def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                   values: np.ndarray, axis: str, t_tr: float = 0.2,
                   max_sync_time: float | None = None,
-                  progress: Callable[[int, int], None] | None = None) -> dict:
+                  progress: Callable[[int, int], None] | None = None,
+                  figures: bool = True) -> dict:
     """Verdicts on the grid speed_kmh x values (``axis`` ``accel_mps2`` or ``dtd_percent``),
     in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values)."""
     shape = (len(speed_kmh), len(values))
@@ -267,7 +270,7 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
         kw = ({"accel": vs[lo:hi]} if axis == "accel_mps2"
               else {"dtd": vs[lo:hi] * PERCENT})
         c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
-                     **kw)
+                     figures=figures, **kw)
         out["feasible"][lo:hi], out["theorem"][lo:hi] = c.feasible, c.theorem
         out["binding"][lo:hi], out["margin_unit"][lo:hi] = c.binding, c.margin_unit
         for k in FIGURES:

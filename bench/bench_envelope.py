@@ -1,0 +1,102 @@
+"""Benchmark: the operating envelope, batched, against one ``gearsym.check`` per point.
+
+Measured in one run, each against a baseline measured in the same run:
+
+(a) A 200 x 200 map of the dct's 1:2 upshift (Theorem 2; 5-120 km/h, 0-3 m/s^2) with
+    ``gearsym.map`` (batched Theorem 2), against a loop of ``gearsym.check`` calls over a
+    random sample of the same points (time per point, extrapolated); the verdicts on the
+    sample must agree (cells within the solver tolerance of a limit excepted).
+(b) A 100-design sweep (P_max x T_max, 10 x 10, on a 20 x 20 envelope) with ``gearsym.sweep``
+    on a local Dask cluster of 1 and of 2 worker processes (scaling; the results must be
+    equal).
+
+    python bench/bench_envelope.py [--grid N] [--naive N] [--designs-side N]
+
+Run on one core: taskset -c 0 python bench/bench_envelope.py --skip-sweep (the sweep's
+scaling needs two cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import time
+
+import numpy as np
+
+import gearsym
+
+SPEED = (5.0, 120.0)
+ACCEL = (0.0, 3.0)
+SEED = 20261214
+
+
+def bench_map(n: int, naive: int) -> None:
+    t0 = time.perf_counter()
+    m = gearsym.map("dct", "1:2", speed_kmh=(*SPEED, n), accel=(*ACCEL, n), boundary=False)
+    t_map = time.perf_counter() - t0
+    rng = np.random.default_rng(SEED)
+    cells = [(int(i), int(j)) for i, j in zip(rng.integers(0, n, naive),
+                                               rng.integers(0, n, naive))]
+    disagree = 0
+    t0 = time.perf_counter()
+    verdicts = [gearsym.check("dct", "1:2", speed_kmh=float(m.speed_kmh[i]),
+                              accel=float(m.values[j])) for i, j in cells]
+    t_naive = (time.perf_counter() - t0) / naive
+    for (i, j), v in zip(cells, verdicts):
+        fe = m.feasible[i, j]
+        cell = None if fe != fe else bool(fe == 1.0)
+        if cell != v.feasible and abs(m["margin"][i, j]) > 1e-3:
+            disagree += 1
+    per_point = t_map / n**2
+    theorems = {str(k): int(c) for k, c in zip(*np.unique(m["theorem"], return_counts=True))}
+    print(f"(a) map dct 1:2, {n} x {n} = {n * n} points (theorems {theorems}):")
+    print(f"    gearsym.map          {t_map:8.2f} s   ({per_point * 1e6:8.1f} us a point)")
+    print(f"    gearsym.check loop   {t_naive * 1e3:8.2f} ms a point ({naive} points), "
+          f"about {t_naive * n * n:.0f} s for the map")
+    print(f"    speed-up per point   {t_naive / per_point:8.0f}x   (goal >= 100x; map < 10 s)")
+    print(f"    verdicts that disagree on the sample: {disagree} (must be 0)")
+    if disagree:
+        raise SystemExit("the batched map disagrees with check")
+
+
+def bench_sweep(side: int, grid: int) -> None:
+    vary = {"P_max": (150e3, 250e3, side), "T_max": (350.0, 550.0, side)}
+    env = {"speed_kmh": (*SPEED, grid), "accel": (*ACCEL, grid)}
+    times, results = {}, {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        results[workers] = gearsym.sweep("dct", "1:2", vary=vary, workers=workers, **env)
+        times[workers] = time.perf_counter() - t0
+    same = results[1] == results[2]
+    print(f"(b) sweep dct 1:2, {side * side} designs x {grid * grid} points, local Dask cluster "
+          f"(processes):")
+    for w, t in times.items():
+        print(f"    {w} worker{'s' if w > 1 else ' '}            {t:8.2f} s   "
+              f"({t / side**2 * 1e3:.0f} ms a design, cluster start included)")
+    print(f"    scaling 1 -> 2       {times[1] / times[2]:8.2f}x  (same result: {same}; "
+          f"{os.cpu_count()} CPUs, machine shared)")
+    best = results[1]["designs"][0]
+    print(f"    best design {best['params']}: coverage {100 * best['coverage']:.1f} %")
+    if not same:
+        raise SystemExit("the 1- and 2-worker sweeps differ")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grid", type=int, default=200, help="map side (default 200)")
+    ap.add_argument("--naive", type=int, default=100, help="check calls in the baseline")
+    ap.add_argument("--designs-side", type=int, default=10, help="sweep: designs per axis")
+    ap.add_argument("--sweep-grid", type=int, default=20, help="sweep: envelope side")
+    ap.add_argument("--skip-sweep", action="store_true")
+    args = ap.parse_args()
+    print(f"bench_envelope {datetime.date.today()} (affinity: "
+          f"{len(os.sched_getaffinity(0))} CPU)")
+    bench_map(args.grid, args.naive)
+    if not args.skip_sweep:
+        bench_sweep(args.designs_side, args.sweep_grid)
+
+
+if __name__ == "__main__":
+    main()
