@@ -33,6 +33,8 @@ SEED = 20261214
 
 
 def bench_map(n: int, naive: int) -> None:
+    gearsym.map("dct", "1:2", speed_kmh=(*SPEED, 2), accel=(*ACCEL, 2), boundary=False)
+    gearsym.check("dct", "1:2", speed_kmh=50.0, accel=1.0)  # imports and caches warm
     t0 = time.perf_counter()
     m = gearsym.map("dct", "1:2", speed_kmh=(*SPEED, n), accel=(*ACCEL, n), boundary=False)
     t_map = time.perf_counter() - t0

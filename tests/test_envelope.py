@@ -208,6 +208,9 @@ def test_sweep_unknown_vary_name_is_exit_2(capsys):
     assert main(["sweep", "dct", "--shift", "1:2", "--vary", "m=2000:1000:2", "--speed",
                  "10:20:2", "--accel", "0:1:2"]) == 2
     assert "below LO" in capsys.readouterr().err
+    assert main(["sweep", "dct", "--shift", "1:2", "--vary", "m=-10:8000:2", "--speed",
+                 "10:20:2", "--accel", "0:1:2"]) == 2
+    assert "'m'" in capsys.readouterr().err
 
 
 def test_map_result_table_and_arrays():

@@ -83,9 +83,10 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
 class ShiftMap:
     """The verdict of ``check`` on a grid speed x acceleration (or demand) for one shift.
 
-    ``fields`` holds one NumPy array of shape (speeds, values) per field: ``feasible`` (1.0,
+    ``m[name]`` is one NumPy array of shape (speeds, values) per field: ``feasible`` (1.0,
     0.0, nan for no verdict), ``theorem``, ``binding`` (the deciding limit), ``margin`` (its
-    distance in ``margin_unit``, > 0 on the feasible side) and the theorem's figures.
+    distance in ``margin_unit``, > 0 on the feasible side) and the theorem's figures
+    (``fields`` holds the text fields as int8 codes, to keep large maps small).
     """
 
     architecture: str
@@ -99,7 +100,9 @@ class ShiftMap:
     upshift: bool = True
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.fields[name]
+        from .numeric.envelope import CODES, decode
+
+        return decode(name, self.fields[name]) if name in CODES else self.fields[name]
 
     @property
     def feasible(self) -> np.ndarray:
@@ -112,7 +115,7 @@ class ShiftMap:
 
     def to_dict(self) -> dict:
         """The JSON of ``gearsym map`` (grids indexed [speed][value]; null = no verdict)."""
-        f = self.fields
+        f = {k: self[k] for k in self.fields}
         feasible = np.where(np.isnan(f["feasible"]), None, f["feasible"] == 1.0)
         other = "dtd_percent" if self.axis == "accel_mps2" else "accel_mps2"
         out = {"architecture": self.architecture, "shift": self.shift,
@@ -131,7 +134,7 @@ class ShiftMap:
 
     def to_rows(self) -> list[dict]:
         """A row per point (speed-major): the table that ``--out`` writes as CSV."""
-        f = self.fields
+        f = {k: self[k] for k in self.fields}
         keys = ("theorem", "binding", "margin", "margin_unit", "accel_mps2", "dtd_percent",
                 "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
                 "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s")
@@ -300,8 +303,9 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     values = _values(accel if accel is not None else dtd,
                      "--accel" if accel is not None else "--dtd")
     _setup_checks(transfer_time)
-    _setup(arch, _shifts(module, shift)[0], float(speeds[0]), 0.0, None, transfer_time,
-           vehicle, params)  # bad input fails here, before any cluster starts
+    for extreme in (designs[0], designs[-1]):  # bad input fails here, before any cluster
+        _setup(arch, _shifts(module, shift)[0], float(speeds[0]), 0.0, None, transfer_time,
+               vehicle, {**(params or {}), **extreme})
     results = _run_dask(designs, scheduler, workers, progress,
                         lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
                                    params, d, max_sync_time))

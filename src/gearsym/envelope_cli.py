@@ -189,7 +189,7 @@ def _print_map(m) -> None:
         line = "".join("?" if x != x else ("#" if x == 1.0 else ".") for x in col)
         print(f"{m.values[j]:9.3f} {line}")
     print(f"{'':9} {m.speed_kmh[0]:g} .. {m.speed_kmh[-1]:g} km/h")
-    names, counts = np.unique(f["binding"], return_counts=True)
+    names, counts = np.unique(m["binding"], return_counts=True)
     print("deciding limit: " + "; ".join(f"{n} {c}" for n, c in zip(names, counts)))
 
 

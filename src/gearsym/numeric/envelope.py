@@ -253,16 +253,35 @@ def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
          margin_unit="%")
 
 
+#: The text fields of a grid, held as small integer codes into these names.
+CODES = {"theorem": ("", "1", "2", "3", "regen"), "binding": tuple(BINDINGS),
+         "margin_unit": ("", "W", "N m", "rad/s", "s", "%")}
+
+
+def encode(field: str, names: np.ndarray) -> np.ndarray:
+    codes = np.zeros(names.shape, dtype=np.int8)
+    for k, name in enumerate(CODES[field]):
+        codes[names == name] = k
+    return codes
+
+
+def decode(field: str, codes: np.ndarray) -> np.ndarray:
+    """The names of a coded field (``theorem``, ``binding``, ``margin_unit``)."""
+    return np.array(CODES[field])[codes]
+
+
 def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                   values: np.ndarray, axis: str, t_tr: float = 0.2,
                   max_sync_time: float | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   figures: bool = True) -> dict:
     """Verdicts on the grid speed_kmh x values (``axis`` ``accel_mps2`` or ``dtd_percent``),
-    in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values)."""
+    in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values), the
+    text fields as int8 codes (:func:`decode`)."""
     shape = (len(speed_kmh), len(values))
     n = shape[0] * shape[1]
-    out = _empty(n)
+    out = {"feasible": np.full(n, np.nan), **{k: np.zeros(n, np.int8) for k in CODES},
+           **{k: np.full(n, np.nan) for k in FIGURES}}
     sp = np.repeat(np.asarray(speed_kmh, float), shape[1])
     vs = np.tile(np.asarray(values, float), shape[0])
     for lo in range(0, n, CHUNK):
@@ -271,8 +290,10 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
               else {"dtd": vs[lo:hi] * PERCENT})
         c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
                      figures=figures, **kw)
-        out["feasible"][lo:hi], out["theorem"][lo:hi] = c.feasible, c.theorem
-        out["binding"][lo:hi], out["margin_unit"][lo:hi] = c.binding, c.margin_unit
+        out["feasible"][lo:hi] = c.feasible
+        out["theorem"][lo:hi] = encode("theorem", c.theorem)
+        out["binding"][lo:hi] = encode("binding", c.binding)
+        out["margin_unit"][lo:hi] = encode("margin_unit", c.margin_unit)
         for k in FIGURES:
             out[k][lo:hi] = c.figures[k]
         if progress is not None:

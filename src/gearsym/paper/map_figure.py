@@ -52,8 +52,8 @@ def map_figure(m, title: str | None = None):
     f = m.fields
     feas = f["feasible"]
     # Region key: the binding, split by verdict where a binding has both (e.g. no verdict).
-    keys = np.where(np.isnan(feas), np.where(f["binding"] == "none", "premise", f["binding"]),
-                    f["binding"])
+    binding = m["binding"]
+    keys = np.where(np.isnan(feas), np.where(binding == "none", "premise", binding), binding)
     names = [k for k in COLOURS if (keys == k).any()]
     code = np.zeros(keys.shape, int)
     for i, k in enumerate(names):
