@@ -33,6 +33,16 @@ def _edges(v: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
 
 
+def _colour(key: str) -> str:
+    """A region's colour; no-verdict regions are the limit's colour paled towards grey."""
+    if not key.startswith("no verdict: "):
+        return COLOURS[key]
+    from matplotlib.colors import to_hex, to_rgb
+
+    rgb = np.array(to_rgb(COLOURS[key.removeprefix("no verdict: ")]))
+    return to_hex(0.45 * rgb + 0.55 * np.array([0.85, 0.85, 0.85]))
+
+
 def _pyplot():
     import matplotlib
 
@@ -53,15 +63,17 @@ def map_figure(m, title: str | None = None):
     feas = f["feasible"]
     # Region key: the binding, split by verdict where a binding has both (e.g. no verdict).
     binding = m["binding"]
-    keys = np.where(np.isnan(feas), np.where(binding == "none", "premise", binding), binding)
+    keys = np.where(np.isnan(feas), np.char.add("no verdict: ", np.where(
+        binding == "none", "premise", binding)), binding).astype(str)
     names = [k for k in COLOURS if (keys == k).any()]
+    names += [f"no verdict: {k}" for k in COLOURS if (keys == f"no verdict: {k}").any()]
     code = np.zeros(keys.shape, int)
     for i, k in enumerate(names):
         code[keys == k] = i
     fig, ax = plt.subplots(figsize=(8.0, 5.4), dpi=110)
     x, y = m.speed_kmh, m.values
 
-    cmap = ListedColormap([COLOURS[k] for k in names])
+    cmap = ListedColormap([_colour(k) for k in names])
     ax.pcolormesh(_edges(x), _edges(y), code.T, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
                   shading="flat")
     for i, k in enumerate(names):  # a label in the largest patch of each region
@@ -74,7 +86,9 @@ def map_figure(m, title: str | None = None):
             continue
         ii, jj = np.nonzero(lab == big)
         c = np.argmin((ii - ii.mean()) ** 2 + (jj - jj.mean()) ** 2)
-        ax.text(x[ii[c]], y[jj[c]], LABELS.get(k, k), ha="center", va="center", fontsize=8,
+        label = k.replace("no verdict: ", "no verdict (") + ")" if k.startswith("no ") else k
+        ax.text(x[ii[c]], y[jj[c]], LABELS.get(label, label), ha="center", va="center",
+                fontsize=8,
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.75})
     b = m.boundary
     if b is not None:
