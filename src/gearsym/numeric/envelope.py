@@ -284,8 +284,9 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
            **{k: np.full(n, np.nan) for k in FIGURES}}
     sp = np.repeat(np.asarray(speed_kmh, float), shape[1])
     vs = np.tile(np.asarray(values, float), shape[0])
-    for lo in range(0, n, CHUNK):
-        hi = min(lo + CHUNK, n)
+    chunk = max(1024, min(CHUNK, -(-n // 4)))  # at least four steps of the progress bar
+    for lo in range(0, n, chunk):
+        hi = min(lo + chunk, n)
         kw = ({"accel": vs[lo:hi]} if axis == "accel_mps2"
               else {"dtd": vs[lo:hi] * PERCENT})
         c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
