@@ -1,11 +1,12 @@
 """Theorem 2 for many scenarios at once (Eq:Th2E1-Eq:Th2T2): the speed phase at the motor
 limit and the torque transfer integrated for every point together.
 
-The scalar solver (:mod:`.theorem2`) integrates one scenario with ``solve_ivp``. Here a
-fixed-step classical Runge-Kutta scheme advances every point of a batch in the same NumPy
-operations; each point keeps its own events (motor speed limit, stall of Delta_M, the
-integration horizon, the start of each candidate transfer), located between two steps by
-interpolation. The search is the scalar one, point by point: 17 candidate Delta_M evenly on
+The scalar solver (:mod:`.theorem2`) integrates one scenario with ``solve_ivp``. Here the
+speed phase is advanced for every point of a batch in the same NumPy operations by the same
+Dormand-Prince pair, with a step size per point, and the transfers by fixed RK4 steps; each
+point keeps its own events (motor speed limit, stall of Delta_M, the integration horizon, the
+start of each candidate transfer), located inside a step on the cubic Hermite interpolant.
+The search is the scalar one, point by point: 17 candidate Delta_M evenly on
 [0, Delta_M_max], the first whose transfer keeps Delta_M >= 0 refined to the smallest
 sufficient one (here by the Illinois method instead of brentq). ``docs/envelope.md`` gives the
 agreement with the scalar solver.
