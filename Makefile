@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_derive.py
 	$(BIN)/python bench/bench_theorems.py
 	$(BIN)/python bench/bench_startup.py
+	$(BIN)/python bench/bench_envelope.py
 
 generate: $(STAMP)
 	$(BIN)/python derive/generate.py

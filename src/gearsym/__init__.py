@@ -37,6 +37,11 @@ _LAZY = {
     "ratios": "gearsym.symbolic.notebook",
     "shift_model": "gearsym.symbolic.notebook",
     "substitute": "gearsym.symbolic.subs",
+    # The numeric API (no SymPy): check, map, boundary, sweep (README, "Python API").
+    "check": "gearsym.api",
+    "map": "gearsym.api",
+    "boundary": "gearsym.api",
+    "sweep": "gearsym.api",
 }
 
 __all__ = ["BUILTINS", "GearsymError", *sorted(_LAZY)]

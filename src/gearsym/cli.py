@@ -250,7 +250,7 @@ def cmd_check(args: argparse.Namespace) -> None:
               args.max_sync_time)
     v.architecture = _architecture(args.arch, s)
     if args.format == "json":
-        _emit_json(jsonable(v.as_json()))
+        _emit_json(v.to_dict())
         return
     from .numeric.check import value_lines
 
@@ -406,6 +406,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("action", nargs="?", choices=("clear",),
                    help="clear: remove every derived module")
     p.set_defaults(func=cmd_cache)
+
+    from .envelope_cli import add_commands  # map and sweep (the operating envelope)
+
+    add_commands(sub)
     return parser
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..jsonable import jsonable
 from ..runtime import torque_available
 
 DEFAULT_TRANSFER_TIME = 0.2  # s, t_tr of Theorem 2 (contract default)
@@ -88,3 +89,7 @@ class Verdict:
         return {"architecture": self.architecture, "shift": self.shift,
                 "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
                 **self.values, "conditions": self.conditions}
+
+    def to_dict(self) -> dict:
+        """The JSON of ``gearsym check --format json`` (plain Python, null for inf/nan)."""
+        return jsonable(self.as_json())
