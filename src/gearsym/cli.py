@@ -41,34 +41,41 @@ def _assignment(item: str) -> tuple[str, str, float]:
 
 def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Rational]:
     """``--set NAME=VALUE`` overrides on top of the topology's defaults (exact values)."""
+    from .symbolic.expr import exact_number
+
     values = top.defaults()
     for item in items:
-        name, text, _ = _assignment(item)
+        name, text, number = _assignment(item)
         if name not in top.symbols:
             raise GearsymError(
                 f"--set {item!r}: unknown parameter '{name}' for {top.source}; known: "
                 f"{', '.join(top.symbols)}."
             )
-        values[top.symbols[name]] = sp.Rational(text)
+        values[top.symbols[name]] = exact_number(number, f"--set {item!r}")
     return values
 
 
 def _value(expr: sp.Expr, values: dict) -> float:
     result = expr.xreplace(values)
-    if result.has(sp.zoo, sp.nan) or not result.is_number:
+    if result.has(sp.zoo, sp.nan) or not result.is_number or not abs(float(result)) < 1e300:
         raise GearsymError(f"the closed form {expr} has no finite value at these parameters.")
     return float(result)
 
 
 def _emit_json(data: object) -> None:
-    json.dump(data, sys.stdout, indent=2)
+    json.dump(jsonable(data), sys.stdout, indent=2, allow_nan=False)  # strict JSON
     sys.stdout.write("\n")
 
 
 def _load(args: argparse.Namespace) -> tuple[Analysis, dict]:
+    from .symbolic.rules import check_values
+
     top = load(args.arch)
     values = _parse_sets(args.set, top)
-    return analyze(top), values
+    an = analyze(top)
+    if args.set:
+        check_values(an, values, "--set " + " --set ".join(args.set))
+    return an, values
 
 
 # ---------------------------------------------------------------- ratios

@@ -18,6 +18,8 @@ def _canonical_poly(poly) -> sp.Expr:
 
 
 def _canonical_uncached(poly) -> sp.Expr:
+    if not poly.ring.ngens:  # a topology without parameters: a number
+        return poly.as_expr()
     coeff, factors = poly.factor_list()
     if len(factors) <= 1 and factors and factors[0][1] == 1 or not factors:
         return poly.as_expr()

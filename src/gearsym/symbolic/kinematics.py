@@ -58,6 +58,8 @@ class Field:
         exprs += [s.inertia for s in top.shafts] + [s.damping for s in top.shafts]
         exprs += [top.final_drive] + [top.symbols[k] for k in sorted(top.symbols)]
         domain, _ = construct_domain(exprs, field=True)
+        if not domain.is_FractionField:  # no parameters: every expression is a number
+            domain = sp.QQ.frac_field()
         self.domain = domain
         self._defaults = top.defaults()
 
@@ -65,10 +67,13 @@ class Field:
         """An expression as an element of the field."""
         return self.domain.from_sympy(sp.Integer(expr) if isinstance(expr, int) else expr)
 
-    def at_defaults(self, element) -> sp.Rational:
-        """The exact value of a field element at the topology's parameter defaults."""
+    def at_defaults(self, element, values: dict | None = None) -> sp.Rational | None:
+        """The exact value of a field element at the topology's parameter defaults (or at
+        ``values``, symbol -> number); ``None`` where its denominator vanishes."""
+        values = self._defaults if values is None else values
+
         def value(poly) -> sp.Rational:
-            point = [self._defaults.get(x, x) for x in poly.ring.symbols]
+            point = [values.get(x, x) for x in poly.ring.symbols]
             total = sp.Integer(0)
             for monom, coeff in poly.terms():
                 term = sp.Rational(coeff)
@@ -78,7 +83,8 @@ class Field:
                 total += term
             return total
 
-        return value(element.numer) / value(element.denom)
+        den = value(element.denom)
+        return None if den == 0 else value(element.numer) / den
 
     def expr(self, element) -> sp.Expr:
         """The canonical closed form of a field element."""

@@ -122,7 +122,15 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
     B = [[ca[0], cb[0]], [ca[1], cb[1]]]
 
     det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
-    if det == zero or not _positive_definite(top, field, M):
+    at_defaults = [[field.at_defaults(x) for x in row] for row in M]
+    if any(x is None for row in at_defaults for x in row):
+        raise GearsymError(
+            f"{top.source}: keys 'gears.{gear_a}' and 'gears.{gear_b}': the kinematics of "
+            f"shift {gear_a}:{gear_b} are singular at the parameter defaults (a closed form "
+            "divides by zero there, e.g. two sets or gears with the same ratio); change the "
+            "defaults."
+        )
+    if det == zero or not positive_definite(at_defaults):
         raise GearsymError(
             f"{top.source}: key 'shafts': the reduced mass matrix of shift {gear_a}:{gear_b} "
             f"is not positive definite at the parameter defaults (M = "
@@ -146,8 +154,9 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
                       _matrix(field, M), _matrix(field, D), _matrix(field, B), coefficients)
 
 
-def _positive_definite(top: Topology, field: kinematics.Field, M) -> bool:
-    m = [[field.at_defaults(x) for x in row] for row in M]
+def positive_definite(m) -> bool:
+    """Whether the symmetric 2x2 matrix ``m`` (exact numbers, nested lists) is positive
+    definite."""
     return bool(m[0][0] > 0 and m[0][0] * m[1][1] - m[0][1] * m[1][0] > 0)
 
 

@@ -18,15 +18,18 @@ import sympy as sp
 
 from ..builtins import BUILTINS
 from ..errors import GearsymError
-from .expr import IDENTIFIER, exact_number, parse_expression
+from ..validate import read_text_file
+from .expr import IDENTIFIER, MAX_NAME, exact_number, parse_expression
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-TOPOLOGY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
-GEAR_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_]*\Z")
+TOPOLOGY_NAME = re.compile(rf"[A-Za-z][A-Za-z0-9_-]{{0,{MAX_NAME - 1}}}\Z")
+GEAR_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_]{{0,{MAX_NAME - 1}}}\Z")
+MAX_ITEMS = 64  # entries of one table (parameters, shafts, ...): bounds the derivation
+MAX_TEETH = 100_000
 ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
 HOUSING = None  # the `a` side of every brake
 
@@ -153,7 +156,8 @@ def _table(source: str, key: str, value: object) -> dict:
 
 def _identifier(source: str, key: str, name: object, what: str) -> str:
     if not isinstance(name, str) or not IDENTIFIER.match(name):
-        raise _fail(source, key, name, f"{what} must be an identifier ([A-Za-z][A-Za-z0-9_]*).")
+        raise _fail(source, key, name, f"{what} must be an identifier ([A-Za-z][A-Za-z0-9_]*, "
+                    f"at most {MAX_NAME} characters).")
     if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in C_KEYWORDS:
         raise _fail(source, key, name, f"{what} may not be a Python or C keyword.")
     return name
@@ -171,15 +175,12 @@ def resolve(arch: str) -> tuple[str, str]:
         ref = resources.files("gearsym") / "builtin" / f"{arch}.toml"
         return ref.read_text(encoding="utf-8"), f"built-in '{arch}'"
     path = Path(arch)
-    if not path.is_file():
+    if not path.exists():
         raise GearsymError(
             f"'{arch}' is neither a built-in architecture ({', '.join(BUILTINS)}) "
             "nor a topology file that exists."
         )
-    try:
-        return path.read_text(encoding="utf-8"), str(path)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GearsymError(f"{path}: cannot be read as UTF-8 text ({exc}).") from None
+    return read_text_file(path, "topology file"), str(path)
 
 
 def load(arch: str) -> Topology:
@@ -197,7 +198,13 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         at, lines = re.search(r"at line (\d+)", str(exc)), text.split("\n")
         shown = f": {lines[int(at[1]) - 1].strip()!r}" if at and int(at[1]) <= len(lines) else ""
         raise GearsymError(f"{source}: not valid TOML ({exc}){shown}.") from None
+    except RecursionError:
+        raise GearsymError(f"{source}: not valid TOML (arrays or tables nested too "
+                           "deep).") from None
     _check_keys(source, "", data, _TOP_KEYS)
+    for key, value in data.items():
+        if isinstance(value, (dict, list)) and len(value) > MAX_ITEMS:
+            raise _fail(source, key, None, f"more than {MAX_ITEMS} entries.")
 
     for required in ("name", "shafts", "elements", "gears"):
         if required not in data:
@@ -229,7 +236,7 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         if pvalue != pvalue or pvalue in (float("inf"), float("-inf")):
             raise _fail(source, key, pvalue, "a parameter default must be finite.")
         claim(key, pname, "parameter")
-        parameters[pname] = exact_number(pvalue)
+        parameters[pname] = exact_number(pvalue, f"{source}: key '{key}'")
         symbols[pname] = sp.Symbol(pname, real=True)
 
     def expression(key: str, value: object) -> sp.Expr:
@@ -310,9 +317,9 @@ def parse(text: str, source: str = "<topology>") -> Topology:
             counts = {}
             for member in ("sun", "ring"):
                 n = teeth.get(member)
-                if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
+                if isinstance(n, bool) or not isinstance(n, int) or not 0 < n <= MAX_TEETH:
                     raise _fail(source, f"{key}.teeth.{member}", n,
-                                "a tooth count must be a positive integer.")
+                                f"a tooth count must be a positive integer up to {MAX_TEETH}.")
                 counts[member] = n
             ratio = sp.Rational(counts["ring"], counts["sun"])
         else:
