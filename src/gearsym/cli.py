@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -201,10 +202,10 @@ def cmd_equations(args: argparse.Namespace) -> None:
 # ---------------------------------------------------------------- derive
 def cmd_derive(args: argparse.Namespace) -> None:
     from . import codegen
+    from .validate import output_folder
 
     top = load(args.arch)
-    if args.out.exists() and not args.out.is_dir():
-        raise GearsymError(f"--out {str(args.out)!r}: exists and is not a folder.")
+    output_folder(args.out)
     command = f"`gearsym derive {Path(args.arch).name} --out DIR`"
     files = codegen.architecture_files(top, command)
     for path in codegen.write(files, args.out):
@@ -217,18 +218,14 @@ def _overrides(items: Sequence[str]) -> dict[str, float]:
     return {name: number for name, _, number in map(_assignment, items)}
 
 
-def _positive(name: str, value: float) -> None:
-    if not (value == value and abs(value) != float("inf")) or value <= 0:
-        raise GearsymError(f"{name} {value!r}: must be a positive number.")
-
-
 def _setup(args: argparse.Namespace, shift: str, speed: float, accel: float | None,
            dtd: float | None):
     from .numeric.setup import setup
+    from .validate import SYNC_TIME_S, TRANSFER_TIME_S, in_range
 
-    if speed != speed or abs(speed) == float("inf") or speed < 0:
-        raise GearsymError(f"--speed {speed!r}: must be a number >= 0.")
-    _positive("--transfer-time", args.transfer_time)
+    in_range("--transfer-time", args.transfer_time, TRANSFER_TIME_S)
+    if getattr(args, "max_sync_time", None) is not None:
+        in_range("--max-sync-time", args.max_sync_time, SYNC_TIME_S)
     return setup(args.arch, shift, speed, accel=accel, dtd_percent=dtd,
                  params=_overrides(args.set), vehicle=args.vehicle)
 
@@ -262,8 +259,19 @@ def cmd_check(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """argparse that takes every negative number as a value: ``--accel -1e3``, ``-inf``
+    (argparse's own pattern knows only ``-1`` and ``-1.5``). No option starts with a digit,
+    so nothing is lost."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(
+            r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z|-(inf|infinity|nan)\Z", re.IGNORECASE)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gearsym",
         description="Fundamental limits to no-jerk gearshifts of multi-speed EV transmissions, "
                     "derived symbolically from a topology file (Beaudoin & Boulet).",
@@ -372,16 +380,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def cmd_reproduce(args: argparse.Namespace) -> None:
-    from .paper import report
+def _require_matplotlib(command: str) -> None:
+    """Figures need matplotlib, an optional dependency (the ``plots`` extra)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise GearsymError(f"`gearsym {command}` draws figures with matplotlib, which is not "
+                           "installed; install the plots extra: "
+                           "pip install 'gearsym[plots]'.") from None
 
-    files = report.reproduce(args.out)
+
+def cmd_reproduce(args: argparse.Namespace) -> None:
+    _require_matplotlib("reproduce")
+    from .paper import report
+    from .validate import output_folder
+
+    files = report.reproduce(output_folder(args.out))
     print(f"wrote {len(files)} files to {args.out}/; open {args.out / 'index.html'}")
 
 
 def cmd_trajectory(args: argparse.Namespace) -> None:
+    if args.out is not None:
+        _require_matplotlib("trajectory --out")
     from .numeric import trajectory
-    from .paper.report import write_csv, write_json
     from .paper.scenarios import TABLE3
 
     if args.scenario is not None:
@@ -399,8 +420,11 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
     name = tr.name
     if args.out is not None:
         from .paper import plots
+        from .paper.report import write_csv, write_json
+        from .validate import output_folder
 
-        args.out.mkdir(parents=True, exist_ok=True)
+
+        output_folder(args.out)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
                    write_json(args.out / f"{name}.json", tr.summary()),
                    *plots.save(plots.trajectory_figure(tr), args.out, name)]

@@ -60,3 +60,19 @@ def in_range(name: str, value: object, bounds: tuple[float, float, str]) -> floa
     if not ok:
         raise GearsymError(f"{name} {value!r}: must be a number from {lo:g} to {hi:g} {unit}.")
     return float(value)
+
+
+def output_folder(path: Path, option: str = "--out") -> Path:
+    """Create the output folder ``path`` (and its parents) or say why it cannot be."""
+    if path.exists() and not path.is_dir():
+        raise GearsymError(f"{option} {str(path)!r}: exists and is not a folder.")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise GearsymError(f"{option} {str(path)!r}: cannot create the folder "
+                           f"({exc.strerror or exc}).") from None
+    if not path.is_dir():
+        raise GearsymError(f"{option} {str(path)!r}: exists and is not a folder.")
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise GearsymError(f"{option} {str(path)!r}: the folder is not writable.")
+    return path

@@ -12,7 +12,9 @@ module introduces starts with an underscore, so the two never collide.
 
 from __future__ import annotations
 
+import os
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +23,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
+from ..errors import GearsymError
 from ..symbolic import driveline, theorems
 from ..symbolic.model import analyze
 from ..symbolic.topology import Topology
@@ -258,17 +261,26 @@ def render_c(top: Topology, command: str) -> tuple[str, str]:
 
 
 def write(files: dict[str, str], out: Path) -> list[Path]:
-    """Write ``files`` (relative name -> text) under ``out``, all or nothing."""
-    out.mkdir(parents=True, exist_ok=True)
-    staged = []
-    for rel, text in files.items():
-        path = out / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text, encoding="utf-8", newline="\n")
-        staged.append((tmp, path))
-    for tmp, path in staged:
-        tmp.replace(path)
+    """Write ``files`` (relative name -> text) under ``out``: every file is staged under a
+    temporary name of its own (so concurrent runs never share one), then each is moved in
+    place by an atomic ``os.replace``; a reader sees the old file or the new, never half."""
+    staged: list[tuple[str, Path]] = []
+    try:
+        for rel, text in files.items():
+            path = out / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            staged.append((tmp, path))
+            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+                f.write(text)
+            os.chmod(tmp, 0o644)  # mkstemp makes it 0600; generated files are ordinary
+        for tmp, path in staged:
+            os.replace(tmp, path)
+    except OSError as exc:
+        for tmp, _ in staged:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        raise GearsymError(f"{out}: cannot write the generated files ({exc}).") from None
     return [p for _, p in staged]
 
 

@@ -33,6 +33,9 @@ def load_module(arch: str) -> ModuleType:
 
 
 def _import(path: Path) -> ModuleType:
+    if not path.is_file():
+        raise GearsymError(f"{path}: no such generated module (a file written by "
+                           "`gearsym derive`).")
     spec = importlib.util.spec_from_file_location(f"gearsym_user_{path.stem}", path)
     if spec is None or spec.loader is None:
         raise GearsymError(f"{path}: not an importable generated module.")

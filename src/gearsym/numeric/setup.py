@@ -7,11 +7,15 @@ figures all start here.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import GearsymError
 from ..units import KMH, PERCENT
+from ..validate import ACCEL_MPS2, DTD_PERCENT, PARAMETER_MAX, SPEED_KMH, in_range
 from .adapters import scenario, shift_of
 from .loader import load_module
 from .types import Motor, Scenario, Shift
@@ -34,6 +38,12 @@ def split_overrides(values: Mapping[str, float], parameters: Mapping[str, float]
     params, vehicle = dict(parameters), {}
     for name, value in values.items():
         if name in params:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and (
+                value == 0 or 1 / PARAMETER_MAX <= abs(value) <= PARAMETER_MAX)
+            if not ok:
+                raise GearsymError(
+                    f"{where} {name}={value!r}: a topology parameter must be 0 or of magnitude "
+                    f"{1 / PARAMETER_MAX:g} to {PARAMETER_MAX:g} (SI).")
             params[name] = value
         elif name in KEYS:
             vehicle[name] = value
@@ -50,12 +60,53 @@ def setup(arch: str, shift: str, speed_kmh: float, accel: float | None = None,
     """Set up a scenario (speed in km/h, and acceleration in m/s^2 or demand in percent) on
     an architecture; ``params`` overrides topology, vehicle and motor values by name (SI,
     ``n_max`` in rpm) and ``vehicle`` is a :class:`Vehicle` or a vehicle file."""
+    in_range("--speed", speed_kmh, SPEED_KMH)
+    if accel is not None:
+        in_range("--accel", accel, ACCEL_MPS2)
+    if dtd_percent is not None:
+        in_range("--dtd", dtd_percent, DTD_PERCENT)
     module = load_module(arch)
     topo, overrides = split_overrides(params or {}, module.PARAMETERS)
     veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     veh = veh.with_overrides(overrides) if overrides else veh
     motor = Motor(veh.P_max, veh.T_max, veh.w_max)
-    sh = shift_of(module, shift, topo)
+    # NumPy scalars: a closed form that divides by zero at these values gives inf, not an
+    # exception, and check_shift names it.
+    with np.errstate(all="ignore"):
+        sh = shift_of(module, shift, {k: np.float64(v) for k, v in topo.items()})
+    check_shift(sh, params or {})
     sc = scenario(sh, veh, motor, speed_kmh * KMH, accel=accel,
                   dtd=None if dtd_percent is None else dtd_percent * PERCENT)
+    if not all(math.isfinite(x) for x in (sc.a, sc.T_o, sc.T_m0, sc.T_A0, sc.dtd)):
+        raise GearsymError(f"{module.NAME}, shift {sh.name}: the scenario has no finite state "
+                           "at these values (gear A cannot hold them).")
     return Setup(sh, sc, motor, veh)
+
+
+def check_shift(sh: Shift, params: Mapping[str, float]) -> None:
+    """The format's value rules as the generated constants show them (SI): finite closed
+    forms, positive input and output inertias, a positive definite reduced mass matrix
+    (its inverse is [[C1/I_in, C2/I_in], [C5/I_out, C6/I_out]]), a positive semi-definite
+    damping matrix and a positive final drive."""
+    c = sh.consts
+    at = f"{sh.arch}, shift {sh.name}" + (
+        f" with --set {', '.join(f'{k}={v!r}' for k, v in params.items())}" if params else "")
+    bad = [k for k, v in c.items() if not math.isfinite(v)]
+    if bad:
+        raise GearsymError(f"{at}: the kinematics are singular there ({', '.join(bad)} "
+                           "divide by zero, e.g. two sets or gears with the same ratio).")
+    if not (c["I_in"] > 0 and c["I_out"] > 0):
+        raise GearsymError(f"{at}: the input and output shaft inertias must be positive (they "
+                           f"are {c['I_in']:g} and {c['I_out']:g}).")
+    a, b = c["C1"] / c["I_in"], c["C2"] / c["I_in"]
+    d = c["C6"] / c["I_out"]
+    if not (a > 0 and a * d - b * b > 0):
+        raise GearsymError(f"{at}: the reduced mass matrix is not positive definite there; "
+                           "inertias must not be negative.")
+    d11, d12, d22 = c["d11"], c["d12"], c["d22"]
+    if not (d11 >= 0 and d22 >= 0 and d11 * d22 - d12 * d12 >= -1e-12 * (d11 * d22 + d12 * d12)):
+        raise GearsymError(f"{at}: the reduced damping matrix is not positive semi-definite "
+                           "there; dampings must not be negative.")
+    if not (c["F"] > 0 and c["r_A"] != 0 and c["r_B"] != 0):
+        raise GearsymError(f"{at}: the final drive must be positive and the gear ratios "
+                           f"non-zero (F = {c['F']:g}, r_A = {c['r_A']:g}, r_B = {c['r_B']:g}).")

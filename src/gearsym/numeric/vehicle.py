@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..errors import GearsymError
 from ..units import RPM
+from ..validate import read_text_file
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -21,22 +22,23 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
-#: Key -> (meaning, may be negative, may be zero).
+#: Key -> (meaning, lowest, highest): the plausible range, both ends included. Values
+#: outside it are refused, so that no absurd magnitude reaches an integration.
 KEYS = {
-    "m": ("vehicle mass, kg", False, False),
-    "r_w": ("wheel radius, m", False, False),
-    "A_f": ("frontal area, m^2", False, True),
-    "C_d": ("aerodynamic drag coefficient", False, True),
-    "C_r": ("rolling-resistance coefficient", False, True),
-    "rho": ("air density, kg/m^3", False, True),
-    "g": ("gravity, m/s^2", False, True),
-    "alpha": ("road slope, rad", True, True),
-    "k": ("driveline stiffness, N m/rad", False, False),
-    "d": ("driveline damping, N m s/rad", False, True),
-    "P_max": ("motor power limit, W", False, False),
-    "T_max": ("motor torque limit, N m", False, False),
-    "n_max": ("motor speed limit, rpm", False, False),
-    "dTdt_max": ("clutch torque application rate limit, N m/s", False, False),
+    "m": ("vehicle mass, kg", 1.0, 1e6),
+    "r_w": ("wheel radius, m", 0.01, 5.0),
+    "A_f": ("frontal area, m^2", 0.0, 100.0),
+    "C_d": ("aerodynamic drag coefficient", 0.0, 5.0),
+    "C_r": ("rolling-resistance coefficient", 0.0, 1.0),
+    "rho": ("air density, kg/m^3", 0.0, 10.0),
+    "g": ("gravity, m/s^2", 0.0, 100.0),
+    "alpha": ("road slope, rad", -1.5, 1.5),
+    "k": ("driveline stiffness, N m/rad", 1.0, 1e9),
+    "d": ("driveline damping, N m s/rad", 0.0, 1e9),
+    "P_max": ("motor power limit, W", 1.0, 1e8),
+    "T_max": ("motor torque limit, N m", 0.01, 1e6),
+    "n_max": ("motor speed limit, rpm", 1.0, 1e6),
+    "dTdt_max": ("clutch torque application rate limit, N m/s", 1.0, 1e9),
 }
 
 
@@ -76,14 +78,14 @@ class Vehicle:
 
 
 def _check(where: str, key: str, value: object) -> float:
-    meaning, negative, zero = KEYS[key]
+    meaning, lo, hi = KEYS[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
             value):
         raise GearsymError(f"{where}: key '{key}' = {value!r}: expected a finite number "
                            f"({meaning}).")
-    if (value < 0 and not negative) or (value == 0 and not zero):
-        bound = "positive" if not zero else "not negative"
-        raise GearsymError(f"{where}: key '{key}' = {value!r}: must be {bound} ({meaning}).")
+    if not lo <= value <= hi:
+        raise GearsymError(f"{where}: key '{key}' = {value!r}: must be from {lo:g} to {hi:g} "
+                           f"({meaning}).")
     return float(value)
 
 
@@ -93,15 +95,13 @@ def load_vehicle(path: str | None = None) -> Vehicle:
         text = (resources.files("gearsym") / "vehicles" / "paper.toml").read_text("utf-8")
         where = "built-in vehicle 'paper'"
     else:
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise GearsymError(f"{path}: cannot read the vehicle file ({exc}).") from None
+        text = read_text_file(path, "vehicle file")
         where = str(path)
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise GearsymError(f"{where}: not valid TOML ({exc}).") from None
+    except (ValueError, RecursionError) as exc:  # ValueError: TOMLDecodeError, huge integer
+        why = "arrays or tables nested too deep" if isinstance(exc, RecursionError) else exc
+        raise GearsymError(f"{where}: not valid TOML ({why}).") from None
     unknown = sorted(set(data) - set(KEYS) - {"name", "title"})
     if unknown:
         raise GearsymError(f"{where}: key '{unknown[0]}': unknown; known keys: "
@@ -112,6 +112,8 @@ def load_vehicle(path: str | None = None) -> Vehicle:
     values = {k: _check(where, k, data[k]) for k in KEYS}
     values["w_max"] = values.pop("n_max") * RPM
     names = {f.name for f in fields(Vehicle)}
-    return Vehicle(name=str(data.get("name", Path(where).stem)),
-                   title=str(data.get("title", "")),
+    for key in ("name", "title"):
+        if not isinstance(data.get(key, ""), str):
+            raise GearsymError(f"{where}: key '{key}' = {data[key]!r}: expected a string.")
+    return Vehicle(name=data.get("name", Path(where).stem), title=data.get("title", ""),
                    **{k: v for k, v in values.items() if k in names})

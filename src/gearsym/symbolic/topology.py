@@ -198,9 +198,9 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         at, lines = re.search(r"at line (\d+)", str(exc)), text.split("\n")
         shown = f": {lines[int(at[1]) - 1].strip()!r}" if at and int(at[1]) <= len(lines) else ""
         raise GearsymError(f"{source}: not valid TOML ({exc}){shown}.") from None
-    except RecursionError:
-        raise GearsymError(f"{source}: not valid TOML (arrays or tables nested too "
-                           "deep).") from None
+    except (ValueError, RecursionError) as exc:  # an integer over Python's digit limit
+        why = "arrays or tables nested too deep" if isinstance(exc, RecursionError) else exc
+        raise GearsymError(f"{source}: not valid TOML ({why}).") from None
     _check_keys(source, "", data, _TOP_KEYS)
     for key, value in data.items():
         if isinstance(value, (dict, list)) and len(value) > MAX_ITEMS:
