@@ -139,11 +139,11 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
     Minv = [[M[1][1] / det, -M[0][1] / det], [-M[1][0] / det, M[0][0] / det]]
     MinvB = [[Minv[i][0] * B[0][j] + Minv[i][1] * B[1][j] for j in range(2)] for i in range(2)]
     I_in, I_out = field(top.input.inertia), field(top.output.inertia)
-    if I_in == zero or I_out == zero:
+    if I_in == zero or I_out == zero or 0 in (field.at_defaults(I_in), field.at_defaults(I_out)):
         raise GearsymError(
             f"{top.source}: key 'shafts': the C-form scales by the input and output shafts' "
-            "own inertias, so both must be non-zero (give the massless one an inertia, or use "
-            "the mass-matrix form)."
+            "own inertias, so both must be non-zero at the parameter defaults (give the "
+            "massless one an inertia, or use the mass-matrix form)."
         )
     raw = [I_in * Minv[0][0], I_in * Minv[0][1], I_in * MinvB[0][0], I_in * MinvB[0][1],
            I_out * Minv[1][0], I_out * Minv[1][1], I_out * MinvB[1][0], I_out * MinvB[1][1]]
