@@ -87,8 +87,13 @@ NUMBERS = st.one_of(
 )
 
 
+# Zero or a pole at a built-in's defaults (beta1 = 2, i1 = 12, I_F = 7.2, I_m = 0.3).
+POLES = ["(beta1-2)", "1/(beta1-2)", "1/(i1-12)", "(I_F-7.2)", "1/(I_F-7.2)", "(I_m-0.3)",
+         "1/(beta2-beta1-2)"]
+
+
 def expressions(depth: int = 3):
-    leaf = st.one_of(NUMBERS, st.sampled_from(NAMES))
+    leaf = st.one_of(NUMBERS, st.sampled_from(NAMES), st.sampled_from(POLES))
     if depth == 0:
         return leaf
     sub = expressions(depth - 1)
@@ -254,9 +259,11 @@ SETS = st.lists(st.tuples(SET_NAMES, FLOATS).map(lambda t: f"{t[0]}={number_text
 @given(arch=st.sampled_from(["dct", "dct-owc", "dbt", "dbt-owc"]),
        shift=st.sampled_from(["up", "down", "1:2", "2:1", "1:1", "3:4", "x"]),
        speed=FLOATS, how=st.sampled_from(["--accel", "--dtd"]), value=FLOATS,
-       transfer=st.one_of(st.none(), FLOATS), sets=SETS)
-def test_fuzz_check_values(capsys, arch, shift, speed, how, value, transfer, sets):
-    argv = ["check", arch, "--shift", shift, "--speed", number_text(speed), how,
+       transfer=st.one_of(st.none(), FLOATS), sets=SETS,
+       command=st.sampled_from(["check", "check", "trajectory"]))
+def test_fuzz_check_values(capsys, arch, shift, speed, how, value, transfer, sets, command):
+    how = "--accel" if command == "trajectory" else how
+    argv = [command, arch, "--shift", shift, "--speed", number_text(speed), how,
             number_text(value), "--format", "json"]
     if transfer is not None:
         argv += ["--transfer-time", number_text(transfer)]

@@ -323,3 +323,18 @@ def test_ranges_are_stated_in_the_message():
     assert math.isclose(in_range("--accel", 19.5, ACCEL_MPS2), 19.5)
     with pytest.raises(cli.GearsymError, match="from -20 to 20 m/s"):
         in_range("--accel", 20.5, ACCEL_MPS2)
+
+
+DCT = (ROOT / "src" / "gearsym" / "builtin" / "dct.toml").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("old, new, parts", [
+    ('ratio = "i1"', 'ratio = "1/(i1-12)"', ["key 'mesh[0].ratio'", "zoo at the defaults"]),
+    ('name = "dct"', 'name = "dct"\nfinal_drive = "1/(i1-12)"', ["key 'final_drive'"]),
+    ('inertia = "I_m"', 'inertia = "1/(I_m-0.3)"', ["key 'shafts.input.inertia'", "zoo"]),
+])
+def test_poles_at_the_defaults(tmp_path, capsys, old, new, parts):
+    """Found by the fuzz test: an expression with a pole at the defaults."""
+    path = tmp_path / "pole.toml"
+    path.write_text(DCT.replace(old, new, 1), encoding="utf-8")
+    refused(["ratios", path], capsys, str(path), *parts)

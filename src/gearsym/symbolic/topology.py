@@ -249,7 +249,8 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         return e.xreplace({symbols[k]: v for k, v in parameters.items()})
 
     final_drive = expression("final_drive", data.get("final_drive", 1))
-    if not at_defaults(final_drive) > 0:
+    value = at_defaults(final_drive)
+    if not (value.is_extended_real and value.is_finite and value > 0):  # zoo: a pole there
         raise _fail(source, "final_drive", data.get("final_drive"),
                     "must be positive at the parameter defaults.")
 
@@ -349,8 +350,11 @@ def parse(text: str, source: str = "<topology>") -> Topology:
         if a == b:
             raise _fail(source, key, a, "a mesh must join two different shafts.")
         ratio = expression(f"{key}.ratio", spec["ratio"])
-        if at_defaults(ratio) == 0:
-            raise _fail(source, f"{key}.ratio", spec["ratio"], "a mesh ratio must not be zero.")
+        value = at_defaults(ratio)
+        if value == 0 or not value.is_finite:
+            raise _fail(source, f"{key}.ratio", spec["ratio"],
+                        f"a mesh ratio must not be zero or infinite (it is {value} at the "
+                        "defaults).")
         meshes.append(Mesh(a, b, ratio, i))
 
     # elements
