@@ -219,7 +219,7 @@ def structured_topology(draw) -> str:
 
 # GEARSYM_FUZZ_EXAMPLES=N explores further with fresh random examples (not in `make test`).
 EXPLORE = int(os.environ.get("GEARSYM_FUZZ_EXAMPLES", "0"))
-FUZZ = settings(max_examples=EXPLORE or 40, deadline=None, derandomize=not EXPLORE,
+FUZZ = settings(max_examples=EXPLORE or 60, deadline=None, derandomize=not EXPLORE,
                 database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture,
                                        HealthCheck.too_slow, HealthCheck.data_too_large])
