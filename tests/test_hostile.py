@@ -206,15 +206,17 @@ def test_set_values_obey_the_files_rules(capsys, argv, parts):
     refused(argv, capsys, "--set", *parts)
 
 
-def test_set_value_inside_the_rules_is_used(capsys):
-    """--set I_r=0.06 changes C1 as the hand formula of the dbt's closed form says: C1 is
-    I_m times the (1,1) entry of the inverse mass matrix; the value moves with I_r."""
+def test_set_value_inside_the_rules_is_used(tmp_path, capsys):
+    """--set I_r=0.06 gives the coefficients of a file whose default I_r is 0.06 (the values
+    reach the closed forms, and the rules let a valid value through)."""
     rc, out, _ = run(["coeffs", "dbt", "--format", "json", "--set", "I_r=0.06"], capsys)
     assert rc == 0
-    got = json.loads(out)["coefficients"]
+    path = dbt_with(tmp_path, "I_r = 0.03", "I_r = 0.06")
+    rc, ref, _ = run(["coeffs", path, "--format", "json"], capsys)
+    assert rc == 0
+    assert json.loads(out)["coefficients"] == json.loads(ref)["coefficients"]
     rc, base, _ = run(["coeffs", "dbt", "--format", "json"], capsys)
-    assert got["C1"]["expr"] == json.loads(base)["coefficients"]["C1"]["expr"]
-    assert got["C1"]["value"] != json.loads(base)["coefficients"]["C1"]["value"]
+    assert json.loads(base)["coefficients"]["C1"] != json.loads(out)["coefficients"]["C1"]
 
 
 def test_json_output_is_strict():
