@@ -4,12 +4,14 @@ then a torque transfer that must end with Delta_S >= 0 (Eq:Th2E1-Eq:Th2T2)."""
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from ..errors import GearsymError
 from ..generated import cform
 from .adapters import affine, conditions, failed_conditions, no_verdict
 from .types import Motor, Scenario, Shift, Verdict
@@ -56,6 +58,20 @@ class Theorem2Model:
         return w - self.sh.consts["r_A"] * self.w_out(t)
 
 
+def integrate(phase: str, *args, **kwargs):
+    """solve_ivp with LSODA, which turns to a stiff method where a light shaft with strong
+    damping makes a phase stiff (RK45 would take billions of steps: a hang); a failure
+    (that LSODA also reports as a warning) is an error."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = solve_ivp(*args, method="LSODA", **kwargs)
+    if not sol.success:
+        raise GearsymError(f"the {phase} cannot be integrated at these values "
+                           f"({sol.message}); the shaft dynamics are too stiff (a very light "
+                           "shaft with strong damping).")
+    return sol
+
+
 def theorem2_model(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> Theorem2Model:
     fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
     speed = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
@@ -94,8 +110,8 @@ def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
         reach.direction = 1
         if target <= 0:
             return 0.0, w0, "target"
-    sol = solve_ivp(rhs, (0.0, t_max), [w0], events=events, rtol=1e-9, atol=1e-9,
-                    max_step=0.05)
+    sol = integrate("Theorem 2 speed phase", rhs, (0.0, t_max), [w0], events=events,
+                    rtol=1e-9, atol=1e-9, max_step=0.05)
     names = ["speed limit", "stall"] + (["target"] if target is not None else [])
     for name, te, ye in zip(names, sol.t_events, sol.y_events):
         if len(te):
@@ -111,8 +127,8 @@ def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float) -> tuple
     def rhs(t, y):
         return [m.dw_transfer(t, y[0], T_A1 * (1 - (t - t1) / t_tr))]
 
-    sol = solve_ivp(rhs, (t1, t1 + t_tr), [w1], rtol=1e-9, atol=1e-9, dense_output=True,
-                    max_step=t_tr / 20)
+    sol = integrate("Theorem 2 torque-transfer phase", rhs, (t1, t1 + t_tr), [w1],
+                    rtol=1e-9, atol=1e-9, dense_output=True, max_step=t_tr / 20)
     ts = np.linspace(t1, t1 + t_tr, 41)
     deltas = m.delta(ts, sol.sol(ts)[0])
     return float(deltas[-1]), float(deltas.min())
@@ -142,8 +158,9 @@ def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
     tol = 1e-9 * (1 + abs(dm_max))
     w0 = m.sh.consts["r_A"] * m.sc.w_out0
     if t_max > 0:
-        dense = solve_ivp(lambda t, y: [m.dw_speed(t, y[0])], (0.0, t_max), [w0],
-                          dense_output=True, rtol=1e-9, atol=1e-9, max_step=0.05).sol
+        dense = integrate("Theorem 2 speed phase", lambda t, y: [m.dw_speed(t, y[0])],
+                          (0.0, t_max), [w0], dense_output=True, rtol=1e-9, atol=1e-9,
+                          max_step=0.05).sol
     else:
         def dense(t):
             return np.array([w0])

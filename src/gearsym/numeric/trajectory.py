@@ -14,12 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..generated import cform
 from .adapters import call
 from .check import theorem_for
-from .theorem2 import delta_s, speed_phase, theorem2_model, theorem2_search
+from .theorem2 import delta_s, integrate, speed_phase, theorem2_model, theorem2_search
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 
 DT = 1e-3  # s, sampling of the trajectories
@@ -201,8 +200,9 @@ class _Builder:
         if stop is not None:
             stop.terminal = True
             events = [stop]
-        sol = solve_ivp(rhs, (t0, t0 + t_end_rel), [w0], events=events or None,
-                        dense_output=True, rtol=1e-9, atol=1e-9, max_step=5e-3)
+        sol = integrate("trajectory phase", rhs, (t0, t0 + t_end_rel), [w0],
+                        events=events or None, dense_output=True, rtol=1e-9, atol=1e-9,
+                        max_step=5e-3)
         t_end = float(sol.t[-1])
         n = max(2, int(round((t_end - t0) / DT)) + 1)
         t = np.linspace(t0, t_end, n)[1:]

@@ -21,9 +21,10 @@ class Motor:
 
     def T_avail(self, w):
         if isinstance(w, (float, int)):  # the hot path inside the ODE right-hand sides
-            return min(self.T_max, self.P_max / w) if w > 0 else self.T_max
+            # min(T_max, P_max / w), without dividing by a w so small that P_max / w overflows
+            return self.P_max / w if w > 0 and self.P_max < self.T_max * w else self.T_max
         w = np.asarray(w, dtype=float)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             out = np.minimum(self.T_max, np.where(w > 0, self.P_max / np.where(w > 0, w, 1),
                                                   self.T_max))
         return out if out.shape else float(out)
