@@ -340,3 +340,21 @@ def test_poles_at_the_defaults(tmp_path, capsys, old, new, parts):
     path = tmp_path / "pole.toml"
     path.write_text(DCT.replace(old, new, 1), encoding="utf-8")
     refused(["ratios", path], capsys, str(path), *parts)
+
+
+@pytest.mark.parametrize("argv", [
+    ["check", "dct", "--shift", "up", "--speed", "50", "--accel", "1"],
+    ["trajectory", "dct", "--shift", "up", "--speed", "50", "--accel", "1", "--format", "json"],
+])
+def test_stiff_light_shaft_does_not_hang(argv):
+    """Found by hand after the fuzz test: I_m = 1e-6 with c_m = 10 (a time constant of
+    0.1 us) made RK45 take billions of steps. It answers now, still by Theorem 2, with
+    nothing on stderr; I_m = 1e-12 with c_m = 1e12 answers or is refused as too stiff."""
+    p = _subprocess(MAIN, *argv, "--set", "I_m=1e-6", "--set", "c_m=10", timeout=300)
+    assert p.returncode == 0 and p.stderr == "", p.stderr
+    if argv[0] == "check":
+        assert json.loads(_subprocess(MAIN, *argv, "--set", "I_m=1e-6", "--set", "c_m=10",
+                                      "--format", "json").stdout)["theorem"] == "2"
+    extreme = _subprocess(MAIN, *argv, "--set", "I_m=1e-12", "--set", "c_m=1e12", timeout=300)
+    assert extreme.returncode in (0, 2) and "Traceback" not in extreme.stderr
+    assert extreme.returncode == 0 or "too stiff" in extreme.stderr
