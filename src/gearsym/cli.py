@@ -205,7 +205,7 @@ def cmd_derive(args: argparse.Namespace) -> None:
     from .validate import output_folder
 
     top = load(args.arch)
-    output_folder(args.out)
+    output_folder(args.out, create=False)  # created by codegen.write, once all is derived
     command = f"`gearsym derive {Path(args.arch).name} --out DIR`"
     files = codegen.architecture_files(top, command)
     for path in codegen.write(files, args.out):

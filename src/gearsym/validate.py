@@ -62,17 +62,27 @@ def in_range(name: str, value: object, bounds: tuple[float, float, str]) -> floa
     return float(value)
 
 
-def output_folder(path: Path, option: str = "--out") -> Path:
-    """Create the output folder ``path`` (and its parents) or say why it cannot be."""
+def output_folder(path: Path, option: str = "--out", create: bool = True) -> Path:
+    """Create the output folder ``path`` (and its parents) or say why it cannot be; with
+    ``create=False`` only check that it could be (so a run that fails later leaves
+    nothing behind)."""
     if path.exists() and not path.is_dir():
         raise GearsymError(f"{option} {str(path)!r}: exists and is not a folder.")
+    if not create:
+        base = path
+        while not base.exists() and base != base.parent:
+            base = base.parent
+        if not base.is_dir():
+            raise GearsymError(f"{option} {str(path)!r}: cannot create the folder "
+                               f"({str(base)!r} is not a folder).")
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise GearsymError(f"{option} {str(path)!r}: {str(base)!r} is not writable.")
+        return path
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise GearsymError(f"{option} {str(path)!r}: cannot create the folder "
                            f"({exc.strerror or exc}).") from None
-    if not path.is_dir():
-        raise GearsymError(f"{option} {str(path)!r}: exists and is not a folder.")
     if not os.access(path, os.W_OK | os.X_OK):
         raise GearsymError(f"{option} {str(path)!r}: the folder is not writable.")
     return path

@@ -266,6 +266,7 @@ def write(files: dict[str, str], out: Path) -> list[Path]:
     place by an atomic ``os.replace``; a reader sees the old file or the new, never half."""
     staged: list[tuple[str, Path]] = []
     try:
+        out.mkdir(parents=True, exist_ok=True)
         for rel, text in files.items():
             path = out / rel
             path.parent.mkdir(parents=True, exist_ok=True)
