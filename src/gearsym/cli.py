@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -45,18 +46,18 @@ def _assignment(item: str) -> tuple[str, str, float]:
 
 def _parse_sets(items: Sequence[str], top: Topology) -> dict[sp.Symbol, sp.Rational]:
     """``--set NAME=VALUE`` overrides on top of the topology's defaults (exact values)."""
-    import sympy as sp
+    from .symbolic.expr import exact_number
 
     values = top.defaults()
     for item in items:
-        name, text, _ = _assignment(item)
+        name, text, number = _assignment(item)
         if name not in top.symbols:
             raise GearsymError(
                 f"--set {item!r}: unknown parameter '{name}' for {top.source}"
                 f"{did_you_mean(name, top.symbols)}; known: "
                 f"{', '.join(top.symbols)}."
             )
-        values[top.symbols[name]] = sp.Rational(text)
+        values[top.symbols[name]] = exact_number(number, f"--set {item!r}")
     return values
 
 
@@ -64,23 +65,27 @@ def _value(expr: sp.Expr, values: dict) -> float:
     import sympy as sp
 
     result = expr.xreplace(values)
-    if result.has(sp.zoo, sp.nan) or not result.is_number:
+    if result.has(sp.zoo, sp.nan) or not result.is_number or not abs(float(result)) < 1e300:
         raise GearsymError(f"the closed form {expr} has no finite value at these parameters.")
     return float(result)
 
 
 def _emit_json(data: object) -> None:
-    json.dump(data, sys.stdout, indent=2)
+    json.dump(jsonable(data), sys.stdout, indent=2, allow_nan=False)  # strict JSON
     sys.stdout.write("\n")
 
 
 def _load(args: argparse.Namespace) -> tuple[Analysis, dict]:
     from .symbolic.model import analyze
+    from .symbolic.rules import check_values
     from .symbolic.topology import load
 
     top = load(args.arch)
     values = _parse_sets(args.set, top)
-    return analyze(top), values
+    an = analyze(top)
+    if args.set:
+        check_values(an, values, "--set " + " --set ".join(args.set))
+    return an, values
 
 
 # ---------------------------------------------------------------- ratios
@@ -192,10 +197,10 @@ def cmd_equations(args: argparse.Namespace) -> None:
 def cmd_derive(args: argparse.Namespace) -> None:
     from . import codegen
     from .symbolic.topology import load
+    from .validate import output_folder
 
     top = load(args.arch)
-    if args.out.exists() and not args.out.is_dir():
-        raise GearsymError(f"--out {str(args.out)!r}: exists and is not a folder.")
+    output_folder(args.out, create=False)  # created by codegen.write, once all is derived
     command = f"`gearsym derive {Path(args.arch).name} --out DIR`"
     files = codegen.architecture_files(top, command)
     for path in codegen.write(files, args.out):
@@ -222,18 +227,14 @@ def _overrides(items: Sequence[str]) -> dict[str, float]:
     return {name: number for name, _, number in map(_assignment, items)}
 
 
-def _positive(name: str, value: float) -> None:
-    if not (value == value and abs(value) != float("inf")) or value <= 0:
-        raise GearsymError(f"{name} {value!r}: must be a positive number.")
-
-
 def _setup(args: argparse.Namespace, shift: str, speed: float, accel: float | None,
            dtd: float | None):
     from .numeric.setup import setup
+    from .validate import SYNC_TIME_S, TRANSFER_TIME_S, in_range
 
-    if speed != speed or abs(speed) == float("inf") or speed < 0:
-        raise GearsymError(f"--speed {speed!r}: must be a number >= 0.")
-    _positive("--transfer-time", args.transfer_time)
+    in_range("--transfer-time", args.transfer_time, TRANSFER_TIME_S)
+    if getattr(args, "max_sync_time", None) is not None:
+        in_range("--max-sync-time", args.max_sync_time, SYNC_TIME_S)
     return setup(args.arch, shift, speed, accel=accel, dtd_percent=dtd,
                  params=_overrides(args.set), vehicle=args.vehicle)
 
@@ -268,8 +269,19 @@ def cmd_check(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """argparse that takes every negative number as a value: ``--accel -1e3``, ``-inf``
+    (argparse's own pattern knows only ``-1`` and ``-1.5``). No option starts with a digit,
+    so nothing is lost."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(
+            r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z|-(inf|infinity|nan)\Z", re.IGNORECASE)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gearsym",
         description="Fundamental limits to no-jerk gearshifts of multi-speed EV transmissions, "
                     "derived symbolically from a topology file (Beaudoin & Boulet).",
@@ -426,16 +438,30 @@ def cmd_cache(args: argparse.Namespace) -> None:
           f"{info.size / 1024:.1f} KiB")
 
 
-def cmd_reproduce(args: argparse.Namespace) -> None:
-    from .paper import report
 
-    files = report.reproduce(args.out)
+def _require_matplotlib(command: str) -> None:
+    """Figures need matplotlib, an optional dependency (the ``plots`` extra)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise GearsymError(f"`gearsym {command}` draws figures with matplotlib, which is not "
+                           "installed; install the plots extra: "
+                           "pip install 'gearsym[plots]'.") from None
+
+
+def cmd_reproduce(args: argparse.Namespace) -> None:
+    _require_matplotlib("reproduce")
+    from .paper import report
+    from .validate import output_folder
+
+    files = report.reproduce(output_folder(args.out))
     print(f"wrote {len(files)} files to {args.out}/; open {args.out / 'index.html'}")
 
 
 def cmd_trajectory(args: argparse.Namespace) -> None:
+    if args.out is not None:
+        _require_matplotlib("trajectory --out")
     from .numeric import trajectory
-    from .paper.report import write_csv, write_json
     from .paper.scenarios import TABLE3
 
     if args.scenario is not None:
@@ -453,8 +479,11 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
     name = tr.name
     if args.out is not None:
         from .paper import plots
+        from .paper.report import write_csv, write_json
+        from .validate import output_folder
 
-        args.out.mkdir(parents=True, exist_ok=True)
+
+        output_folder(args.out)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
                    write_json(args.out / f"{name}.json", tr.summary()),
                    *plots.save(plots.trajectory_figure(tr, title=(

@@ -22,7 +22,8 @@ class Motor:
 
     def T_avail(self, w):
         if isinstance(w, (float, int)):  # the hot path inside the ODE right-hand sides
-            return min(self.T_max, self.P_max / w) if w > 0 else self.T_max
+            # min(T_max, P_max / w), without dividing by a w so small that P_max / w overflows
+            return self.P_max / w if w > 0 and self.P_max < self.T_max * w else self.T_max
         return torque_available(self.T_max, self.P_max, w)
 
 

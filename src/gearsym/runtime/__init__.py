@@ -47,7 +47,7 @@ def broadcast(out: dict, *args) -> dict:
 def torque_available(T_max, P_max, w):
     """Motor torque limit min(T_max, P_max / w) (T_max at w <= 0); nan for a nan speed."""
     w = np.asarray(w, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         out = np.where(w > 0, np.minimum(T_max, P_max / np.where(w > 0, w, 1.0)), T_max)
     out = np.where(np.isnan(w), np.nan, out)
     return out if out.shape else float(out)

@@ -138,7 +138,15 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
     B = [[ca[0], cb[0]], [ca[1], cb[1]]]
 
     det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
-    if det == zero or not _positive_definite(top, field, M):
+    at_defaults = [[field.at_defaults(x) for x in row] for row in M]
+    if any(x is None for row in at_defaults for x in row):
+        raise GearsymError(
+            f"{top.source}: keys 'gears.{gear_a}' and 'gears.{gear_b}': the kinematics of "
+            f"shift {gear_a}:{gear_b} are singular at the parameter defaults (a closed form "
+            "divides by zero there, e.g. two sets or gears with the same ratio); change the "
+            "defaults."
+        )
+    if det == zero or not positive_definite(at_defaults):
         raise GearsymError(
             f"{top.source}: key 'shafts': the reduced mass matrix of shift {gear_a}:{gear_b} "
             f"is not positive definite at the parameter defaults (M = "
@@ -147,11 +155,11 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
     Minv = [[M[1][1] / det, -M[0][1] / det], [-M[1][0] / det, M[0][0] / det]]
     MinvB = [[Minv[i][0] * B[0][j] + Minv[i][1] * B[1][j] for j in range(2)] for i in range(2)]
     I_in, I_out = field(top.input.inertia), field(top.output.inertia)
-    if I_in == zero or I_out == zero:
+    if I_in == zero or I_out == zero or 0 in (field.at_defaults(I_in), field.at_defaults(I_out)):
         raise GearsymError(
             f"{top.source}: key 'shafts': the C-form scales by the input and output shafts' "
-            "own inertias, so both must be non-zero (give the massless one an inertia, or use "
-            "the mass-matrix form)."
+            "own inertias, so both must be non-zero at the parameter defaults (give the "
+            "massless one an inertia, or use the mass-matrix form)."
         )
     raw = [I_in * Minv[0][0], I_in * Minv[0][1], I_in * MinvB[0][0], I_in * MinvB[0][1],
            I_out * Minv[1][0], I_out * Minv[1][1], I_out * MinvB[1][0], I_out * MinvB[1][1]]
@@ -162,8 +170,9 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
                       _matrix(field, M), _matrix(field, D), _matrix(field, B), coefficients)
 
 
-def _positive_definite(top: Topology, field: kinematics.Field, M) -> bool:
-    m = [[field.at_defaults(x) for x in row] for row in M]
+def positive_definite(m) -> bool:
+    """Whether the symmetric 2x2 matrix ``m`` (exact numbers, nested lists) is positive
+    definite."""
     return bool(m[0][0] > 0 and m[0][0] * m[1][1] - m[0][1] * m[1][0] > 0)
 
 

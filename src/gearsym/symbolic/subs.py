@@ -37,7 +37,7 @@ def substitutions(top: Topology, subs: Mapping[str, Value],
         if isinstance(value, str):
             value = parse_expression(value, top.symbols, f"{context} {name}={value!r}")
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = exact_number(value)
+            value = exact_number(value, f"{context} {name}={value!r}")
         elif not isinstance(value, sp.Expr):
             raise GearsymError(f"{context} {name}: {value!r} is not a number or expression.")
         out[top.symbols[name]] = value

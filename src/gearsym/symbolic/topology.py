@@ -19,15 +19,18 @@ import sympy as sp
 
 from ..builtins import BUILTINS
 from ..errors import GearsymError, did_you_mean
-from .expr import IDENTIFIER, exact_number, parse_expression
+from ..validate import read_text_file
+from .expr import IDENTIFIER, MAX_NAME, exact_number, parse_expression
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-TOPOLOGY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
-GEAR_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_]*\Z")
+TOPOLOGY_NAME = re.compile(rf"[A-Za-z][A-Za-z0-9_-]{{0,{MAX_NAME - 1}}}\Z")
+GEAR_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_]{{0,{MAX_NAME - 1}}}\Z")
+MAX_ITEMS = 64  # entries of one table (parameters, shafts, ...): bounds the derivation
+MAX_TEETH = 100_000
 ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
 HOUSING_NAME = "housing"  # the reserved shaft name of the transmission case (speed 0)
 HOUSING = None  # how a parsed topology holds the housing: a brake's `a`, any side or member
@@ -184,7 +187,8 @@ def _array(source: str, key: str, value: object) -> list:
 def _identifier(source: str, key: str, name: object, what: str) -> str:
     """Any identifier is a valid name, keywords of Python or C included (format v2)."""
     if not isinstance(name, str) or not IDENTIFIER.match(name):
-        raise _fail(source, key, name, f"{what} must be an identifier ([A-Za-z][A-Za-z0-9_]*).")
+        raise _fail(source, key, name, f"{what} must be an identifier ([A-Za-z][A-Za-z0-9_]*, "
+                    f"at most {MAX_NAME} characters).")
     return name
 
 
@@ -252,7 +256,13 @@ def _toml(text: str, source: str) -> dict:
         at, lines = re.search(r"at line (\d+)", str(exc)), text.split("\n")
         shown = f": {lines[int(at[1]) - 1].strip()!r}" if at and int(at[1]) <= len(lines) else ""
         raise GearsymError(f"{source}: not valid TOML ({exc}){shown}.") from None
+    except (ValueError, RecursionError) as exc:  # an integer over Python's digit limit
+        why = "arrays or tables nested too deep" if isinstance(exc, RecursionError) else exc
+        raise GearsymError(f"{source}: not valid TOML ({why}).") from None
     _check_keys(source, "", data, TOP_KEYS)
+    for key, value in data.items():
+        if isinstance(value, (dict, list)) and len(value) > MAX_ITEMS:
+            raise _fail(source, key, None, f"more than {MAX_ITEMS} entries.")
     for required in ("name", "shafts", "elements", "gears"):
         if required not in data:
             raise _fail(source, required, None, "is required.")
@@ -279,14 +289,15 @@ def _parameters(source: str, raw: object, taken: dict[str, str]
         if pvalue != pvalue or pvalue in (float("inf"), float("-inf")):
             raise _fail(source, key, pvalue, "a parameter default must be finite.")
         _claim(source, taken, key, pname, "parameter")
-        parameters[pname] = exact_number(pvalue)
+        parameters[pname] = exact_number(pvalue, f"{source}: key '{key}'")
         symbols[pname] = Parameter(pname, real=True)
     return parameters, symbols
 
 
 def _final_drive(scope: _Scope, raw: object) -> sp.Expr:
     final_drive = _expression(scope, "final_drive", raw)
-    if not _at_defaults(scope, final_drive) > 0:
+    value = _at_defaults(scope, final_drive)
+    if not (value.is_extended_real and value.is_finite and value > 0):  # zoo: a pole there
         raise _fail(scope.source, "final_drive", raw, "must be positive at the parameter defaults.")
     return final_drive
 
@@ -334,9 +345,9 @@ def _set_ratio(scope: _Scope, key: str, spec: dict, ptype: str) -> sp.Expr:
         counts = {}
         for member in ("sun", "ring"):
             n = teeth.get(member)
-            if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
+            if isinstance(n, bool) or not isinstance(n, int) or not 0 < n <= MAX_TEETH:
                 raise _fail(source, f"{key}.teeth.{member}", n,
-                            "a tooth count must be a positive integer.")
+                            f"a tooth count must be a positive integer up to {MAX_TEETH}.")
             counts[member] = n
         ratio = sp.Rational(counts["ring"], counts["sun"])
     else:
@@ -391,8 +402,11 @@ def _mesh(scope: _Scope, i: int, spec: object) -> Mesh:
     if spec["a"] == spec["b"]:
         raise _fail(source, key, spec["a"], "a mesh must join two different shafts.")
     ratio = _expression(scope, f"{key}.ratio", spec["ratio"])
-    if _at_defaults(scope, ratio) == 0:
-        raise _fail(source, f"{key}.ratio", spec["ratio"], "a mesh ratio must not be zero.")
+    value = _at_defaults(scope, ratio)
+    if value == 0 or not value.is_finite:
+        raise _fail(source, f"{key}.ratio", spec["ratio"],
+                    f"a mesh ratio must not be zero or infinite (it is {value} at the "
+                    "defaults).")
     return Mesh(a, b, ratio, i)
 
 
@@ -470,15 +484,12 @@ def resolve(arch: str) -> tuple[str, str]:
         ref = resources.files("gearsym") / "builtin" / f"{arch}.toml"
         return ref.read_text(encoding="utf-8"), f"built-in '{arch}'"
     path = Path(arch)
-    if not path.is_file():
+    if not path.exists():
         raise GearsymError(
             f"'{arch}' is neither a built-in architecture ({', '.join(BUILTINS)}) "
             f"nor a topology file that exists{did_you_mean(arch, BUILTINS)}."
         )
-    try:
-        return path.read_text(encoding="utf-8"), str(path)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GearsymError(f"{path}: cannot be read as UTF-8 text ({exc}).") from None
+    return read_text_file(path, "topology file"), str(path)
 
 
 def load(arch: str) -> Topology:
