@@ -49,6 +49,9 @@ def load_module(arch: str) -> ModuleType:
             raise GearsymError(f"{path}: expected one generated architecture module (.py) "
                                f"from `gearsym derive`, found {len(candidates)}.")
         path = candidates[0]
+    if not path.is_file():
+        raise GearsymError(f"{path}: no such generated module (a file written by "
+                           "`gearsym derive`).")
     data = _read(path)
     name = f"gearsym_user_{_identifier(path.stem)}_{hashlib.sha256(data).hexdigest()[:16]}"
     return sys.modules.get(name) or _import(name, path, path)
