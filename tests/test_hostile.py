@@ -139,7 +139,7 @@ EDGE = [
     (["--accel", "-inf"], ["--accel -inf", "from -20 to 20"]),
     (["--accel", "1e308"], ["--accel 1e+308", "from -20 to 20"]),
     (["--accel", "-1e3"], ["--accel -1000.0", "from -20 to 20"]),
-    (["--dtd", "nan"], ["--dtd nan", "from -100 to 100 percent"]),
+    (["--dtd", "nan"], ["--dtd nan", "from -1000 to 1000 percent"]),
     (["--accel", "1", "--speed", "1e308"], ["--speed 1e+308", "from 0 to 500 km/h"]),
     (["--accel", "1", "--speed", "-1"], ["--speed -1.0", "from 0 to 500 km/h"]),
     (["--accel", "1", "--transfer-time", "0"], ["--transfer-time 0.0", "from 0.0001 to 60 s"]),

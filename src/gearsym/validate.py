@@ -19,7 +19,7 @@ MAX_FILE_BYTES = 1_000_000  # a topology or vehicle file is a few kB
 #: Operating point: name -> (lowest, highest, unit); both ends included.
 SPEED_KMH = (0.0, 500.0, "km/h")
 ACCEL_MPS2 = (-20.0, 20.0, "m/s^2")
-DTD_PERCENT = (-100.0, 100.0, "percent")
+DTD_PERCENT = (-1000.0, 1000.0, "percent")  # beyond +-100 % check answers "blocked"
 TRANSFER_TIME_S = (1e-4, 60.0, "s")
 SYNC_TIME_S = (1e-4, 3600.0, "s")
 #: Largest magnitude of a topology parameter on the numeric path (SI); see also
