@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 nbformat = pytest.importorskip("nbformat")
@@ -61,3 +62,22 @@ def test_the_notebooks_verdict_is_the_command_lines(executed, tmp_path, capsys):
     cli = json.loads(capsys.readouterr().out)
     out = next(_text(c) for c in executed.cells if "feasible:" in _text(c))
     assert f"feasible: {cli['feasible']} (Theorem {cli['theorem']})" in out
+
+
+def test_the_notebooks_map_is_check_at_its_cells(executed, tmp_path):
+    """The map cell's coverage is the share of its grid where `gearsym.check` says feasible
+    (checked on the grid's corners and centre, and the printed figure recomputed)."""
+    import gearsym
+
+    src = executed.cells[2].source
+    toml = src.split('TOPOLOGY = """', 1)[1].split('"""', 1)[0]
+    path = tmp_path / "my_dbt.toml"
+    path.write_text(toml)
+    m = gearsym.map(str(path), "1:2", speed_kmh=(20, 120, 21), accel=(0, 2.5, 11))
+    speeds, accels = np.linspace(20, 120, 21), np.linspace(0, 2.5, 11)
+    for i, j in ((0, 0), (20, 10), (10, 5), (0, 10), (20, 0)):
+        v = gearsym.check(str(path), "1:2", speed_kmh=speeds[i], accel=accels[j])
+        cell = m.feasible[i, j]
+        assert (v.feasible is None and np.isnan(cell)) or cell == float(bool(v.feasible))
+    out = next(_text(c) for c in executed.cells if "of the grid" in _text(c))
+    assert f"feasible on {100 * m.coverage:.0f} % of the grid" in out
