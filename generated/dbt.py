@@ -81,6 +81,40 @@ def final_drive(I_F):
     }, I_F)
 
 
+def rules(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
+    """The topology file's value rules at these parameters: each shaft's inertia and damping
+    (not negative), each planetary set's ring/sun ratio (positive; not 1 for a double-pinion
+    set), each mesh ratio (not zero) and the final drive (positive).
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        I_r: inertia of shaft ring (kg m^2); default 0.03
+        I_s: inertia of shaft sun (kg m^2); default 0.03
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        beta1: ring/sun ratio of planetary set P1; default 2
+        beta2: ring/sun ratio of planetary set P2; default 4
+        I_F: final drive; default 7.2
+
+    Returns a dict: inertia:input, damping:input, inertia:output, damping:output, inertia:ring,
+                    damping:ring, inertia:sun, damping:sun, simple:P1, simple:P2, final_drive:F.
+    """
+    return _broadcast({
+        "inertia:input": I_m,
+        "damping:input": c_m,
+        "inertia:output": I_out,
+        "damping:output": c_o,
+        "inertia:ring": I_r,
+        "damping:ring": 0,
+        "inertia:sun": I_s,
+        "damping:sun": 0,
+        "simple:P1": beta1,
+        "simple:P2": beta2,
+        "final_drive:F": I_F,
+    }, I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F)
+
+
 def constants_1_2(I_m, I_out, I_r, I_s, c_m, c_o, beta1, beta2, I_F):
     """C-form constants of shift 1:2.
 

@@ -74,6 +74,37 @@ def final_drive():
     })
 
 
+def rules(I_m, I_out, c_m, c_o, i1, i2):
+    """The topology file's value rules at these parameters: each shaft's inertia and damping
+    (not negative), each planetary set's ring/sun ratio (positive; not 1 for a double-pinion
+    set), each mesh ratio (not zero) and the final drive (positive).
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        I_m: inertia of shaft input (kg m^2); default 0.3
+        I_out: inertia of shaft output (kg m^2); default 0.05
+        c_m: damping of shaft input (N m s/rad); default 0.02
+        c_o: damping of shaft output (N m s/rad); default 0.04
+        i1: ratio of the mesh g1-output; default 12
+        i2: ratio of the mesh g2-output; default 6
+
+    Returns a dict: inertia:input, damping:input, inertia:output, damping:output, inertia:g1,
+                    damping:g1, inertia:g2, damping:g2, mesh:0, mesh:1, final_drive:F.
+    """
+    return _broadcast({
+        "inertia:input": I_m,
+        "damping:input": c_m,
+        "inertia:output": I_out,
+        "damping:output": c_o,
+        "inertia:g1": 0,
+        "damping:g1": 0,
+        "inertia:g2": 0,
+        "damping:g2": 0,
+        "mesh:0": i1,
+        "mesh:1": i2,
+        "final_drive:F": 1,
+    }, I_m, I_out, c_m, c_o, i1, i2)
+
+
 def constants_1_2(I_m, I_out, c_m, c_o, i1, i2):
     """C-form constants of shift 1:2.
 

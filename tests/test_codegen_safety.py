@@ -94,7 +94,7 @@ def import_module(path: Path):
 
 
 PUBLIC = {"NAME", "TITLE", "PARAMETERS", "ELEMENTS", "GEARS", "SHIFTS", "ratios",
-          "final_drive", "constants_1_2", "constants_2_1"}
+          "final_drive", "rules", "constants_1_2", "constants_2_1"}
 
 
 def write(top, command: str, out: Path) -> dict[str, Path]:

@@ -146,8 +146,10 @@ EDGE = [
     (["--accel", "1", "--transfer-time", "nan"], ["--transfer-time nan"]),
     (["--accel", "1", "--max-sync-time", "-1"], ["--max-sync-time -1.0"]),
     (["--accel", "1", "--set", "I_m=0"], ["input and output shaft inertias must be positive"]),
-    (["--accel", "1", "--set", "I_r=-1"], ["mass matrix is not positive definite"]),
-    (["--accel", "1", "--set", "c_m=-1"], ["damping matrix is not positive semi-definite"]),
+    (["--accel", "1", "--set", "I_r=-1"], ["inertia of shaft ring must not be negative"]),
+    (["--accel", "1", "--set", "I_r=-0.001"], ["inertia of shaft ring must not be negative"]),
+    (["--accel", "1", "--set", "c_m=-1"], ["damping of shaft input must not be negative"]),
+    (["--accel", "1", "--set", "beta1=0"], ["ring/sun ratio of set P1 must be positive"]),
     (["--accel", "1", "--set", "beta1=4"], ["singular", "k_A"]),
     (["--accel", "1", "--set", "I_F=-7"], ["final drive must be positive"]),
     (["--accel", "1", "--set", "beta1=1e300"], ["beta1=1e+300", "magnitude"]),
@@ -204,6 +206,17 @@ SET_RULES = [
 @pytest.mark.parametrize("argv, parts", SET_RULES, ids=[" ".join(a) for a, _ in SET_RULES])
 def test_set_values_obey_the_files_rules(capsys, argv, parts):
     refused(argv, capsys, "--set", *parts)
+
+
+def test_numeric_path_set_obeys_the_rules_the_mass_matrix_hides(capsys):
+    """check dbt --set I_r=-0.001 keeps the reduced mass matrix positive definite (the sun's
+    inertia covers it), so only the file's own rule, read from the generated ``rules``,
+    refuses it; on the dct a zero mesh ratio is refused the same way."""
+    refused(["check", "dct", "--shift", "up", "--speed", "65", "--accel", "1", "--set",
+             "i1=0"], capsys, "mesh 0's ratio must not be zero")
+    rc, _, _ = run(["check", "dbt", "--shift", "up", "--speed", "65", "--accel", "1",
+                    "--set", "I_r=0.001"], capsys)
+    assert rc == 0
 
 
 def test_set_value_inside_the_rules_is_used(tmp_path, capsys):

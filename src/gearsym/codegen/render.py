@@ -452,6 +452,21 @@ def _shift_suffix(name: str) -> str:
     return f"{a.replace('_', '__')}_{b.replace('_', '__')}"
 
 
+def _rule_values(top: Topology) -> dict[str, sp.Expr]:
+    """What ``rules`` returns, keyed ``kind:name``: the expressions the parser checks at the
+    defaults, so that the numeric path checks them again at ``--set`` values."""
+    out: dict[str, sp.Expr] = {}
+    for s in top.shafts:
+        out[f"inertia:{s.name}"] = s.inertia
+        out[f"damping:{s.name}"] = s.damping
+    for p in top.planetary:
+        out[f"{'double-pinion' if p.type == 'double-pinion' else 'simple'}:{p.name}"] = p.ratio
+    for m in top.meshes:
+        out[f"mesh:{m.index}"] = m.ratio
+    out["final_drive:F"] = top.final_drive
+    return out
+
+
 def _arch_context(top: Topology, printer_for, rename=None) -> dict:
     an = analyze(top)
     params = tuple(top.symbols[n] for n in top.parameters)
@@ -476,12 +491,17 @@ def _arch_context(top: Topology, printer_for, rename=None) -> dict:
     final = _function("final_drive", "Final drive: output-shaft speed / wheel speed.",
                       {"F": top.final_drive}, params, printer_for(), used_only=True,
                       rename=rename)
+    rules = _function("rules", "The topology file's value rules at these parameters: each "
+                      "shaft's inertia and damping (not negative), each planetary set's "
+                      "ring/sun ratio (positive; not 1 for a double-pinion set), each mesh "
+                      "ratio (not zero) and the final drive (positive).",
+                      _rule_values(top), params, printer_for(), used_only=True, rename=rename)
     return {
         "units": _parameter_units(top),
         "name": top.name, "module": module_name(top.name), "title": top.title,
         "parameters": [(n, float(v)) for n, v in top.parameters.items()],
         "gears": [(g.name, list(g.engaged)) for g in an.gears],
-        "shifts": shifts, "ratios": ratios, "final_drive": final,
+        "shifts": shifts, "ratios": ratios, "final_drive": final, "rules": rules,
         "elements": [(e.name, e.kind) for e in top.elements],
     }
 

@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import GearsymError, did_you_mean
 from ..units import KMH, PERCENT
 from ..validate import ACCEL_MPS2, DTD_PERCENT, PARAMETER_MAX, SPEED_KMH, in_range
-from .adapters import scenario, shift_of
+from .adapters import call, scenario, shift_of
 from .loader import load_module
 from .types import Motor, Scenario, Shift
 from .vehicle import KEYS, Vehicle, load_vehicle
@@ -71,6 +71,7 @@ def setup(arch: str, shift: str, speed_kmh: float, accel: float | None = None,
     veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     veh = veh.with_overrides(overrides) if overrides else veh
     motor = Motor(veh.P_max, veh.T_max, veh.w_max)
+    check_rules(module, topo, params or {})
     # NumPy scalars: a closed form that divides by zero at these values gives inf, not an
     # exception, and check_shift names it.
     with np.errstate(all="ignore"):
@@ -82,6 +83,33 @@ def setup(arch: str, shift: str, speed_kmh: float, accel: float | None = None,
         raise GearsymError(f"{module.NAME}, shift {sh.name}: the scenario has no finite state "
                            "at these values (gear A cannot hold them).")
     return Setup(sh, sc, motor, veh)
+
+
+def check_rules(module, values: Mapping[str, float], params: Mapping[str, float]) -> None:
+    """The topology file's value rules (inertias and dampings not negative, set ratios
+    positive and not 1 for a double-pinion set, mesh ratios non-zero, final drive positive)
+    at ``values``, from the generated ``rules``: ``--set`` obeys what the file must."""
+    if not params or not hasattr(module, "rules"):  # the defaults passed the parser
+        return
+    shown = ", ".join(f"{k}={v!r}" for k, v in params.items())
+    with np.errstate(all="ignore"):
+        rules = call(module.rules, {k: np.float64(v) for k, v in values.items()})
+    for key, value in rules.items():
+        kind, name = key.split(":", 1)
+        value = float(value)
+        ok = math.isfinite(value) and {
+            "inertia": value >= 0, "damping": value >= 0, "simple": value > 0,
+            "double-pinion": value > 0 and value != 1, "mesh": value != 0,
+            "final_drive": value > 0}[kind]
+        if not ok:
+            what = {"inertia": f"the inertia of shaft {name} must not be negative",
+                    "damping": f"the damping of shaft {name} must not be negative",
+                    "simple": f"the ring/sun ratio of set {name} must be positive",
+                    "double-pinion": f"the ring/sun ratio of double-pinion set {name} must be "
+                                     "positive and not 1",
+                    "mesh": f"mesh {name}'s ratio must not be zero",
+                    "final_drive": "the final drive must be positive"}[kind]
+            raise GearsymError(f"{module.NAME} with --set {shown}: {what} (it is {value:g}).")
 
 
 def check_shift(sh: Shift, params: Mapping[str, float]) -> None:
