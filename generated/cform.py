@@ -38,10 +38,10 @@ CONSTANTS = (
 
 #: Sign conditions of the sufficiency proofs (each expression must be > 0).
 CONDITIONS = {
-    "power_peaks_at_release": "-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the torque phase is largest when the off-going element is released, T_A = 0 (Theorem 1 sufficiency, section 4.2.1)",
-    "transfer_slows_input": "d(w_in')/dT_A > 0: handing torque to the on-coming element decelerates the input, so Delta_S < Delta_M (Theorem 2)",
+    "power_peaks_at_release": "-sign(k_A) (C3 - C4 C7/C8)/(C1 - C4 C5/C8) > 0: the motor power of the torque phase is largest when the off-going element, which transmits torque in its locking direction, is released, T_A = 0 (Theorem 1 sufficiency, section 4.2.1)",
+    "transfer_slows_input": "sign(k_A) d(w_in')/dT_A > 0: handing torque from the off-going element (which transmits it in the direction of its slip, input above gear-A speed) to the on-coming one decelerates the input, so Delta_S < Delta_M (Theorem 2)",
     "motor_drives_input_B_open": "d(w_in')/dT_m > 0 with the on-coming element open: the motor can drive the speed phase (Theorem 2) and the inertia phase (Theorem 3)",
-    "early_on_coming_slows_input": "d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, with negative torque, only slows the input (Theorem 3 sufficiency)",
+    "early_on_coming_slows_input": "sign(k_B) d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, where its slip and so its torque have the sign of -k_B (input below gear-B speed), only slows the input (Theorem 3 sufficiency)",
 }
 
 def _broadcast(out, *args):
@@ -479,7 +479,7 @@ def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o, t)
 
 
-def conditions(C1, C3, C4, C5, C7, C8, I_in):
+def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
     """Sign conditions of the sufficiency proofs; each must be > 0.
 
     Arguments (scalars or arrays; every output broadcasts over them):
@@ -490,19 +490,21 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in):
         C7: C-form coefficient (dimensionless)
         C8: C-form coefficient (dimensionless)
         I_in: input shaft inertia, kg m^2
+        k_A: off-going slip gain: slip_A = k_A (w_in - r_A w_out)
+        k_B: on-coming slip gain: slip_B = k_B (w_in - r_B w_out)
 
     Returns a dict: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open, early_on_coming_slows_input.
     """
     _t0 = C3*C8 - C4*C7
-    _t1 = I_in**(-1.0)
-    _t2 = _t0*_t1
-    _t3 = C7**(-1.0)
+    _t1 = _t0*_np.sign(k_A)
+    _t2 = I_in**(-1.0)
+    _t3 = _t2/C7
     return _broadcast({
-        "power_peaks_at_release": _t0/(C1*C8 - C4*C5),
-        "transfer_slows_input": _t2/C8,
-        "motor_drives_input_B_open": _t1*_t3*(C1*C7 - C3*C5),
-        "early_on_coming_slows_input": -_t2*_t3,
-    }, C1, C3, C4, C5, C7, C8, I_in)
+        "power_peaks_at_release": _t1/(C1*C8 - C4*C5),
+        "transfer_slows_input": _t1*_t2/C8,
+        "motor_drives_input_B_open": _t3*(C1*C7 - C3*C5),
+        "early_on_coming_slows_input": -_t0*_t3*_np.sign(k_B),
+    }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 
 
 def sync_time(c0, c1, c2, k):

@@ -172,14 +172,16 @@ static void cform_conditions(const gearsym_dct_owc_constants *c,
     const double C7 = c->C7;
     const double C8 = c->C8;
     const double I_in = c->I_in;
+    const double k_A = c->k_A;
+    const double k_B = c->k_B;
     const double _t0 = C3*C8 - C4*C7;
-    const double _t1 = 1.0/I_in;
-    const double _t2 = _t0*_t1;
-    const double _t3 = 1.0/C7;
-    out[0] = _t0/(C1*C8 - C4*C5); /* power_peaks_at_release */
-    out[1] = _t2/C8; /* transfer_slows_input */
-    out[2] = _t1*_t3*(C1*C7 - C3*C5); /* motor_drives_input_B_open */
-    out[3] = -_t2*_t3; /* early_on_coming_slows_input */
+    const double _t1 = _t0*(((k_A) > 0) - ((k_A) < 0));
+    const double _t2 = 1.0/I_in;
+    const double _t3 = _t2/C7;
+    out[0] = _t1/(C1*C8 - C4*C5); /* power_peaks_at_release */
+    out[1] = _t1*_t2/C8; /* transfer_slows_input */
+    out[2] = _t3*(C1*C7 - C3*C5); /* motor_drives_input_B_open */
+    out[3] = -_t0*_t3*(((k_B) > 0) - ((k_B) < 0)); /* early_on_coming_slows_input */
 
 }
 

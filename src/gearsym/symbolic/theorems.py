@@ -120,21 +120,33 @@ def theorems() -> Theorems:
     transfer = solve_for((dw_in, T_B))
     released_A = {k: sp.factor(v.xreplace({T_A: 0})) for k, v in transfer.items()}
     on_early = solve_for((dw_in, T_A))  # on-coming torque given, off-going modulated
+    # Orientation (docs/theorems.md): T_A, T_B and k_A, k_B are in the file's a/b; a
+    # friction element's torque has the sign of its slip, so sign(k) turns a derivative with
+    # respect to the file's torque into one with respect to the torque the element transmits
+    # in the physical direction of the phase (input above gear-A speed for the off-going,
+    # input below gear-B speed for the on-coming element). Every condition is then
+    # invariant under swapping a and b.
+    s_A, s_B = sp.sign(k_A), sp.sign(k_B)
     conditions = (
         Condition("power_peaks_at_release",
-                  sp.factor(-sp.diff(theorem1_power_in(T_A), T_A) / (r_A * w_out)),
-                  "-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the torque phase "
-                  "is largest when the off-going element is released, T_A = 0 (Theorem 1 "
+                  sp.factor(-sp.diff(theorem1_power_in(T_A), T_A) / (r_A * w_out)) * s_A,
+                  "-sign(k_A) (C3 - C4 C7/C8)/(C1 - C4 C5/C8) > 0: the motor power of the "
+                  "torque phase is largest when the off-going element, which transmits "
+                  "torque in its locking direction, is released, T_A = 0 (Theorem 1 "
                   "sufficiency, section 4.2.1)"),
-        Condition("transfer_slows_input", sp.factor(sp.diff(transfer["dw_in"], T_A)),
-                  "d(w_in')/dT_A > 0: handing torque to the on-coming element decelerates the "
-                  "input, so Delta_S < Delta_M (Theorem 2)"),
+        Condition("transfer_slows_input", sp.factor(sp.diff(transfer["dw_in"], T_A)) * s_A,
+                  "sign(k_A) d(w_in')/dT_A > 0: handing torque from the off-going element "
+                  "(which transmits it in the direction of its slip, input above gear-A "
+                  "speed) to the on-coming one decelerates the input, so Delta_S < Delta_M "
+                  "(Theorem 2)"),
         Condition("motor_drives_input_B_open", sp.factor(sp.diff(open_B["dw_in"], T_m)),
                   "d(w_in')/dT_m > 0 with the on-coming element open: the motor can drive the "
                   "speed phase (Theorem 2) and the inertia phase (Theorem 3)"),
-        Condition("early_on_coming_slows_input", sp.factor(sp.diff(on_early["dw_in"], T_B)),
-                  "d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, "
-                  "with negative torque, only slows the input (Theorem 3 sufficiency)"),
+        Condition("early_on_coming_slows_input",
+                  sp.factor(sp.diff(on_early["dw_in"], T_B)) * s_B,
+                  "sign(k_B) d(w_in')/dT_B > 0: engaging the on-coming element before "
+                  "synchronisation, where its slip and so its torque have the sign of -k_B "
+                  "(input below gear-B speed), only slows the input (Theorem 3 sufficiency)"),
     )
     return Theorems(stuck_A, stuck_B, theorem1, open_B, transfer, released_A,
                     _sync(open_B["dw_in"]), conditions)
