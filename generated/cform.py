@@ -327,7 +327,7 @@ def transfer(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F,
 
 
 def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m, T_o):
-    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).
+    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) = 0, regular in the decay rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t + c2 exp(-k t) for k > 0).
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -350,84 +350,26 @@ def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F
         T_m: motor torque, N m
         T_o: wheel load torque (Definition 1), N m
 
-    Returns a dict: c0, c1, c2, k.
+    Returns a dict: f0, f1, f2, k.
     """
-    _t0 = C7**2
-    _t1 = C1**2*_t0
-    _t2 = _t1*w_out0
-    _t3 = d11**2
-    _t4 = F*r_B
-    _t5 = _t3*_t4
-    _t6 = C2**2*_t0
-    _t7 = _t6*w_out0
-    _t8 = d21**2
-    _t9 = _t4*_t8
-    _t10 = C3**2
-    _t11 = C5**2*_t10
-    _t12 = _t11*w_out0
-    _t13 = C6**2*_t10
-    _t14 = _t13*w_out0
-    _t15 = C1*C7
-    _t16 = C3*C5
-    _t17 = 2*_t15*_t16
-    _t18 = C2*C7
-    _t19 = C3*C6
-    _t20 = 2*_t18*_t19
-    _t21 = C1*_t0
-    _t22 = C2*_t21
-    _t23 = _t22*w_out0
-    _t24 = F*d11
-    _t25 = 2*_t24*d21
-    _t26 = _t25*r_B
-    _t27 = C5*_t10
-    _t28 = C6*_t27
-    _t29 = _t28*w_out0
-    _t30 = _t15*d11
-    _t31 = _t30*r_B
-    _t32 = _t19*d21
-    _t33 = F*w_out0
-    _t34 = _t32*_t33
-    _t35 = _t18*d21
-    _t36 = _t35*r_B
-    _t37 = _t16*d11
-    _t38 = _t33*_t37
-    _t39 = T_o*d21
-    _t40 = T_o*d11
-    _t41 = T_m*_t24
-    _t42 = I_out*a_out
-    _t43 = F*d21
-    _t44 = _t24*d12
-    _t45 = _t43*d22
-    _t46 = T_m*_t43
-    _t47 = T_o*_t19
-    _t48 = F*I_in*a_out
-    _t49 = 2*_t35
-    _t50 = _t24*d22
-    _t51 = _t43*d12
-    _t52 = F*T_m
-    _t53 = _t16*_t52
-    _t54 = _t16*d12
-    _t55 = C7*_t48
-    _t56 = _t19*d22
-    _t57 = F*_t30
-    _t58 = C3*_t42
-    _t59 = F*_t35
-    _t60 = 2*_t30
-    _t61 = _t57*w_out0
-    _t62 = _t15*d12
-    _t63 = _t18*d22
-    _t64 = -C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41 + _t12*_t44 + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 - _t21*_t48*d12 + _t22*_t40 - _t22*_t46 + _t23*_t50 + _t23*_t51 + _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50 + _t29*_t51 - _t30*_t47 - _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6 + _t45*_t7 - _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 + _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59
-    _t65 = _t30 - _t32 + _t35 - _t37
-    _t66 = 1/(F*_t65**2)
-    _t67 = F*w_in0
-    _t68 = _t3*_t67
-    _t69 = _t67*_t8
-    _t70 = _t25*w_in0
+    _t0 = C3*C6
+    _t1 = C1*C7
+    _t2 = C3*C5
+    _t3 = _t2*d11
+    _t4 = F*w_in0
+    _t5 = _t2*d12
+    _t6 = F*w_out0
+    _t7 = _t0*d21
+    _t8 = _t0*d22
+    _t9 = 1/(C7*I_in)
+    _t10 = C2*C7
+    _t11 = _t1*d11
+    _t12 = _t10*d21
     return _broadcast({
-        "c0": -_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 + _t23*_t26 + _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9),
-        "c1": -a_out*(_t31 - _t32*r_B + _t36 - _t37*r_B - _t54 - _t56 + _t62 + _t63)/_t65,
-        "c2": _t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 + _t28*_t70 - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64),
-        "k": _t65/(C7*I_in),
+        "f0": -r_B*w_out0 + w_in0,
+        "f1": -_t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out + C7*F*I_in*a_out*r_B - F*T_m*_t1 - T_o*_t0 - _t3*_t4 - _t4*_t7 - _t5*_t6 - _t6*_t8)/F,
+        "f2": -_t9*a_out*(_t1*d12 + _t10*d22 + _t11*r_B + _t12*r_B - _t3*r_B - _t5 - _t7*r_B - _t8),
+        "k": _t9*(_t11 + _t12 - _t3 - _t7),
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m, T_o)
 
 
@@ -460,22 +402,18 @@ def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0
     _t0 = C1*C7
     _t1 = C2*C7
     _t2 = C3*C5
-    _t3 = C3*C6
-    _t4 = _t0*d11 + _t1*d21 - _t2*d11 - _t3*d21
-    _t5 = _t4**(-1.0)
-    _t6 = _t2*d12
-    _t7 = _t3*d22
-    _t8 = a_out*(_t0*d12 + _t1*d22 - _t6 - _t7)
-    _t9 = _t4**2
-    _t10 = _t9**(-1.0)
-    _t11 = F*w_out0
-    _t12 = (C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out - F*T_m*_t0 - T_o*_t3 - _t11*_t6 - _t11*_t7)/F
-    _t13 = C7**2
-    _t14 = I_in**2
-    _t15 = 1/(C7*I_in)
-    _t16 = 1/(_t13*_t14)
+    _t3 = _t2*d12
+    _t4 = C3*C6
+    _t5 = _t4*d22
+    _t6 = _t2*d11
+    _t7 = _t4*d21
+    _t8 = 1/(C7*I_in)
+    _t9 = _t8*t
+    _t10 = -_t9*(_t0*d11 + _t1*d21 - _t6 - _t7)
+    _t11 = F*w_in0
+    _t12 = F*w_out0
     return _broadcast({
-        "w_in": C7*I_in*_t10*_t8 + _t10*_t13*_t14*(_t12*_t16*_t4 - _t15*_t8 + _t16*_t9*w_in0)*_np.exp(-_t15*_t4*t) - _t12*_t5 - _t5*_t8*t,
+        "w_in": -_t8*a_out*t**2*(_t0*d12 + _t1*d22 - _t3 - _t5)*_phi2(_t10) + w_in0 - _t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out - F*T_m*_t0 - T_o*_t4 - _t11*_t6 - _t11*_t7 - _t12*_t3 - _t12*_t5)*_phi1(_t10)/F,
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o, t)
 
 
@@ -507,8 +445,82 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
     }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 
 
-def sync_time(c0, c1, c2, k):
-    """First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3); nan where there is none.
+def _phi1(x):
+    """(exp(x) - 1)/x, 1 at x = 0 (theorems.phi1)."""
+    x = _np.asarray(x, dtype=float)
+    with _np.errstate(all="ignore"):
+        small = _np.abs(x) < 1e-2
+        xs = _np.where(small, 1.0, x)
+        out = _np.where(small, 1 + x * (1 / 2 + x * (1 / 6 + x * (1 / 24 + x / 120))),
+                        _np.expm1(xs) / xs)
+    return out if out.shape else float(out)
+
+
+def _phi2(x):
+    """(exp(x) - 1 - x)/x^2, 1/2 at x = 0 (theorems.phi2)."""
+    x = _np.asarray(x, dtype=float)
+    with _np.errstate(all="ignore"):
+        small = _np.abs(x) < 1e-2
+        xs = _np.where(small, 1.0, x)
+        out = _np.where(small, 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720))),
+                        (_np.expm1(xs) - xs) / xs**2)
+    return out if out.shape else float(out)
+
+
+def sync_residual(f0, f1, f2, k, t):
+    """f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) and f'(t): input speed minus gear-B
+    speed along the inertia phase (Theorem 3), regular in k >= 0."""
+    x = -_np.asarray(k, dtype=float) * t
+    f = f0 + f1 * t * _phi1(x) + f2 * t * t * _phi2(x)
+    df = f1 + (f2 - k * f1) * t * _phi1(x)
+    return f, df
+
+
+def _quadratic_time(a, b, c):
+    """Smallest t > 0 with a t^2 + b t + c = 0 (nan where none), without cancellation."""
+    with _np.errstate(all="ignore"):
+        disc = b * b - 4 * a * c
+        root = _np.sqrt(_np.where(disc >= 0, disc, _np.nan))
+        q = -0.5 * (b + _np.where(b >= 0, root, -root))
+        r1 = _np.where(a != 0, q / _np.where(a != 0, a, 1.0), -c / _np.where(b != 0, b, _np.nan))
+        r2 = _np.where((a != 0) & (q != 0), c / _np.where(q != 0, q, 1.0), _np.nan)
+        r1 = _np.where(r1 > 0, r1, _np.inf)
+        r2 = _np.where(r2 > 0, r2, _np.inf)
+        best = _np.minimum(r1, r2)
+    return _np.where(_np.isfinite(best), best, _np.nan)
+
+
+def sync_time(f0, f1, f2, k):
+    """First t > 0 with f(t) = 0 (see ``sync_residual``; Theorem 3); nan where there is none.
+
+    For k t >= 0.01 the Lambert W closed form of ``c0 + c1 t + c2 exp(-k t)``
+    (c1 = f2/k, c2 = (f2/k - f1)/k, c0 = f0 - c2; theorems.Sync.lambert) gives the root;
+    below, where its terms cancel, and at k = 0 (no damping: f is the quadratic
+    f0 + f1 t + f2 t^2/2), the second-order expansion f0 + f1 t + (f2 - k f1) t^2/2 does.
+    Either is polished by Newton steps on f itself.
+    """
+    f0, f1, f2, k = (_np.asarray(x, dtype=float) for x in _np.broadcast_arrays(f0, f1, f2, k))
+    with _np.errstate(all="ignore"):
+        pos = k > 0
+        ks = _np.where(pos, k, 1.0)
+        c1 = f2 / ks
+        c2 = (f2 / ks - f1) / ks
+        t_l = _np.where(pos, _lambert_time(f0 - c2, c1, c2, ks), _np.nan)
+        t_q = _quadratic_time((f2 - k * f1) / 2, f1, f0)
+        use_q = (_np.isfinite(t_q) & (k >= 0) & (k * t_q < 1e-2)
+                 & ~(_np.isfinite(t_l) & (k * t_l >= 1e-2)))
+        t = _np.where(use_q, t_q, t_l)
+        for _ in range(6):
+            f, df = sync_residual(f0, f1, f2, k, t)
+            step = _np.where(df != 0, f / _np.where(df != 0, df, 1.0), 0.0)
+            new = t - step
+            f_new = sync_residual(f0, f1, f2, k, new)[0]
+            t = _np.where((new > 0) & (_np.abs(f_new) <= _np.abs(f)), new, t)
+    return t if t.shape else float(t)
+
+
+def _lambert_time(c0, c1, c2, k):
+    """First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (k > 0); nan where there is none.
 
     The roots are t = W_b(z)/k - c0/c1 with z = -(k c2/c1) exp(k c0/c1) on the Lambert W
     branches b = 0 and b = -1; the smallest positive real one is the first crossing. Where
@@ -561,4 +573,4 @@ def sync_time(c0, c1, c2, k):
         ratio = -c0 / _np.where(c2 != 0, c2, _np.nan)
         t = -_np.log(ratio) / k
         best = _np.where(~linear & (ratio > 0) & (t > 0) & (k > 0), t, best)
-    return best if best.shape else float(best)
+    return best

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 from scipy.special import lambertw
 
 from gearsym import units
@@ -26,6 +27,21 @@ from gearsym.generated import vehicle as vehicle_load
 from gearsym.numeric import adapters, theorem1, theorem3, types
 from gearsym.numeric import check as dispatch
 from gearsym.numeric.vehicle import load_vehicle
+from gearsym.symbolic import theorems as symbolic_theorems
+
+
+def _lambert(coefficients: dict) -> dict:
+    """Eq:thm3adapt's c0, c1, c2 (and k) from the generated regular coefficients f0, f1, f2,
+    k, by the derivation's own relations (theorems.Sync.lambert, lambdified here)."""
+    sync = symbolic_theorems.theorems().sync
+    args = (symbolic_theorems.F0, symbolic_theorems.F1, symbolic_theorems.F2,
+            symbolic_theorems.K)
+    co = {key: np.asarray(coefficients[key], dtype=float) for key in ("f0", "f1", "f2", "k")}
+    with np.errstate(all="ignore"):
+        out = {n: sp.lambdify(args, sync.lambert[n], "numpy")(co["f0"], co["f1"], co["f2"],
+                                                               co["k"])
+               for n in ("c0", "c1", "c2")}
+    return {**out, "k": co["k"]}
 
 ROOT = Path(__file__).resolve().parent.parent
 CDIR = ROOT / "generated" / "c"
@@ -374,13 +390,13 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
                                  np.where(b["torque_limited"] & b["admissible"], FEASIBLE,
                                           NOT_APPLICABLE)))
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
-    return np.where(ok & (k > 0), want, NO_VERDICT)
+    return np.where(ok & (k >= 0), want, NO_VERDICT)
 
 
 def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
     """Scenarios within EDGE of a boundary: speed limit, torque-limited region, or the
     existence of a positive root (z at the branch point -1/e, or a root at t = 0)."""
-    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    co = _lambert(b["coefficients"])
     with np.errstate(all="ignore"):
         q = co["c0"] / co["c1"]
         z = -(co["k"] * co["c2"] / co["c1"]) * np.exp(co["k"] * q)
@@ -396,7 +412,7 @@ def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
 
 def _log_abs_z(b: dict) -> np.ndarray:
     """log |z| of Eq:thm3adapt's Lambert W argument z = -(k c2/c1) exp(k c0/c1)."""
-    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    co = _lambert(b["coefficients"])
     with np.errstate(all="ignore"):
         return (np.log(np.abs(co["k"] * co["c2"] / co["c1"])) + co["k"] * co["c0"] / co["c1"]
                 ) * np.ones_like(b["t_s"])
@@ -430,7 +446,8 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
         both = ~none & (rc != NO_VERDICT) & ~skip
         # t_s = W(z)/k - c0/c1: the absolute error scales with the larger of the two terms.
         with np.errstate(all="ignore"):
-            q = np.abs(b["coefficients"]["c0"] / b["coefficients"]["c1"]) * np.ones(SCENARIOS)
+            lam = _lambert(b["coefficients"])
+            q = np.abs(lam["c0"] / lam["c1"]) * np.ones(SCENARIOS)
         err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
         worst = np.flatnonzero(both & ~(err <= RTOL))
         assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
@@ -471,7 +488,7 @@ def _small_accel_case(stem: str, kmh: float, accel: float):
     sh = adapters.shift_of(mod, "down", dict(mod.PARAMETERS))
     sc = adapters.scenario(sh, veh, motor, kmh * units.KMH, accel=accel)
     b = theorem3.theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
-    co = {key: float(v) for key, v in b["coefficients"].items()}
+    co = {key: float(v) for key, v in _lambert(b["coefficients"]).items()}
     root = first_root(co["c0"], co["c1"], co["c2"], co["k"])
     assert 0 < root < 1.0, root
     return mod, motor, sh, sc, b, root

@@ -245,7 +245,7 @@ def test_theorem3_closed_form_matches_integration(arch, syncing, never):
         state = {"w_in0": dm.r_A * w_out0, "w_out0": w_out0, "a_out": a_out,
                  "T_m": VEH.T_max, "T_o": T_o}
         co = adapters.call(cform.sync_coefficients, c, state)
-        t_closed = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
+        t_closed = cform.sync_time(co["f0"], co["f1"], co["f2"], co["k"])
         sh, sc = shift_and_scenario(arch, "2:1", 18, a)
         assert sc.T_o == pytest.approx(T_o, rel=1e-12)
         verdict = theorem3.theorem3(sh, sc, MOTOR)

@@ -42,6 +42,12 @@ class _NumPy(NumPyPrinter):
     def doprint(self, expr, assign_to=None):  # noqa: D102
         return re.sub(r"\bnumpy\.", "_np.", super().doprint(expr, assign_to))
 
+    def _print_phi1(self, expr):  # the entire functions of theorems.Sync, in cform.py.j2
+        return f"_phi1({self._print(expr.args[0])})"
+
+    def _print_phi2(self, expr):
+        return f"_phi2({self._print(expr.args[0])})"
+
 
 class _C(C99CodePrinter):
     def __init__(self, struct: str | None = None, names: tuple[str, ...] = ()) -> None:
@@ -52,6 +58,12 @@ class _C(C99CodePrinter):
         if self._struct and expr.name in self._names:
             return f"{self._struct}->{expr.name}"
         return super()._print_Symbol(expr)
+
+    def _print_phi1(self, expr):  # the entire functions of theorems.Sync, in arch.c.j2
+        return f"gearsym_phi1({self._print(expr.args[0])})"
+
+    def _print_phi2(self, expr):
+        return f"gearsym_phi2({self._print(expr.args[0])})"
 
 
 @dataclass(frozen=True)
@@ -151,8 +163,9 @@ def _cform_functions(printer) -> list[Function]:
          "on-coming torque (Theorem 2).",
          th.transfer, state("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A")),
         ("sync_coefficients", "Inertia phase with T_m constant and T_B = 0: synchronisation "
-         "with gear B is c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).",
-         {"c0": sync.c0, "c1": sync.c1, "c2": sync.c2, "k": sync.k},
+         "with gear B is f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) = 0, regular in the decay "
+         "rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t + c2 exp(-k t) for k > 0).",
+         {"f0": sync.f0, "f1": sync.f1, "f2": sync.f2, "k": sync.k},
          state("w_in0", "w_out0", "a_out", "T_m", "T_o")),
         ("sync_speed", "Inertia phase: input speed w_in(t) in closed form (Eq:thm3tpm).",
          {"w_in": sync.omega_in}, (*state("w_in0", "w_out0", "a_out", "T_m", "T_o"),

@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
@@ -34,9 +32,9 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     gains = {n: sampled(**{m: float(m == n) for m in names}) for n in names}
     values = {"w_out0": w_out0, "a_out": a_out, "T_o": T_o}
     co = {c: base[c] + sum((gains[n][c] - base[c]) * values[n] for n in names)
-          for c in ("c0", "c1", "c2")}
-    co["k"] = base["k"] + 0 * co["c0"]
-    t_s = cform.sync_time(co["c0"], co["c1"], co["c2"], co["k"])
+          for c in ("f0", "f1", "f2")}
+    co["k"] = base["k"] + 0 * co["f0"]
+    t_s = cform.sync_time(co["f0"], co["f1"], co["f2"], co["k"])
     w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
     with np.errstate(invalid="ignore"):
         feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)
@@ -50,9 +48,13 @@ def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
     """Whether the slipping off-going friction element only brakes (its torque has the sign
     of its slip) along the closed-form inertia phase at T_max, on [0, t_s].
 
-    On the closed form w_in(t) = r_B w_out(t) + c0 + c1 t + c2 exp(-k t), and the off-going
-    torque of ``open_B`` is affine in w_in and w_out, so sign * T_A(t) = A + B t + C exp(-k t),
-    whose minimum on [0, t_s] is at an end or at its one stationary point.
+    On the inertia phase w_in(t) = r_B w_out(t) + f(t) (``cform.sync_residual``), and the
+    off-going torque of ``open_B`` is affine in w_in and w_out, so
+    h(t) = sign * T_A(t) = alpha + beta t + gamma f(t). Its second derivative
+    gamma (f2 - k f1) exp(-k t) has one sign, so its minimum on [0, t_s] is at an end or at
+    its one stationary point, where f'(t) = -beta/gamma; f'(t) = f1 + u E(t) with
+    u = f2 - k f1 and E(t) = (1 - exp(-k t))/k, so t* = -log1p(-k y)/k, y = (-beta/gamma -
+    f1)/u (t* = y at k = 0). Regular in k >= 0: no damping is no special case.
     """
     r_B = sh.consts["r_B"]
     sign = np.sign(sh.consts["k_A"])  # w_in rises above gear-A speed: slip has sign(k_A)
@@ -60,22 +62,26 @@ def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
                                                                               "T_o": 0.0})
     gd = affine(cform.open_B, sh.consts, "T_A", ("dw_out", "T_o"),
                 {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0})[1]
-    k = co["k"]
-    A = sign * (T0 + g[0] * (r_B * w_out0 + co["c0"]) + g[1] * w_out0 + g[2] * motor.T_max
-                + gd[0] * a_out + gd[1] * T_o)
-    B = sign * (g[0] * (r_B * a_out + co["c1"]) + g[1] * a_out)
-    C = sign * g[0] * co["c2"]
+    f0, f1, f2, k = co["f0"], co["f1"], co["f2"], co["k"]
+    alpha = sign * (T0 + (g[0] * r_B + g[1]) * w_out0 + g[2] * motor.T_max + gd[0] * a_out
+                    + gd[1] * T_o)
+    beta = sign * (g[0] * r_B + g[1]) * a_out
+    gamma = sign * g[0]
 
     def value(t):
-        return A + B * t + C * np.exp(-k * t)
+        return alpha + beta * t + gamma * cform.sync_residual(f0, f1, f2, k, t)[0]
 
     with np.errstate(all="ignore"):
-        ratio = B / (k * C)
-        t_star = np.where(ratio > 0, -np.log(np.where(ratio > 0, ratio, 1.0)) / k, 0.0)
-        t_star = np.clip(t_star, 0.0, np.where(np.isfinite(t_s), t_s, 0.0))
-        tol = -1e-9 * (1 + np.abs(A))
-        ends = np.where(np.isfinite(t_s), np.minimum(value(0.0), value(t_s)), value(0.0))
-        return np.minimum(ends, value(t_star)) >= tol
+        end = np.where(np.isfinite(t_s), t_s, 0.0)
+        u = f2 - k * f1
+        y = (-beta / np.where(gamma != 0, gamma, np.nan) - f1) / np.where(u != 0, u, np.nan)
+        ky = k * y
+        t_star = np.where(np.abs(ky) < 1e-8, y * (1 + ky / 2),
+                          -np.log1p(-ky) / np.where(k != 0, k, 1.0))
+        t_star = np.where(np.isfinite(t_star), np.clip(t_star, 0.0, end), 0.0)
+        tol = -1e-9 * (1 + np.abs(alpha))
+        lowest = np.minimum(np.minimum(value(0.0), value(end)), value(t_star))
+        return lowest >= tol
 
 
 def theorem3(sh: Shift, sc: Scenario, motor: Motor,
@@ -92,7 +98,8 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
     v.values = {"sync_time_s": t_s}
     if t_s is not None:
-        f = lambda t: co["c0"] + co["c1"] * t + co["c2"] * math.exp(-co["k"] * t)  # noqa: E731
+        def f(t: float) -> float:
+            return float(cform.sync_residual(co["f0"], co["f1"], co["f2"], co["k"], t)[0])
         lo = 0.0 if f(0.0) != 0 else 1e-12
         try:  # the cross-check of the Lambert W branch: the first sign change of f
             v.values["sync_time_brentq_s"] = brentq(f, lo, t_s * (1 + 1e-9) + 1e-12,

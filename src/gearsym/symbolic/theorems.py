@@ -66,22 +66,62 @@ class Condition:
     meaning: str
 
 
+class phi1(sp.Function):
+    """``(exp(x) - 1)/x``, continued by 1 at x = 0 (entire)."""
+
+    is_real = True
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.Integer(1)
+        return None
+
+    def _eval_rewrite_as_exp(self, x, **kwargs):
+        return (sp.exp(x) - 1) / x
+
+
+class phi2(sp.Function):
+    """``(exp(x) - 1 - x)/x**2``, continued by 1/2 at x = 0 (entire)."""
+
+    is_real = True
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.Rational(1, 2)
+        return None
+
+    def _eval_rewrite_as_exp(self, x, **kwargs):
+        return (sp.exp(x) - 1 - x) / x**2
+
+
 @dataclass(frozen=True)
 class Sync:
     """Theorem 3's inertia phase: on-coming element open, T_m constant, w_out linear in t.
 
-    ``omega_in`` is w_in(t) in closed form (Eq:thm3tpm generalised). Synchronisation with
-    gear B is ``c0 + c1 t + c2 exp(-k t) = 0`` (Eq:thm3, Eq:thm3adapt); its roots are
-    ``t = W_b(z)/k - c0/c1``, ``z = -(k c2/c1) exp(k c0/c1)``, on the Lambert W branches
-    b = 0 and b = -1.
+    ``omega_in`` is w_in(t) in closed form (Eq:thm3tpm generalised), written with the entire
+    functions phi1, phi2 so that it holds for every decay rate ``k >= 0``, undamped included.
+    Synchronisation with gear B is ``f(t) = 0`` with
+
+        f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t)
+
+    (f0 = f(0), f1 = f'(0), f2 = f''(0) + k f'(0)); for k = 0 it is the quadratic
+    f0 + f1 t + f2 t^2/2. For k > 0 it is ``c0 + c1 t + c2 exp(-k t)`` (Eq:thm3,
+    Eq:thm3adapt), with ``c0, c1, c2`` given in f0, f1, f2, k by ``lambert`` (the symbols
+    ``F0, F1, F2, K``), and its roots are ``t = W_b(z)/k - c0/c1``,
+    ``z = -(k c2/c1) exp(k c0/c1)``, on the Lambert W branches b = 0 and b = -1.
     """
 
     omega_in: sp.Expr
-    c0: sp.Expr
-    c1: sp.Expr
-    c2: sp.Expr
+    f0: sp.Expr
+    f1: sp.Expr
+    f2: sp.Expr
     k: sp.Expr
-    z: sp.Expr
+    lambert: dict[str, sp.Expr]
+
+
+F0, F1, F2, K = sp.symbols("f0 f1 f2 k", real=True)
 
 
 @dataclass(frozen=True)
@@ -160,30 +200,55 @@ def theorem1_power_in(T_off: sp.Expr) -> sp.Expr:
 
 
 def _sync(dw_in_open: sp.Expr) -> Sync:
-    """Solve the inertia-phase ODE and bring synchronisation with gear B to Lambert form.
+    """Solve the inertia-phase ODE and bring synchronisation with gear B to a form regular in
+    the decay rate k (and to Lambert form for k > 0).
 
     With w_out linear in t the ODE is ``w_in' = p + q t - k w_in``; it is solved by ``dsolve``
-    on those three symbols, then p, q and k are substituted.
+    on those three symbols for k > 0 and for k = 0, the regular form is checked against both
+    (and against the limit k -> 0 of the first), then p, q and k are substituted.
     """
     W = sp.Function("W", real=True)
-    p, q, k = sp.symbols("p q k", positive=True)
+    p, q = sp.symbols("p q", real=True)
+    k = sp.Symbol("k", positive=True)
     rhs = sp.expand(dw_in_open.xreplace({w_out: w_out0 + a_out * t, dw_out: a_out}))
     k_expr = sp.factor(-sp.diff(rhs, w_in))  # decay rate of the homogeneous solution
     q_expr = sp.factor(sp.diff(rhs, t))
     p_expr = sp.factor(rhs.xreplace({t: 0, w_in: 0}))
     if sp.expand(p_expr + q_expr * t - k_expr * w_in - rhs) != 0:
         raise ArithmeticError("the inertia-phase ODE is not linear with constant coefficients")
-    sol = sp.dsolve(sp.Eq(W(t).diff(t), p + q * t - k * W(t)), W(t), ics={W(0): w_in0}).rhs
-    f = sol - r_B * (w_out0 + a_out * t)  # zero at synchronisation with gear B
-    c2 = sp.factor(sp.diff(f, t, 2).subs(t, 0) / k**2)
-    c1 = sp.factor(sp.diff(f, t).subs(t, 0) + k * c2)
-    c0 = sp.factor(f.subs(t, 0) - c2)
-    if sp.simplify(c0 + c1 * t + c2 * sp.exp(-k * t) - f) != 0:
+    damped = sp.dsolve(sp.Eq(W(t).diff(t), p + q * t - k * W(t)), W(t),
+                       ics={W(0): w_in0}).rhs
+    undamped = sp.dsolve(sp.Eq(W(t).diff(t), p + q * t), W(t), ics={W(0): w_in0}).rhs
+    f = damped - r_B * (w_out0 + a_out * t)  # zero at synchronisation with gear B
+    f0 = sp.factor(f.subs(t, 0))
+    f1 = sp.factor(sp.diff(f, t).subs(t, 0))
+    f2 = sp.factor((sp.diff(f, t, 2) + k * sp.diff(f, t)).subs(t, 0))
+    regular = f0 + f1 * t * phi1(-k * t) + f2 * t**2 * phi2(-k * t)
+    if sp.simplify((regular - f).rewrite(sp.exp)) != 0:
+        raise ArithmeticError("the regular form of the inertia phase does not match dsolve")
+    k0 = regular.subs(k, 0)
+    for other in (undamped - r_B * (w_out0 + a_out * t), sp.limit(f, k, 0)):
+        if sp.expand(k0 - other) != 0:
+            raise ArithmeticError("the undamped inertia phase is not the limit k -> 0")
+    c1 = F2 / K
+    c2 = (F2 / K - F1) / K
+    c0 = F0 - c2
+    lam = {"c0": c0, "c1": c1, "c2": c2, "z": -(K * c2 / c1) * sp.exp(K * c0 / c1)}
+    if sp.simplify((c0 + c1 * t + c2 * sp.exp(-K * t)
+                    - regular.xreplace({f0: F0, f1: F1, f2: F2, k: K})
+                    .xreplace({k: K})).rewrite(sp.exp)
+                   .xreplace({F0: f0, F1: f1, F2: f2, K: k})) != 0:
         raise ArithmeticError("the inertia-phase solution is not c0 + c1 t + c2 exp(-k t)")
+    w1 = sp.factor(sp.diff(damped, t).subs(t, 0))
+    w2 = sp.factor((sp.diff(damped, t, 2) + k * sp.diff(damped, t)).subs(t, 0))
+    omega = w_in0 + w1 * t * phi1(-k * t) + w2 * t**2 * phi2(-k * t)
+    if sp.simplify((omega - damped).rewrite(sp.exp)) != 0:
+        raise ArithmeticError("the regular form of w_in(t) does not match dsolve")
     values = {p: p_expr, q: q_expr, k: k_expr}
-    c0, c1, c2 = (sp.factor(c.xreplace(values)) for c in (c0, c1, c2))
-    z = -(k_expr * c2 / c1) * sp.exp(k_expr * c0 / c1)
-    return Sync(sol.xreplace(values), c0, c1, c2, k_expr, z)
+    f0, f1, f2 = (sp.factor(sp.expand(c.xreplace(values))) for c in (f0, f1, f2))
+    w1, w2 = (sp.factor(sp.expand(c.xreplace(values))) for c in (w1, w2))
+    omega = w_in0 + w1 * t * phi1(-k_expr * t) + w2 * t**2 * phi2(-k_expr * t)
+    return Sync(omega, f0, f1, f2, k_expr, lam)
 
 
 def shift_constants(sm: ShiftModel) -> dict[sp.Symbol, sp.Expr]:
