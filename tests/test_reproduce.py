@@ -72,9 +72,9 @@ def test_T07_synchronises_at_the_theorem_3_time(trajs):
 
     tr, _ = trajs["T07"]
     row = TABLE3[1]
-    # the trajectory's inertia phase starts after PRE seconds in gear A
-    start = row.speed_kmh + 3.6 * row.accel * trajectory.PRE
-    s = setup("dct", "down", start, accel=row.accel)
+    # the trajectory's inertia phase starts after PRE seconds in gear A, at the scenario's
+    # own state (issue 8.4: one scenario, one verdict)
+    s = setup("dct", "down", row.speed_kmh, accel=row.accel)
     v = theorem3.theorem3(s.shift, s.scenario, s.motor)
     assert tr.info["sync_time_s"] == pytest.approx(v.values["sync_time_s"], rel=2e-3)
 

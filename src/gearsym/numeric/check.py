@@ -42,8 +42,9 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v.feasible = False
         v.reason = (f"the motor would already exceed its speed limit in gear "
                     f"{sh.name.split(':')[0]} ({w_in0:.1f} > {motor.w_max:.1f} rad/s).")
-    elif sc.dtd > 1 + 1e-9:
+    elif abs(sc.dtd) > 1 + 1e-9:  # the limit binds braking as it binds driving
         v.feasible = False
-        v.reason = (f"the scenario needs {100 * sc.dtd:.0f} % of the motor torque available "
-                    "before the shift starts.")
+        v.reason = (f"the scenario needs {100 * abs(sc.dtd):.0f} % of the motor torque "
+                    f"available ({sc.T_m0:.1f} N m against {motor.T_avail(w_in0):.1f} N m) "
+                    f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts.")
     return v

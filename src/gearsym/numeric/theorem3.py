@@ -15,9 +15,15 @@ from .types import Motor, Scenario, Shift, Verdict
 def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
 
-    Returns arrays ``t_s`` (s, nan where the motor never synchronises), ``w_sync`` (rad/s),
-    ``feasible`` (synchronises within the speed limit) and ``torque_limited`` (the closed
-    form's premise T_max w <= P_max holds up to synchronisation).
+    The one admissibility logic of Theorem 3 (``check``, ``trajectory``, the figures): the
+    closed form at T_max (Eq:thm3adapt) where the off-going friction element only brakes
+    along it (``admissible``), else the inertia phase under :func:`held_torque_law`.
+    Returns arrays ``t_s`` (s, nan where the motor never synchronises), ``t_s_closed_form``,
+    ``w_sync`` (rad/s), ``feasible`` (what ``check`` says is feasible), ``no_verdict``
+    (``check`` gives none), ``torque_limited`` (T_max w <= P_max up to synchronisation: the
+    theorem's premise), ``admissible``, ``held_torque`` (N m, the motor torque at the start
+    where it is held below T_max, else nan) and ``drives`` (no motor torque keeps the
+    off-going element from driving).
     """
     # The coefficients are affine in the scenario: sample them once, then apply to arrays.
     names = ("w_out0", "a_out", "T_o")
@@ -34,14 +40,39 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     co = {c: base[c] + sum((gains[n][c] - base[c]) * values[n] for n in names)
           for c in ("f0", "f1", "f2")}
     co["k"] = base["k"] + 0 * co["f0"]
-    t_s = cform.sync_time(co["f0"], co["f1"], co["f2"], co["k"])
-    w_sync = sh.consts["r_B"] * (w_out0 + a_out * t_s)
+    t_closed = cform.sync_time(co["f0"], co["f1"], co["f2"], co["k"])
     with np.errstate(invalid="ignore"):
-        feasible = np.isfinite(t_s) & (w_sync <= motor.w_max)
-        torque_limited = ~np.isfinite(t_s) | (motor.T_max * w_sync <= motor.P_max)
-        admissible = ~np.isfinite(t_s) | _brakes_along(sh, motor, co, w_out0, a_out, T_o, t_s)
-    return {"t_s": t_s, "w_sync": w_sync, "feasible": feasible,
-            "torque_limited": torque_limited, "admissible": admissible, "coefficients": co}
+        admissible = ~np.isfinite(t_closed) | _brakes_along(sh, motor, co, w_out0, a_out, T_o,
+                                                            t_closed)
+    # Where T_max would make the off-going friction element drive, the one admissible law
+    # (held_torque_law) decides; it is integrated scenario by scenario.
+    shape = np.broadcast(w_out0, a_out, T_o, t_closed).shape
+    t_s = np.array(np.broadcast_to(t_closed, shape), dtype=float)
+    held = np.full(shape, np.nan)
+    drives = np.zeros(shape, dtype=bool)  # no motor torque keeps the element braking
+    args = [np.broadcast_to(np.asarray(x, dtype=float), shape) for x in (w_out0, a_out, T_o)]
+    for i in zip(*np.nonzero(~np.broadcast_to(admissible, shape))) if shape else (
+            [()] if not bool(admissible) else []):
+        out = held_torque_sync(sh, motor, *(float(x[i]) for x in args))
+        if out is None:
+            drives[i] = True
+            continue
+        t_s[i] = np.nan if out[0] is None else out[0]
+        held[i] = out[1]
+    w_sync = sh.consts["r_B"] * (args[0] + args[1] * t_s)
+    with np.errstate(invalid="ignore"):
+        synced = np.isfinite(t_s) & ~drives
+        torque_limited = ~synced | (motor.T_max * w_sync <= motor.P_max)
+        within_speed = synced & (w_sync <= motor.w_max)
+        feasible = within_speed & torque_limited
+        no_verdict = drives | (within_speed & ~torque_limited)
+
+    def out(x):
+        return x if x.shape else x[()]
+    return {"t_s": out(t_s), "t_s_closed_form": t_closed, "w_sync": out(w_sync),
+            "feasible": out(feasible), "no_verdict": out(no_verdict),
+            "torque_limited": out(torque_limited), "admissible": admissible,
+            "held_torque": out(held), "drives": out(drives), "coefficients": co}
 
 
 def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
@@ -95,11 +126,22 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         return no_verdict(v, failed)
     b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     co = b["coefficients"]
+    closed = float(b["t_s_closed_form"])
     t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
+    adapted = not bool(b["admissible"])
     v.values = {"sync_time_s": t_s}
-    if t_s is not None:
+    if bool(b["drives"]):
+        v.reason = ("no verdict: at T_max the off-going friction element would have to drive "
+                    "the input, and the motor torque does not change its torque, so Theorem "
+                    "3's strategy does not apply.")
+        return v
+    if adapted:
+        v.values.update({"sync_time_closed_form_s": closed if np.isfinite(closed) else None,
+                         "motor_torque_limited_to_Nm": float(b["held_torque"])})
+    elif t_s is not None:
         def f(t: float) -> float:
             return float(cform.sync_residual(co["f0"], co["f1"], co["f2"], co["k"], t)[0])
+
         lo = 0.0 if f(0.0) != 0 else 1e-12
         try:  # the cross-check of the Lambert W branch: the first sign change of f
             v.values["sync_time_brentq_s"] = brentq(f, lo, t_s * (1 + 1e-9) + 1e-12,
@@ -110,23 +152,13 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.feasible = False
         v.reason = ("at the torque limit the motor never reaches gear-B speed while the output "
                     "follows the no-jerk trajectory: no no-jerk downshift.")
-        return v
-    w_sync = float(b["w_sync"])
-    v.values["sync_speed_rad_s"] = w_sync
-    adapted = None if bool(b["admissible"]) else _held_torque_sync(sh, sc, motor)
-    if adapted is not None:  # T_m = T_max would make the friction element drive
-        t_s, T_m_used = adapted
-        v.values.update({"sync_time_closed_form_s": v.values["sync_time_s"],
-                         "sync_time_s": t_s, "motor_torque_limited_to_Nm": T_m_used})
-        v.values.pop("sync_time_brentq_s", None)
-        if t_s is None:
-            v.feasible = False
+        if adapted:
             v.reason = ("at T_max the off-going element would have to drive the input, which "
                         "a friction element cannot; with the motor torque held where it only "
                         "brakes, the motor never synchronises: no no-jerk downshift.")
-            return v
-        w_sync = sh.consts["r_B"] * (sc.w_out0 + sc.a_out * t_s)
-        v.values["sync_speed_rad_s"] = w_sync
+        return v
+    w_sync = float(b["w_sync"])
+    v.values["sync_speed_rad_s"] = w_sync
     if w_sync > motor.w_max:
         v.feasible = False
         v.reason = (f"the motor would synchronise only above its speed limit "
@@ -142,7 +174,7 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.feasible = True
         v.reason = (f"at the torque limit the motor synchronises with gear "
                     f"{sh.name.split(':')[1]} after t_s = {t_s:.3f} s.")
-        if adapted is not None:
+        if adapted:
             v.reason = (f"the motor synchronises with gear {sh.name.split(':')[1]} after "
                         f"t_s = {t_s:.3f} s, with its torque held below T_max where the "
                         "off-going friction element would otherwise have to drive the input "
@@ -150,42 +182,49 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     return v
 
 
-def _held_torque_sync(sh: Shift, sc: Scenario, motor: Motor):
-    """Theorem 3's inertia phase on a coupled model where T_m = T_max would make the off-going
-    friction element carry torque against its slip (drive instead of brake; see
-    ``theorem3_batch``'s ``admissible``): the best admissible motor torque is the one that
-    brings that torque to zero, and the inertia phase is integrated numerically. Returns
-    None where the motor torque does not move the off-going torque, else (t_s or None, the
-    motor torque used at the start)."""
-    k_A, r_A, r_B = sh.consts["k_A"], sh.consts["r_A"], sh.consts["r_B"]
-    fixed = {"dw_out": sc.a_out, "T_o": sc.T_o}
+def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: float):
+    """Theorem 3's inertia-phase motor torque law (the one ``check``, ``trajectory`` and the
+    batch use): T_max, lowered where T_max would make the off-going friction element carry
+    torque against its slip (drive instead of brake; the torque then is the one that zeroes
+    it), and never above the motor limit T_avail(w). Returns (T_m(t, w_in), w_in'(t, w_in)),
+    or None where the motor torque does not move the off-going torque."""
+    fixed = {"dw_out": a_out, "T_o": T_o}
     c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
     d0, h = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
-
-    def w_out(t):
-        return sc.w_out0 + sc.a_out * t
-
-    def T_A(t, w, T_m):
-        return c0 + g[0] * w + g[1] * w_out(t) + g[2] * T_m
-
-    sign = np.sign(k_A)  # slip_A = k_A (w_in - r_A w_out) and w_in rises above gear-A speed
     if g[2] == 0:
         return None
+    sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
 
-    def T_m_of(t, wi):
+    def T_m_of(t: float, w: float) -> float:
+        wo = w_out0 + a_out * t
         best = motor.T_max
-        if sign * T_A(t, wi, best) < 0:
-            best = best - T_A(t, wi, best) / g[2]  # the torque that zeroes T_A
-        return min(best, motor.T_avail(wi))
+        T_A = c0 + g[0] * w + g[1] * wo + g[2] * best
+        if sign * T_A < 0:
+            best = best - T_A / g[2]  # the torque that zeroes T_A
+        return min(best, motor.T_avail(w))
 
-    def rhs(t, y):
-        return [d0 + h[0] * y[0] + h[1] * w_out(t) + h[2] * T_m_of(t, y[0])]
+    def dw_in(t: float, w: float) -> float:
+        return d0 + h[0] * w + h[1] * (w_out0 + a_out * t) + h[2] * T_m_of(t, w)
+
+    return T_m_of, dw_in
+
+
+def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: float,
+                     horizon: float = 60.0):
+    """The inertia phase under :func:`held_torque_law`, integrated from gear-A speed until
+    gear-B speed. Returns None where the law does not exist, else (t_s or None, the motor
+    torque at the start)."""
+    law = held_torque_law(sh, motor, w_out0, a_out, T_o)
+    if law is None:
+        return None
+    T_m_of, dw_in = law
+    r_A, r_B = sh.consts["r_A"], sh.consts["r_B"]
 
     def sync(t, y):
-        return y[0] - r_B * w_out(t)
+        return y[0] - r_B * (w_out0 + a_out * t)
     sync.terminal, sync.direction = True, 1
 
-    sol = solve_ivp(rhs, (0.0, 60.0), [r_A * sc.w_out0], events=[sync], rtol=1e-10,
-                    atol=1e-9, max_step=0.01)
+    sol = solve_ivp(lambda t, y: [dw_in(t, y[0])], (0.0, horizon), [r_A * w_out0],
+                    events=[sync], rtol=1e-10, atol=1e-9, max_step=0.01)
     t_new = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
-    return t_new, T_m_of(0.0, r_A * sc.w_out0)
+    return t_new, T_m_of(0.0, r_A * w_out0)

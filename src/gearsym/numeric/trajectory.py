@@ -20,6 +20,7 @@ from ..generated import cform
 from .adapters import call
 from .check import theorem_for
 from .theorem2 import delta_s, speed_phase, theorem2_model, theorem2_search
+from .theorem3 import held_torque_law
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 
 DT = 1e-3  # s, sampling of the trajectories
@@ -102,7 +103,8 @@ class _Builder:
         self.t = 0.0
 
     def w_out(self, t):
-        return self.sc.w_out0 + self.sc.a_out * np.asarray(t)
+        # The shift itself starts at t = PRE, at the scenario's state (as check's theorems).
+        return self.sc.w_out0 + self.sc.a_out * (np.asarray(t) - PRE)
 
     def add(self, phase: str, t, w_in, T_m, T_A, T_B):
         t = np.asarray(t, dtype=float)
@@ -288,9 +290,12 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
 def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                        dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "T07",
                        caption: str = "") -> Trajectory:
-    """Theorem 3's strategy (Fig. T07): inertia phase at the torque limit until the input
-    synchronises with gear B, then the torque phase at gear-B speed."""
-    m = theorem2_model(sh, sc, motor, dTdt_max)
+    """Theorem 3's strategy (Fig. T07): inertia phase under Theorem 3's motor torque law
+    (:func:`gearsym.numeric.theorem3.held_torque_law`: the torque limit, held where the
+    off-going friction element would otherwise drive) until the input synchronises with
+    gear B, then the torque phase at gear-B speed."""
+    law = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    T_law = law[0] if law is not None else (lambda t, w: motor.T_max)
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
     t_s0 = b.t
@@ -300,7 +305,7 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
         return y[0] - r_B * b.w_out(t)
     sync.direction = 1
 
-    b.integrate("inertia", 10.0, lambda t, w: m.T_m(t - t_s0, w), lambda t, w: {"T_B": 0.0},
+    b.integrate("inertia", 10.0, lambda t, w: T_law(t - t_s0, w), lambda t, w: {"T_B": 0.0},
                 "T_A", stop=sync)
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")

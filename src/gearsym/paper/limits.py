@@ -54,7 +54,7 @@ def lim2(arch: str = "dct", speed_kmh: float = 65.0, accel: float = 1.0,
 
 def lim_downshift(archs=("dct", "dbt"), speed_kmh: float = 18.0, accels=None) -> dict:
     """LIMdownshift: synchronisation time t_s against the acceleration at 18 km/h (Theorem 3,
-    vectorised over the accelerations)."""
+    vectorised over the accelerations; nan where ``check`` does not say feasible)."""
     accels = np.linspace(0.1, 3.0, 59) if accels is None else np.asarray(accels)
     out = {"speed_kmh": speed_kmh, "accel": accels, "t_s": {}}
     for arch in archs:
