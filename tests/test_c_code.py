@@ -49,6 +49,7 @@ SOURCES = sorted(CDIR.glob("*.c"))
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CC = shutil.which("cc") or shutil.which("gcc")
 RTOL = 1e-9
+HELD_RTOL = 1e-6  # the held-torque inertia phase: two integrators
 EDGE = 1e-9  # relative distance to a feasibility boundary within which flags may differ
 FEASIBLE, INFEASIBLE, NO_VERDICT, NOT_APPLICABLE = 1, 0, -1, -2
 PARAM_SETS, SCENARIOS = 6, 50  # per shift: 300 random scenarios for each theorem
@@ -384,11 +385,12 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
     cond = adapters.conditions(sh)
     k = np.asarray(b["coefficients"]["k"], dtype=float) * np.ones_like(b["t_s"])
     finite = np.isfinite(b["t_s"])
-    with np.errstate(invalid="ignore"):
-        want = np.where(~finite, INFEASIBLE,
-                        np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
-                                 np.where(b["torque_limited"] & b["admissible"], FEASIBLE,
-                                          NOT_APPLICABLE)))
+    with np.errstate(invalid="ignore"):  # the batch's one logic, held torque included
+        want = np.where(b["drives"], NOT_APPLICABLE,
+                        np.where(~finite, INFEASIBLE,
+                                 np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
+                                          np.where(b["torque_limited"], FEASIBLE,
+                                                   NOT_APPLICABLE))))
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k >= 0), want, NO_VERDICT)
 
@@ -449,7 +451,9 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
             lam = _lambert(b["coefficients"])
             q = np.abs(lam["c0"] / lam["c1"]) * np.ones(SCENARIOS)
         err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
-        worst = np.flatnonzero(both & ~(err <= RTOL))
+        # held torque (inadmissible closed form): C's fixed-step RK4 against solve_ivp
+        tol = np.where(np.broadcast_to(b["admissible"], err.shape), RTOL, HELD_RTOL)
+        worst = np.flatnonzero(both & ~(err <= tol))
         assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
                                  f"{b['t_s'][worst]} (relative error {err[worst]})")
         compared += int(both.sum())
@@ -504,7 +508,7 @@ def test_theorem3_first_root_when_z_underflows_python(stem, kmh, accel):
     """
     mod, motor, sh, sc, b, root = _small_accel_case(stem, kmh, accel)
     assert float(_log_abs_z(b)) < UNDERFLOW  # the regime this test is about
-    assert float(b["t_s"]) == pytest.approx(root, rel=1e-6)
+    assert float(b["t_s_closed_form"]) == pytest.approx(root, rel=1e-6)
     neighbours = [dispatch.check(sh, adapters.scenario(sh, load_vehicle(None), motor,
                                                    kmh * units.KMH, accel=a), motor)
                   for a in (0.0, 2 * accel + 0.05)]
@@ -524,7 +528,10 @@ def test_theorem3_first_root_when_z_underflows_c(harness, stem, kmh, accel):
     index = list(mod.SHIFTS).index(sh.name)
     ((rc, t_s),) = run_harness(harness, [
         request("3", stem, index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
-    assert t_s == pytest.approx(root, rel=1e-6)
+    if bool(b["admissible"]):
+        assert t_s == pytest.approx(root, rel=1e-6)
+    else:  # the closed form's root would make the off-going brake drive: held torque
+        assert t_s == pytest.approx(float(b["t_s"]), rel=HELD_RTOL)
     assert rc in (FEASIBLE, NOT_APPLICABLE)
 
 

@@ -112,9 +112,9 @@ def test_theorem1_check_and_batch_agree(arch):
 
 @pytest.mark.parametrize("arch", ["dct", "dbt"])
 def test_c_theorem3_agrees_where_it_decides(harness, arch):  # noqa: F811
-    """The generated C computes the closed form; where it is admissible its verdict and time
-    are check's; where T_max would make the off-going element drive, the C answers
-    NOT_APPLICABLE (the held-torque phase is not in C yet: docs/theorems.md)."""
+    """The generated C gives check's verdict and time: the closed form where it is admissible,
+    its own fixed-step integration of the held-torque inertia phase where T_max would make the
+    off-going element drive (a TCU has no Python to fall back on)."""
     mod = MODULES[arch]
     reqs, rows = [], []
     for kmh in SPEEDS:
@@ -126,14 +126,14 @@ def test_c_theorem3_agrees_where_it_decides(harness, arch):  # noqa: F811
             reqs.append(request("3", arch, index, dict(mod.PARAMETERS), s.motor, sc.w_out0,
                                 sc.a_out, sc.T_o))
             rows.append(v)
-    decided = 0
+    held = 0
     for (rc, t_s), v in zip(run_harness(harness, reqs), rows):
-        if "sync_time_closed_form_s" in v.values:  # held torque: Python only
-            assert rc == NOT_APPLICABLE or (rc == INFEASIBLE and v.feasible is False)
-            continue
         want = {True: FEASIBLE, False: INFEASIBLE, None: NOT_APPLICABLE}[v.feasible]
         assert rc == want, v.reason
-        if v.values.get("sync_time_s") is not None:
+        if "sync_time_closed_form_s" in v.values:  # held torque: C's own RK4
+            held += 1
+            if v.values["sync_time_s"] is not None:
+                assert t_s == pytest.approx(v.values["sync_time_s"], rel=1e-6)
+        elif v.values.get("sync_time_s") is not None:
             assert t_s == pytest.approx(v.values["sync_time_s"], rel=1e-9)
-        decided += 1
-    assert decided > 0
+    assert held > 0 or arch == "dct"  # the dbt's sample includes the held-torque phase

@@ -348,6 +348,98 @@ int gearsym_dct_theorem1(const gearsym_dct_constants *c,
                ? GEARSYM_FEASIBLE : GEARSYM_INFEASIBLE;
 }
 
+/* Theorem 3's inertia phase under the held-torque law (numeric/theorem3.py
+ * held_torque_law): T_max, lowered to the torque that zeroes the off-going torque where T_max
+ * would make that friction element drive, never above the motor limit. Explicit RK4 at a
+ * fixed step from gear-A speed to gear-B speed (a TCU has no ODE solver). Returns 1 and the
+ * sync time in *t_s, 0 if the input does not synchronise within the horizon, -1 where the
+ * motor torque does not move the off-going torque. */
+#define GEARSYM_HELD_STEP 1e-4
+#define GEARSYM_HELD_HORIZON 60.0
+
+typedef struct {
+    double a0, aw, ao, aT; /* T_A = a0 + aw w_in + ao w_out + aT T_m */
+    double d0, dw, dO, dT; /* w_in' = d0 + dw w_in + dO w_out + dT T_m */
+    double sign, w_out0, a_out;
+    const gearsym_dct_motor *m;
+} held_law;
+
+static double held_torque(const held_law *L, double t, double w)
+{
+    const double wo = L->w_out0 + L->a_out * t;
+    double T = L->m->T_max;
+    const double T_A = L->a0 + L->aw * w + L->ao * wo + L->aT * T;
+    const double avail = gearsym_dct_torque_available(L->m, w);
+    if (L->sign * T_A < 0.0) {
+        T -= T_A / L->aT;
+    }
+    return T < avail ? T : avail;
+}
+
+static double held_rhs(const held_law *L, double t, double w)
+{
+    return L->d0 + L->dw * w + L->dO * (L->w_out0 + L->a_out * t) + L->dT * held_torque(L, t, w);
+}
+
+static int held_torque_sync(const gearsym_dct_constants *c,
+                            const gearsym_dct_motor *m, double w_out0, double a_out,
+                            double T_o, double *t_s)
+{
+    held_law L;
+    double base[2], e[2], t = 0.0, w, g;
+    const double h = GEARSYM_HELD_STEP;
+    cform_open_B(c, 0.0, 0.0, a_out, 0.0, T_o, base);
+    cform_open_B(c, 1.0, 0.0, a_out, 0.0, T_o, e);
+    L.dw = e[0] - base[0];
+    L.aw = e[1] - base[1];
+    cform_open_B(c, 0.0, 1.0, a_out, 0.0, T_o, e);
+    L.dO = e[0] - base[0];
+    L.ao = e[1] - base[1];
+    cform_open_B(c, 0.0, 0.0, a_out, 1.0, T_o, e);
+    L.dT = e[0] - base[0];
+    L.aT = e[1] - base[1];
+    L.d0 = base[0];
+    L.a0 = base[1];
+    L.sign = c->k_A > 0.0 ? 1.0 : (c->k_A < 0.0 ? -1.0 : 0.0);
+    L.w_out0 = w_out0;
+    L.a_out = a_out;
+    L.m = m;
+    if (L.aT == 0.0) {
+        return -1;
+    }
+    w = c->r_A * w_out0;
+    g = w - c->r_B * w_out0;
+    while (t < GEARSYM_HELD_HORIZON) {
+        const double k1 = held_rhs(&L, t, w);
+        const double k2 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k1);
+        const double k3 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k2);
+        const double k4 = held_rhs(&L, t + h, w + h * k3);
+        const double w1 = w + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+        const double g1 = w1 - c->r_B * (w_out0 + a_out * (t + h));
+        if (g < 0.0 && g1 >= 0.0) { /* cubic Hermite on the step for the crossing */
+            const double d0 = k1 - c->r_B * a_out, d1 = held_rhs(&L, t + h, w1) - c->r_B * a_out;
+            double lo = 0.0, hi = 1.0;
+            int i;
+            for (i = 0; i < 60; ++i) {
+                const double s = 0.5 * (lo + hi), s2 = s * s, s3 = s2 * s;
+                const double v = (2 * s3 - 3 * s2 + 1) * g + (s3 - 2 * s2 + s) * h * d0
+                                 + (-2 * s3 + 3 * s2) * g1 + (s3 - s2) * h * d1;
+                if (v < 0.0) {
+                    lo = s;
+                } else {
+                    hi = s;
+                }
+            }
+            *t_s = t + 0.5 * (lo + hi) * h;
+            return 1;
+        }
+        t += h;
+        w = w1;
+        g = g1;
+    }
+    return 0;
+}
+
 int gearsym_dct_theorem3(const gearsym_dct_constants *c,
                                const gearsym_dct_motor *m, double w_out0,
                                double a_out, double T_o, double *t_s)
@@ -451,12 +543,22 @@ int gearsym_dct_theorem3(const gearsym_dct_constants *c,
     if (best <= 0.0) {
         return GEARSYM_INFEASIBLE;
     }
+    if (!brakes_along(c, m, f, w_out0, a_out, T_o, best)) {
+        /* T_max would make the off-going friction element drive: the held-torque law */
+        const int held = held_torque_sync(c, m, w_out0, a_out, T_o, &best);
+        if (held < 0) {
+            return GEARSYM_NOT_APPLICABLE;
+        }
+        if (held == 0) {
+            return GEARSYM_INFEASIBLE;
+        }
+    }
     *t_s = best;
     w_sync = c->r_B * (w_out0 + a_out * best);
     if (w_sync > m->w_max) {
         return GEARSYM_INFEASIBLE;
     }
-    if (m->T_max * w_sync > m->P_max || !brakes_along(c, m, f, w_out0, a_out, T_o, best)) {
+    if (m->T_max * w_sync > m->P_max) {
         return GEARSYM_NOT_APPLICABLE;
     }
     return GEARSYM_FEASIBLE;

@@ -88,7 +88,9 @@ int gearsym_dct_theorem1(const gearsym_dct_constants *c,
 
 /*
  * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
- * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none.
+ * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none; where
+ * T_max would make the off-going friction element drive, the time under the held-torque law
+ * (fixed-step RK4, as numeric/theorem3.py held_torque_law).
  */
 int gearsym_dct_theorem3(const gearsym_dct_constants *c,
                                const gearsym_dct_motor *m, double w_out0,

@@ -54,8 +54,9 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     for i in zip(*np.nonzero(~np.broadcast_to(admissible, shape))) if shape else (
             [()] if not bool(admissible) else []):
         out = held_torque_sync(sh, motor, *(float(x[i]) for x in args))
-        if out is None:
+        if out is None:  # no law: no time either
             drives[i] = True
+            t_s[i] = np.nan
             continue
         t_s[i] = np.nan if out[0] is None else out[0]
         held[i] = out[1]
