@@ -176,11 +176,9 @@ def best_of(fn, repeats: int) -> float:
 
 
 def theorem3_verdict(b: dict, motor: types.Motor) -> np.ndarray:
-    """theorem3.theorem3's verdict from the batch: True, False or None (not torque limited)."""
-    with np.errstate(invalid="ignore"):
-        out = np.where(b["feasible"] & b["torque_limited"], True, None)
-        out = np.where(~np.isfinite(b["t_s"]) | (b["w_sync"] > motor.w_max), False, out)
-    return out
+    """theorem3.theorem3's verdict from the batch: True, False or None (the batch's own
+    ``no_verdict``: not torque limited, or no admissible motor torque law)."""
+    return np.where(b["feasible"], True, np.where(b["no_verdict"], None, False))
 
 
 def bench_batch(args, rng) -> dict:
@@ -221,7 +219,7 @@ def bench_batch(args, rng) -> dict:
             got = np.array([np.nan if v.values["sync_time_s"] is None
                             else v.values["sync_time_s"] for v in verdicts])
             assert np.allclose(got, b["t_s"][:n], rtol=1e-12, atol=0, equal_nan=True)
-            share = float(np.mean(b["feasible"] & b["torque_limited"]))
+            share = float(np.mean(b["feasible"]))
         res[theorem] = {"shift": sh, "scenarios": sc, "batch": b, "t_batch": t_batch,
                         "t_naive": t_naive, "share": share,
                         "arch": mod.NAME, "shift_name": sh.name}

@@ -51,8 +51,15 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     held = np.full(shape, np.nan)
     drives = np.zeros(shape, dtype=bool)  # no motor torque keeps the element braking
     args = [np.broadcast_to(np.asarray(x, dtype=float), shape) for x in (w_out0, a_out, T_o)]
-    for i in zip(*np.nonzero(~np.broadcast_to(admissible, shape))) if shape else (
-            [()] if not bool(admissible) else []):
+    inadmissible = ~np.broadcast_to(admissible, shape)
+    gain = affine(cform.open_B, sh.consts, "T_A", ("T_m",),
+                  {"w_in": 0.0, "w_out": 0.0, "dw_out": 0.0, "T_o": 0.0})[1][0]
+    if gain == 0:  # the motor torque never moves the off-going torque: no law (per shift)
+        drives = inadmissible.copy()
+        t_s = np.where(drives, np.nan, t_s)
+        inadmissible = np.zeros(shape, dtype=bool)
+    for i in zip(*np.nonzero(inadmissible)) if shape else (
+            [()] if bool(inadmissible) else []):
         out = held_torque_sync(sh, motor, *(float(x[i]) for x in args))
         if out is None:  # no law: no time either
             drives[i] = True
