@@ -9,6 +9,8 @@ the no-jerk acceleration; where the motor saturates it shows the torque hole and
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import simulate
@@ -38,7 +40,10 @@ def run(s: Setup, tr: Trajectory) -> tuple[simulate.SimResult, dict]:
     """Simulate the shift of ``tr`` forward; returns the result and its metrics, with how far
     the simulation strays from the trajectory."""
     T_m, cap_A, cap_B, breaks = commands(tr)
-    y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle, s.scenario)
+    # The trajectory's shift starts at the scenario's state after its gear-A lead-in, so the
+    # simulation starts where the trajectory does.
+    start = replace(s.scenario, w_out0=float(tr.w_out[0]))
+    y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle, start)
     res = simulate.simulate(s.shift, s.vehicle, T_m, cap_A, cap_B, (0.0, float(tr.t[-1])), y0,
                             stuck=("A",), breaks=breaks, dt=1e-3)
     m = simulate.metrics(res, s.scenario.a)
