@@ -36,17 +36,20 @@ typedef struct {
 } gearsym_constants;
 
 /* Sign conditions of the sufficiency proofs: gearsym_cform_conditions() out[] indices. */
-/* -(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the torque phase is largest when the
-   off-going element is released, T_A = 0 (Theorem 1 sufficiency, section 4.2.1) */
+/* -sign(k_A) (C3 - C4 C7/C8)/(C1 - C4 C5/C8) > 0: the motor power of the torque phase is largest
+   when the off-going element, which transmits torque in its locking direction, is released, T_A
+   = 0 (Theorem 1 sufficiency, section 4.2.1) */
 #define GEARSYM_CONDITION_POWER_PEAKS_AT_RELEASE 0
-/* d(w_in')/dT_A > 0: handing torque to the on-coming element decelerates the input, so Delta_S <
-   Delta_M (Theorem 2) */
+/* sign(k_A) d(w_in')/dT_A > 0: handing torque from the off-going element (which transmits it in
+   the direction of its slip, input above gear-A speed) to the on-coming one decelerates the
+   input, so Delta_S < Delta_M (Theorem 2) */
 #define GEARSYM_CONDITION_TRANSFER_SLOWS_INPUT 1
 /* d(w_in')/dT_m > 0 with the on-coming element open: the motor can drive the speed phase
    (Theorem 2) and the inertia phase (Theorem 3) */
 #define GEARSYM_CONDITION_MOTOR_DRIVES_INPUT_B_OPEN 2
-/* d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, with negative
-   torque, only slows the input (Theorem 3 sufficiency) */
+/* sign(k_B) d(w_in')/dT_B > 0: engaging the on-coming element before synchronisation, where its
+   slip and so its torque have the sign of -k_B (input below gear-B speed), only slows the input
+   (Theorem 3 sufficiency) */
 #define GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT 3
 #define GEARSYM_N_CONDITIONS 4
 
@@ -174,39 +177,40 @@ void gearsym_cform_transfer(const gearsym_constants *c, double w_in, double w_ou
 #define GEARSYM_TRANSFER_AFFINE_T_B_BY_T_A 13
 void gearsym_cform_transfer_affine(const gearsym_constants *c, double out[14]);
 
-/* Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is c0 + c1 t + c2 exp(-k
-   t) = 0 (Theorem 3, Eq:thm3adapt).
- * out[]: c0, c1, c2, k. */
-#define GEARSYM_SYNC_COEFFICIENTS_C0 0
-#define GEARSYM_SYNC_COEFFICIENTS_C1 1
-#define GEARSYM_SYNC_COEFFICIENTS_C2 2
+/* Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is f0 + f1 t phi1(-k t)
+   + f2 t^2 phi2(-k t) = 0, regular in the decay rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t +
+   c2 exp(-k t) for k > 0).
+ * out[]: f0, f1, f2, k. */
+#define GEARSYM_SYNC_COEFFICIENTS_F0 0
+#define GEARSYM_SYNC_COEFFICIENTS_F1 1
+#define GEARSYM_SYNC_COEFFICIENTS_F2 2
 #define GEARSYM_SYNC_COEFFICIENTS_K 3
 void gearsym_cform_sync_coefficients(const gearsym_constants *c, double w_in0, double w_out0,
                                      double a_out, double T_m, double T_o, double out[4]);
 
 /* Exact offsets and gains of ``sync_coefficients``, affine in w_in0, w_out0, a_out, T_m, T_o: key
    ``out`` is the output at zero state, ``out/x`` its derivative in x.
- * out[]: c0, c0/w_in0, c0/w_out0, c0/a_out, c0/T_m, c0/T_o, c1, c1/w_in0, c1/w_out0, c1/a_out,
-          c1/T_m, c1/T_o, c2, c2/w_in0, c2/w_out0, c2/a_out, c2/T_m, c2/T_o, k, k/w_in0, k/w_out0,
+ * out[]: f0, f0/w_in0, f0/w_out0, f0/a_out, f0/T_m, f0/T_o, f1, f1/w_in0, f1/w_out0, f1/a_out,
+          f1/T_m, f1/T_o, f2, f2/w_in0, f2/w_out0, f2/a_out, f2/T_m, f2/T_o, k, k/w_in0, k/w_out0,
           k/a_out, k/T_m, k/T_o. */
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0 0
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0_BY_W_IN0 1
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0_BY_W_OUT0 2
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0_BY_A_OUT 3
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0_BY_T_M 4
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C0_BY_T_O 5
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1 6
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1_BY_W_IN0 7
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1_BY_W_OUT0 8
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1_BY_A_OUT 9
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1_BY_T_M 10
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C1_BY_T_O 11
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2 12
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2_BY_W_IN0 13
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2_BY_W_OUT0 14
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2_BY_A_OUT 15
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2_BY_T_M 16
-#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_C2_BY_T_O 17
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0 0
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0_BY_W_IN0 1
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0_BY_W_OUT0 2
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0_BY_A_OUT 3
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0_BY_T_M 4
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F0_BY_T_O 5
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1 6
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1_BY_W_IN0 7
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1_BY_W_OUT0 8
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1_BY_A_OUT 9
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1_BY_T_M 10
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F1_BY_T_O 11
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2 12
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2_BY_W_IN0 13
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2_BY_W_OUT0 14
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2_BY_A_OUT 15
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2_BY_T_M 16
+#define GEARSYM_SYNC_COEFFICIENTS_AFFINE_F2_BY_T_O 17
 #define GEARSYM_SYNC_COEFFICIENTS_AFFINE_K 18
 #define GEARSYM_SYNC_COEFFICIENTS_AFFINE_K_BY_W_IN0 19
 #define GEARSYM_SYNC_COEFFICIENTS_AFFINE_K_BY_W_OUT0 20

@@ -113,6 +113,12 @@ class _NumPy(NumPyPrinter):
     def _print_Integer(self, expr):
         return _big_integer(int(expr)) or super()._print_Integer(expr)
 
+    def _print_phi1(self, expr):  # the entire functions of theorems.Sync, in cform.py.j2
+        return f"_phi1({self._print(expr.args[0])})"
+
+    def _print_phi2(self, expr):
+        return f"_phi2({self._print(expr.args[0])})"
+
 
 class _C(C99CodePrinter):
     def __init__(self, struct: str | None = None, names: tuple[str, ...] = ()) -> None:
@@ -126,6 +132,12 @@ class _C(C99CodePrinter):
 
     def _print_Integer(self, expr):
         return _big_integer(int(expr)) or super()._print_Integer(expr)
+
+    def _print_phi1(self, expr):  # the entire functions of theorems.Sync, in the C runtime
+        return f"gearsym_phi1({self._print(expr.args[0])})"
+
+    def _print_phi2(self, expr):
+        return f"gearsym_phi2({self._print(expr.args[0])})"
 
 
 def _wrap(text: str, first: int, indent: int, width: int = 100, sep: str = " ") -> str:
@@ -317,8 +329,9 @@ def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
          "on-coming torque (Theorem 2).",
          th.transfer, state("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A")),
         ("sync_coefficients", "Inertia phase with T_m constant and T_B = 0: synchronisation "
-         "with gear B is c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).",
-         {"c0": sync.c0, "c1": sync.c1, "c2": sync.c2, "k": sync.k},
+         "with gear B is f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) = 0, regular in the decay "
+         "rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t + c2 exp(-k t) for k > 0).",
+         {"f0": sync.f0, "f1": sync.f1, "f2": sync.f2, "k": sync.k},
          state("w_in0", "w_out0", "a_out", "T_m", "T_o")),
         ("sync_speed", "Inertia phase: input speed w_in(t) in closed form (Eq:thm3tpm).",
          {"w_in": sync.omega_in}, (*state("w_in0", "w_out0", "a_out", "T_m", "T_o"),

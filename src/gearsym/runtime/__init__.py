@@ -1,8 +1,9 @@
 """The hand-written numerics that generated code calls, shipped once (no SymPy).
 
-Generated NumPy modules import :func:`broadcast` from here, and the numeric layer uses
-:func:`sync_time` (Theorem 3, Eq:thm3adapt), :func:`torque_available` and the name mangling
-of :func:`python_name` / :func:`source_name`. The C counterparts are ``gearsym_runtime.h``
+Generated NumPy modules import :func:`broadcast`, :func:`phi1` and :func:`phi2` from here,
+and the numeric layer uses :func:`sync_time` and :func:`sync_residual` (Theorem 3,
+Eq:thm3adapt), :func:`torque_available` and the name mangling of :func:`python_name` /
+:func:`source_name`. The C counterparts are ``gearsym_runtime.h``
 and ``gearsym_runtime.c`` in this folder, copied next to every generated C source.
 """
 
@@ -13,8 +14,8 @@ import re
 
 import numpy as np
 
-__all__ = ["IDENTIFIER", "broadcast", "python_name", "source_name", "sync_time",
-           "torque_available"]
+__all__ = ["IDENTIFIER", "broadcast", "lambert_time", "phi1", "phi2", "python_name",
+           "quadratic_time", "source_name", "sync_residual", "sync_time", "torque_available"]
 
 #: A name a topology may give a parameter (the generated code is safe for any of them).
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -99,9 +100,10 @@ def _w_guess(L, negative, lower):
 _BLOCK = 8192  # scenarios at a time: the temporaries stay in cache
 
 
-def sync_time(c0, c1, c2, k):
+def lambert_time(c0, c1, c2, k):
     """First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt); nan where
-    there is none. Requires k > 0 (damped input).
+    there is none. Requires k > 0 (damped input); :func:`sync_time` is the form regular in
+    k >= 0 that the checks use.
 
     With s = k t, a = c0, b = c1/k, c = c2 the roots are s = W_b(z) - a/b on the Lambert W
     branches b = 0, -1, z = -(c/b) exp(a/b); W_-1 gives the smaller one, and it is positive
@@ -151,3 +153,87 @@ def _sync_block(a, c1, c, k):
     s = np.where(near, x, x - q)
     exists = ~negative | (L <= -1.0) | (b == 0)
     return np.where((k > 0) & exists & (s > 0), s / k, np.nan)
+
+
+_SMALL = 1e-2  # |x| below which phi1, phi2 are their Taylor polynomials; k t below which
+#                sync_time uses the second-order expansion instead of the Lambert root
+
+
+def phi1(x):
+    """(exp(x) - 1)/x, continued by 1 at x = 0 (theorems.phi1; entire)."""
+    x = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):
+        small = np.abs(x) < _SMALL
+        xs = np.where(small, 1.0, x)
+        out = np.where(small, 1 + x * (1 / 2 + x * (1 / 6 + x * (1 / 24 + x / 120))),
+                       np.expm1(xs) / xs)
+    return out if out.shape else float(out)
+
+
+def phi2(x):
+    """(exp(x) - 1 - x)/x^2, continued by 1/2 at x = 0 (theorems.phi2; entire)."""
+    x = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):
+        small = np.abs(x) < _SMALL
+        xs = np.where(small, 1.0, x)
+        out = np.where(small, 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720))),
+                       (np.expm1(xs) - xs) / (xs * xs))
+    return out if out.shape else float(out)
+
+
+def sync_residual(f0, f1, f2, k, t):
+    """f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) and f'(t): input speed minus gear-B
+    speed along Theorem 3's inertia phase (theorems.Sync), regular in k >= 0."""
+    x = -np.asarray(k, dtype=float) * t
+    p1 = phi1(x)
+    f = f0 + f1 * t * p1 + f2 * t * t * phi2(x)
+    df = f1 + (f2 - k * f1) * t * p1
+    return f, df
+
+
+def quadratic_time(a, b, c):
+    """Smallest t > 0 with a t^2 + b t + c = 0 (nan where there is none), without
+    cancellation (the root of larger modulus first, the other from the product)."""
+    a, b, c = (np.asarray(x, dtype=float) for x in (a, b, c))
+    with np.errstate(all="ignore"):
+        disc = b * b - 4 * a * c
+        root = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        q = -0.5 * (b + np.where(b >= 0, root, -root))
+        r1 = np.where(a != 0, q / np.where(a != 0, a, 1.0), -c / np.where(b != 0, b, np.nan))
+        r2 = np.where((a != 0) & (q != 0), c / np.where(q != 0, q, 1.0), np.nan)
+        best = np.minimum(np.where(r1 > 0, r1, np.inf), np.where(r2 > 0, r2, np.inf))
+    return np.where(np.isfinite(best), best, np.nan)
+
+
+def sync_time(f0, f1, f2, k):
+    """First t > 0 with f(t) = 0 (:func:`sync_residual`; Theorem 3, Eq:thm3adapt); nan where
+    there is none. Regular in the decay rate k >= 0: no damping is no special case.
+
+    Where k t >= 0.01 the Lambert W root (:func:`lambert_time`) of
+    c0 + c1 t + c2 exp(-k t), c1 = f2/k, c2 = (f2/k - f1)/k, c0 = f0 - c2
+    (theorems.Sync.lambert) is accurate as it is. Below, where its terms cancel, and at
+    k = 0 (f is the quadratic f0 + f1 t + f2 t^2/2), the second-order expansion
+    f0 + f1 t + (f2 - k f1) t^2/2 gives the root, polished by Newton steps on f itself (only
+    there: its error is O((k t)^3), the Lambert root's is rounding).
+    """
+    f0, f1, f2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f0, f1, f2, k)))
+    with np.errstate(all="ignore"):
+        pos = k > 0
+        ks = np.where(pos, k, 1.0)
+        c1 = f2 / ks
+        c2 = (c1 - f1) / ks
+        t = np.asarray(lambert_time(f0 - c2, c1, c2, ks), dtype=float)
+        t = np.where(pos, t, np.nan)
+        t_q = quadratic_time((f2 - k * f1) / 2, f1, f0)
+        use_q = (np.isfinite(t_q) & (k >= 0) & (k * t_q < _SMALL)
+                 & ~(np.isfinite(t) & (k * t >= _SMALL)))
+        if use_q.any():
+            t = np.array(np.where(use_q, t_q, t))
+            tq, a, b, c, kk = (x[use_q] for x in (t, f0, f1, f2, k))
+            for _ in range(4):  # Newton on f, a step kept only where it lowers |f|
+                f, df = sync_residual(a, b, c, kk, tq)
+                new = tq - np.where(df != 0, f / np.where(df != 0, df, 1.0), 0.0)
+                better = (new > 0) & (np.abs(sync_residual(a, b, c, kk, new)[0]) <= np.abs(f))
+                tq = np.where(better, new, tq)
+            t[use_q] = tq
+    return t if t.shape else float(t)
