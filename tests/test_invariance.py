@@ -153,7 +153,7 @@ def results(module, shifts: list[str], back: dict[str, str]) -> dict:
     params = {back.get(k, k): v for k, v in module.PARAMETERS.items()}
     forward = {v: k for k, v in back.items()}
     local = {forward.get(k, k): v for k, v in params.items()}
-    out = {"ratios": module.ratios(**local), "checks": {}}
+    out = {"ratios": adapters.call(module.ratios, local), "checks": {}}
     for name in shifts:
         sh = adapters.shift_of(module, name, local)
         for kmh, a in SCENARIOS:

@@ -1,10 +1,11 @@
 """The verdict of ``check`` on every point of a grid over the operating envelope, batched.
 
 Each cell is what :func:`.check.check` decides at that point (same theorem, same premises,
-same figures within the batch solvers' tolerance): the regen shift, Theorem 1
-(:func:`.theorem1.theorem1_batch`), Theorem 2 (:mod:`.theorem2_batch`) and Theorem 3
-(:func:`.theorem3.theorem3_batch`) over arrays, and the scalar :func:`.check.check` for the few
-cells no closed form covers (Theorem 3 with the motor torque held below T_max). On top of the
+same figures within the batch solvers' tolerance), read from the batch functions that
+``check`` itself decides with: the regen shift (:func:`.regen.regen_batch`), Theorem 1
+(:func:`.theorem1.theorem1_batch`, its ``applies``), Theorem 2 (:mod:`.theorem2_batch`) and
+Theorem 3 (:func:`.theorem3.theorem3_batch`, its ``feasible``, ``no_verdict`` and
+``drives``, the held-torque law included). On top of the
 verdict each cell names the limit that decides it (``binding``) and how far it is from it
 (``margin``, in that limit's unit, ``margin_unit``; > 0 on the feasible side).
 """
@@ -17,13 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GearsymError
-from ..generated import cform
 from ..units import KMH, PERCENT
 from . import theorem2_batch
-from .adapters import call, conditions, failed_conditions, scenario
-from .check import check, theorem_for
+from .adapters import conditions, failed_conditions, scenario
+from .check import theorem_for
+from .regen import regen_batch
 from .theorem1 import theorem1_batch
-from .theorem3 import theorem3_batch
+from .theorem3 import PREMISES, theorem3_batch
 from .types import Motor, Scenario, Shift
 from .vehicle import Vehicle
 
@@ -116,7 +117,7 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
     which = theorem_for(sh, Scenario(*(1.0 for _ in Scenario.__dataclass_fields__)))
     out["theorem"][:] = np.where(regen, "regen", which)
     if regen.any():
-        _regen(out, sh, sc, regen)
+        _regen(out, sh, sc, motor, regen)
     rest = ~regen
     if rest.any():
         {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
@@ -126,26 +127,38 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
                  out.pop("margin_unit"), out)
 
 
-def _regen(out, sh: Shift, sc: Scenario, m: np.ndarray) -> None:
-    end = call(cform.stuck_B, sh.consts, {"w_out": sc.w_out0, "dw_out": sc.a_out,
-                                          "T_o": sc.T_o})
-    worst = np.full(len(m), np.inf)
-    if sh.off_kind.startswith("one-way"):
-        worst = np.minimum(worst, sc.T_A0)
-    if sh.on_kind.startswith("one-way"):
-        worst = np.minimum(worst, end["T_B"])
-    bad = m & (worst < 0)
-    good = m & ~bad
+def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray) -> None:
+    """The regen cells, decided by :func:`.regen.regen_batch` (``check``'s own premises)."""
+    b = regen_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0, sc.T_A0)
+    bad = m & (b["one_way"] < 0)
     _set(out, bad, feasible=0.0, binding="one-way element would carry negative torque",
-         margin=worst, margin_unit="N m")
-    _set(out, good, feasible=1.0, binding="none", margin=worst, margin_unit="N m")
+         margin=b["one_way"], margin_unit="N m")
+    rest = m & ~bad
+    for g in ("A", "B"):  # check's order: gear A's limits first, then gear B's
+        x = b[g]
+        fast = rest & x["over_speed"]
+        _set(out, fast, feasible=0.0, binding="motor speed", margin=motor.w_max - x["w"],
+             margin_unit="rad/s")
+        rest = rest & ~fast
+    slack = np.minimum(b["A"]["avail"] - np.abs(b["A"]["T_m"]),
+                       b["B"]["avail"] - np.abs(b["B"]["T_m"]))
+    for g in ("A", "B"):
+        x = b[g]
+        over = rest & x["over_torque"]
+        power = x["avail"] < motor.T_max  # past the corner speed: P_max binds
+        _set(out, over & power, binding="motor power")
+        _set(out, over & ~power, binding="motor torque")
+        _set(out, over, feasible=0.0, margin=x["avail"] - np.abs(x["T_m"]), margin_unit="N m")
+        rest = rest & ~over
+    margin = np.minimum(b["one_way"], slack)
+    _set(out, rest, feasible=1.0, binding="none", margin=margin, margin_unit="N m")
 
 
 def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
-    if sh.consts["k_A"] <= 0 or failed_conditions(conditions(sh), ("power_peaks_at_release",)):
+    b = theorem1_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_tr)
+    if not b["applies"]:  # check's no verdict (orientation or sign condition)
         _set(out, m, binding="premise")
         return
-    b = theorem1_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_tr)
     over = b["w_in"] > motor.w_max
     _set(out, m, required_power_W=b["P_m"], power_limit_W=b["P_limit"],
          feasible=b["feasible"].astype(float))
@@ -194,26 +207,28 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
 
 
 def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
-    if failed_conditions(conditions(sh), ("motor_drives_input_B_open",
-                                          "early_on_coming_slows_input")):
+    """The Theorem 3 cells, decided by :func:`.theorem3.theorem3_batch` (closed form where
+    admissible, the held-torque law elsewhere: ``check``'s one logic)."""
+    if failed_conditions(conditions(sh), PREMISES):  # theorem3_batch's ``applies``
         _set(out, m, binding="premise")
         return
     b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     t_s, w_sync = b["t_s"], b["w_sync"]
+    drives = m & b["drives"]
+    _set(out, drives, binding="off-going element would have to drive")
+    m = m & ~drives
+    _set(out, m, sync_time_s=t_s)
     never = m & ~np.isfinite(t_s)
     _set(out, never, feasible=0.0, binding="never synchronises")
     m = m & ~never
-    held = m & ~b["admissible"]
-    m = m & b["admissible"]
-    _set(out, m, sync_time_s=t_s)
     over = m & (w_sync > motor.w_max)
     _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w_sync,
          margin_unit="rad/s")
     m = m & ~over
-    corner = m & (motor.T_max * w_sync > motor.P_max)
+    corner = m & b["no_verdict"]  # the motor leaves the torque-limited region
     _set(out, corner, binding="motor power", margin=motor.P_max - motor.T_max * w_sync,
          margin_unit="W")
-    m = m & ~corner
+    m = m & b["feasible"]
     if max_sync is not None:
         slow = m & (t_s > max_sync)
         _set(out, slow, feasible=0.0, binding="sync time", margin=max_sync - t_s,
@@ -221,36 +236,17 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
         m = m & ~slow
     _set(out, m, feasible=1.0, binding="none", margin=motor.w_max - w_sync,
          margin_unit="rad/s")
-    for i in np.flatnonzero(held):  # no closed form: the scalar check, point by point
-        one = Scenario(*(float(getattr(sc, f)[i]) for f in Scenario.__dataclass_fields__))
-        v = check(sh, one, motor, max_sync_time=max_sync)
-        t = v.values.get("sync_time_s")
-        out["sync_time_s"][i] = np.nan if t is None else t
-        out["feasible"][i] = np.nan if v.feasible is None else float(v.feasible)
-        w = v.values.get("sync_speed_rad_s")
-        if t is None:
-            out["binding"][i] = "off-going element would have to drive"
-        elif w is not None and w > motor.w_max:
-            out["binding"][i], out["margin"][i] = "motor speed", motor.w_max - w
-            out["margin_unit"][i] = "rad/s"
-        elif v.feasible is None:
-            out["binding"][i] = "motor power"
-        elif not v.feasible:
-            out["binding"][i], out["margin"][i] = "sync time", max_sync - t
-            out["margin_unit"][i] = "s"
-        else:
-            out["margin"][i], out["margin_unit"][i] = motor.w_max - w, "rad/s"
 
 
 def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
     """check's overrides: the motor already over speed in gear A, or a demand over 100 %."""
     w0 = sh.consts["r_A"] * sc.w_out0
     over = w0 > motor.w_max
-    demand = ~over & (sc.dtd > 1 + 1e-9)
+    demand = ~over & (np.abs(sc.dtd) > 1 + 1e-9)  # braking as driving (check)
     _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w0,
          margin_unit="rad/s")
-    _set(out, demand, feasible=0.0, binding="demand over 100 %", margin=100 * (1 - sc.dtd),
-         margin_unit="%")
+    _set(out, demand, feasible=0.0, binding="demand over 100 %",
+         margin=100 * (1 - np.abs(sc.dtd)), margin_unit="%")
 
 
 #: The text fields of a grid, held as small integer codes into these names.

@@ -12,6 +12,9 @@ from ..runtime import sync_residual, sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
 from .types import Motor, Scenario, Shift, Verdict
 
+#: Theorem 3's sign conditions (section 4.2.3; gearsym.generated.cform.CONDITIONS).
+PREMISES = ("motor_drives_input_B_open", "early_on_coming_slows_input")
+
 
 def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
@@ -23,9 +26,12 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     ``w_sync`` (rad/s), ``feasible`` (what ``check`` says is feasible), ``no_verdict``
     (``check`` gives none), ``torque_limited`` (T_max w <= P_max up to synchronisation: the
     theorem's premise), ``admissible``, ``held_torque`` (N m, the motor torque at the start
-    where it is held below T_max, else nan) and ``drives`` (no motor torque keeps the
-    off-going element from driving).
+    where it is held below T_max, else nan), ``drives`` (no motor torque keeps the
+    off-going element from driving) and ``applies``, the per-shift sign conditions
+    :func:`theorem3` decides with (where False, ``check`` gives no verdict whatever the
+    arrays say).
     """
+    applies = not failed_conditions(conditions(sh), PREMISES)
     # The coefficients are affine in the scenario, with exact gains from SymPy.
     g = call(cform.sync_coefficients_affine, sh.consts)
     r_A = sh.consts["r_A"]
@@ -72,7 +78,8 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     return {"t_s": out(t_s), "t_s_closed_form": t_closed, "w_sync": out(w_sync),
             "feasible": out(feasible), "no_verdict": out(no_verdict),
             "torque_limited": out(torque_limited), "admissible": admissible,
-            "held_torque": out(held), "drives": out(drives), "coefficients": co}
+            "held_torque": out(held), "drives": out(drives), "applies": applies,
+            "coefficients": co}
 
 
 def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
@@ -121,8 +128,8 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     v = Verdict(sh.arch, sh.name, None, "3", "")
     cond = conditions(sh)
     v.conditions = cond
-    failed = failed_conditions(cond, ("motor_drives_input_B_open", "early_on_coming_slows_input"))
-    if failed:
+    failed = failed_conditions(cond, PREMISES)  # theorem3_batch's ``applies``
+    if failed:  # no inertia phase to integrate
         return no_verdict(v, failed)
     b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     co = b["coefficients"]
