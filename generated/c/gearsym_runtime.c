@@ -130,29 +130,37 @@ double gearsym_lambert_time(double c0, double c1, double c2, double k)
     return s > 0.0 ? s / k : -1.0;
 }
 
-double gearsym_phi1(double x)
-{
-    if (fabs(x) < GEARSYM_SMALL) {
-        return 1.0 + x * (0.5 + x * (1.0 / 6 + x * (1.0 / 24 + x / 120)));
-    }
-    return expm1(x) / x;
-}
-
+/* phi2 by its Taylor polynomial or one expm1; phi1 = 1 + x phi2 (gearsym.runtime._phis). */
 double gearsym_phi2(double x)
 {
     if (fabs(x) < GEARSYM_SMALL) {
         return 0.5 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x / 720)));
     }
-    return (expm1(x) - x) / (x * x);
+    return (expm1(x) / x - 1.0) / x;
+}
+
+double gearsym_phi1(double x)
+{
+    return 1.0 + x * gearsym_phi2(x);
+}
+
+/* f, f' and f'' = (f2 - k f1) exp(-k t) of gearsym_sync_residual at t. */
+static double sync_derivatives(const double f[4], double t, double *df, double *d2f)
+{
+    const double x = -f[3] * t, p2 = gearsym_phi2(x), p1 = 1.0 + x * p2;
+    const double u = f[2] - f[3] * f[1];
+    if (df) {
+        *df = f[1] + u * t * p1;
+    }
+    if (d2f) {
+        *d2f = u * (1.0 + x * p1);
+    }
+    return f[0] + t * (f[1] * p1 + f[2] * t * p2);
 }
 
 double gearsym_sync_residual(const double f[4], double t, double *df)
 {
-    const double x = -f[3] * t, p1 = gearsym_phi1(x);
-    if (df) {
-        *df = f[1] + (f[2] - f[3] * f[1]) * t * p1;
-    }
-    return f[0] + f[1] * t * p1 + f[2] * t * t * gearsym_phi2(x);
+    return sync_derivatives(f, t, df, NULL);
 }
 
 /* Smallest t > 0 with a t^2 + b t + c = 0, or -1; the larger root first (no cancellation). */
@@ -177,37 +185,37 @@ static double quadratic_time(double a, double b, double c)
 
 double gearsym_sync_time(double f0, double f1, double f2, double k)
 {
-    /* See gearsym.runtime.sync_time: the Lambert root where k t >= 0.01, else the
-     * second-order expansion polished by Newton steps on f. */
+    /* See gearsym.runtime.sync_time: where k t < 0.01 the second-order expansion's root,
+     * polished by two Halley steps on f and kept where they converge near it; elsewhere the
+     * Lambert root. */
     const double f[4] = {f0, f1, f2, k};
-    double best = -1.0, tq;
-    int i;
+    double t0, c1, c2;
     if (!isfinite(f0) || !isfinite(f1) || !isfinite(f2) || !(k >= 0.0) || !isfinite(k)) {
         return -1.0;
     }
-    if (k > 0.0) {
-        const double c1 = f2 / k, c2 = (c1 - f1) / k;
-        best = gearsym_lambert_time(f0 - c2, c1, c2, k);
-        if (best > 0.0 && k * best >= GEARSYM_SMALL) {
-            return best;
+    t0 = quadratic_time(0.5 * (f2 - k * f1), f1, f0);
+    if (t0 > 0.0 && k * t0 < GEARSYM_SMALL) {
+        double x = t0, step = 0.0;
+        int i;
+        for (i = 0; i < 2; ++i) {
+            double df, d2f;
+            const double fv = sync_derivatives(f, x, &df, &d2f);
+            step = 2.0 * fv * df / (2.0 * df * df - fv * d2f);
+            if (!isfinite(step)) {
+                step = 0.0;
+            }
+            x -= step;
+        }
+        if (x > 0.0 && fabs(step) <= 1e-6 * x && fabs(x - t0) <= 0.1 * t0) {
+            return x;
         }
     }
-    tq = quadratic_time(0.5 * (f2 - k * f1), f1, f0);
-    if (!(tq > 0.0 && k * tq < GEARSYM_SMALL)) {
-        return best;
+    if (!(k > 0.0)) {
+        return -1.0;
     }
-    for (i = 0; i < 4; ++i) { /* Newton on f, a step kept only where it lowers |f| */
-        double df, fv = gearsym_sync_residual(f, tq, &df), nv;
-        if (df == 0.0) {
-            break;
-        }
-        nv = tq - fv / df;
-        if (!(nv > 0.0 && fabs(gearsym_sync_residual(f, nv, NULL)) <= fabs(fv))) {
-            break;
-        }
-        tq = nv;
-    }
-    return tq;
+    c1 = f2 / k;
+    c2 = (c1 - f1) / k;
+    return gearsym_lambert_time(f0 - c2, c1, c2, k);
 }
 
 static int finite_motor(const gearsym_motor *m)
@@ -267,7 +275,7 @@ static int brakes_along(const gearsym_constants *c, const gearsym_motor *m, cons
     beta = sign * (gw * c->r_B + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]) * a_out;
     gamma = sign * gw;
     lo = alpha + gamma * f[0];
-    v1 = alpha + beta * t_s + gamma * gearsym_sync_residual(f, t_s, NULL);
+    v1 = alpha + beta * t_s; /* f(t_s) = 0 at the root */
     if (v1 < lo) {
         lo = v1;
     }

@@ -48,9 +48,9 @@ double gearsym_phi2(double x);
  * speed along Theorem 3's inertia phase, regular in k >= 0; writes f'(t) to *df if not NULL. */
 double gearsym_sync_residual(const double f[4], double t, double *df);
 
-/* First t > 0 with f(t) = 0 (gearsym_sync_residual), or -1 if there is none or k < 0: the
- * Lambert root where k t >= 0.01, else the second-order expansion (exact at k = 0, no
- * damping) polished by Newton steps. */
+/* First t > 0 with f(t) = 0 (gearsym_sync_residual), or -1 if there is none or k < 0: where
+ * k t < 0.01 the root of the second-order expansion (exact at k = 0, no damping) polished by
+ * two Halley steps, elsewhere the Lambert root (gearsym_lambert_time). */
 double gearsym_sync_time(double f0, double f1, double f2, double k);
 
 /*

@@ -106,20 +106,27 @@ def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
     beta = sign * (g[0] * r_B + g[1]) * a_out
     gamma = sign * g[0]
 
-    def value(t):
-        return alpha + beta * t + gamma * sync_residual(f0, f1, f2, k, t)[0]
-
     with np.errstate(all="ignore"):
-        end = np.where(np.isfinite(t_s), t_s, 0.0)
+        synced = np.isfinite(t_s)
+        end = np.where(synced, t_s, 0.0)
+        # f(0) = f0, and f(t_s) = 0 at the root: only the stationary point needs f itself
+        lowest = np.minimum(alpha + gamma * f0, alpha + beta * end + gamma * np.where(synced, 0.0,
+                                                                                      f0))
         u = f2 - k * f1
         y = (-beta / np.where(gamma != 0, gamma, np.nan) - f1) / np.where(u != 0, u, np.nan)
         ky = k * y
         t_star = np.where(np.abs(ky) < 1e-8, y * (1 + ky / 2),
                           -np.log1p(-ky) / np.where(k != 0, k, 1.0))
-        t_star = np.where(np.isfinite(t_star), np.clip(t_star, 0.0, end), 0.0)
-        tol = -1e-9 * (1 + np.abs(alpha))
-        lowest = np.minimum(np.minimum(value(0.0), value(end)), value(t_star))
-        return lowest >= tol
+        inside = np.isfinite(t_star) & (t_star > 0) & (t_star < end)
+        if np.any(inside):
+            shape = np.broadcast(lowest, inside).shape
+            lowest = np.array(np.broadcast_to(lowest, shape))
+            parts = [np.broadcast_to(x, shape)[inside] for x in (alpha, beta, gamma, f0, f1, f2,
+                                                                  k, t_star)]
+            a_, b_, g_, ts = parts[0], parts[1], parts[2], parts[7]
+            at_star = a_ + b_ * ts + g_ * sync_residual(*parts[3:7], ts)[0]
+            lowest[inside] = np.minimum(lowest[inside], at_star)
+        return lowest >= -1e-9 * (1 + np.abs(alpha))
 
 
 def theorem3(sh: Shift, sc: Scenario, motor: Motor,

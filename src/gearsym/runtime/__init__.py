@@ -156,17 +156,34 @@ def _sync_block(a, c1, c, k):
 
 
 _SMALL = 1e-2  # |x| below which phi1, phi2 are their Taylor polynomials; k t below which
-#                sync_time uses the second-order expansion instead of the Lambert root
+#                sync_time takes the second-order expansion instead of the Lambert root
+
+
+def _phis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi1(x), phi2(x) from one expm1 (or one Taylor polynomial), phi1 = 1 + x phi2;
+    only the formulas some element needs are run."""
+    small = np.abs(x) < _SMALL
+    if small.all():
+        p2 = _taylor2(x)
+    elif not small.any():
+        p2 = (np.expm1(x) / x - 1.0) / x
+    else:
+        p2 = np.empty_like(x)
+        p2[small] = _taylor2(x[small])
+        xb = x[~small]
+        p2[~small] = (np.expm1(xb) / xb - 1.0) / xb
+    return 1.0 + x * p2, p2
+
+
+def _taylor2(x: np.ndarray) -> np.ndarray:
+    return 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720)))
 
 
 def phi1(x):
     """(exp(x) - 1)/x, continued by 1 at x = 0 (theorems.phi1; entire)."""
     x = np.asarray(x, dtype=float)
     with np.errstate(all="ignore"):
-        small = np.abs(x) < _SMALL
-        xs = np.where(small, 1.0, x)
-        out = np.where(small, 1 + x * (1 / 2 + x * (1 / 6 + x * (1 / 24 + x / 120))),
-                       np.expm1(xs) / xs)
+        out = _phis(np.atleast_1d(x).ravel())[0].reshape(x.shape)
     return out if out.shape else float(out)
 
 
@@ -174,66 +191,89 @@ def phi2(x):
     """(exp(x) - 1 - x)/x^2, continued by 1/2 at x = 0 (theorems.phi2; entire)."""
     x = np.asarray(x, dtype=float)
     with np.errstate(all="ignore"):
-        small = np.abs(x) < _SMALL
-        xs = np.where(small, 1.0, x)
-        out = np.where(small, 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720))),
-                       (np.expm1(xs) - xs) / (xs * xs))
+        out = _phis(np.atleast_1d(x).ravel())[1].reshape(x.shape)
     return out if out.shape else float(out)
+
+
+def _derivatives(f0, f1, f2, k, t):
+    """f(t), f'(t) and f''(t) of :func:`sync_residual` (f'' = (f2 - k f1) exp(-k t))."""
+    x = -k * t
+    p1, p2 = _phis(x)
+    u = f2 - k * f1
+    return f0 + t * (f1 * p1 + f2 * t * p2), f1 + u * t * p1, u * (1.0 + x * p1)
 
 
 def sync_residual(f0, f1, f2, k, t):
     """f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) and f'(t): input speed minus gear-B
     speed along Theorem 3's inertia phase (theorems.Sync), regular in k >= 0."""
-    x = -np.asarray(k, dtype=float) * t
-    p1 = phi1(x)
-    f = f0 + f1 * t * p1 + f2 * t * t * phi2(x)
-    df = f1 + (f2 - k * f1) * t * p1
-    return f, df
+    f0, f1, f2, k, t = np.broadcast_arrays(*(np.asarray(x, dtype=float)
+                                             for x in (f0, f1, f2, k, t)))
+    shape = f0.shape
+    with np.errstate(all="ignore"):
+        f, df, _ = _derivatives(*(np.ravel(x) for x in (f0, f1, f2, k, t)))
+    f, df = f.reshape(shape), df.reshape(shape)
+    return (f, df) if shape else (float(f), float(df))
 
 
 def quadratic_time(a, b, c):
     """Smallest t > 0 with a t^2 + b t + c = 0 (nan where there is none), without
-    cancellation (the root of larger modulus first, the other from the product)."""
+    cancellation: q = -(b + sign(b) sqrt(b^2 - 4 a c))/2, roots q/a and c/q (c/q = -c/b,
+    the linear root, at a = 0)."""
     a, b, c = (np.asarray(x, dtype=float) for x in (a, b, c))
     with np.errstate(all="ignore"):
-        disc = b * b - 4 * a * c
-        root = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        q = -0.5 * (b + np.where(b >= 0, root, -root))
-        r1 = np.where(a != 0, q / np.where(a != 0, a, 1.0), -c / np.where(b != 0, b, np.nan))
-        r2 = np.where((a != 0) & (q != 0), c / np.where(q != 0, q, 1.0), np.nan)
+        q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4.0 * a * c), b))
+        r1, r2 = q / a, c / q
         best = np.minimum(np.where(r1 > 0, r1, np.inf), np.where(r2 > 0, r2, np.inf))
-    return np.where(np.isfinite(best), best, np.nan)
+    return np.where(best < np.inf, best, np.nan)
 
 
 def sync_time(f0, f1, f2, k):
     """First t > 0 with f(t) = 0 (:func:`sync_residual`; Theorem 3, Eq:thm3adapt); nan where
     there is none. Regular in the decay rate k >= 0: no damping is no special case.
 
-    Where k t >= 0.01 the Lambert W root (:func:`lambert_time`) of
-    c0 + c1 t + c2 exp(-k t), c1 = f2/k, c2 = (f2/k - f1)/k, c0 = f0 - c2
-    (theorems.Sync.lambert) is accurate as it is. Below, where its terms cancel, and at
-    k = 0 (f is the quadratic f0 + f1 t + f2 t^2/2), the second-order expansion
-    f0 + f1 t + (f2 - k f1) t^2/2 gives the root, polished by Newton steps on f itself (only
-    there: its error is O((k t)^3), the Lambert root's is rounding).
+    Where k t < 0.01 (and at k = 0, no damping, where f is the quadratic
+    f0 + f1 t + f2 t^2/2) the root of the second-order expansion
+    f0 + f1 t + (f2 - k f1) t^2/2 (error O((k t)^3)) is polished by two Halley steps on f
+    itself, and kept where they converge near it. Elsewhere, and where they do not, the
+    Lambert W root (:func:`lambert_time`) of c0 + c1 t + c2 exp(-k t), c1 = f2/k,
+    c2 = (f2/k - f1)/k, c0 = f0 - c2 (theorems.Sync.lambert), whose terms cancel only where
+    k t is small, gives it. Blockwise, each formula run only where it is needed.
     """
     f0, f1, f2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f0, f1, f2, k)))
+    shape = f0.shape
+    f0, f1, f2, k = (np.ravel(x) for x in (f0, f1, f2, k))
+    t = np.empty(f0.shape)
     with np.errstate(all="ignore"):
-        pos = k > 0
-        ks = np.where(pos, k, 1.0)
-        c1 = f2 / ks
-        c2 = (c1 - f1) / ks
-        t = np.asarray(lambert_time(f0 - c2, c1, c2, ks), dtype=float)
-        t = np.where(pos, t, np.nan)
-        t_q = quadratic_time((f2 - k * f1) / 2, f1, f0)
-        use_q = (np.isfinite(t_q) & (k >= 0) & (k * t_q < _SMALL)
-                 & ~(np.isfinite(t) & (k * t >= _SMALL)))
-        if use_q.any():
-            t = np.array(np.where(use_q, t_q, t))
-            tq, a, b, c, kk = (x[use_q] for x in (t, f0, f1, f2, k))
-            for _ in range(4):  # Newton on f, a step kept only where it lowers |f|
-                f, df = sync_residual(a, b, c, kk, tq)
-                new = tq - np.where(df != 0, f / np.where(df != 0, df, 1.0), 0.0)
-                better = (new > 0) & (np.abs(sync_residual(a, b, c, kk, new)[0]) <= np.abs(f))
-                tq = np.where(better, new, tq)
-            t[use_q] = tq
+        for i in range(0, f0.size, _BLOCK):
+            j = slice(i, i + _BLOCK)
+            t[j] = _sync_f_block(f0[j], f1[j], f2[j], k[j])
+    t = t.reshape(shape)
     return t if t.shape else float(t)
+
+
+def _sync_f_block(f0, f1, f2, k):
+    t = quadratic_time(0.5 * (f2 - k * f1), f1, f0)
+    expand = (k >= 0) & (k * t < _SMALL)
+    out = np.full(f0.shape, np.nan)
+    if expand.any():
+        every = bool(expand.all())  # the paper's vehicles: no copies
+        a, b, c, kk, t0 = ((f0, f1, f2, k, t) if every
+                           else (x[expand] for x in (f0, f1, f2, k, t)))
+        x = t0
+        step = np.zeros_like(x)
+        for _ in range(2):  # Halley: cubic convergence from a relative error below 1e-2
+            f, df, d2f = _derivatives(a, b, c, kk, x)
+            step = 2.0 * f * df / (2.0 * df * df - f * d2f)
+            step = np.where(np.isfinite(step), step, 0.0)
+            x = x - step
+        ok = (x > 0) & (np.abs(step) <= 1e-6 * x) & (np.abs(x - t0) <= 0.1 * t0)
+        idx = np.flatnonzero(expand)
+        out[idx[ok]] = x[ok]
+        expand[idx[~ok]] = False
+    rest = ~expand & (k > 0)
+    if rest.any():
+        a, b, c, kk = (x[rest] for x in (f0, f1, f2, k))
+        c1 = c / kk
+        c2 = (c1 - b) / kk
+        out[rest] = lambert_time(a - c2, c1, c2, kk)
+    return out
