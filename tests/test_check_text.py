@@ -50,7 +50,7 @@ def test_a_negative_delta_s_names_the_delta_m_it_comes_from(capsys):
 
 @pytest.mark.parametrize("argv, blocked", [
     (("dct", "--shift", "up", "--speed", "150", "--accel", "0.5"), "motor speed limit"),
-    (("dct", "--shift", "up", "--speed", "65", "--dtd", "120"), "torque demand over 100 %"),
+    (("dct", "--shift", "up", "--speed", "65", "--accel", "2.5"), "torque demand over 100 %"),
     (("dct", "--shift", "down", "--speed", "100", "--accel", "1.0"),
      "torque demand over 100 %"),
 ])

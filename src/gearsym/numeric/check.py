@@ -38,19 +38,20 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         "speed_kmh": sc.v0 / KMH, "accel_mps2": sc.a, "dtd_percent": 100 * sc.dtd,
         "wheel_load_Nm": sc.T_o, "road_load_Nm": sc.T_v, "motor_speed_rad_s": w_in0,
         "motor_torque_Nm": sc.T_m0, "motor_torque_available_Nm": motor.T_avail(w_in0)}}
+    reached = "the braking shift (scenario 3)" if which == "regen" else f"Theorem {which}"
     if w_in0 > motor.w_max:
         v.feasible = False
         v.values["blocked_by"] = "motor speed limit"
         v.reason = (f"the motor would already exceed its speed limit in gear "
                     f"{sh.name.split(':')[0]} ({w_in0:.1f} > {motor.w_max:.1f} rad/s) before "
-                    f"the shift starts, so Theorem {which} is not reached.")
+                    f"the shift starts, so {reached} is not reached.")
     elif abs(sc.dtd) > 1 + 1e-9:  # the limit binds braking as it binds driving
         v.feasible = False
         v.values["blocked_by"] = "torque demand over 100 %"
         v.reason = (f"the scenario needs {100 * abs(sc.dtd):.0f} % of the motor torque "
                     f"available ({sc.T_m0:.1f} N m against {motor.T_avail(w_in0):.1f} N m) "
-                    f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts, so Theorem "
-                    f"{which} is not reached.")
+                    f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts, so "
+                    f"{reached} is not reached.")
     return v
 
 
@@ -100,6 +101,9 @@ def value_lines(v: Verdict) -> list[str]:
     for key, value in v.values.items():
         if key == "scenario":
             continue
+        if key == "motor_limits":  # regen: required and available, gear by gear
+            out.extend(_limit_lines(value))
+            continue
         label, unit, scale = LABELS.get(key, (None, "", 1.0))
         if label is None:
             label = key.replace("_", " ")
@@ -117,3 +121,15 @@ def value_lines(v: Verdict) -> list[str]:
             shown = f"{value} {unit}".rstrip()
         out.append(f"{label}: {shown}")
     return out
+
+
+_LIMIT_FIGURES = (("motor_speed_rad_s", "motor speed", "rad/s", 1.0),
+                  ("motor_torque_required_Nm", "motor torque required", "N m", 1.0),
+                  ("motor_torque_available_Nm", "motor torque available", "N m", 1.0),
+                  ("motor_power_required_W", "motor power required", "kW", 1e-3),
+                  ("motor_power_available_W", "motor power available", "kW", 1e-3))
+
+
+def _limit_lines(limits: list[dict]) -> list[str]:
+    return [f"{label} in gear {entry['gear']}: {entry[key] * scale:.4g} {unit}"
+            for entry in limits for key, label, unit, scale in _LIMIT_FIGURES]

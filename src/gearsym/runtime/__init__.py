@@ -10,6 +10,7 @@ and ``gearsym_runtime.c`` in this folder, copied next to every generated C sourc
 from __future__ import annotations
 
 import keyword
+import math
 import re
 
 import numpy as np
@@ -206,6 +207,8 @@ def _derivatives(f0, f1, f2, k, t):
 def sync_residual(f0, f1, f2, k, t):
     """f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) and f'(t): input speed minus gear-B
     speed along Theorem 3's inertia phase (theorems.Sync), regular in k >= 0."""
+    if all(np.ndim(v) == 0 for v in (f0, f1, f2, k, t)):  # root finders call it per point
+        return _residual_scalar(float(f0), float(f1), float(f2), float(k), float(t))
     f0, f1, f2, k, t = np.broadcast_arrays(*(np.asarray(x, dtype=float)
                                              for x in (f0, f1, f2, k, t)))
     shape = f0.shape
@@ -213,6 +216,16 @@ def sync_residual(f0, f1, f2, k, t):
         f, df, _ = _derivatives(*(np.ravel(x) for x in (f0, f1, f2, k, t)))
     f, df = f.reshape(shape), df.reshape(shape)
     return (f, df) if shape else (float(f), float(df))
+
+
+def _residual_scalar(f0: float, f1: float, f2: float, k: float, t: float):
+    x = -k * t
+    if abs(x) < _SMALL:
+        p2 = 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720)))
+    else:
+        p2 = (math.expm1(x) / x - 1.0) / x
+    p1 = 1.0 + x * p2
+    return f0 + t * (f1 * p1 + f2 * t * p2), f1 + (f2 - k * f1) * t * p1
 
 
 def quadratic_time(a, b, c):
