@@ -158,13 +158,6 @@ def check_results(tmp_path_factory: pytest.TempPathFactory) -> list[tuple]:
     return results
 
 
-def _known(result: tuple) -> bool:
-    """Issue 8.2's Theorem 3 division by zero without damping (k = 0), which the theorems
-    branch fixes; listed in the report, checked by the xfail test below."""
-    *_, rc, answer, undamped = result
-    return rc == 1 and undamped and "ZeroDivisionError" in answer
-
-
 def test_every_shift_gets_a_verdict_or_a_named_premise(check_results: list[tuple]) -> None:
     """Every shift of every generated file: exit 0 with feasible true, false or null and a
     reason (issue 8.2; cli-contract v2). Failures are collected, then reported together."""
@@ -172,8 +165,6 @@ def test_every_shift_gets_a_verdict_or_a_named_premise(check_results: list[tuple
     failures = []
     for r in check_results:
         rc, answer = r[4], r[5]
-        if _known(r):
-            continue
         if rc != 0:
             failures.append(r)
         elif answer["feasible"] not in (True, False, None) or not answer.get("reason"):
@@ -181,7 +172,10 @@ def test_every_shift_gets_a_verdict_or_a_named_premise(check_results: list[tuple
     assert not failures, "\n".join(map(str, failures))
 
 
-@pytest.mark.xfail(reason="issue 8.2: Theorem 3 divides by k = 0 on undamped gearboxes; the "
-                          "symbolic limit lands in the theorems branch", strict=False)
 def test_undamped_files_get_an_answer_too(check_results: list[tuple]) -> None:
-    assert not [r for r in check_results if _known(r)]
+    """Issue 8.2: without damping (k = 0) Theorem 3 once divided by zero; the sample holds
+    undamped files, and each of their shifts answers (exit 0, a verdict or a named premise)."""
+    undamped = [r for r in check_results if r[-1]]
+    assert undamped
+    assert all(r[4] == 0 and r[5]["feasible"] in (True, False, None) for r in undamped), [
+        r for r in undamped if r[4] != 0]
