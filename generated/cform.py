@@ -14,7 +14,9 @@ on-coming one's. Every function broadcasts over NumPy arrays. SI units throughou
 import numpy as _np  # noqa: F401
 
 from gearsym.runtime import broadcast as _broadcast
-from gearsym.runtime import sync_time  # noqa: F401  (Theorem 3's root, hand-written)
+from gearsym.runtime import phi1 as _phi1  # noqa: F401  (theorems.phi1, phi2)
+from gearsym.runtime import phi2 as _phi2  # noqa: F401
+from gearsym.runtime import sync_residual, sync_time  # noqa: F401  (Theorem 3, hand-written)
 
 CONSTANTS = (
     "C1",
@@ -40,17 +42,21 @@ CONSTANTS = (
 
 #: Sign conditions of the sufficiency proofs (each expression must be > 0).
 CONDITIONS = {
-    "power_peaks_at_release": ("-(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0: the motor power of the "
-                               "torque phase is largest when the off-going element is released, "
-                               "T_A = 0 (Theorem 1 sufficiency, section 4.2.1)"),
-    "transfer_slows_input": ("d(w_in')/dT_A > 0: handing torque to the on-coming element "
-                             "decelerates the input, so Delta_S < Delta_M (Theorem 2)"),
+    "power_peaks_at_release": ("-sign(k_A) (C3 - C4 C7/C8)/(C1 - C4 C5/C8) > 0: the motor power "
+                               "of the torque phase is largest when the off-going element, which "
+                               "transmits torque in its locking direction, is released, T_A = 0 "
+                               "(Theorem 1 sufficiency, section 4.2.1)"),
+    "transfer_slows_input": ("sign(k_A) d(w_in')/dT_A > 0: handing torque from the off-going "
+                             "element (which transmits it in the direction of its slip, input "
+                             "above gear-A speed) to the on-coming one decelerates the input, so "
+                             "Delta_S < Delta_M (Theorem 2)"),
     "motor_drives_input_B_open": ("d(w_in')/dT_m > 0 with the on-coming element open: the motor "
                                   "can drive the speed phase (Theorem 2) and the inertia phase "
                                   "(Theorem 3)"),
-    "early_on_coming_slows_input": ("d(w_in')/dT_B > 0: engaging the on-coming element before "
-                                    "synchronisation, with negative torque, only slows the input "
-                                    "(Theorem 3 sufficiency)"),
+    "early_on_coming_slows_input": ("sign(k_B) d(w_in')/dT_B > 0: engaging the on-coming element "
+                                    "before synchronisation, where its slip and so its torque "
+                                    "have the sign of -k_B (input below gear-B speed), only slows "
+                                    "the input (Theorem 3 sufficiency)"),
 }
 
 
@@ -519,8 +525,9 @@ def transfer_affine(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, 
 
 def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0,
                       w_out0, a_out, T_m, T_o):
-    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is c0 + c1 t +
-    c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt).
+    """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is f0 + f1 t
+    phi1(-k t) + f2 t^2 phi2(-k t) = 0, regular in the decay rate k >= 0 (Theorem 3,
+    Eq:thm3adapt; c0 + c1 t + c2 exp(-k t) for k > 0).
 
     Arguments (scalars or arrays; every output broadcasts over them):
         C1: C-form coefficient (dimensionless)
@@ -543,91 +550,29 @@ def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F
         T_m: motor torque, N m
         T_o: wheel load torque (Definition 1), N m
 
-    Returns a dict: c0, c1, c2, k.
+    Returns a dict: f0, f1, f2, k.
     """
-    _t0 = C7**2
-    _t1 = C1**2*_t0
-    _t2 = _t1*w_out0
-    _t3 = d11**2
-    _t4 = F*r_B
-    _t5 = _t3*_t4
-    _t6 = C2**2*_t0
-    _t7 = _t6*w_out0
-    _t8 = d21**2
-    _t9 = _t4*_t8
-    _t10 = C3**2
-    _t11 = C5**2*_t10
-    _t12 = _t11*w_out0
-    _t13 = C6**2*_t10
-    _t14 = _t13*w_out0
-    _t15 = C1*C7
-    _t16 = C3*C5
-    _t17 = 2*_t15*_t16
-    _t18 = C2*C7
-    _t19 = C3*C6
-    _t20 = 2*_t18*_t19
-    _t21 = C1*_t0
-    _t22 = C2*_t21
-    _t23 = _t22*w_out0
-    _t24 = F*d11
-    _t25 = 2*_t24*d21
-    _t26 = _t25*r_B
-    _t27 = C5*_t10
-    _t28 = C6*_t27
-    _t29 = _t28*w_out0
-    _t30 = _t15*d11
-    _t31 = _t30*r_B
-    _t32 = _t19*d21
-    _t33 = F*w_out0
-    _t34 = _t32*_t33
-    _t35 = _t18*d21
-    _t36 = _t35*r_B
-    _t37 = _t16*d11
-    _t38 = _t33*_t37
-    _t39 = T_o*d21
-    _t40 = T_o*d11
-    _t41 = T_m*_t24
-    _t42 = I_out*a_out
-    _t43 = F*d21
-    _t44 = _t24*d12
-    _t45 = _t43*d22
-    _t46 = T_m*_t43
-    _t47 = T_o*_t19
-    _t48 = F*I_in*a_out
-    _t49 = 2*_t35
-    _t50 = _t24*d22
-    _t51 = _t43*d12
-    _t52 = F*T_m
-    _t53 = _t16*_t52
-    _t54 = _t16*d12
-    _t55 = C7*_t48
-    _t56 = _t19*d22
-    _t57 = F*_t30
-    _t58 = C3*_t42
-    _t59 = F*_t35
-    _t60 = 2*_t30
-    _t61 = _t57*w_out0
-    _t62 = _t15*d12
-    _t63 = _t18*d22
-    _t64 = (-C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41 + _t12*_t44
-            + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 - _t21*_t48*d12 + _t22*_t40 -
-            _t22*_t46 + _t23*_t50 + _t23*_t51 + _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50
-            + _t29*_t51 - _t30*_t47 - _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6
-            + _t45*_t7 - _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 +
-            _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59)
-    _t65 = _t30 - _t32 + _t35 - _t37
-    _t66 = 1/(F*_t65**2)
-    _t67 = F*w_in0
-    _t68 = _t3*_t67
-    _t69 = _t67*_t8
-    _t70 = _t25*w_in0
+    _t0 = C3*C6
+    _t1 = C1*C7
+    _t2 = C3*C5
+    _t3 = _t2*d11
+    _t4 = F*w_in0
+    _t5 = _t2*d12
+    _t6 = F*w_out0
+    _t7 = _t0*d21
+    _t8 = _t0*d22
+    _t9 = 1/(C7*I_in)
+    _t10 = C2*C7
+    _t11 = _t1*d11
+    _t12 = _t10*d21
     return _broadcast({
-        "c0": (-_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 +
-               _t23*_t26 + _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9)),
-        "c1": -a_out*(_t31 - _t32*r_B + _t36 - _t37*r_B - _t54 - _t56 + _t62 + _t63)/_t65,
-        "c2": (_t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 +
-               _t28*_t70 - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64)),
-        "k": _t65/(C7*I_in),
+        "f0": -r_B*w_out0 + w_in0,
+        "f1": (-_t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 +
+               C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out +
+               C7*F*I_in*a_out*r_B - F*T_m*_t1 - T_o*_t0 - _t3*_t4 - _t4*_t7 - _t5*_t6 -
+               _t6*_t8)/F),
+        "f2": -_t9*a_out*(_t1*d12 + _t10*d22 + _t11*r_B + _t12*r_B - _t3*r_B - _t5 - _t7*r_B - _t8),
+        "k": _t9*(_t11 + _t12 - _t3 - _t7),
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out, T_m,
      T_o)
 
@@ -651,90 +596,38 @@ def sync_coefficients_affine(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21,
         F: final drive (output-shaft speed / wheel speed)
         r_B: gear-B ratio, input / output-shaft speed
 
-    Returns a dict: c0, c0/w_in0, c0/w_out0, c0/a_out, c0/T_m, c0/T_o, c1, c1/w_in0, c1/w_out0,
-                    c1/a_out, c1/T_m, c1/T_o, c2, c2/w_in0, c2/w_out0, c2/a_out, c2/T_m, c2/T_o, k,
+    Returns a dict: f0, f0/w_in0, f0/w_out0, f0/a_out, f0/T_m, f0/T_o, f1, f1/w_in0, f1/w_out0,
+                    f1/a_out, f1/T_m, f1/T_o, f2, f2/w_in0, f2/w_out0, f2/a_out, f2/T_m, f2/T_o, k,
                     k/w_in0, k/w_out0, k/a_out, k/T_m, k/T_o.
     """
-    _t0 = C3*C6
-    _t1 = _t0*d21
+    _t0 = -r_B
+    _t1 = I_in**(-1.0)
     _t2 = C1*d11
-    _t3 = C7*_t2
-    _t4 = 2*_t3
-    _t5 = C3*C5
-    _t6 = _t5*d11
-    _t7 = C2*d21
-    _t8 = C7*_t7
-    _t9 = 2*_t8
-    _t10 = C7**2
-    _t11 = _t10*_t7
-    _t12 = 2*_t11*_t2
-    _t13 = d11**2
-    _t14 = C1*C7
-    _t15 = 2*_t5
-    _t16 = d21**2
-    _t17 = C5*d11
-    _t18 = C3**2
-    _t19 = C6*d21
-    _t20 = _t18*_t19
-    _t21 = 2*_t17*_t20
-    _t22 = C1**2*_t10
-    _t23 = _t13*_t22
-    _t24 = C2**2*_t10
-    _t25 = _t16*_t24
-    _t26 = C5**2*_t18
-    _t27 = _t13*_t26
-    _t28 = C6**2*_t18
-    _t29 = _t16*_t28
-    _t30 = ((-2*C2*C7*_t0*_t16 - _t1*_t4 + _t12 - _t13*_t14*_t15 + _t21 + _t23 + _t25 + _t27 + _t29
-            - _t6*_t9)**(-1.0))
-    _t31 = C2*d22
-    _t32 = _t10*_t2
-    _t33 = C1*d12
-    _t34 = C6*_t17*_t18
-    _t35 = C5*_t20
-    _t36 = _t5*d12
-    _t37 = _t0*d22
-    _t38 = C7*_t33
-    _t39 = C7*_t31
-    _t40 = _t22*d11
-    _t41 = _t24*d21
-    _t42 = _t26*d11
-    _t43 = _t28*d21
-    _t44 = (-_t1*_t38 + _t11*_t33 - _t3*_t37 + _t31*_t32 + _t34*d22 + _t35*d12 - _t36*_t4 -
-            _t36*_t8 - _t37*_t9 - _t39*_t6 + _t40*d12 + _t41*d22 + _t42*d12 + _t43*d22)
-    _t45 = C3*I_out
-    _t46 = I_in*_t10
-    _t47 = C7*I_in
-    _t48 = I_out*_t18
-    _t49 = (-_t17*_t48 - _t19*_t48 + _t3*_t45 + _t31*_t46 + _t33*_t46 - _t36*_t47 - _t37*_t47 +
-            _t45*_t8)
-    _t50 = C1*_t11 - _t1*_t14 - _t15*_t3 + _t35 + _t40 + _t42 - _t5*_t8
-    _t51 = -C1*C3*C6*C7*d11 - C2*C3*C5*C7*d11 - 2*C2*C3*C6*C7*d21 + C2*_t32 + _t34 + _t41 + _t43
-    _t52 = _t30/F
-    _t53 = C7**(-1.0)
+    _t3 = C2*d21
+    _t4 = C7**(-1.0)
+    _t5 = -C3*C5*_t4*d11 - C3*C6*_t4*d21 + _t2 + _t3
+    _t6 = C1*d12 + C2*d22 - C3*C5*_t4*d12 - C3*C6*_t4*d22
+    _t7 = C3*_t4
     return _broadcast({
-        "c0": 0,
-        "c0/w_in0": 0,
-        "c0/w_out0": (_t30*(2*C1*C3*C5*C7*_t13*r_B + 2*C1*C3*C6*C7*d11*d21*r_B +
-                      2*C2*C3*C5*C7*d11*d21*r_B + 2*C2*C3*C6*C7*_t16*r_B - _t12*r_B - _t21*r_B -
-                      _t23*r_B - _t25*r_B - _t27*r_B - _t29*r_B - _t44)),
-        "c0/a_out": _t30*_t49,
-        "c0/T_m": _t30*_t50,
-        "c0/T_o": -_t51*_t52,
-        "c1": 0,
-        "c1/w_in0": 0,
-        "c1/w_out0": 0,
-        "c1/a_out": ((C3*C5*d11*r_B + C3*C5*d12 + C3*C6*d21*r_B + C3*C6*d22 - _t3*r_B - _t38 -
-                     _t39 - _t8*r_B)/(-_t1 + _t3 - _t6 + _t8)),
-        "c1/T_m": 0,
-        "c1/T_o": 0,
-        "c2": 0,
-        "c2/w_in0": 1,
-        "c2/w_out0": _t30*_t44,
-        "c2/a_out": -_t30*_t49,
-        "c2/T_m": -_t30*_t50,
-        "c2/T_o": _t51*_t52,
-        "k": (-_t1*_t53 + _t2 - _t53*_t6 + _t7)/I_in,
+        "f0": 0,
+        "f0/w_in0": 1,
+        "f0/w_out0": _t0,
+        "f0/a_out": 0,
+        "f0/T_m": 0,
+        "f0/T_o": 0,
+        "f1": 0,
+        "f1/w_in0": -_t1*_t5,
+        "f1/w_out0": -_t1*_t6,
+        "f1/a_out": I_out*_t1*_t7 + _t0,
+        "f1/T_m": _t1*(C1 - C5*_t7),
+        "f1/T_o": _t1*(-C2 + C3*C6*_t4)/F,
+        "f2": 0,
+        "f2/w_in0": 0,
+        "f2/w_out0": 0,
+        "f2/a_out": _t1*(C3*C5*_t4*d11*r_B + C3*C6*_t4*d21*r_B - _t2*r_B - _t3*r_B - _t6),
+        "f2/T_m": 0,
+        "f2/T_o": 0,
+        "k": _t1*_t5,
         "k/w_in0": 0,
         "k/w_out0": 0,
         "k/a_out": 0,
@@ -772,28 +665,25 @@ def sync_speed(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0
     _t0 = C1*C7
     _t1 = C2*C7
     _t2 = C3*C5
-    _t3 = C3*C6
-    _t4 = _t0*d11 + _t1*d21 - _t2*d11 - _t3*d21
-    _t5 = _t4**(-1.0)
-    _t6 = _t2*d12
-    _t7 = _t3*d22
-    _t8 = a_out*(_t0*d12 + _t1*d22 - _t6 - _t7)
-    _t9 = _t4**2
-    _t10 = _t9**(-1.0)
-    _t11 = F*w_out0
-    _t12 = ((C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out -
-            F*T_m*_t0 - T_o*_t3 - _t11*_t6 - _t11*_t7)/F)
-    _t13 = C7**2
-    _t14 = I_in**2
-    _t15 = 1/(C7*I_in)
-    _t16 = 1/(_t13*_t14)
+    _t3 = _t2*d12
+    _t4 = C3*C6
+    _t5 = _t4*d22
+    _t6 = _t2*d11
+    _t7 = _t4*d21
+    _t8 = 1/(C7*I_in)
+    _t9 = _t8*t
+    _t10 = -_t9*(_t0*d11 + _t1*d21 - _t6 - _t7)
+    _t11 = F*w_in0
+    _t12 = F*w_out0
     return _broadcast({
-        "w_in": (C7*I_in*_t10*_t8 + _t10*_t13*_t14*(_t12*_t16*_t4 - _t15*_t8 +
-                 _t16*_t9*w_in0)*_np.exp(-_t15*_t4*t) - _t12*_t5 - _t5*_t8*t),
+        "w_in": (-_t8*a_out*t**2*(_t0*d12 + _t1*d22 - _t3 - _t5)*_phi2(_t10) + w_in0 -
+                 _t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 +
+                 C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out - F*T_m*_t0 -
+                 T_o*_t4 - _t11*_t6 - _t11*_t7 - _t12*_t3 - _t12*_t5)*_phi1(_t10)/F),
     }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in0, w_out0, a_out, T_m, T_o,
      t)
 
-def conditions(C1, C3, C4, C5, C7, C8, I_in):
+def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
     """Sign conditions of the sufficiency proofs; each must be > 0.
 
     Arguments (scalars or arrays; every output broadcasts over them):
@@ -804,18 +694,20 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in):
         C7: C-form coefficient (dimensionless)
         C8: C-form coefficient (dimensionless)
         I_in: input shaft inertia, kg m^2
+        k_A: off-going slip gain: slip_A = k_A (w_in - r_A w_out)
+        k_B: on-coming slip gain: slip_B = k_B (w_in - r_B w_out)
 
     Returns a dict: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open,
                     early_on_coming_slows_input.
     """
     _t0 = C3*C8 - C4*C7
-    _t1 = I_in**(-1.0)
-    _t2 = _t0*_t1
-    _t3 = C7**(-1.0)
+    _t1 = _t0*_np.sign(k_A)
+    _t2 = I_in**(-1.0)
+    _t3 = _t2/C7
     return _broadcast({
-        "power_peaks_at_release": _t0/(C1*C8 - C4*C5),
-        "transfer_slows_input": _t2/C8,
-        "motor_drives_input_B_open": _t1*_t3*(C1*C7 - C3*C5),
-        "early_on_coming_slows_input": -_t2*_t3,
-    }, C1, C3, C4, C5, C7, C8, I_in)
+        "power_peaks_at_release": _t1/(C1*C8 - C4*C5),
+        "transfer_slows_input": _t1*_t2/C8,
+        "motor_drives_input_B_open": _t3*(C1*C7 - C3*C5),
+        "early_on_coming_slows_input": -_t0*_t3*_np.sign(k_B),
+    }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 

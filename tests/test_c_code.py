@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 from scipy.special import lambertw
 
 from gearsym import units
@@ -26,6 +27,21 @@ from gearsym.generated import vehicle as vehicle_load
 from gearsym.numeric import adapters, theorem1, theorem3, types
 from gearsym.numeric import check as dispatch
 from gearsym.numeric.vehicle import load_vehicle
+from gearsym.symbolic import theorems as symbolic_theorems
+
+
+def _lambert(coefficients: dict) -> dict:
+    """Eq:thm3adapt's c0, c1, c2 (and k) from the generated regular coefficients f0, f1, f2,
+    k, by the derivation's own relations (theorems.Sync.lambert, lambdified here)."""
+    sync = symbolic_theorems.theorems().sync
+    args = (symbolic_theorems.F0, symbolic_theorems.F1, symbolic_theorems.F2,
+            symbolic_theorems.K)
+    co = {key: np.asarray(coefficients[key], dtype=float) for key in ("f0", "f1", "f2", "k")}
+    with np.errstate(all="ignore"):
+        out = {n: sp.lambdify(args, sync.lambert[n], "numpy")(co["f0"], co["f1"], co["f2"],
+                                                               co["k"])
+               for n in ("c0", "c1", "c2")}
+    return {**out, "k": co["k"]}
 
 ROOT = Path(__file__).resolve().parent.parent
 CDIR = ROOT / "generated" / "c"
@@ -34,6 +50,7 @@ SHARED = ("gearsym_cform", "gearsym_runtime")  # shipped once, next to every arc
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CC = shutil.which("cc") or shutil.which("gcc")
 RTOL = 1e-9
+HELD_RTOL = 1e-6  # the held-torque inertia phase: two integrators
 EDGE = 1e-9  # relative distance to a feasibility boundary within which flags may differ
 FEASIBLE, INFEASIBLE, NO_VERDICT, NOT_APPLICABLE = 1, 0, -1, -2
 PARAM_SETS, SCENARIOS = 6, 50  # per shift: 300 random scenarios for each theorem
@@ -332,7 +349,8 @@ def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
         cond = adapters.conditions(sh)["power_peaks_at_release"]
         assert abs(cond) <= EDGE or (cond > 0) == premise, (stem, name, params, cond)
         want = np.where(b["feasible"], FEASIBLE, INFEASIBLE)
-        if not cond > 0:
+        assert b["applies"] == (sh.consts["k_A"] > 0 and cond > 0)
+        if not b["applies"]:
             want[:] = NO_VERDICT
         edge = (_near(b["T_m"], motor.T_avail(b["w_in"])) | _near(b["w_in"], motor.w_max)
                 | bool(abs(cond) <= EDGE))
@@ -347,8 +365,10 @@ def test_theorem1_matches_theorem1_batch(harness, stem, index, name):
 def premise_theorem1(c: dict) -> bool:
     """Theorem 1's sufficiency premise (section 4.2.1), by hand from the C-form: through the
     torque phase (input and output accelerations prescribed) the motor power is largest at
-    T_A = 0 iff -(C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0."""
-    return -(c["C3"] - c["C4"] * c["C7"] / c["C8"]) / (c["C1"] - c["C4"] * c["C5"] / c["C8"]) < 0
+    T_A = 0 iff -sign(k_A) (C3 - C4 C7/C8)/(C1 - C4 C5/C8) < 0 (sign(k_A): the torque the
+    off-going element transmits in its locking direction, docs/theorems.md)."""
+    gain = (c["C3"] - c["C4"] * c["C7"] / c["C8"]) / (c["C1"] - c["C4"] * c["C5"] / c["C8"])
+    return bool(-np.sign(c["k_A"]) * gain < 0)
 
 
 def premise_theorem3(c: dict) -> bool:
@@ -356,9 +376,10 @@ def premise_theorem3(c: dict) -> bool:
     on-coming element is open and the off-going torque T_A holds the prescribed output
     acceleration (T_A eliminated with the output row). The input acceleration must then rise
     with the motor torque, (C1 - C3 C5/C7)/I_in > 0, and with the on-coming torque,
-    (C4 - C3 C8/C7)/I_in > 0, so that an early (negative) on-coming torque only slows it."""
+    sign(k_B) (C4 - C3 C8/C7)/I_in > 0, so that an early on-coming torque (its slip, and so
+    its torque, of sign -k_B before synchronisation) only slows it."""
     with_motor = (c["C1"] - c["C3"] * c["C5"] / c["C7"]) / c["I_in"]
-    with_on_coming = (c["C4"] - c["C3"] * c["C8"] / c["C7"]) / c["I_in"]
+    with_on_coming = np.sign(c["k_B"]) * (c["C4"] - c["C3"] * c["C8"] / c["C7"]) / c["I_in"]
     return with_motor > 0 and with_on_coming > 0
 
 
@@ -379,10 +400,16 @@ def _assert_decided(rc: np.ndarray, held: int, both: bool) -> None:
                                                   ("T3", premise_theorem3)])
 def test_random_inputs_mostly_meet_the_premises(theorem, premise):
     """The random parameter sets exercise decided verdicts on most built-in shifts (so the
-    comparisons above are not mostly NO_VERDICT = NO_VERDICT)."""
-    cases = [any(premise(sh.consts) for _, _, sh, _ in _theorem_inputs(stem, name, theorem))
-             for stem, _, name in CASES]
-    assert sum(cases) >= 0.6 * len(cases), cases
+    comparisons above are not mostly NO_VERDICT = NO_VERDICT). The premises are physical
+    since issue 8.1 (directions of torque and slip, not the file's a/b): Theorem 1's holds on
+    upshifts (|r_A| > |r_B|), Theorem 3's on downshifts, so each share is taken over those."""
+    def kind(sh: types.Shift) -> str:
+        return "T1" if abs(sh.consts["r_A"]) > abs(sh.consts["r_B"]) else "T3"
+
+    cases = [[premise(sh.consts) for _, _, sh, _ in _theorem_inputs(stem, name, theorem)
+              if kind(sh) == theorem] for stem, _, name in CASES]
+    cases = [any(c) for c in cases if c]
+    assert len(cases) >= 4 and sum(cases) >= 0.6 * len(cases), cases
 
 
 def test_theorem1_paper_scenario_1_is_infeasible(harness):
@@ -410,19 +437,20 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
     cond = adapters.conditions(sh)
     k = np.asarray(b["coefficients"]["k"], dtype=float) * np.ones_like(b["t_s"])
     finite = np.isfinite(b["t_s"])
-    with np.errstate(invalid="ignore"):
-        want = np.where(~finite, INFEASIBLE,
-                        np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
-                                 np.where(b["torque_limited"] & b["admissible"], FEASIBLE,
-                                          NOT_APPLICABLE)))
+    with np.errstate(invalid="ignore"):  # the batch's one logic, held torque included
+        want = np.where(b["drives"], NOT_APPLICABLE,
+                        np.where(~finite, INFEASIBLE,
+                                 np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
+                                          np.where(b["torque_limited"], FEASIBLE,
+                                                   NOT_APPLICABLE))))
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
-    return np.where(ok & (k > 0), want, NO_VERDICT)
+    return np.where(ok & (k >= 0), want, NO_VERDICT)
 
 
 def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
     """Scenarios within EDGE of a boundary: speed limit, torque-limited region, or the
     existence of a positive root (z at the branch point -1/e, or a root at t = 0)."""
-    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    co = _lambert(b["coefficients"])
     with np.errstate(all="ignore"):
         q = co["c0"] / co["c1"]
         z = -(co["k"] * co["c2"] / co["c1"]) * np.exp(co["k"] * q)
@@ -438,7 +466,7 @@ def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
 
 def _log_abs_z(b: dict) -> np.ndarray:
     """log |z| of Eq:thm3adapt's Lambert W argument z = -(k c2/c1) exp(k c0/c1)."""
-    co = {key: np.asarray(v, dtype=float) for key, v in b["coefficients"].items()}
+    co = _lambert(b["coefficients"])
     with np.errstate(all="ignore"):
         return (np.log(np.abs(co["k"] * co["c2"] / co["c1"])) + co["k"] * co["c0"] / co["c1"]
                 ) * np.ones_like(b["t_s"])
@@ -479,9 +507,12 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
         both = ~none & (rc != NO_VERDICT) & ~skip
         # t_s = W(z)/k - c0/c1: the absolute error scales with the larger of the two terms.
         with np.errstate(all="ignore"):
-            q = np.abs(b["coefficients"]["c0"] / b["coefficients"]["c1"]) * np.ones(SCENARIOS)
+            lam = _lambert(b["coefficients"])
+            q = np.abs(lam["c0"] / lam["c1"]) * np.ones(SCENARIOS)
         err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
-        worst = np.flatnonzero(both & ~(err <= RTOL))
+        # held torque (inadmissible closed form): C's fixed-step RK4 against solve_ivp
+        tol = np.where(np.broadcast_to(b["admissible"], err.shape), RTOL, HELD_RTOL)
+        worst = np.flatnonzero(both & ~(err <= tol))
         assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
                                  f"{b['t_s'][worst]} (relative error {err[worst]})")
         compared += int(both.sum())
@@ -521,7 +552,7 @@ def _small_accel_case(stem: str, kmh: float, accel: float):
     sh = adapters.shift_of(mod, "down", dict(mod.PARAMETERS))
     sc = adapters.scenario(sh, veh, motor, kmh * units.KMH, accel=accel)
     b = theorem3.theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
-    co = {key: float(v) for key, v in b["coefficients"].items()}
+    co = {key: float(v) for key, v in _lambert(b["coefficients"]).items()}
     root = first_root(co["c0"], co["c1"], co["c2"], co["k"])
     assert 0 < root < 1.0, root
     return mod, motor, sh, sc, b, root
@@ -537,7 +568,7 @@ def test_theorem3_first_root_when_z_underflows_python(stem, kmh, accel):
     """
     mod, motor, sh, sc, b, root = _small_accel_case(stem, kmh, accel)
     assert float(_log_abs_z(b)) < UNDERFLOW  # the regime this test is about
-    assert float(b["t_s"]) == pytest.approx(root, rel=1e-6)
+    assert float(b["t_s_closed_form"]) == pytest.approx(root, rel=1e-6)
     neighbours = [dispatch.check(sh, adapters.scenario(sh, load_vehicle(None), motor,
                                                    kmh * units.KMH, accel=a), motor)
                   for a in (0.0, 2 * accel + 0.05)]
@@ -557,7 +588,10 @@ def test_theorem3_first_root_when_z_underflows_c(harness, stem, kmh, accel):
     index = list(mod.SHIFTS).index(sh.name)
     ((rc, t_s),) = run_harness(harness, [
         request("3", stem, index, mod.PARAMETERS, motor, sc.w_out0, sc.a_out, sc.T_o)])
-    assert t_s == pytest.approx(root, rel=1e-6)
+    if bool(b["admissible"]):
+        assert t_s == pytest.approx(root, rel=1e-6)
+    else:  # the closed form's root would make the off-going brake drive: held torque
+        assert t_s == pytest.approx(float(b["t_s"]), rel=HELD_RTOL)
     assert rc in (FEASIBLE, NOT_APPLICABLE)
 
 
@@ -725,9 +759,9 @@ def test_theorem3_is_continuous_in_the_acceleration(harness, accel):
 
 
 def test_sync_time_matches_brentq_on_random_coefficients():
-    """gearsym.runtime.sync_time (guess + two Halley steps) against a scan and brentq, over
+    """gearsym.runtime.lambert_time (guess + two Halley steps) against a scan and brentq, over
     coefficients spanning many decades, c1 down to 1e-12 of c0."""
-    from gearsym.runtime import sync_time
+    from gearsym.runtime import lambert_time
 
     rng = rng_for("sync")
     n = 400
@@ -735,7 +769,7 @@ def test_sync_time_matches_brentq_on_random_coefficients():
     c1 = rng.normal(size=n) * 10 ** rng.uniform(-12, 2, n)
     c2 = rng.normal(size=n) * 10 ** rng.uniform(-2, 2, n)
     k = 10 ** rng.uniform(-0.5, 1.5, n)
-    got = sync_time(c0, c1, c2, k)
+    got = lambert_time(c0, c1, c2, k)
     compared = 0
     for i in range(n):
         want = first_root(c0[i], c1[i], c2[i], k[i], horizon=50.0)

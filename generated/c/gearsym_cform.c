@@ -2,6 +2,7 @@
 #include <math.h>
 
 #include "gearsym_cform.h"
+#include "gearsym_runtime.h" /* gearsym_phi1, gearsym_phi2 */
 
 void gearsym_cform_residuals(const gearsym_constants *c, double w_in, double dw_in, double w_out,
                              double dw_out, double T_m, double T_o, double T_A, double T_B,
@@ -459,94 +460,30 @@ void gearsym_cform_sync_coefficients(const gearsym_constants *c, double w_in0, d
     const double d22 = c->d22;
     const double F = c->F;
     const double r_B = c->r_B;
-    const double _t0 = pow(C7, 2);
-    const double _t1 = pow(C1, 2)*_t0;
-    const double _t2 = _t1*w_out0;
-    const double _t3 = pow(d11, 2);
-    const double _t4 = F*r_B;
-    const double _t5 = _t3*_t4;
-    const double _t6 = pow(C2, 2)*_t0;
-    const double _t7 = _t6*w_out0;
-    const double _t8 = pow(d21, 2);
-    const double _t9 = _t4*_t8;
-    const double _t10 = pow(C3, 2);
-    const double _t11 = pow(C5, 2)*_t10;
-    const double _t12 = _t11*w_out0;
-    const double _t13 = pow(C6, 2)*_t10;
-    const double _t14 = _t13*w_out0;
-    const double _t15 = C1*C7;
-    const double _t16 = C3*C5;
-    const double _t17 = 2*_t15*_t16;
-    const double _t18 = C2*C7;
-    const double _t19 = C3*C6;
-    const double _t20 = 2*_t18*_t19;
-    const double _t21 = C1*_t0;
-    const double _t22 = C2*_t21;
-    const double _t23 = _t22*w_out0;
-    const double _t24 = F*d11;
-    const double _t25 = 2*_t24*d21;
-    const double _t26 = _t25*r_B;
-    const double _t27 = C5*_t10;
-    const double _t28 = C6*_t27;
-    const double _t29 = _t28*w_out0;
-    const double _t30 = _t15*d11;
-    const double _t31 = _t30*r_B;
-    const double _t32 = _t19*d21;
-    const double _t33 = F*w_out0;
-    const double _t34 = _t32*_t33;
-    const double _t35 = _t18*d21;
-    const double _t36 = _t35*r_B;
-    const double _t37 = _t16*d11;
-    const double _t38 = _t33*_t37;
-    const double _t39 = T_o*d21;
-    const double _t40 = T_o*d11;
-    const double _t41 = T_m*_t24;
-    const double _t42 = I_out*a_out;
-    const double _t43 = F*d21;
-    const double _t44 = _t24*d12;
-    const double _t45 = _t43*d22;
-    const double _t46 = T_m*_t43;
-    const double _t47 = T_o*_t19;
-    const double _t48 = F*I_in*a_out;
-    const double _t49 = 2*_t35;
-    const double _t50 = _t24*d22;
-    const double _t51 = _t43*d12;
-    const double _t52 = F*T_m;
-    const double _t53 = _t16*_t52;
-    const double _t54 = _t16*d12;
-    const double _t55 = C7*_t48;
-    const double _t56 = _t19*d22;
-    const double _t57 = F*_t30;
-    const double _t58 = C3*_t42;
-    const double _t59 = F*_t35;
-    const double _t60 = 2*_t30;
-    const double _t61 = _t57*w_out0;
-    const double _t62 = _t15*d12;
-    const double _t63 = _t18*d22;
-    const double _t64 = -C2*_t0*_t48*d22 + C6*_t10*_t42*_t43 - T_o*_t18*_t37 - _t1*_t41 - _t11*_t41
-                        + _t12*_t44 + _t13*_t39 + _t14*_t45 + _t15*_t32*_t52 + _t2*_t44 -
-                        _t21*_t48*d12 + _t22*_t40 - _t22*_t46 + _t23*_t50 + _t23*_t51 +
-                        _t24*_t27*_t42 + _t28*_t40 - _t28*_t46 + _t29*_t50 + _t29*_t51 - _t30*_t47 -
-                        _t33*_t49*_t56 - _t34*_t62 + _t35*_t53 - _t38*_t63 + _t39*_t6 + _t45*_t7 -
-                        _t47*_t49 + _t53*_t60 + _t54*_t55 - _t54*_t59*w_out0 - 2*_t54*_t61 +
-                        _t55*_t56 - _t56*_t61 - _t57*_t58 - _t58*_t59;
-    const double _t65 = _t30 - _t32 + _t35 - _t37;
-    const double _t66 = 1/(F*pow(_t65, 2));
-    const double _t67 = F*w_in0;
-    const double _t68 = _t3*_t67;
-    const double _t69 = _t67*_t8;
-    const double _t70 = _t25*w_in0;
+    const double _t0 = C3*C6;
+    const double _t1 = C1*C7;
+    const double _t2 = C3*C5;
+    const double _t3 = _t2*d11;
+    const double _t4 = F*w_in0;
+    const double _t5 = _t2*d12;
+    const double _t6 = F*w_out0;
+    const double _t7 = _t0*d21;
+    const double _t8 = _t0*d22;
+    const double _t9 = 1/(C7*I_in);
+    const double _t10 = C2*C7;
+    const double _t11 = _t1*d11;
+    const double _t12 = _t10*d21;
     (void)c;
-    /* c0 */
-    out[0] = -_t66*(_t12*_t5 + _t14*_t9 - _t17*_t5*w_out0 + _t2*_t5 - _t20*_t9*w_out0 + _t23*_t26 +
-             _t26*_t29 - 2*_t31*_t34 - 2*_t36*_t38 + _t64 + _t7*_t9);
-    /* c1 */
-    out[1] = -a_out*(_t31 - _t32*r_B + _t36 - _t37*r_B - _t54 - _t56 + _t62 + _t63)/_t65;
-    /* c2 */
-    out[2] = _t66*(_t1*_t68 + _t11*_t68 + _t13*_t69 - _t17*_t68 - _t20*_t69 + _t22*_t70 + _t28*_t70
-             - _t32*_t60*_t67 - _t37*_t49*_t67 + _t6*_t69 + _t64);
+    /* f0 */
+    out[0] = -r_B*w_out0 + w_in0;
+    /* f1 */
+    out[1] = -_t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 + C2*C7*F*d22*w_out0
+             + C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out + C7*F*I_in*a_out*r_B - F*T_m*_t1 -
+             T_o*_t0 - _t3*_t4 - _t4*_t7 - _t5*_t6 - _t6*_t8)/F;
+    /* f2 */
+    out[2] = -_t9*a_out*(_t1*d12 + _t10*d22 + _t11*r_B + _t12*r_B - _t3*r_B - _t5 - _t7*r_B - _t8);
     /* k */
-    out[3] = _t65/(C7*I_in);
+    out[3] = _t9*(_t11 + _t12 - _t3 - _t7);
 }
 
 void gearsym_cform_sync_coefficients_affine(const gearsym_constants *c, double out[24])
@@ -565,107 +502,53 @@ void gearsym_cform_sync_coefficients_affine(const gearsym_constants *c, double o
     const double d22 = c->d22;
     const double F = c->F;
     const double r_B = c->r_B;
-    const double _t0 = C3*C6;
-    const double _t1 = _t0*d21;
+    const double _t0 = -r_B;
+    const double _t1 = 1.0/I_in;
     const double _t2 = C1*d11;
-    const double _t3 = C7*_t2;
-    const double _t4 = 2*_t3;
-    const double _t5 = C3*C5;
-    const double _t6 = _t5*d11;
-    const double _t7 = C2*d21;
-    const double _t8 = C7*_t7;
-    const double _t9 = 2*_t8;
-    const double _t10 = pow(C7, 2);
-    const double _t11 = _t10*_t7;
-    const double _t12 = 2*_t11*_t2;
-    const double _t13 = pow(d11, 2);
-    const double _t14 = C1*C7;
-    const double _t15 = 2*_t5;
-    const double _t16 = pow(d21, 2);
-    const double _t17 = C5*d11;
-    const double _t18 = pow(C3, 2);
-    const double _t19 = C6*d21;
-    const double _t20 = _t18*_t19;
-    const double _t21 = 2*_t17*_t20;
-    const double _t22 = pow(C1, 2)*_t10;
-    const double _t23 = _t13*_t22;
-    const double _t24 = pow(C2, 2)*_t10;
-    const double _t25 = _t16*_t24;
-    const double _t26 = pow(C5, 2)*_t18;
-    const double _t27 = _t13*_t26;
-    const double _t28 = pow(C6, 2)*_t18;
-    const double _t29 = _t16*_t28;
-    const double _t30 = 1.0/(-2*C2*C7*_t0*_t16 - _t1*_t4 + _t12 - _t13*_t14*_t15 + _t21 + _t23 +
-                        _t25 + _t27 + _t29 - _t6*_t9);
-    const double _t31 = C2*d22;
-    const double _t32 = _t10*_t2;
-    const double _t33 = C1*d12;
-    const double _t34 = C6*_t17*_t18;
-    const double _t35 = C5*_t20;
-    const double _t36 = _t5*d12;
-    const double _t37 = _t0*d22;
-    const double _t38 = C7*_t33;
-    const double _t39 = C7*_t31;
-    const double _t40 = _t22*d11;
-    const double _t41 = _t24*d21;
-    const double _t42 = _t26*d11;
-    const double _t43 = _t28*d21;
-    const double _t44 = -_t1*_t38 + _t11*_t33 - _t3*_t37 + _t31*_t32 + _t34*d22 + _t35*d12 -
-                        _t36*_t4 - _t36*_t8 - _t37*_t9 - _t39*_t6 + _t40*d12 + _t41*d22 + _t42*d12 +
-                        _t43*d22;
-    const double _t45 = C3*I_out;
-    const double _t46 = I_in*_t10;
-    const double _t47 = C7*I_in;
-    const double _t48 = I_out*_t18;
-    const double _t49 = -_t17*_t48 - _t19*_t48 + _t3*_t45 + _t31*_t46 + _t33*_t46 - _t36*_t47 -
-                        _t37*_t47 + _t45*_t8;
-    const double _t50 = C1*_t11 - _t1*_t14 - _t15*_t3 + _t35 + _t40 + _t42 - _t5*_t8;
-    const double _t51 = -C1*C3*C6*C7*d11 - C2*C3*C5*C7*d11 - 2*C2*C3*C6*C7*d21 + C2*_t32 + _t34 +
-                        _t41 + _t43;
-    const double _t52 = _t30/F;
-    const double _t53 = 1.0/C7;
+    const double _t3 = C2*d21;
+    const double _t4 = 1.0/C7;
+    const double _t5 = -C3*C5*_t4*d11 - C3*C6*_t4*d21 + _t2 + _t3;
+    const double _t6 = C1*d12 + C2*d22 - C3*C5*_t4*d12 - C3*C6*_t4*d22;
+    const double _t7 = C3*_t4;
     (void)c;
-    /* c0 */
+    /* f0 */
     out[0] = 0;
-    /* c0/w_in0 */
-    out[1] = 0;
-    /* c0/w_out0 */
-    out[2] = _t30*(2*C1*C3*C5*C7*_t13*r_B + 2*C1*C3*C6*C7*d11*d21*r_B + 2*C2*C3*C5*C7*d11*d21*r_B +
-             2*C2*C3*C6*C7*_t16*r_B - _t12*r_B - _t21*r_B - _t23*r_B - _t25*r_B - _t27*r_B -
-             _t29*r_B - _t44);
-    /* c0/a_out */
-    out[3] = _t30*_t49;
-    /* c0/T_m */
-    out[4] = _t30*_t50;
-    /* c0/T_o */
-    out[5] = -_t51*_t52;
-    /* c1 */
+    /* f0/w_in0 */
+    out[1] = 1;
+    /* f0/w_out0 */
+    out[2] = _t0;
+    /* f0/a_out */
+    out[3] = 0;
+    /* f0/T_m */
+    out[4] = 0;
+    /* f0/T_o */
+    out[5] = 0;
+    /* f1 */
     out[6] = 0;
-    /* c1/w_in0 */
-    out[7] = 0;
-    /* c1/w_out0 */
-    out[8] = 0;
-    /* c1/a_out */
-    out[9] = (C3*C5*d11*r_B + C3*C5*d12 + C3*C6*d21*r_B + C3*C6*d22 - _t3*r_B - _t38 - _t39 -
-             _t8*r_B)/(-_t1 + _t3 - _t6 + _t8);
-    /* c1/T_m */
-    out[10] = 0;
-    /* c1/T_o */
-    out[11] = 0;
-    /* c2 */
+    /* f1/w_in0 */
+    out[7] = -_t1*_t5;
+    /* f1/w_out0 */
+    out[8] = -_t1*_t6;
+    /* f1/a_out */
+    out[9] = I_out*_t1*_t7 + _t0;
+    /* f1/T_m */
+    out[10] = _t1*(C1 - C5*_t7);
+    /* f1/T_o */
+    out[11] = _t1*(-C2 + C3*C6*_t4)/F;
+    /* f2 */
     out[12] = 0;
-    /* c2/w_in0 */
-    out[13] = 1;
-    /* c2/w_out0 */
-    out[14] = _t30*_t44;
-    /* c2/a_out */
-    out[15] = -_t30*_t49;
-    /* c2/T_m */
-    out[16] = -_t30*_t50;
-    /* c2/T_o */
-    out[17] = _t51*_t52;
+    /* f2/w_in0 */
+    out[13] = 0;
+    /* f2/w_out0 */
+    out[14] = 0;
+    /* f2/a_out */
+    out[15] = _t1*(C3*C5*_t4*d11*r_B + C3*C6*_t4*d21*r_B - _t2*r_B - _t3*r_B - _t6);
+    /* f2/T_m */
+    out[16] = 0;
+    /* f2/T_o */
+    out[17] = 0;
     /* k */
-    out[18] = (-_t1*_t53 + _t2 - _t53*_t6 + _t7)/I_in;
+    out[18] = _t1*_t5;
     /* k/w_in0 */
     out[19] = 0;
     /* k/w_out0 */
@@ -697,25 +580,22 @@ void gearsym_cform_sync_speed(const gearsym_constants *c, double w_in0, double w
     const double _t0 = C1*C7;
     const double _t1 = C2*C7;
     const double _t2 = C3*C5;
-    const double _t3 = C3*C6;
-    const double _t4 = _t0*d11 + _t1*d21 - _t2*d11 - _t3*d21;
-    const double _t5 = 1.0/_t4;
-    const double _t6 = _t2*d12;
-    const double _t7 = _t3*d22;
-    const double _t8 = a_out*(_t0*d12 + _t1*d22 - _t6 - _t7);
-    const double _t9 = pow(_t4, 2);
-    const double _t10 = 1.0/_t9;
-    const double _t11 = F*w_out0;
-    const double _t12 = (C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m -
-                        C3*F*I_out*a_out - F*T_m*_t0 - T_o*_t3 - _t11*_t6 - _t11*_t7)/F;
-    const double _t13 = pow(C7, 2);
-    const double _t14 = pow(I_in, 2);
-    const double _t15 = 1/(C7*I_in);
-    const double _t16 = 1/(_t13*_t14);
+    const double _t3 = _t2*d12;
+    const double _t4 = C3*C6;
+    const double _t5 = _t4*d22;
+    const double _t6 = _t2*d11;
+    const double _t7 = _t4*d21;
+    const double _t8 = 1/(C7*I_in);
+    const double _t9 = _t8*t;
+    const double _t10 = -_t9*(_t0*d11 + _t1*d21 - _t6 - _t7);
+    const double _t11 = F*w_in0;
+    const double _t12 = F*w_out0;
     (void)c;
     /* w_in */
-    out[0] = C7*I_in*_t10*_t8 + _t10*_t13*_t14*(_t12*_t16*_t4 - _t15*_t8 +
-             _t16*_t9*w_in0)*exp(-_t15*_t4*t) - _t12*_t5 - _t5*_t8*t;
+    out[0] = -_t8*a_out*pow(t, 2)*(_t0*d12 + _t1*d22 - _t3 - _t5)*gearsym_phi2(_t10) + w_in0 -
+             _t9*(C1*C7*F*d11*w_in0 + C1*C7*F*d12*w_out0 + C2*C7*F*d21*w_in0 + C2*C7*F*d22*w_out0 +
+             C2*C7*T_o + C3*C5*F*T_m - C3*F*I_out*a_out - F*T_m*_t0 - T_o*_t4 - _t11*_t6 - _t11*_t7
+             - _t12*_t3 - _t12*_t5)*gearsym_phi1(_t10)/F;
 }
 
 void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
@@ -727,17 +607,19 @@ void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
     const double C7 = c->C7;
     const double C8 = c->C8;
     const double I_in = c->I_in;
+    const double k_A = c->k_A;
+    const double k_B = c->k_B;
     const double _t0 = C3*C8 - C4*C7;
-    const double _t1 = 1.0/I_in;
-    const double _t2 = _t0*_t1;
-    const double _t3 = 1.0/C7;
+    const double _t1 = _t0*(((k_A) > 0) - ((k_A) < 0));
+    const double _t2 = 1.0/I_in;
+    const double _t3 = _t2/C7;
     (void)c;
     /* power_peaks_at_release */
-    out[0] = _t0/(C1*C8 - C4*C5);
+    out[0] = _t1/(C1*C8 - C4*C5);
     /* transfer_slows_input */
-    out[1] = _t2/C8;
+    out[1] = _t1*_t2/C8;
     /* motor_drives_input_B_open */
-    out[2] = _t1*_t3*(C1*C7 - C3*C5);
+    out[2] = _t3*(C1*C7 - C3*C5);
     /* early_on_coming_slows_input */
-    out[3] = -_t2*_t3;
+    out[3] = -_t0*_t3*(((k_B) > 0) - ((k_B) < 0));
 }

@@ -1,20 +1,22 @@
 """The hand-written numerics that generated code calls, shipped once (no SymPy).
 
-Generated NumPy modules import :func:`broadcast` from here, and the numeric layer uses
-:func:`sync_time` (Theorem 3, Eq:thm3adapt), :func:`torque_available` and the name mangling
-of :func:`python_name` / :func:`source_name`. The C counterparts are ``gearsym_runtime.h``
+Generated NumPy modules import :func:`broadcast`, :func:`phi1` and :func:`phi2` from here,
+and the numeric layer uses :func:`sync_time` and :func:`sync_residual` (Theorem 3,
+Eq:thm3adapt), :func:`torque_available` and the name mangling of :func:`python_name` /
+:func:`source_name`. The C counterparts are ``gearsym_runtime.h``
 and ``gearsym_runtime.c`` in this folder, copied next to every generated C source.
 """
 
 from __future__ import annotations
 
 import keyword
+import math
 import re
 
 import numpy as np
 
-__all__ = ["IDENTIFIER", "broadcast", "python_name", "source_name", "sync_time",
-           "torque_available"]
+__all__ = ["IDENTIFIER", "broadcast", "lambert_time", "phi1", "phi2", "python_name",
+           "quadratic_time", "source_name", "sync_residual", "sync_time", "torque_available"]
 
 #: A name a topology may give a parameter (the generated code is safe for any of them).
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -99,9 +101,10 @@ def _w_guess(L, negative, lower):
 _BLOCK = 8192  # scenarios at a time: the temporaries stay in cache
 
 
-def sync_time(c0, c1, c2, k):
+def lambert_time(c0, c1, c2, k):
     """First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Theorem 3, Eq:thm3adapt); nan where
-    there is none. Requires k > 0 (damped input).
+    there is none. Requires k > 0 (damped input); :func:`sync_time` is the form regular in
+    k >= 0 that the checks use.
 
     With s = k t, a = c0, b = c1/k, c = c2 the roots are s = W_b(z) - a/b on the Lambert W
     branches b = 0, -1, z = -(c/b) exp(a/b); W_-1 gives the smaller one, and it is positive
@@ -151,3 +154,139 @@ def _sync_block(a, c1, c, k):
     s = np.where(near, x, x - q)
     exists = ~negative | (L <= -1.0) | (b == 0)
     return np.where((k > 0) & exists & (s > 0), s / k, np.nan)
+
+
+_SMALL = 1e-2  # |x| below which phi1, phi2 are their Taylor polynomials; k t below which
+#                sync_time takes the second-order expansion instead of the Lambert root
+
+
+def _phis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi1(x), phi2(x) from one expm1 (or one Taylor polynomial), phi1 = 1 + x phi2;
+    only the formulas some element needs are run."""
+    small = np.abs(x) < _SMALL
+    if small.all():
+        p2 = _taylor2(x)
+    elif not small.any():
+        p2 = (np.expm1(x) / x - 1.0) / x
+    else:
+        p2 = np.empty_like(x)
+        p2[small] = _taylor2(x[small])
+        xb = x[~small]
+        p2[~small] = (np.expm1(xb) / xb - 1.0) / xb
+    return 1.0 + x * p2, p2
+
+
+def _taylor2(x: np.ndarray) -> np.ndarray:
+    return 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720)))
+
+
+def phi1(x):
+    """(exp(x) - 1)/x, continued by 1 at x = 0 (theorems.phi1; entire)."""
+    x = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):
+        out = _phis(np.atleast_1d(x).ravel())[0].reshape(x.shape)
+    return out if out.shape else float(out)
+
+
+def phi2(x):
+    """(exp(x) - 1 - x)/x^2, continued by 1/2 at x = 0 (theorems.phi2; entire)."""
+    x = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):
+        out = _phis(np.atleast_1d(x).ravel())[1].reshape(x.shape)
+    return out if out.shape else float(out)
+
+
+def _derivatives(f0, f1, f2, k, t):
+    """f(t), f'(t) and f''(t) of :func:`sync_residual` (f'' = (f2 - k f1) exp(-k t))."""
+    x = -k * t
+    p1, p2 = _phis(x)
+    u = f2 - k * f1
+    return f0 + t * (f1 * p1 + f2 * t * p2), f1 + u * t * p1, u * (1.0 + x * p1)
+
+
+def sync_residual(f0, f1, f2, k, t):
+    """f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) and f'(t): input speed minus gear-B
+    speed along Theorem 3's inertia phase (theorems.Sync), regular in k >= 0."""
+    if all(np.ndim(v) == 0 for v in (f0, f1, f2, k, t)):  # root finders call it per point
+        return _residual_scalar(float(f0), float(f1), float(f2), float(k), float(t))
+    f0, f1, f2, k, t = np.broadcast_arrays(*(np.asarray(x, dtype=float)
+                                             for x in (f0, f1, f2, k, t)))
+    shape = f0.shape
+    with np.errstate(all="ignore"):
+        f, df, _ = _derivatives(*(np.ravel(x) for x in (f0, f1, f2, k, t)))
+    f, df = f.reshape(shape), df.reshape(shape)
+    return (f, df) if shape else (float(f), float(df))
+
+
+def _residual_scalar(f0: float, f1: float, f2: float, k: float, t: float):
+    x = -k * t
+    if abs(x) < _SMALL:
+        p2 = 1 / 2 + x * (1 / 6 + x * (1 / 24 + x * (1 / 120 + x / 720)))
+    else:
+        p2 = (math.expm1(x) / x - 1.0) / x
+    p1 = 1.0 + x * p2
+    return f0 + t * (f1 * p1 + f2 * t * p2), f1 + (f2 - k * f1) * t * p1
+
+
+def quadratic_time(a, b, c):
+    """Smallest t > 0 with a t^2 + b t + c = 0 (nan where there is none), without
+    cancellation: q = -(b + sign(b) sqrt(b^2 - 4 a c))/2, roots q/a and c/q (c/q = -c/b,
+    the linear root, at a = 0)."""
+    a, b, c = (np.asarray(x, dtype=float) for x in (a, b, c))
+    with np.errstate(all="ignore"):
+        q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4.0 * a * c), b))
+        r1, r2 = q / a, c / q
+        best = np.minimum(np.where(r1 > 0, r1, np.inf), np.where(r2 > 0, r2, np.inf))
+    return np.where(best < np.inf, best, np.nan)
+
+
+def sync_time(f0, f1, f2, k):
+    """First t > 0 with f(t) = 0 (:func:`sync_residual`; Theorem 3, Eq:thm3adapt); nan where
+    there is none. Regular in the decay rate k >= 0: no damping is no special case.
+
+    Where k t < 0.01 (and at k = 0, no damping, where f is the quadratic
+    f0 + f1 t + f2 t^2/2) the root of the second-order expansion
+    f0 + f1 t + (f2 - k f1) t^2/2 (error O((k t)^3)) is polished by two Halley steps on f
+    itself, and kept where they converge near it. Elsewhere, and where they do not, the
+    Lambert W root (:func:`lambert_time`) of c0 + c1 t + c2 exp(-k t), c1 = f2/k,
+    c2 = (f2/k - f1)/k, c0 = f0 - c2 (theorems.Sync.lambert), whose terms cancel only where
+    k t is small, gives it. Blockwise, each formula run only where it is needed.
+    """
+    f0, f1, f2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f0, f1, f2, k)))
+    shape = f0.shape
+    f0, f1, f2, k = (np.ravel(x) for x in (f0, f1, f2, k))
+    t = np.empty(f0.shape)
+    with np.errstate(all="ignore"):
+        for i in range(0, f0.size, _BLOCK):
+            j = slice(i, i + _BLOCK)
+            t[j] = _sync_f_block(f0[j], f1[j], f2[j], k[j])
+    t = t.reshape(shape)
+    return t if t.shape else float(t)
+
+
+def _sync_f_block(f0, f1, f2, k):
+    t = quadratic_time(0.5 * (f2 - k * f1), f1, f0)
+    expand = (k >= 0) & (k * t < _SMALL)
+    out = np.full(f0.shape, np.nan)
+    if expand.any():
+        every = bool(expand.all())  # the paper's vehicles: no copies
+        a, b, c, kk, t0 = ((f0, f1, f2, k, t) if every
+                           else (x[expand] for x in (f0, f1, f2, k, t)))
+        x = t0
+        step = np.zeros_like(x)
+        for _ in range(2):  # Halley: cubic convergence from a relative error below 1e-2
+            f, df, d2f = _derivatives(a, b, c, kk, x)
+            step = 2.0 * f * df / (2.0 * df * df - f * d2f)
+            step = np.where(np.isfinite(step), step, 0.0)
+            x = x - step
+        ok = (x > 0) & (np.abs(step) <= 1e-6 * x) & (np.abs(x - t0) <= 0.1 * t0)
+        idx = np.flatnonzero(expand)
+        out[idx[ok]] = x[ok]
+        expand[idx[~ok]] = False
+    rest = ~expand & (k > 0)
+    if rest.any():
+        a, b, c, kk = (x[rest] for x in (f0, f1, f2, k))
+        c1 = c / kk
+        c2 = (c1 - b) / kk
+        out[rest] = lambert_time(a - c2, c1, c2, kk)
+    return out

@@ -1,9 +1,14 @@
 #include <math.h>
+#include <stddef.h>
 
 #include "gearsym_runtime.h"
 
 #define GEARSYM_E 2.718281828459045
 #define GEARSYM_NEAR 1e3 /* |a/b| beyond which the root near the c1 = 0 one is guessed */
+#define GEARSYM_SMALL 1e-2 /* |x| below which phi1, phi2 are Taylor polynomials; k t below
+                              which sync_time takes the second-order expansion */
+#define GEARSYM_HELD_STEP 1e-4   /* s, RK4 step of the held-torque inertia phase */
+#define GEARSYM_HELD_HORIZON 60.0 /* s, beyond which the input never synchronises */
 
 double gearsym_torque_available(const gearsym_motor *m, double w)
 {
@@ -89,9 +94,9 @@ double gearsym_lambert_w(double z, int branch)
     return halley(w_guess(L, z < 0.0, branch == -1), 0.0, 1.0, L, 4);
 }
 
-double gearsym_sync_time(double c0, double c1, double c2, double k)
+double gearsym_lambert_time(double c0, double c1, double c2, double k)
 {
-    /* s = k t, a + b s + c exp(-s) = 0: see gearsym.runtime.sync_time. */
+    /* s = k t, a + b s + c exp(-s) = 0: see gearsym.runtime.lambert_time. */
     const double a = c0, b = c1 / k, c = c2;
     double q, L, s, x;
     int negative, lower;
@@ -124,6 +129,94 @@ double gearsym_sync_time(double c0, double c1, double c2, double k)
     return s > 0.0 ? s / k : -1.0;
 }
 
+/* phi2 by its Taylor polynomial or one expm1; phi1 = 1 + x phi2 (gearsym.runtime._phis). */
+double gearsym_phi2(double x)
+{
+    if (fabs(x) < GEARSYM_SMALL) {
+        return 0.5 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x / 720)));
+    }
+    return (expm1(x) / x - 1.0) / x;
+}
+
+double gearsym_phi1(double x)
+{
+    return 1.0 + x * gearsym_phi2(x);
+}
+
+/* f, f' and f'' = (f2 - k f1) exp(-k t) of gearsym_sync_residual at t. */
+static double sync_derivatives(const double f[4], double t, double *df, double *d2f)
+{
+    const double x = -f[3] * t, p2 = gearsym_phi2(x), p1 = 1.0 + x * p2;
+    const double u = f[2] - f[3] * f[1];
+    if (df) {
+        *df = f[1] + u * t * p1;
+    }
+    if (d2f) {
+        *d2f = u * (1.0 + x * p1);
+    }
+    return f[0] + t * (f[1] * p1 + f[2] * t * p2);
+}
+
+double gearsym_sync_residual(const double f[4], double t, double *df)
+{
+    return sync_derivatives(f, t, df, NULL);
+}
+
+/* Smallest t > 0 with a t^2 + b t + c = 0, or -1; the larger root first (no cancellation). */
+static double quadratic_time(double a, double b, double c)
+{
+    double disc, q, r1, r2;
+    if (a == 0.0) {
+        return (b != 0.0 && -c / b > 0.0) ? -c / b : -1.0;
+    }
+    disc = b * b - 4.0 * a * c;
+    if (!(disc >= 0.0)) {
+        return -1.0;
+    }
+    q = -0.5 * (b + (b >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+    r1 = q / a;
+    r2 = q != 0.0 ? c / q : -1.0;
+    if (r1 > 0.0 && (r2 <= 0.0 || r1 < r2)) {
+        return r1;
+    }
+    return r2 > 0.0 ? r2 : -1.0;
+}
+
+double gearsym_sync_time(double f0, double f1, double f2, double k)
+{
+    /* See gearsym.runtime.sync_time: where k t < 0.01 the second-order expansion's root,
+     * polished by two Halley steps on f and kept where they converge near it; elsewhere the
+     * Lambert root. */
+    const double f[4] = {f0, f1, f2, k};
+    double t0, c1, c2;
+    if (!isfinite(f0) || !isfinite(f1) || !isfinite(f2) || !(k >= 0.0) || !isfinite(k)) {
+        return -1.0;
+    }
+    t0 = quadratic_time(0.5 * (f2 - k * f1), f1, f0);
+    if (t0 > 0.0 && k * t0 < GEARSYM_SMALL) {
+        double x = t0, step = 0.0;
+        int i;
+        for (i = 0; i < 2; ++i) {
+            double df, d2f;
+            const double fv = sync_derivatives(f, x, &df, &d2f);
+            step = 2.0 * fv * df / (2.0 * df * df - fv * d2f);
+            if (!isfinite(step)) {
+                step = 0.0;
+            }
+            x -= step;
+        }
+        if (x > 0.0 && fabs(step) <= 1e-6 * x && fabs(x - t0) <= 0.1 * t0) {
+            return x;
+        }
+    }
+    if (!(k > 0.0)) {
+        return -1.0;
+    }
+    c1 = f2 / k;
+    c2 = (c1 - f1) / k;
+    return gearsym_lambert_time(f0 - c2, c1, c2, k);
+}
+
 static int finite_motor(const gearsym_motor *m)
 {
     return !isnan(m->P_max) && !isnan(m->T_max) && !isnan(m->w_max) && isfinite(m->T_max);
@@ -147,54 +240,151 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
     *P_required = end[GEARSYM_THEOREM1_P_M];
     *P_limit = w_in * avail;
     gearsym_cform_conditions(c, cond);
-    if (!(cond[GEARSYM_CONDITION_POWER_PEAKS_AT_RELEASE] > 0.0)) { /* T_A = 0 maximises P_m */
+    /* theorem1_batch's applies: the one-way element freewheels as the input slows below
+     * gear-A speed (k_A > 0), and T_A = 0 maximises P_m */
+    if (!(c->k_A > 0.0) || !(cond[GEARSYM_CONDITION_POWER_PEAKS_AT_RELEASE] > 0.0)) {
         return GEARSYM_NO_VERDICT;
     }
     return (end[GEARSYM_THEOREM1_T_M] <= avail && w_in <= m->w_max) ? GEARSYM_FEASIBLE
                                                                    : GEARSYM_INFEASIBLE;
 }
 
+static double sign_of(double x)
+{
+    return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0);
+}
+
 /* Whether the slipping off-going friction element only brakes (torque with the sign of its
  * slip) along the closed-form inertia phase at T_max on [0, t_s]: there
- * sign * T_A(t) = A + B t + C exp(-k t), whose minimum is at an end or its stationary point.
- * The gains of T_A are SymPy's (gearsym_cform_open_B_affine). */
-static int brakes_along(const gearsym_constants *c, const gearsym_motor *m, const double s[4],
+ * h(t) = sign * T_A(t) = alpha + beta t + gamma f(t), with one-signed second derivative, so
+ * its minimum is at an end or its stationary point f'(t) = -beta/gamma (numeric/theorem3.py
+ * _brakes_along). The gains of T_A are SymPy's (gearsym_cform_open_B_affine). */
+static int brakes_along(const gearsym_constants *c, const gearsym_motor *m, const double f[4],
                         double w_out0, double a_out, double T_o, double t_s)
 {
-    double g[12], A, B, C, lo, v1, ratio, gw, go;
-    const double sign = c->k_A > 0.0 ? 1.0 : (c->k_A < 0.0 ? -1.0 : 0.0);
-    const double k = s[GEARSYM_SYNC_COEFFICIENTS_K];
+    double g[12], alpha, beta, gamma, lo, v1, u, gw;
+    const double sign = sign_of(c->k_A), k = f[3];
     gearsym_cform_open_B_affine(c, g);
     gw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
-    go = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
-    A = sign * (g[GEARSYM_OPEN_B_AFFINE_T_A] + gw * (c->r_B * w_out0 + s[0]) + go * w_out0
-                + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M] * m->T_max
-                + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
-                + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o);
-    B = sign * (gw * (c->r_B * a_out + s[1]) + go * a_out);
-    C = sign * gw * s[2];
-    lo = A + C;
-    v1 = A + B * t_s + C * exp(-k * t_s);
+    alpha = sign * (g[GEARSYM_OPEN_B_AFFINE_T_A]
+                    + (gw * c->r_B + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]) * w_out0
+                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M] * m->T_max
+                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
+                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o);
+    beta = sign * (gw * c->r_B + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]) * a_out;
+    gamma = sign * gw;
+    lo = alpha + gamma * f[0];
+    v1 = alpha + beta * t_s; /* f(t_s) = 0 at the root */
     if (v1 < lo) {
         lo = v1;
     }
-    ratio = B / (k * C);
-    if (C != 0.0 && ratio > 0.0) {
-        const double t_star = -log(ratio) / k;
+    u = f[2] - k * f[1];
+    if (gamma != 0.0 && u != 0.0) {
+        const double y = (-beta / gamma - f[1]) / u, ky = k * y;
+        const double t_star = fabs(ky) < 1e-8 ? y * (1.0 + ky / 2) : -log1p(-ky) / k;
         if (t_star > 0.0 && t_star < t_s) {
-            const double vs = A + B * t_star + C * exp(-k * t_star);
+            const double vs = alpha + beta * t_star
+                              + gamma * gearsym_sync_residual(f, t_star, NULL);
             if (vs < lo) {
                 lo = vs;
             }
         }
     }
-    return lo >= -1e-9 * (1.0 + fabs(A));
+    return lo >= -1e-9 * (1.0 + fabs(alpha));
+}
+
+/* Theorem 3's inertia phase under the held-torque law (numeric/theorem3.py
+ * held_torque_law): T_max, lowered to the torque that zeroes the off-going torque where T_max
+ * would make that friction element drive, never above the motor limit. T_A and w_in' are
+ * affine in (w_in, w_out, T_m) with the scenario's a_out and T_o folded into the offsets. */
+typedef struct {
+    double a0, aw, ao, aT; /* T_A = a0 + aw w_in + ao w_out + aT T_m */
+    double d0, dw, dO, dT; /* w_in' = d0 + dw w_in + dO w_out + dT T_m */
+    double sign, w_out0, a_out;
+    const gearsym_motor *m;
+} held_law;
+
+static double held_torque(const held_law *L, double t, double w)
+{
+    const double T_A = L->a0 + L->aw * w + L->ao * (L->w_out0 + L->a_out * t) + L->aT * L->m->T_max;
+    const double avail = gearsym_torque_available(L->m, w);
+    double T = L->m->T_max;
+    if (L->sign * T_A < 0.0) {
+        T -= T_A / L->aT;
+    }
+    return T < avail ? T : avail;
+}
+
+static double held_rhs(const held_law *L, double t, double w)
+{
+    return L->d0 + L->dw * w + L->dO * (L->w_out0 + L->a_out * t) + L->dT * held_torque(L, t, w);
+}
+
+/* Explicit RK4 at a fixed step from gear-A speed until gear-B speed (a TCU has no ODE
+ * solver), the crossing located on the last step by its cubic Hermite interpolant. Returns
+ * 1 and the sync time in *t_s, 0 if the input does not synchronise within the horizon, -1
+ * where the motor torque does not move the off-going torque (no law). */
+static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                            double a_out, double T_o, double *t_s)
+{
+    held_law L;
+    double g[12], t = 0.0, w, gap;
+    const double h = GEARSYM_HELD_STEP;
+    gearsym_cform_open_B_affine(c, g);
+    L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
+    L.ao = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
+    L.aT = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M];
+    L.a0 = g[GEARSYM_OPEN_B_AFFINE_T_A] + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
+           + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o;
+    L.dw = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_IN];
+    L.dO = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_OUT];
+    L.dT = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_M];
+    L.d0 = g[GEARSYM_OPEN_B_AFFINE_DW_IN] + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_DW_OUT] * a_out
+           + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_O] * T_o;
+    L.sign = sign_of(c->k_A);
+    L.w_out0 = w_out0;
+    L.a_out = a_out;
+    L.m = m;
+    if (L.aT == 0.0) {
+        return -1;
+    }
+    w = c->r_A * w_out0;
+    gap = w - c->r_B * w_out0;
+    while (t < GEARSYM_HELD_HORIZON) {
+        const double k1 = held_rhs(&L, t, w);
+        const double k2 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k1);
+        const double k3 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k2);
+        const double k4 = held_rhs(&L, t + h, w + h * k3);
+        const double w1 = w + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+        const double gap1 = w1 - c->r_B * (w_out0 + a_out * (t + h));
+        if (gap < 0.0 && gap1 >= 0.0) { /* bisect the cubic Hermite on the step */
+            const double d0 = k1 - c->r_B * a_out, d1 = held_rhs(&L, t + h, w1) - c->r_B * a_out;
+            double lo = 0.0, hi = 1.0;
+            int i;
+            for (i = 0; i < 60; ++i) {
+                const double s = 0.5 * (lo + hi), s2 = s * s, s3 = s2 * s;
+                const double v = (2 * s3 - 3 * s2 + 1) * gap + (s3 - 2 * s2 + s) * h * d0
+                                 + (-2 * s3 + 3 * s2) * gap1 + (s3 - s2) * h * d1;
+                if (v < 0.0) {
+                    lo = s;
+                } else {
+                    hi = s;
+                }
+            }
+            *t_s = t + 0.5 * (lo + hi) * h;
+            return 1;
+        }
+        t += h;
+        w = w1;
+        gap = gap1;
+    }
+    return 0;
 }
 
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s)
 {
-    double s[4], cond[GEARSYM_N_CONDITIONS], best, w_sync;
+    double f[4], cond[GEARSYM_N_CONDITIONS], best, w_sync;
     *t_s = -1.0;
     if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o) || !finite_motor(m)) {
         return GEARSYM_BAD_INPUT;
@@ -204,20 +394,30 @@ int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double 
           cond[GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT] > 0.0)) {
         return GEARSYM_NO_VERDICT;
     }
-    gearsym_cform_sync_coefficients(c, c->r_A * w_out0, w_out0, a_out, m->T_max, T_o, s);
-    if (!(s[GEARSYM_SYNC_COEFFICIENTS_K] > 0.0)) {
+    gearsym_cform_sync_coefficients(c, c->r_A * w_out0, w_out0, a_out, m->T_max, T_o, f);
+    if (!(f[GEARSYM_SYNC_COEFFICIENTS_K] >= 0.0)) {
         return GEARSYM_NO_VERDICT;
     }
-    best = gearsym_sync_time(s[0], s[1], s[2], s[3]);
+    best = gearsym_sync_time(f[0], f[1], f[2], f[3]);
     if (best <= 0.0) {
         return GEARSYM_INFEASIBLE;
+    }
+    if (!brakes_along(c, m, f, w_out0, a_out, T_o, best)) {
+        /* T_max would make the off-going friction element drive: the held-torque law */
+        const int held = held_torque_sync(c, m, w_out0, a_out, T_o, &best);
+        if (held < 0) {
+            return GEARSYM_NOT_APPLICABLE;
+        }
+        if (held == 0) {
+            return GEARSYM_INFEASIBLE;
+        }
     }
     *t_s = best;
     w_sync = c->r_B * (w_out0 + a_out * best);
     if (w_sync > m->w_max) {
         return GEARSYM_INFEASIBLE;
     }
-    if (m->T_max * w_sync > m->P_max || !brakes_along(c, m, s, w_out0, a_out, T_o, best)) {
+    if (m->T_max * w_sync > m->P_max) {
         return GEARSYM_NOT_APPLICABLE;
     }
     return GEARSYM_FEASIBLE;

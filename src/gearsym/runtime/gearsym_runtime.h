@@ -23,7 +23,8 @@ typedef struct {
 #define GEARSYM_NO_VERDICT (-1)     /* a sign condition of the sufficiency proof fails */
 #define GEARSYM_NOT_APPLICABLE (-2) /* the closed form's premise fails: the motor leaves the
                                        torque-limited region, or (coupled models) T_max
-                                       would make the off-going friction element drive */
+                                       would make the off-going friction element drive and
+                                       the motor torque does not move its torque */
 #define GEARSYM_BAD_INPUT (-3)      /* an input or motor limit is NaN or infinite (a motor
                                        limit may be +INFINITY: no limit) */
 
@@ -36,7 +37,20 @@ double gearsym_lambert_w(double z, int branch);
 
 /* First t > 0 with c0 + c1 t + c2 exp(-k t) = 0 (Eq:thm3adapt), or -1 if there is none or
  * k <= 0. Continuous in c1 through 0. */
-double gearsym_sync_time(double c0, double c1, double c2, double k);
+double gearsym_lambert_time(double c0, double c1, double c2, double k);
+
+/* (exp(x) - 1)/x and (exp(x) - 1 - x)/x^2, continued at x = 0 (theorems.phi1, phi2). */
+double gearsym_phi1(double x);
+double gearsym_phi2(double x);
+
+/* f(t) = f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t), f = {f0, f1, f2, k}: input minus gear-B
+ * speed along Theorem 3's inertia phase, regular in k >= 0; writes f'(t) to *df if not NULL. */
+double gearsym_sync_residual(const double f[4], double t, double *df);
+
+/* First t > 0 with f(t) = 0 (gearsym_sync_residual), or -1 if there is none or k < 0: where
+ * k t < 0.01 the root of the second-order expansion (exact at k = 0, no damping) polished by
+ * two Halley steps, elsewhere the Lambert root (gearsym_lambert_time). */
+double gearsym_sync_time(double f0, double f1, double f2, double k);
 
 /*
  * Theorem 1: the motor power needed at the end of a torque phase of duration t_tr, the input
@@ -50,7 +64,9 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
 
 /*
  * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
- * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none.
+ * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none; where
+ * T_max would make the off-going friction element drive, the time under the held-torque law
+ * (fixed-step RK4, as numeric/theorem3.py held_torque_law).
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);
