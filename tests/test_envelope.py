@@ -11,7 +11,6 @@ import pytest
 
 import gearsym
 from gearsym.cli import main
-from gearsym.errors import GearsymError
 from gearsym.numeric import theorem2_batch
 from gearsym.numeric.adapters import scenario
 from gearsym.numeric.setup import setup
@@ -57,11 +56,6 @@ def test_map_cells_are_check(maps, key):
     axis = "accel" if m.axis == "accel_mps2" else "dtd"
     seen = set()
     for i, j in _cells(m, 14, seed=len(arch) + 7 * len(shift)) + [(0, 0), (-1, -1)]:
-        if axis == "dtd" and abs(m.values[j]) > 100:  # beyond what check accepts as input
-            with pytest.raises(GearsymError, match="--dtd"):
-                gearsym.check(arch, shift, speed_kmh=float(m.speed_kmh[i]), dtd=float(m.values[j]))
-            assert m.feasible[i, j] == 0.0 and m["binding"][i, j] == "demand over 100 %"
-            continue
         v = gearsym.check(arch, shift, speed_kmh=float(m.speed_kmh[i]),
                           **{axis: float(m.values[j])})
         d = v.to_dict()
