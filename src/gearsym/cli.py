@@ -1,4 +1,4 @@
-"""The ``gearsym`` command (``../shared/spec/cli-contract.md``).
+"""The ``gearsym`` command (README.md, "The command line"; docs/topology-format.md).
 
 The last link of the chain: it parses the command line, calls the layers below, and turns
 every :class:`GearsymError` into a one-paragraph message and exit status 2.

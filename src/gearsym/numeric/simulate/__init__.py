@@ -26,7 +26,7 @@ Model (SI units throughout):
 * states: ``w_in``, ``w_out``, the twist ``theta_out/F - theta_v`` and ``w_v``, plus five
   quadratures (motor work, viscous losses, the two elements' dissipation, road-load work).
 
-* shift elements (``../shared/spec/topology-format.md``): slip ``s = omega_a - omega_b``,
+* shift elements (docs/topology-format.md, "Shift elements"): slip ``s = omega_a - omega_b``,
   here ``s_A = k_A (w_in - r_A w_out)`` and ``s_B = k_B (w_in - r_B w_out)``; torque ``T``
   acting ``-T`` on ``a`` and ``+T`` on ``b``. Each element is in one mode:
 
