@@ -23,8 +23,8 @@ def check_values(an: Analysis, values: dict[sp.Symbol, sp.Rational], where: str)
         return GearsymError(f"{top.source} with {where}: key '{key}' = '{expr}' is {value} "
                             f"there; {why}")
 
-    def at(expr: sp.Expr) -> sp.Expr:
-        return sp.sympify(expr).xreplace(values)
+    def at(expr: sp.Expr | int) -> sp.Expr:  # already SymPy (the parser built it), or an int
+        return (expr if isinstance(expr, sp.Basic) else sp.Integer(expr)).xreplace(values)
 
     def positive(value: sp.Expr, zero_ok: bool) -> bool:
         return bool(value.is_extended_real and value.is_finite
