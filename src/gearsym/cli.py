@@ -222,7 +222,7 @@ def cmd_init(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- check
-def _overrides(items: Sequence[str]) -> dict[str, float]:
+def set_overrides(items: Sequence[str]) -> dict[str, float]:
     """``--set NAME=VALUE`` as numbers by name (checked against the model by ``setup``)."""
     return {name: number for name, _, number in map(_assignment, items)}
 
@@ -236,7 +236,7 @@ def _setup(args: argparse.Namespace, shift: str, speed: float, accel: float | No
     if getattr(args, "max_sync_time", None) is not None:
         in_range("--max-sync-time", args.max_sync_time, SYNC_TIME_S)
     return setup(args.arch, shift, speed, accel=accel, dtd_percent=dtd,
-                 params=_overrides(args.set), vehicle=args.vehicle)
+                 params=set_overrides(args.set), vehicle=args.vehicle)
 
 
 def _architecture(arch: str, s) -> str:

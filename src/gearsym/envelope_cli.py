@@ -81,9 +81,9 @@ def add_commands(sub) -> None:
 
 
 def _sets(items) -> dict[str, float]:
-    from .cli import _overrides
+    from .cli import set_overrides
 
-    return _overrides(items)
+    return set_overrides(items)
 
 
 def _kw(args) -> dict:
