@@ -356,7 +356,8 @@ def _cform_functions(printer) -> list[Function]:
     c = theorems.CONSTANTS
     out = []
     for name, doc, outputs, st in _cform_specs():
-        used = set().union(*(sp.sympify(e).free_symbols for e in outputs.values()))
+        used = set().union(*(e.free_symbols for e in outputs.values()
+                             if isinstance(e, sp.Basic)))  # an output may be a plain int
         args = tuple(s for s in c if s in used) + tuple(s for s in st if s in used or
                                                          s in (theorems.t,))
         out.append(_function(name, doc, outputs, args, printer))
