@@ -269,6 +269,20 @@ def cmd_check(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------- parser
+def add_check_options(p: argparse.ArgumentParser) -> None:
+    """The options every scenario command shares (check, map, sweep) after its axes."""
+    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
+                   help=f"torque-transfer duration t_tr, s (default {DEFAULT_TRANSFER_TIME:g})")
+    p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
+                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that takes every negative number as a value: ``--accel -1e3``, ``-inf``
     (argparse's own pattern knows only ``-1`` and ``-1.5``). No option starts with a digit,
@@ -361,16 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     how.add_argument("--dtd", type=float, metavar="PERCENT",
                      help="driver torque demand at the start, percent of the motor torque "
                           "available")
-    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
-                   help=f"torque-transfer duration t_tr, s (default {DEFAULT_TRANSFER_TIME:g})")
-    p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
-                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
-    p.add_argument("--vehicle", metavar="FILE",
-                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
-    p.add_argument("--format", choices=("text", "json"), default="text",
-                   help="output format (default: text); JSON goes to stdout alone")
+    add_check_options(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",

@@ -12,7 +12,6 @@ from pathlib import Path
 
 from .builtins import BUILTINS
 from .errors import GearsymError
-from .numeric.types import DEFAULT_TRANSFER_TIME
 
 ARCH_HELP = (f"a built-in architecture ({', '.join(BUILTINS)}), the path of a topology "
              "file, or a folder written by `gearsym derive`")
@@ -32,16 +31,9 @@ def _map_options(p: argparse.ArgumentParser) -> None:
     how.add_argument("--accel", metavar="LO:HI:N", help="vehicle accelerations, m/s^2")
     how.add_argument("--dtd", metavar="LO:HI:N",
                      help="driver torque demands, percent of the motor torque available")
-    p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
-                   help="torque-transfer duration t_tr, s (default 0.2)")
-    p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
-                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
-    p.add_argument("--vehicle", metavar="FILE",
-                   help="vehicle and motor TOML file (default: the paper's example vehicle)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a topology, vehicle or motor parameter (n_max in rpm)")
-    p.add_argument("--format", choices=("text", "json"), default="text",
-                   help="output format (default: text); JSON goes to stdout alone")
+    from .cli import add_check_options
+
+    add_check_options(p)
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="also write CSV (a row per point), JSON and a figure (PNG, SVG) there")
 

@@ -443,7 +443,7 @@ def _parameter_units(top: Topology) -> dict[str, str]:
     uses: dict[str, list[str]] = {n: [] for n in top.parameters}
 
     def note(expr, what: str) -> None:
-        for sym in sp.sympify(expr).free_symbols:
+        for sym in getattr(expr, "free_symbols", ()):  # a plain int has none
             if sym.name in uses and what not in uses[sym.name]:
                 uses[sym.name].append(what)
 

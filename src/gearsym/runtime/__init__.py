@@ -114,14 +114,20 @@ def lambert_time(c0, c1, c2, k):
     a/b but free of its cancellation: the result is continuous as c1 -> 0, where it tends
     to the c1 = 0 root s = log(-c/a).
     """
-    c0, c1, c2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (c0, c1, c2, k)))
-    shape = c0.shape
-    c0, c1, c2, k = (np.ravel(x) for x in (c0, c1, c2, k))
-    t = np.empty(c0.shape)
+    return _blockwise(_sync_block, c0, c1, c2, k)
+
+
+def _blockwise(block, *args):
+    """``block`` over the broadcast ``args`` in blocks of ``_BLOCK`` (temporaries stay in
+    cache); a float for scalar arguments."""
+    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in args))
+    shape = arrays[0].shape
+    flat = [np.ravel(x) for x in arrays]
+    t = np.empty(flat[0].shape)
     with np.errstate(all="ignore"):
-        for i in range(0, c0.size, _BLOCK):
+        for i in range(0, t.size, _BLOCK):
             j = slice(i, i + _BLOCK)
-            t[j] = _sync_block(c0[j], c1[j], c2[j], k[j])
+            t[j] = block(*(x[j] for x in flat))
     t = t.reshape(shape)
     return t if t.shape else float(t)
 
@@ -252,16 +258,7 @@ def sync_time(f0, f1, f2, k):
     c2 = (f2/k - f1)/k, c0 = f0 - c2 (theorems.Sync.lambert), whose terms cancel only where
     k t is small, gives it. Blockwise, each formula run only where it is needed.
     """
-    f0, f1, f2, k = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f0, f1, f2, k)))
-    shape = f0.shape
-    f0, f1, f2, k = (np.ravel(x) for x in (f0, f1, f2, k))
-    t = np.empty(f0.shape)
-    with np.errstate(all="ignore"):
-        for i in range(0, f0.size, _BLOCK):
-            j = slice(i, i + _BLOCK)
-            t[j] = _sync_f_block(f0[j], f1[j], f2[j], k[j])
-    t = t.reshape(shape)
-    return t if t.shape else float(t)
+    return _blockwise(_sync_f_block, f0, f1, f2, k)
 
 
 def _sync_f_block(f0, f1, f2, k):
