@@ -69,7 +69,7 @@ int main(int argc, char **argv)
     int repeats = argc > 2 ? atoi(argv[2]) : 3;
     int n, i, r, feasible1 = 0, feasible3 = 0;
     long k;
-    double *w, *a, *T, sink = 0.0, best1 = 1e300, best3 = 1e300, bestk = 1e300;
+    double *w, *a, *T, sink = 0.0, best1 = 1e300, best3 = 1e300, bestk = 1e300, bestp = 1e300;
     volatile double keep;
     gearsym_dct_owc_params p1;
     gearsym_dct_params p3;
@@ -77,6 +77,7 @@ int main(int argc, char **argv)
     gearsym_dct_constants c3;
     gearsym_dct_owc_motor m1;
     gearsym_dct_motor m3;
+    gearsym_theorem3_plan plan;
     if (scanf("%lf %lf %lf %d", &m1.P_max, &m1.T_max, &m1.w_max, &n) != 4 || n <= 0) {
         return 1;
     }
@@ -100,12 +101,19 @@ int main(int argc, char **argv)
         gearsym_dct_constants_of(GEARSYM_DCT_SHIFT_2_1, &p3, &c3) != 0) {
         return 1;
     }
+    if (gearsym_theorem3_prepare(&c3, &m3, &plan) != 0) {
+        return 1;
+    }
     for (i = 0; i < n; ++i) { /* verdicts, to check against Python */
-        double P, L, t;
+        double P, L, t, tp;
+        const int r3 = gearsym_theorem3(&c3, &m3, w[n + i], a[n + i], T[n + i], &t);
         feasible1 += gearsym_theorem1(&c1, &m1, w[i], a[i], T[i], 0.2, &P, &L) ==
                      GEARSYM_FEASIBLE;
-        feasible3 += gearsym_theorem3(&c3, &m3, w[n + i], a[n + i], T[n + i], &t) ==
-                     GEARSYM_FEASIBLE;
+        feasible3 += r3 == GEARSYM_FEASIBLE;
+        if (gearsym_theorem3_planned(&plan, w[n + i], a[n + i], T[n + i], &tp) != r3 ||
+            tp != t) {
+            return 2; /* the planned call must be the same check */
+        }
     }
     for (r = 0; r < repeats; ++r) {
         double t0, P, L, t;
@@ -125,6 +133,13 @@ int main(int argc, char **argv)
         best3 = t0 < best3 ? t0 : best3;
         t0 = now();
         for (k = 0; k < calls; ++k) {
+            i = n + (int)(k % n);
+            sink += gearsym_theorem3_planned(&plan, w[i], a[i], T[i], &t) + t;
+        }
+        t0 = now() - t0;
+        bestp = t0 < bestp ? t0 : bestp;
+        t0 = now();
+        for (k = 0; k < calls; ++k) {
             p3.p_I_m = 0.3 + 1e-12 * (double)(k & 7);
             sink += gearsym_dct_constants_of(GEARSYM_DCT_SHIFT_2_1, &p3, &c3) + c3.C1;
         }
@@ -133,8 +148,9 @@ int main(int argc, char **argv)
     }
     keep = sink;
     (void)keep;
-    printf("%d %d %.6g %.6g %.6g\n", feasible1, feasible3, 1e9 * best1 / (double)calls,
-           1e9 * best3 / (double)calls, 1e9 * bestk / (double)calls);
+    printf("%d %d %.6g %.6g %.6g %.6g\n", feasible1, feasible3, 1e9 * best1 / (double)calls,
+           1e9 * best3 / (double)calls, 1e9 * bestk / (double)calls,
+           1e9 * bestp / (double)calls);
     free(w);
     free(a);
     free(T);
@@ -249,14 +265,14 @@ def bench_c(args, batch: dict) -> dict | None:
         r = subprocess.run([str(exe), str(args.c_calls), str(args.repeats)],
                            input="\n".join(lines) + "\n", capture_output=True, text=True,
                            check=True)
-    f1, f3, ns1, ns3, nsk = r.stdout.split()
+    f1, f3, ns1, ns3, nsk, nsp = r.stdout.split()
     # The C verdicts on the first n scenarios must match the vectorised ones.
     b1, b3 = batch["1"]["batch"], batch["3"]["batch"]
     want1 = int(np.sum(b1["feasible"][:n]))
     want3 = int(np.sum((b3["feasible"] & b3["torque_limited"])[:n]))
     assert (int(f1), int(f3)) == (want1, want3), ((f1, f3), (want1, want3))
     version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-    return {"1": float(ns1), "3": float(ns3), "constants": float(nsk),
+    return {"1": float(ns1), "3": float(ns3), "constants": float(nsk), "planned": float(nsp),
             "cc": version.splitlines()[0] if version else cc}
 
 
@@ -337,6 +353,9 @@ def main() -> None:
             arch = r["arch"].replace("-", "_")
             print(f"| {label}, C `gearsym_{fn}` on {arch} constants (-O2) | {ns:.0f} ns a call, "
                   f"{r['t_naive'] / (1e-9 * ns):,.0f}x the scalar Python call |")
+            if th == "3":
+                print(f"| {label}, C `gearsym_theorem3_planned` (the shift's part prepared once "
+                      f"by `gearsym_theorem3_prepare`) | {c['planned']:.0f} ns a call |")
     if c:
         print(f"| C `gearsym_dct_constants_of` (one shift's C-form constants) | "
               f"{c['constants']:.0f} ns a call |")

@@ -16,6 +16,46 @@ from .types import Motor, Scenario, Shift, Verdict
 PREMISES = ("motor_drives_input_B_open", "early_on_coming_slows_input")
 
 
+_BLOCK = 32768  # scenarios at a time: temporaries stay in cache, few Python-level calls
+
+
+def _plan(sh: Shift, motor: Motor) -> dict:
+    """The per-shift part of Theorem 3 at T_m = T_max, once: the sync coefficients' gains in
+    (w_out0, a_out, T_o) and the off-going torque's along the inertia phase, all exact
+    from SymPy (``cform.*_affine``)."""
+    g = call(cform.sync_coefficients_affine, sh.consts)
+    r_A, r_B = sh.consts["r_A"], sh.consts["r_B"]
+    p = {}
+    for c in ("f0", "f1", "f2"):
+        p[c] = (g[c] + g[f"{c}/T_m"] * motor.T_max, g[f"{c}/w_in0"] * r_A + g[f"{c}/w_out0"],
+                g[f"{c}/a_out"], g[f"{c}/T_o"])
+    p["k"] = g["k"]
+    # sign * T_A(t) = alpha + beta t + gamma f(t) on the inertia phase (_brakes_along)
+    sign = np.sign(sh.consts["k_A"])  # w_in rises above gear-A speed: slip has sign(k_A)
+    T0, ga = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"),
+                    {"dw_out": 0.0, "T_o": 0.0})
+    gd = affine(cform.open_B, sh.consts, "T_A", ("dw_out", "T_o"),
+                {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0})[1]
+    p["alpha"] = (sign * (T0 + ga[2] * motor.T_max), sign * (ga[0] * r_B + ga[1]),
+                  sign * gd[0], sign * gd[1])
+    p["gamma"] = sign * ga[0]
+    return p
+
+
+def _closed_form_block(p: dict, w_out0, a_out, T_o):
+    """Theorem 3's closed form at T_max on a block: f0, f1, f2, t_s (nan where it never
+    synchronises) and whether the off-going element only brakes along it."""
+    f = [p[c][0] + p[c][1] * w_out0 + p[c][2] * a_out + p[c][3] * T_o
+         for c in ("f0", "f1", "f2")]
+    t = sync_time(*f, p["k"])
+    synced = np.flatnonzero(np.isfinite(t))
+    admissible = np.ones(t.shape, dtype=bool)
+    if len(synced):
+        x = [v[synced] for v in (*f, w_out0, a_out, T_o, t)]
+        admissible[synced] = _brakes_along(p, *x)
+    return f, t, admissible
+
+
 def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
 
@@ -29,62 +69,69 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     where it is held below T_max, else nan), ``drives`` (no motor torque keeps the
     off-going element from driving) and ``applies``, the per-shift sign conditions
     :func:`theorem3` decides with (where False, ``check`` gives no verdict whatever the
-    arrays say).
+    arrays say). The closed form runs in blocks that stay in cache.
     """
     applies = not failed_conditions(conditions(sh), PREMISES)
-    # The coefficients are affine in the scenario, with exact gains from SymPy.
-    g = call(cform.sync_coefficients_affine, sh.consts)
-    r_A = sh.consts["r_A"]
-    co = {c: g[c] + (g[f"{c}/w_in0"] * r_A + g[f"{c}/w_out0"]) * w_out0 + g[f"{c}/a_out"] * a_out
-          + g[f"{c}/T_m"] * motor.T_max + g[f"{c}/T_o"] * T_o for c in ("f0", "f1", "f2")}
-    co["k"] = g["k"] + 0 * co["f0"]
-    t_closed = sync_time(co["f0"], co["f1"], co["f2"], co["k"])
-    with np.errstate(invalid="ignore"):
-        admissible = ~np.isfinite(t_closed) | _brakes_along(sh, motor, co, w_out0, a_out, T_o,
-                                                            t_closed)
-    # Where T_max would make the off-going friction element drive, the one admissible law
-    # (held_torque_law) decides; it is integrated scenario by scenario.
-    shape = np.broadcast(w_out0, a_out, T_o, t_closed).shape
-    t_s = np.array(np.broadcast_to(t_closed, shape), dtype=float)
-    held = np.full(shape, np.nan)
-    drives = np.zeros(shape, dtype=bool)  # no motor torque keeps the element braking
-    args = [np.broadcast_to(np.asarray(x, dtype=float), shape) for x in (w_out0, a_out, T_o)]
-    inadmissible = ~np.broadcast_to(admissible, shape)
+    p = _plan(sh, motor)
+    args = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (w_out0, a_out, T_o)))
+    shape = args[0].shape
+    flat = [np.ravel(x) for x in args]
+    n = flat[0].size
+    co = {c: np.empty(n) for c in ("f0", "f1", "f2")}
+    t_closed, t_s, w_sync = np.empty(n), np.empty(n), np.empty(n)
+    admissible, feasible, no_verdict, torque_limited = (np.empty(n, dtype=bool)
+                                                        for _ in range(4))
+    drives = np.zeros(n, dtype=bool)  # no motor torque keeps the element braking
+    r_B = sh.consts["r_B"]
+
+    def decide(j, t):  # the verdict where t_s = t (nan: never synchronises)
+        t_s[j] = t
+        w_sync[j] = w = r_B * (flat[0][j] + flat[1][j] * t)
+        synced = np.isfinite(t) & ~drives[j]
+        torque_limited[j] = tl = ~synced | (motor.T_max * w <= motor.P_max)
+        within_speed = synced & (w <= motor.w_max)
+        feasible[j] = within_speed & tl
+        no_verdict[j] = drives[j] | (within_speed & ~tl)
+
+    with np.errstate(all="ignore"):
+        for i in range(0, n, _BLOCK):
+            j = slice(i, i + _BLOCK)
+            f, t_closed[j], admissible[j] = _closed_form_block(p, *(x[j] for x in flat))
+            co["f0"][j], co["f1"][j], co["f2"][j] = f
+            decide(j, t_closed[j])
+    held = np.full(n, np.nan)
+    inadmissible = np.flatnonzero(~admissible)
     gain = affine(cform.open_B, sh.consts, "T_A", ("T_m",),
                   {"w_in": 0.0, "w_out": 0.0, "dw_out": 0.0, "T_o": 0.0})[1][0]
-    if gain == 0:  # the motor torque never moves the off-going torque: no law (per shift)
-        drives = inadmissible.copy()
-        t_s = np.where(drives, np.nan, t_s)
-        inadmissible = np.zeros(shape, dtype=bool)
-    for i in zip(*np.nonzero(inadmissible)) if shape else (
-            [()] if bool(inadmissible) else []):
-        out = held_torque_sync(sh, motor, *(float(x[i]) for x in args))
-        if out is None:  # no law: no time either
+    # Where T_max would make the off-going friction element drive, the one admissible law
+    # (held_torque_law) decides; it is integrated scenario by scenario.
+    t_held = np.full(len(inadmissible), np.nan)
+    for m, i in enumerate(inadmissible):
+        out = None if gain == 0 else held_torque_sync(sh, motor, *(float(x[i]) for x in flat))
+        if out is None:  # the motor torque never moves the off-going torque: no law
             drives[i] = True
-            t_s[i] = np.nan
             continue
-        t_s[i] = np.nan if out[0] is None else out[0]
+        t_held[m] = np.nan if out[0] is None else out[0]
         held[i] = out[1]
-    w_sync = sh.consts["r_B"] * (args[0] + args[1] * t_s)
-    with np.errstate(invalid="ignore"):
-        synced = np.isfinite(t_s) & ~drives
-        torque_limited = ~synced | (motor.T_max * w_sync <= motor.P_max)
-        within_speed = synced & (w_sync <= motor.w_max)
-        feasible = within_speed & torque_limited
-        no_verdict = drives | (within_speed & ~torque_limited)
+    if len(inadmissible):
+        with np.errstate(invalid="ignore"):
+            decide(inadmissible, t_held)
 
     def out(x):
+        x = x.reshape(shape)
         return x if x.shape else x[()]
-    return {"t_s": out(t_s), "t_s_closed_form": t_closed, "w_sync": out(w_sync),
+    co = {c: out(v) for c, v in co.items()}
+    co["k"] = p["k"] + 0 * co["f0"]
+    return {"t_s": out(t_s), "t_s_closed_form": out(t_closed), "w_sync": out(w_sync),
             "feasible": out(feasible), "no_verdict": out(no_verdict),
-            "torque_limited": out(torque_limited), "admissible": admissible,
+            "torque_limited": out(torque_limited), "admissible": out(admissible),
             "held_torque": out(held), "drives": out(drives), "applies": applies,
             "coefficients": co}
 
 
-def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
+def _brakes_along(p: dict, f0, f1, f2, w_out0, a_out, T_o, t_s):
     """Whether the slipping off-going friction element only brakes (its torque has the sign
-    of its slip) along the closed-form inertia phase at T_max, on [0, t_s].
+    of its slip) along the closed-form inertia phase at T_max, on [0, t_s] (t_s finite).
 
     On the inertia phase w_in(t) = r_B w_out(t) + f(t) (``runtime.sync_residual``), and the
     off-going torque of ``open_B`` is affine in w_in and w_out, so
@@ -94,39 +141,25 @@ def _brakes_along(sh: Shift, motor: Motor, co: dict, w_out0, a_out, T_o, t_s):
     u = f2 - k f1 and E(t) = (1 - exp(-k t))/k, so t* = -log1p(-k y)/k, y = (-beta/gamma -
     f1)/u (t* = y at k = 0). Regular in k >= 0: no damping is no special case.
     """
-    r_B = sh.consts["r_B"]
-    sign = np.sign(sh.consts["k_A"])  # w_in rises above gear-A speed: slip has sign(k_A)
-    T0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), {"dw_out": 0.0,
-                                                                              "T_o": 0.0})
-    gd = affine(cform.open_B, sh.consts, "T_A", ("dw_out", "T_o"),
-                {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0})[1]
-    f0, f1, f2, k = co["f0"], co["f1"], co["f2"], co["k"]
-    alpha = sign * (T0 + (g[0] * r_B + g[1]) * w_out0 + g[2] * motor.T_max + gd[0] * a_out
-                    + gd[1] * T_o)
-    beta = sign * (g[0] * r_B + g[1]) * a_out
-    gamma = sign * g[0]
-
-    with np.errstate(all="ignore"):
-        synced = np.isfinite(t_s)
-        end = np.where(synced, t_s, 0.0)
-        # f(0) = f0, and f(t_s) = 0 at the root: only the stationary point needs f itself
-        lowest = np.minimum(alpha + gamma * f0, alpha + beta * end + gamma * np.where(synced, 0.0,
-                                                                                      f0))
-        u = f2 - k * f1
-        y = (-beta / np.where(gamma != 0, gamma, np.nan) - f1) / np.where(u != 0, u, np.nan)
+    k, gamma = p["k"], p["gamma"]
+    a0, a_w, a_a, a_T = p["alpha"]
+    alpha = a0 + a_w * w_out0 + a_a * a_out + a_T * T_o
+    beta = a_w * a_out
+    # f(0) = f0, and f(t_s) = 0 at the root: only the stationary point needs f itself
+    lowest = np.minimum(alpha + gamma * f0, alpha + beta * t_s)
+    u = f2 - k * f1
+    if gamma != 0:
+        y = (-beta / gamma - f1) / np.where(u != 0, u, np.nan)
         ky = k * y
         t_star = np.where(np.abs(ky) < 1e-8, y * (1 + ky / 2),
-                          -np.log1p(-ky) / np.where(k != 0, k, 1.0))
-        inside = np.isfinite(t_star) & (t_star > 0) & (t_star < end)
-        if np.any(inside):
-            shape = np.broadcast(lowest, inside).shape
-            lowest = np.array(np.broadcast_to(lowest, shape))
-            parts = [np.broadcast_to(x, shape)[inside] for x in (alpha, beta, gamma, f0, f1, f2,
-                                                                  k, t_star)]
-            a_, b_, g_, ts = parts[0], parts[1], parts[2], parts[7]
-            at_star = a_ + b_ * ts + g_ * sync_residual(*parts[3:7], ts)[0]
+                          -np.log1p(-ky) / (k if k != 0 else 1.0))
+        inside = np.flatnonzero((t_star > 0) & (t_star < t_s))
+        if len(inside):
+            a_, b_, ts = alpha[inside], beta[inside], t_star[inside]
+            at_star = a_ + b_ * ts + gamma * sync_residual(f0[inside], f1[inside], f2[inside],
+                                                           k, ts)[0]
             lowest[inside] = np.minimum(lowest[inside], at_star)
-        return lowest >= -1e-9 * (1 + np.abs(alpha))
+    return lowest >= -1e-9 * (1 + np.abs(alpha))
 
 
 def theorem3(sh: Shift, sc: Scenario, motor: Motor,

@@ -16,7 +16,8 @@ import re
 import numpy as np
 
 __all__ = ["IDENTIFIER", "broadcast", "lambert_time", "phi1", "phi2", "python_name",
-           "quadratic_time", "source_name", "sync_residual", "sync_time", "torque_available"]
+           "quadratic_time", "source_name", "sync_exists", "sync_residual", "sync_time",
+           "torque_available"]
 
 #: A name a topology may give a parameter (the generated code is safe for any of them).
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -98,7 +99,7 @@ def _w_guess(L, negative, lower):
     return u
 
 
-_BLOCK = 8192  # scenarios at a time: the temporaries stay in cache
+_BLOCK = 32768  # scenarios at a time: temporaries stay in cache, few Python-level calls
 
 
 def lambert_time(c0, c1, c2, k):
@@ -250,40 +251,156 @@ def sync_time(f0, f1, f2, k):
     """First t > 0 with f(t) = 0 (:func:`sync_residual`; Theorem 3, Eq:thm3adapt); nan where
     there is none. Regular in the decay rate k >= 0: no damping is no special case.
 
-    Where k t < 0.01 (and at k = 0, no damping, where f is the quadratic
-    f0 + f1 t + f2 t^2/2) the root of the second-order expansion
-    f0 + f1 t + (f2 - k f1) t^2/2 (error O((k t)^3)) is polished by two Halley steps on f
-    itself, and kept where they converge near it. Elsewhere, and where they do not, the
-    Lambert W root (:func:`lambert_time`) of c0 + c1 t + c2 exp(-k t), c1 = f2/k,
-    c2 = (f2/k - f1)/k, c0 = f0 - c2 (theorems.Sync.lambert), whose terms cancel only where
-    k t is small, gives it. Blockwise, each formula run only where it is needed.
+    f'' = u exp(-k t), u = f2 - k f1, has one sign, so whether a root exists is decided in
+    closed form (:func:`sync_exists`), its cheap part first. Where one may exist, the root
+    of the second-order expansion f0 + f1 t + u t^2/2 (exact at k = 0) is polished by
+    Halley steps on f (its exponential form c0 + c1 t + c2 exp(-k t) where k t >= 0.01, the
+    phi form below) and kept where they converge to a root, the first one (where f is
+    concave, the one before its maximum). Elsewhere the whole existence test decides, the
+    steps start again from the parabola that osculates f at its maximum, and where they do
+    not converge the Lambert W root (:func:`lambert_time`) of c0 + c1 t + c2 exp(-k t),
+    c1 = f2/k, c2 = (f2/k - f1)/k, c0 = f0 - c2 (theorems.Sync.lambert), or the quadratic
+    at k = 0, gives it. Blockwise, each formula run only where it is needed;
+    ``gearsym_sync_time`` in C is the same method, scalar.
     """
     return _blockwise(_sync_f_block, f0, f1, f2, k)
 
 
-def _sync_f_block(f0, f1, f2, k):
-    t = quadratic_time(0.5 * (f2 - k * f1), f1, f0)
-    expand = (k >= 0) & (k * t < _SMALL)
-    out = np.full(f0.shape, np.nan)
-    if expand.any():
-        every = bool(expand.all())  # the paper's vehicles: no copies
-        a, b, c, kk, t0 = ((f0, f1, f2, k, t) if every
-                           else (x[expand] for x in (f0, f1, f2, k, t)))
-        x = t0
-        step = np.zeros_like(x)
-        for _ in range(2):  # Halley: cubic convergence from a relative error below 1e-2
-            f, df, d2f = _derivatives(a, b, c, kk, x)
+def sync_exists(f0, f1, f2, k):
+    """Whether f (:func:`sync_residual`) has a root t > 0, in closed form, for f0 != 0.
+
+    With s = -sign(f0), h = s f starts below zero and h'' = s u exp(-k t) has one sign.
+    Convex (s u > 0): h crosses zero iff it grows without bound, s f2 > 0. Concave
+    (s u < 0): iff it rises (s f1 > 0) and its maximum, at exp(-k t_max) = 1 + k f1/u,
+    is >= 0, or, with no maximum, iff it grows without bound or tends to s (f0 + f1/k) > 0.
+    Linear (u = 0): iff s f1 > 0. Returns (exists, t_max, concave, near); t_max is nan where
+    h has no maximum (the first root lies below it), near the first root of the parabola
+    that osculates f at t_max."""
+    args = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float))
+                                 for x in (f0, f1, f2, k)))
+    with np.errstate(all="ignore"):
+        return _exists(*(np.ravel(x) for x in args))
+
+
+def _exists(f0, f1, f2, k):
+    s = -np.sign(f0)
+    u = f2 - k * f1
+    su = s * u
+    rises = s * f1 > 0
+    grows = s * f2 > 0
+    concave = su < 0
+    climbs = concave & rises  # concave and rising at t = 0: a maximum, or no bound
+    exists = (su > 0) & grows | (su == 0) & rises | climbs & grows
+    t_max = np.full(f0.shape, np.nan)
+    near = np.full(f0.shape, np.nan)  # where the parabola osculating f at t_max vanishes
+    idx = np.flatnonzero(climbs)
+    if len(idx):
+        a, b, c, kk, uu = f0[idx], f1[idx], f2[idx], k[idx], u[idx]
+        rho = kk * b / uu
+        top = c / uu  # exp(-k t_max) = 1 + rho, exactly f2/u (no cancellation)
+        has = top > 0
+        if not has.all():  # no maximum: rises for ever; tends to s (f0 + f1/k) if f2 = 0
+            lim = ~has & (c == 0) & (kk > 0) & (s[idx] * (a * kk + b) > 0)
+            exists[idx[lim]] = True
+        # t_max = -(f1/u) log1p(rho)/rho, regular at k = 0
+        small = np.abs(rho) < 1e-8
+        logged = np.where(rho > -0.5, np.log1p(np.maximum(rho, -0.5)), np.log(
+            np.where(has, top, 1.0)))
+        ratio = np.where(small, 1.0 - 0.5 * rho, logged / np.where(small, 1.0, rho))
+        tm = np.where(has, -(b / uu) * ratio, np.nan)
+        f_top = _derivatives(a, b, c, kk, np.where(has, tm, 0.0))[0]
+        t_max[idx] = tm
+        exists[idx] = np.where(has, s[idx] * f_top >= 0, exists[idx])
+        near[idx] = tm - np.sqrt(np.maximum(-2.0 * f_top / (uu * top), 0.0))
+    return exists & (f0 != 0) & (k >= 0), t_max, concave, near
+
+
+def _halley(f0, f1, f2, k, concave, x, steps: int):
+    """``steps`` Halley steps on f from x; nan where they did not converge to the first root
+    (where f is concave, the one it crosses away from sign(f0), before its maximum). On the
+    exponential form c0 + c1 t + c2 exp(-k t) (one exp a step), whose terms cancel only
+    where k t is small: there, where k x < 0.01, on the phi form with phi2's Taylor
+    polynomial."""
+    c1 = f2 / k
+    c2 = (c1 - f1) / k
+    c0 = f0 - c2
+    t = x
+    for _ in range(steps):
+        e = c2 * np.exp(-k * t)
+        f = c0 + c1 * t + e
+        df = c1 - k * e
+        d2f = k * k * e
+        step = 2.0 * f * df / (2.0 * df * df - f * d2f)
+        t = t - step
+    out = _halley_done(f0, k, concave, t, f, step, df, d2f)
+    small = np.flatnonzero(k * x < _SMALL)
+    if len(small):
+        a, b, c, kk, cv, t = (v[small] for v in (f0, f1, f2, k, concave, x))
+        uu = c - kk * b
+        for _ in range(steps):
+            xx = -kk * t
+            p2 = _taylor2(xx)
+            p1 = 1.0 + xx * p2
+            f = a + t * (b * p1 + c * t * p2)
+            df = b + uu * t * p1
+            d2f = uu * (1.0 + xx * p1)
             step = 2.0 * f * df / (2.0 * df * df - f * d2f)
-            step = np.where(np.isfinite(step), step, 0.0)
-            x = x - step
-        ok = (x > 0) & (np.abs(step) <= 1e-6 * x) & (np.abs(x - t0) <= 0.1 * t0)
-        idx = np.flatnonzero(expand)
-        out[idx[ok]] = x[ok]
-        expand[idx[~ok]] = False
-    rest = ~expand & (k > 0)
-    if rest.any():
+            t = t - step
+        t = np.where(kk * t < 2 * _SMALL, t, np.nan)  # the Taylor polynomial still holds
+        out[small] = _halley_done(a, kk, cv, t, f, step, df, d2f)
+    return out
+
+
+def _halley_done(f0, k, concave, t, f, step, df, d2f):
+    """t where the last Halley step converged to the first root, else nan: Halley's error
+    after a step d is about K d^3 with K = (f''/2f')^2 - f'''/(6f') and f''' = -k f''; a
+    root, not an extremum (Halley's other fixed point, where the Newton step f/f' is not
+    small); where f is concave, the one it crosses away from sign(f0) (f' falls: that is
+    the first)."""
+    r = d2f / df
+    d = np.abs(step)
+    err = d * d * d * (0.25 * r * r + np.abs(k * r) / 6.0)
+    ok = ((t > 0) & (err <= 1e-13 * t) & (np.abs(f) <= 1e-3 * np.abs(df) * t)
+          & (~concave | (np.sign(f0) * df < 0)))
+    return np.where(ok, t, np.nan)
+
+
+def _sync_f_block(f0, f1, f2, k):
+    out = np.full(f0.shape, np.nan)
+    s = -np.sign(f0)
+    u = f2 - k * f1
+    su = s * u
+    rises = s * f1 > 0
+    # the cheap part of sync_exists first: where it already says no, there is no root
+    maybe = ((su > 0) & (s * f2 > 0) | (su == 0) & rises | (su < 0) & rises) & (k >= 0)
+    idx = np.flatnonzero(maybe & (f0 != 0))
+    failed = np.zeros(f0.shape, dtype=bool)
+    if len(idx):
+        a, b, c, kk, cv = (x[idx] for x in (f0, f1, f2, k, su < 0))
+        x = quadratic_time(0.5 * (c - kk * b), b, a)
+        done = _halley(a, b, c, kk, cv, x, 2)
+        ok = np.isfinite(done)
+        if not ok.all():  # three steps where two did not converge
+            j = np.flatnonzero(~ok)
+            done[j] = _halley(*(v[j] for v in (a, b, c, kk, cv, x)), 3)
+            ok = np.isfinite(done)
+        out[idx[ok]] = done[ok]
+        failed[idx[~ok]] = True
+    rest = np.flatnonzero(failed | (f0 == 0) & maybe)
+    if len(rest):  # the whole existence test; where f has a maximum, from near it again
         a, b, c, kk = (x[rest] for x in (f0, f1, f2, k))
-        c1 = c / kk
-        c2 = (c1 - b) / kk
-        out[rest] = lambert_time(a - c2, c1, c2, kk)
+        exists, t_max, cv, near = _exists(a, b, c, kk)
+        start = np.where(near > 0, near, 0.5 * t_max)
+        again = _halley(a, b, c, kk, cv, start, 3)
+        out[rest] = again
+        closed = exists & np.isnan(again) | (a == 0)
+        closed &= np.isfinite(a) & np.isfinite(b) & np.isfinite(c) & np.isfinite(kk)
+        lam = closed & (kk > 0)
+        if lam.any():
+            c1 = c[lam] / kk[lam]
+            c2 = (c1 - b[lam]) / kk[lam]
+            out[rest[lam]] = lambert_time(a[lam] - c2, c1, c2, kk[lam])
+        quad = closed & (kk == 0)  # undamped: f is the quadratic itself
+        if quad.any():
+            out[rest[quad]] = quadratic_time(0.5 * c[quad], b[quad], a[quad])
     return out

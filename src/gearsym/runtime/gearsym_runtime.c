@@ -182,39 +182,128 @@ static double quadratic_time(double a, double b, double c)
     return r2 > 0.0 ? r2 : -1.0;
 }
 
-double gearsym_sync_time(double f0, double f1, double f2, double k)
+/* Halley steps on f from x until Halley's error estimate K d^3 (K = (f''/2f')^2 - f'''/6f',
+ * f''' = -k f'') is below 1e-13 x, on the exponential form c0 + c1 t + c2 exp(-k t) where
+ * k x >= 0.01 (its terms cancel only where k t is small), else on the phi form. Returns the
+ * root where the steps converged to a root (not to an extremum, Halley's other fixed point:
+ * the Newton step there is small too) that is the first one (where f is concave, the one
+ * it crosses away from sign(f0), before its maximum), else -1 (gearsym.runtime._halley). */
+static double halley_first_root(const double f[4], double x, int concave)
 {
-    /* See gearsym.runtime.sync_time: where k t < 0.01 the second-order expansion's root,
-     * polished by two Halley steps on f and kept where they converge near it; elsewhere the
-     * Lambert root. */
-    const double f[4] = {f0, f1, f2, k};
-    double t0, c1, c2;
-    if (!isfinite(f0) || !isfinite(f1) || !isfinite(f2) || !(k >= 0.0) || !isfinite(k)) {
-        return -1.0;
-    }
-    t0 = quadratic_time(0.5 * (f2 - k * f1), f1, f0);
-    if (t0 > 0.0 && k * t0 < GEARSYM_SMALL) {
-        double x = t0, step = 0.0;
-        int i;
-        for (i = 0; i < 2; ++i) {
-            double df, d2f;
-            const double fv = sync_derivatives(f, x, &df, &d2f);
-            step = 2.0 * fv * df / (2.0 * df * df - fv * d2f);
-            if (!isfinite(step)) {
-                step = 0.0;
+    const double k = f[3];
+    const int exponential = k * x >= GEARSYM_SMALL;
+    const double c1 = exponential ? f[2] / k : 0.0;
+    const double c2 = exponential ? (c1 - f[1]) / k : 0.0;
+    const double c0 = f[0] - c2;
+    int i;
+    for (i = 0; i < 5; ++i) {
+        double fv, df, d2f, step, r, err;
+        if (exponential) {
+            const double e = c2 * exp(-k * x);
+            fv = c0 + c1 * x + e;
+            df = c1 - k * e;
+            d2f = k * k * e;
+        } else {
+            fv = sync_derivatives(f, x, &df, &d2f);
+        }
+        step = 2.0 * fv * df / (2.0 * df * df - fv * d2f);
+        x -= step;
+        r = d2f / df;
+        err = fabs(step) * step * step * (0.25 * r * r + fabs(k * r) / 6.0);
+        if (err <= 1e-13 * x) {
+            const int first = !concave || (f[0] > 0.0 ? df < 0.0 : df > 0.0);
+            const int root = fabs(fv) <= 1e-3 * fabs(df) * x;
+            if (x > 0.0 && first && root && (exponential || k * x < 2.0 * GEARSYM_SMALL)) {
+                return x;
             }
-            x -= step;
+            return -1.0;
         }
-        if (x > 0.0 && fabs(step) <= 1e-6 * x && fabs(x - t0) <= 0.1 * t0) {
-            return x;
+        if (!isfinite(x)) {
+            return -1.0;
         }
     }
-    if (!(k > 0.0)) {
-        return -1.0;
+    return -1.0;
+}
+
+/* The closed-form root: Lambert W (k > 0), or the quadratic itself (k = 0). */
+static double sync_time_closed(double f0, double f1, double f2, double k)
+{
+    double c1, c2;
+    if (k == 0.0) {
+        return quadratic_time(0.5 * f2, f1, f0);
     }
     c1 = f2 / k;
     c2 = (c1 - f1) / k;
     return gearsym_lambert_time(f0 - c2, c1, c2, k);
+}
+
+double gearsym_sync_time(double f0, double f1, double f2, double k)
+{
+    /* See gearsym.runtime.sync_time and sync_exists: with s = -sign(f0), h = s f starts
+     * below zero and h'' = s u exp(-k t), u = f2 - k f1, has one sign, so whether a root
+     * exists is decided in closed form (the cheap cases first); the root is the
+     * second-order expansion's polished by Halley steps where they converge to the first
+     * root, else where f is concave they start again near its maximum, else the Lambert
+     * (quadratic) root gives it. */
+    const double f[4] = {f0, f1, f2, k};
+    double s, u, su, t_max, x, top, rho, ratio, f_top, q;
+    if (!isfinite(f0) || !isfinite(f1) || !isfinite(f2) || !(k >= 0.0) || !isfinite(k)) {
+        return -1.0;
+    }
+    if (f0 == 0.0) {
+        return sync_time_closed(f0, f1, f2, k);
+    }
+    s = f0 > 0.0 ? -1.0 : 1.0;
+    u = f2 - k * f1;
+    su = s * u;
+    top = 0.0;
+    if (su > 0.0) { /* convex: a root iff h grows without bound */
+        if (!(s * f2 > 0.0)) {
+            return -1.0;
+        }
+    } else if (su == 0.0) { /* linear */
+        return s * f1 > 0.0 ? -f0 / f1 : -1.0;
+    } else { /* concave: a root iff h rises to a maximum >= 0, or without bound */
+        if (!(s * f1 > 0.0)) {
+            return -1.0;
+        }
+        top = f2 / u; /* exp(-k t_max) = 1 + rho, exactly */
+        if (!(top > 0.0) &&
+            !(s * f2 > 0.0 || (f2 == 0.0 && k > 0.0 && s * (f0 * k + f1) > 0.0))) {
+            return -1.0;
+        }
+    }
+    x = quadratic_time(0.5 * u, f1, f0);
+    if (x > 0.0) {
+        const double t = halley_first_root(f, x, su < 0.0);
+        if (t > 0.0) {
+            return t;
+        }
+    }
+    if (!(top > 0.0)) {
+        return sync_time_closed(f0, f1, f2, k);
+    }
+    rho = k * f1 / u;
+    if (fabs(rho) < 1e-8) {
+        ratio = 1.0 - 0.5 * rho;
+    } else {
+        ratio = (rho > -0.5 ? log1p(rho) : log(top)) / rho;
+    }
+    t_max = -(f1 / u) * ratio;
+    f_top = gearsym_sync_residual(f, t_max, NULL);
+    if (!(s * f_top >= 0.0)) {
+        return -1.0;
+    }
+    /* from the root of the parabola osculating f at its maximum */
+    q = -2.0 * f_top / (u * top);
+    x = t_max - sqrt(q > 0.0 ? q : 0.0);
+    if (x > 0.0) {
+        const double t = halley_first_root(f, x, 1);
+        if (t > 0.0) {
+            return t;
+        }
+    }
+    return sync_time_closed(f0, f1, f2, k);
 }
 
 static int finite_motor(const gearsym_motor *m)
@@ -256,30 +345,27 @@ static double sign_of(double x)
 
 /* Whether the slipping off-going friction element only brakes (torque with the sign of its
  * slip) along the closed-form inertia phase at T_max on [0, t_s]: there
- * h(t) = sign * T_A(t) = alpha + beta t + gamma f(t), with one-signed second derivative, so
- * its minimum is at an end or its stationary point f'(t) = -beta/gamma (numeric/theorem3.py
- * _brakes_along). The gains of T_A are SymPy's (gearsym_cform_open_B_affine). */
-static int brakes_along(const gearsym_constants *c, const gearsym_motor *m, const double f[4],
-                        double w_out0, double a_out, double T_o, double t_s)
+ * h(t) = sign * T_A(t) = alpha + beta t + gamma f(t), h'' = gamma u exp(-k t) with
+ * u = f2 - k f1, so its minimum is at an end, or, where h is convex and falls at t = 0, at
+ * its stationary point f'(t) = -beta/gamma (numeric/theorem3.py _brakes_along). The gains
+ * of T_A are SymPy's (gearsym_cform_open_B_affine, in the plan). */
+static int brakes_along(const gearsym_theorem3_plan *p, const double f[4], double w_out0,
+                        double a_out, double T_o, double t_s)
 {
-    double g[12], alpha, beta, gamma, lo, v1, u, gw;
-    const double sign = sign_of(c->k_A), k = f[3];
-    gearsym_cform_open_B_affine(c, g);
-    gw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
-    alpha = sign * (g[GEARSYM_OPEN_B_AFFINE_T_A]
-                    + (gw * c->r_B + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]) * w_out0
-                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M] * m->T_max
-                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
-                    + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o);
-    beta = sign * (gw * c->r_B + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]) * a_out;
-    gamma = sign * gw;
-    lo = alpha + gamma * f[0];
-    v1 = alpha + beta * t_s; /* f(t_s) = 0 at the root */
+    const double alpha = p->alpha[0] + p->alpha[1] * w_out0 + p->alpha[2] * a_out
+                         + p->alpha[3] * T_o;
+    const double beta = p->alpha[1] * a_out, gamma = p->gamma, k = f[3];
+    const double u = f[2] - k * f[1];
+    const double tol = -1e-9 * (1.0 + fabs(alpha));
+    double lo = alpha + gamma * f[0];
+    const double v1 = alpha + beta * t_s; /* f(t_s) = 0 at the root */
     if (v1 < lo) {
         lo = v1;
     }
-    u = f[2] - k * f[1];
-    if (gamma != 0.0 && u != 0.0) {
+    if (lo < tol) {
+        return 0;
+    }
+    if (gamma * u > 0.0 && beta + gamma * f[1] < 0.0) { /* convex, falling at t = 0 */
         const double y = (-beta / gamma - f[1]) / u, ky = k * y;
         const double t_star = fabs(ky) < 1e-8 ? y * (1.0 + ky / 2) : -log1p(-ky) / k;
         if (t_star > 0.0 && t_star < t_s) {
@@ -290,7 +376,7 @@ static int brakes_along(const gearsym_constants *c, const gearsym_motor *m, cons
             }
         }
     }
-    return lo >= -1e-9 * (1.0 + fabs(alpha));
+    return lo >= tol;
 }
 
 /* Theorem 3's inertia phase under the held-torque law (numeric/theorem3.py
@@ -381,30 +467,72 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     return 0;
 }
 
-int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                     double a_out, double T_o, double *t_s)
+int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
+                             gearsym_theorem3_plan *p)
 {
-    double f[4], cond[GEARSYM_N_CONDITIONS], best, w_sync;
-    *t_s = -1.0;
-    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o) || !finite_motor(m)) {
-        return GEARSYM_BAD_INPUT;
+    double cond[GEARSYM_N_CONDITIONS], s[24], g[12];
+    int j;
+    p->c = c;
+    p->m = *m;
+    p->status = 0;
+    if (!finite_motor(m)) {
+        p->status = GEARSYM_BAD_INPUT;
+        return p->status;
     }
     gearsym_cform_conditions(c, cond);
     if (!(cond[GEARSYM_CONDITION_MOTOR_DRIVES_INPUT_B_OPEN] > 0.0 &&
           cond[GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT] > 0.0)) {
-        return GEARSYM_NO_VERDICT;
+        p->status = GEARSYM_NO_VERDICT;
     }
-    gearsym_cform_sync_coefficients(c, c->r_A * w_out0, w_out0, a_out, m->T_max, T_o, f);
-    if (!(f[GEARSYM_SYNC_COEFFICIENTS_K] >= 0.0)) {
-        return GEARSYM_NO_VERDICT;
+    /* the sync coefficients are affine in the scenario, at w_in0 = r_A w_out0, T_m = T_max */
+    gearsym_cform_sync_coefficients_affine(c, s);
+    for (j = 0; j < 3; ++j) {
+        const double *r = s + 6 * j; /* out, /w_in0, /w_out0, /a_out, /T_m, /T_o */
+        p->f[j][0] = r[0] + r[4] * m->T_max;
+        p->f[j][1] = r[1] * c->r_A + r[2];
+        p->f[j][2] = r[3];
+        p->f[j][3] = r[5];
     }
+    p->k = s[GEARSYM_SYNC_COEFFICIENTS_AFFINE_K];
+    if (!(p->k >= 0.0)) {
+        p->status = GEARSYM_NO_VERDICT;
+    }
+    /* sign * T_A = alpha + beta t + gamma f(t) along the inertia phase (brakes_along) */
+    gearsym_cform_open_B_affine(c, g);
+    p->sign = sign_of(c->k_A);
+    p->alpha[0] = p->sign * (g[GEARSYM_OPEN_B_AFFINE_T_A]
+                             + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M] * m->T_max);
+    p->alpha[1] = p->sign * (g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN] * c->r_B
+                             + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT]);
+    p->alpha[2] = p->sign * g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT];
+    p->alpha[3] = p->sign * g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O];
+    p->gamma = p->sign * g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
+    return p->status;
+}
+
+int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
+                             double T_o, double *t_s)
+{
+    double f[4], best, w_sync;
+    int j;
+    *t_s = -1.0;
+    if (p->status != 0) {
+        return p->status;
+    }
+    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    for (j = 0; j < 3; ++j) {
+        f[j] = p->f[j][0] + p->f[j][1] * w_out0 + p->f[j][2] * a_out + p->f[j][3] * T_o;
+    }
+    f[3] = p->k;
     best = gearsym_sync_time(f[0], f[1], f[2], f[3]);
     if (best <= 0.0) {
         return GEARSYM_INFEASIBLE;
     }
-    if (!brakes_along(c, m, f, w_out0, a_out, T_o, best)) {
+    if (!brakes_along(p, f, w_out0, a_out, T_o, best)) {
         /* T_max would make the off-going friction element drive: the held-torque law */
-        const int held = held_torque_sync(c, m, w_out0, a_out, T_o, &best);
+        const int held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, &best);
         if (held < 0) {
             return GEARSYM_NOT_APPLICABLE;
         }
@@ -413,12 +541,24 @@ int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double 
         }
     }
     *t_s = best;
-    w_sync = c->r_B * (w_out0 + a_out * best);
-    if (w_sync > m->w_max) {
+    w_sync = p->c->r_B * (w_out0 + a_out * best);
+    if (w_sync > p->m.w_max) {
         return GEARSYM_INFEASIBLE;
     }
-    if (m->T_max * w_sync > m->P_max) {
+    if (p->m.T_max * w_sync > p->m.P_max) {
         return GEARSYM_NOT_APPLICABLE;
     }
     return GEARSYM_FEASIBLE;
+}
+
+int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                     double a_out, double T_o, double *t_s)
+{
+    gearsym_theorem3_plan p;
+    *t_s = -1.0;
+    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o) || !finite_motor(m)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    gearsym_theorem3_prepare(c, m, &p);
+    return gearsym_theorem3_planned(&p, w_out0, a_out, T_o, t_s);
 }

@@ -47,9 +47,10 @@ double gearsym_phi2(double x);
  * speed along Theorem 3's inertia phase, regular in k >= 0; writes f'(t) to *df if not NULL. */
 double gearsym_sync_residual(const double f[4], double t, double *df);
 
-/* First t > 0 with f(t) = 0 (gearsym_sync_residual), or -1 if there is none or k < 0: where
- * k t < 0.01 the root of the second-order expansion (exact at k = 0, no damping) polished by
- * two Halley steps, elsewhere the Lambert root (gearsym_lambert_time). */
+/* First t > 0 with f(t) = 0 (gearsym_sync_residual), or -1 if there is none or k < 0.
+ * Whether there is one is decided in closed form (f'' has one sign); the root is that of the
+ * second-order expansion (exact at k = 0, no damping) polished by Halley steps, or where
+ * they do not converge to the first root, the Lambert root (gearsym_lambert_time). */
 double gearsym_sync_time(double f0, double f1, double f2, double k);
 
 /*
@@ -70,5 +71,28 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);
+
+/*
+ * The same in two parts, for a control unit that checks one shift with one motor often:
+ * gearsym_theorem3_prepare() does the per-shift work once (the sign conditions, the sync
+ * coefficients' and the off-going torque's gains at T_max, all SymPy's), returning 0, or the
+ * result code every call would give; gearsym_theorem3_planned() then decides one scenario,
+ * exactly as gearsym_theorem3. The plan refers to *c, which must outlive it.
+ */
+typedef struct {
+    const gearsym_constants *c;
+    gearsym_motor m;
+    int status;         /* 0, GEARSYM_NO_VERDICT or GEARSYM_BAD_INPUT for every scenario */
+    double f[3][4];     /* f0, f1, f2 = [0] + [1] w_out0 + [2] a_out + [3] T_o */
+    double k;           /* decay rate of the inertia phase, 1/s */
+    double sign;        /* sign(k_A): the off-going element's slip direction */
+    double alpha[4];    /* sign T_A at t = 0 along the phase: [0] + [1] w_out0 + ... */
+    double gamma;       /* sign dT_A/dw_in */
+} gearsym_theorem3_plan;
+
+int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
+                             gearsym_theorem3_plan *p);
+int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
+                             double T_o, double *t_s);
 
 #endif
