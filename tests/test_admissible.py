@@ -51,3 +51,28 @@ def test_dbt_scenario_2_is_not_admissible_at_T_max():
     assert v.feasible is True
     assert v.values["motor_torque_limited_to_Nm"] < s.motor.T_max
     assert v.values["sync_time_s"] > v.values["sync_time_closed_form_s"]
+
+
+@pytest.mark.parametrize("arch", ["dbt", "dbt-owc"])
+def test_held_torque_batch_matches_solve_ivp(arch):
+    """The held-torque inertia phase integrated for many points at once
+    (theorem3.held_torque_batch: Dormand-Prince, a step per point, the crossing on the
+    Hermite interpolant) against SciPy's solve_ivp point by point (held_torque_sync), on
+    random scenarios where T_max would make the off-going element drive, including some
+    that never synchronise and some where the motor's power limit binds."""
+    s = setup(arch, "down", 18.0, accel=1.0)
+    sh, motor = s.shift, s.motor
+    rng = np.random.default_rng(20261214)
+    n = 40
+    w_out0 = s.scenario.w_out0 * rng.uniform(0.3, 4.0, n)
+    a_out = s.scenario.a_out * rng.uniform(0.05, 3.0, n)
+    T_o = s.scenario.T_o * rng.uniform(0.3, 2.0, n)
+    t_s, T_start = theorem3.held_torque_batch(sh, motor, w_out0, a_out, T_o)
+    for i in range(n):
+        t_ref, T_ref = theorem3.held_torque_sync(sh, motor, w_out0[i], a_out[i], T_o[i])
+        assert T_start[i] == pytest.approx(T_ref, rel=1e-14)
+        if t_ref is None:
+            assert np.isnan(t_s[i]), i
+        else:
+            assert t_s[i] == pytest.approx(t_ref, rel=1e-6), i
+    assert 0 < np.sum(np.isnan(t_s)) < n  # both kinds are exercised

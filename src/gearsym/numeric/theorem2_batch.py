@@ -20,6 +20,7 @@ import numpy as np
 
 from ..generated import cform
 from .adapters import affine, call
+from .ode import cross, dopri, hermite, next_step, rk4
 from .types import Motor, Shift
 
 #: The transfer takes ``TRANSFER_STEPS`` fixed RK4 steps (its 41 sample points are the scalar
@@ -108,43 +109,8 @@ class Batch:
         return w - self.r_A * self.w_out(idx, t)
 
 
-def _rk4(f, t, w, h):
-    k1 = f(t, w)
-    k2 = f(t + h / 2, w + h / 2 * k1)
-    k3 = f(t + h / 2, w + h / 2 * k2)
-    k4 = f(t + h, w + h * k3)
-    return w + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-# Dormand-Prince 5(4): nodes, stages, and the error weights (fifth minus fourth order).
-_C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0)
-_A = ((), (1 / 5,), (3 / 40, 9 / 40), (44 / 45, -56 / 15, 32 / 9),
-      (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
-      (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656))
-_B = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84)
-_E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
 RTOL, ATOL = 1e-9, 1e-9  # the scalar solver's
 MAX_STEP = 0.05  # s, the scalar solver's
-
-
-def _dopri(f, t, w, d, h):
-    """One Dormand-Prince step per point (``d`` = f(t, w)): new w, its slope, error norm."""
-    k = [d]
-    for i in range(1, 6):
-        k.append(f(t + _C[i] * h, w + h * sum(a * kk for a, kk in zip(_A[i], k))))
-    w_new = w + h * sum(bb * kk for bb, kk in zip(_B, k) if bb)
-    d_new = f(t + h, w_new)
-    k.append(d_new)
-    err = h * sum(e * kk for e, kk in zip(_E, k) if e)
-    scale = ATOL + RTOL * np.maximum(np.abs(w), np.abs(w_new))
-    return w_new, d_new, np.abs(err) / scale
-
-
-def _hermite(w0, d0, w1, d1, h, s):
-    """Cubic Hermite interpolant between two steps at fraction ``s`` of the step."""
-    s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * w0 + (s3 - 2 * s2 + s) * h * d0
-            + (-2 * s3 + 3 * s2) * w1 + (s3 - s2) * h * d1)
 
 
 def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
@@ -198,8 +164,8 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         def f(ts, ws, sub=sub):
             return sub.dw_speed(None, ts, ws)
 
-        w_new, d_new, err = _dopri(f, tt, ww, dd, hh)
-        h[live] = hh * np.clip(0.9 * np.maximum(err, 1e-10) ** -0.2, 0.2, 5.0)
+        w_new, d_new, err = dopri(f, tt, ww, dd, hh, RTOL, ATOL)
+        h[live] = next_step(hh, err)
         acc = err <= 1.0
         if not acc.any():
             continue
@@ -213,7 +179,7 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         lim_prev, lim_new = ww - w_lim, w_new - w_lim
         with np.errstate(divide="ignore", invalid="ignore"):
             s_lim = np.where((lim_prev < 0) & (lim_new >= 0),
-                             _cross(ww, dd, w_new, d_new, hh, w_lim), np.inf)
+                             cross(ww, dd, w_new, d_new, hh, w_lim), np.inf)
             s_stall = np.where(armed[live] & (stall_prev > 0) & (stall_new <= 0),
                                stall_prev / (stall_prev - stall_new), np.inf)
         st = np.flatnonzero(np.isfinite(s_stall))
@@ -238,7 +204,7 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
                 if not can.any():
                     break
                 c = np.flatnonzero(can)
-                sx = _cross(dl_prev[c], stall_prev[c], dl_new[c], stall_new[c], hh[c], x[c])
+                sx = cross(dl_prev[c], stall_prev[c], dl_new[c], stall_new[c], hh[c], x[c])
                 hit = np.zeros(len(live), bool)
                 hit[c] = sx <= stop[c]
                 if not hit.any():
@@ -264,7 +230,7 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
             se = np.clip(s[e], 0.0, 1.0)
             rows = live[e]
             t_end[rows] = tt[e] + se * hh[e]
-            interp = _hermite(ww[e], dd[e], w_new[e], d_new[e], hh[e], se)
+            interp = hermite(ww[e], dd[e], w_new[e], d_new[e], hh[e], se)
             by_limit = s_lim[e] <= np.minimum(s_stall[e], s_time[e])
             w_end[rows] = np.where(by_limit & np.isfinite(s_lim[e]), w_lim, interp)
             code[rows] = np.where(np.isfinite(s_lim[e]) & by_limit, 0,
@@ -287,7 +253,7 @@ def _stall_root(f, t, w0, d0, w1, d1, h, a_r):
     flo, fhi = d0 - a_r, d1 - a_r
 
     def g(s):
-        return f(t + s * h, _hermite(w0, d0, w1, d1, h, s)) - a_r
+        return f(t + s * h, hermite(w0, d0, w1, d1, h, s)) - a_r
 
     s = lo
     for _ in range(8):
@@ -300,19 +266,6 @@ def _stall_root(f, t, w0, d0, w1, d1, h, a_r):
                                                                                 fhi)
         hi, fhi = np.where(left, hi, s), np.where(left, fhi, fs)
         flo = np.where(left, flo, flo * 0.5)
-    return s
-
-
-def _cross(y0, d0, y1, d1, h, x):
-    """Fraction of the step where the Hermite interpolant of an increasing y reaches x."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.clip(np.where(y1 > y0, (x - y0) / (y1 - y0), 0.0), 0.0, 1.0)
-        for _ in range(4):  # Newton on the cubic
-            y = _hermite(y0, d0, y1, d1, h, s) - x
-            s2 = s * s
-            dy = ((6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
-                  + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1)
-            s = np.clip(np.where(np.abs(dy) > 0, s - y / dy, s), 0.0, 1.0)
     return s
 
 
@@ -331,7 +284,7 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     w, t = np.asarray(w1, float), np.asarray(t1, float)
     low = b.delta(None, t, w)
     for step in range(1, TRANSFER_STEPS + 1):
-        w = _rk4(f, t, w, h)
+        w = rk4(f, t, w, h)
         t = t1 + step * h
         if step % every == 0:
             low = np.minimum(low, b.delta(None, t, w))

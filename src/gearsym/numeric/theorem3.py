@@ -8,8 +8,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..generated import cform
-from ..runtime import sync_residual, sync_time
+from ..runtime import sync_residual, sync_time, torque_available
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
+from .ode import cross, dopri, next_step
 from .types import Motor, Scenario, Shift, Verdict
 
 #: Theorem 3's sign conditions (section 4.2.3; gearsym.generated.cform.CONDITIONS).
@@ -101,18 +102,15 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
             decide(j, t_closed[j])
     held = np.full(n, np.nan)
     inadmissible = np.flatnonzero(~admissible)
-    gain = affine(cform.open_B, sh.consts, "T_A", ("T_m",),
-                  {"w_in": 0.0, "w_out": 0.0, "dw_out": 0.0, "T_o": 0.0})[1][0]
     # Where T_max would make the off-going friction element drive, the one admissible law
-    # (held_torque_law) decides; it is integrated scenario by scenario.
+    # (held_torque_law) decides, integrated for those points together.
     t_held = np.full(len(inadmissible), np.nan)
-    for m, i in enumerate(inadmissible):
-        out = None if gain == 0 else held_torque_sync(sh, motor, *(float(x[i]) for x in flat))
+    if len(inadmissible):
+        out = held_torque_batch(sh, motor, *(x[inadmissible] for x in flat))
         if out is None:  # the motor torque never moves the off-going torque: no law
-            drives[i] = True
-            continue
-        t_held[m] = np.nan if out[0] is None else out[0]
-        held[i] = out[1]
+            drives[inadmissible] = True
+        else:
+            t_held, held[inadmissible] = out
     if len(inadmissible):
         with np.errstate(invalid="ignore"):
             decide(inadmissible, t_held)
@@ -275,3 +273,70 @@ def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: 
                     events=[sync], rtol=1e-10, atol=1e-9, max_step=0.01)
     t_new = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
     return t_new, T_m_of(0.0, r_A * w_out0)
+
+
+HELD_RTOL, HELD_ATOL = 1e-10, 1e-9  # the scalar held_torque_sync's
+HELD_MAX_STEP = 0.05  # s
+HELD_HORIZON = 60.0  # s, beyond which the input never synchronises
+
+
+def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
+                      horizon: float = HELD_HORIZON):
+    """:func:`held_torque_sync` for arrays of scenarios at once: the inertia phase under
+    :func:`held_torque_law` from gear-A speed until gear-B speed, integrated for every point
+    together (Dormand-Prince with a step per point, the crossing located on the step's
+    Hermite interpolant). Returns (t_s, nan where it does not synchronise within the
+    horizon; the motor torque at the start), or None where the motor torque does not move
+    the off-going torque (no law, for every scenario of the shift)."""
+    names = ("w_in", "w_out", "T_m", "dw_out", "T_o")
+    a0, ga = affine(cform.open_B, sh.consts, "T_A", names)
+    d0, gd = affine(cform.open_B, sh.consts, "dw_in", names)
+    if ga[2] == 0:
+        return None
+    w_out0, a_out, T_o = (np.ravel(np.asarray(x, dtype=float)) for x in
+                          np.broadcast_arrays(w_out0, a_out, T_o))
+    sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
+    r_A, r_B, T_max = sh.consts["r_A"], sh.consts["r_B"], motor.T_max
+    cA = a0 + ga[3] * a_out + ga[4] * T_o + ga[2] * T_max  # T_A at T_max, but for w_in, w_out
+    cD = d0 + gd[3] * a_out + gd[4] * T_o
+
+    def torque(j, t, w):
+        T_A = cA[j] + ga[0] * w + ga[1] * (w_out0[j] + a_out[j] * t)
+        held = np.where(sign * T_A < 0, T_max - T_A / ga[2], T_max)
+        return np.minimum(held, torque_available(T_max, motor.P_max, w))
+
+    def rhs(j, t, w):
+        return cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t) + gd[2] * torque(j, t, w)
+
+    n = len(w_out0)
+    everyone = np.arange(n)
+    w = r_A * w_out0
+    T_start = torque(everyone, np.zeros(n), w)
+    t = np.zeros(n)
+    d = rhs(everyone, t, w)
+    h = np.full(n, 1e-3)
+    t_s = np.full(n, np.nan)
+    active = np.ones(n, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        while active.any():
+            live = np.flatnonzero(active)
+            tt, ww, dd = t[live], w[live], d[live]
+            hh = np.minimum(np.minimum(h[live], HELD_MAX_STEP), horizon - tt)
+            w_new, d_new, err = dopri(lambda ts, ws, j=live: rhs(j, ts, ws), tt, ww, dd, hh,
+                                      HELD_RTOL, HELD_ATOL)
+            h[live] = next_step(hh, err)
+            acc = err <= 1.0
+            live, tt, ww, dd, hh = live[acc], tt[acc], ww[acc], dd[acc], hh[acc]
+            w_new, d_new = w_new[acc], d_new[acc]
+            t_new = tt + hh
+            ra = r_B * a_out[live]
+            gap0 = ww - r_B * (w_out0[live] + a_out[live] * tt)
+            gap1 = w_new - r_B * (w_out0[live] + a_out[live] * t_new)
+            synced = (gap0 < 0) & (gap1 >= 0)
+            if synced.any():
+                s = cross(gap0[synced], dd[synced] - ra[synced], gap1[synced],
+                          d_new[synced] - ra[synced], hh[synced], 0.0)
+                t_s[live[synced]] = tt[synced] + s * hh[synced]
+            t[live], w[live], d[live] = t_new, w_new, d_new
+            active[live[synced | (t_new >= horizon - 1e-12)]] = False
+    return t_s, T_start

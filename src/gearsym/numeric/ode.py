@@ -1,0 +1,67 @@
+"""Vectorised ODE steps for phases integrated for many scenarios at once (no SymPy).
+
+A scalar state ``w`` per point, a step size per point: one Dormand-Prince 5(4) step with its
+error norm, fixed RK4, and the cubic Hermite interpolant on which events inside a step are
+located. Used by :mod:`.theorem2_batch` (speed phase, transfer) and :mod:`.theorem3` (the
+held-torque inertia phase).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Dormand-Prince 5(4): nodes, stages, and the error weights (fifth minus fourth order).
+_C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0)
+_A = ((), (1 / 5,), (3 / 40, 9 / 40), (44 / 45, -56 / 15, 32 / 9),
+      (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+      (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656))
+_B = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84)
+_E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
+
+
+def rk4(f, t, w, h):
+    """One classical Runge-Kutta step of w' = f(t, w), per point."""
+    k1 = f(t, w)
+    k2 = f(t + h / 2, w + h / 2 * k1)
+    k3 = f(t + h / 2, w + h / 2 * k2)
+    k4 = f(t + h, w + h * k3)
+    return w + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def dopri(f, t, w, d, h, rtol: float, atol: float):
+    """One Dormand-Prince step per point (``d`` = f(t, w)): new w, its slope, error norm
+    (<= 1: accept)."""
+    k = [d]
+    for i in range(1, 6):
+        k.append(f(t + _C[i] * h, w + h * sum(a * kk for a, kk in zip(_A[i], k))))
+    w_new = w + h * sum(bb * kk for bb, kk in zip(_B, k) if bb)
+    d_new = f(t + h, w_new)
+    k.append(d_new)
+    err = h * sum(e * kk for e, kk in zip(_E, k) if e)
+    scale = atol + rtol * np.maximum(np.abs(w), np.abs(w_new))
+    return w_new, d_new, np.abs(err) / scale
+
+
+def next_step(h, err):
+    """The next step size after a step of size h with error norm err."""
+    return h * np.clip(0.9 * np.maximum(err, 1e-10) ** -0.2, 0.2, 5.0)
+
+
+def hermite(w0, d0, w1, d1, h, s):
+    """Cubic Hermite interpolant between two steps at fraction ``s`` of the step."""
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * w0 + (s3 - 2 * s2 + s) * h * d0
+            + (-2 * s3 + 3 * s2) * w1 + (s3 - s2) * h * d1)
+
+
+def cross(y0, d0, y1, d1, h, x):
+    """Fraction of the step where the Hermite interpolant of an increasing y reaches x."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.where(y1 > y0, (x - y0) / (y1 - y0), 0.0), 0.0, 1.0)
+        for _ in range(4):  # Newton on the cubic
+            y = hermite(y0, d0, y1, d1, h, s) - x
+            s2 = s * s
+            dy = ((6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
+                  + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1)
+            s = np.clip(np.where(np.abs(dy) > 0, s - y / dy, s), 0.0, 1.0)
+    return s
