@@ -12,20 +12,21 @@ from gearsym.numeric import adapters, theorem3
 from gearsym.numeric.setup import setup
 
 
-def around_scenario_2(arch: str, seed: int, n: int, spread: tuple[float, float, float]):
+def around_scenario_2(arch: str, seed: int, n: int, lows: tuple[float, float, float],
+                      highs: tuple[float, float, float]):
     """The shift and motor of the paper's scenario 2 on ``arch`` and n random scenarios
-    around it: output speed, acceleration and load scaled by up to ``spread`` times."""
+    around it: output speed, acceleration and load scaled by factors in [lows, highs]."""
     s = setup(arch, "down", 18.0, accel=1.0)
     rng = np.random.default_rng(seed)
-    lows = (0.5 if spread[0] < 3 else 0.3, 0.05, 0.3)
     w_out0, a_out, T_o = (x * rng.uniform(lo, hi, n) for x, lo, hi in zip(
-        (s.scenario.w_out0, s.scenario.a_out, s.scenario.T_o), lows, spread))
+        (s.scenario.w_out0, s.scenario.a_out, s.scenario.T_o), lows, highs))
     return s.shift, s.motor, w_out0, a_out, T_o
 
 
 @pytest.mark.parametrize("arch", ["dct", "dbt", "dbt-owc"])
 def test_admissible_flag_matches_dense_sampling(arch):
-    sh, motor, w_out0, a_out, T_o = around_scenario_2(arch, 7, 300, (1.5, 1.5, 1.2))
+    sh, motor, w_out0, a_out, T_o = around_scenario_2(arch, 7, 300, (0.5, 0.05, 0.3),
+                                                        (1.5, 1.5, 1.2))
     b = theorem3.theorem3_batch(sh, motor, w_out0, a_out, T_o)
     sign = np.sign(sh.consts["k_A"])
     checked = 0
@@ -66,7 +67,8 @@ def test_held_torque_batch_matches_solve_ivp(arch):
     random scenarios where T_max would make the off-going element drive, including some
     that never synchronise and some where the motor's power limit binds."""
     n = 40
-    sh, motor, w_out0, a_out, T_o = around_scenario_2(arch, 20261214, n, (4.0, 3.0, 2.0))
+    sh, motor, w_out0, a_out, T_o = around_scenario_2(arch, 20261214, n, (0.3, 0.05, 0.3),
+                                                        (4.0, 3.0, 2.0))
     t_s, T_start = theorem3.held_torque_batch(sh, motor, w_out0, a_out, T_o)
     for i in range(n):
         t_ref, T_ref = theorem3.held_torque_sync(sh, motor, w_out0[i], a_out[i], T_o[i])
