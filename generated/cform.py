@@ -289,6 +289,50 @@ def stuck_B(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B, w_o
         "T_B": _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t18 - _t15*_t18),
     }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B, w_out, dw_out, T_o)
 
+def stuck_B_affine(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B):
+    """Exact offsets and gains of ``stuck_B``, affine in w_out, dw_out, T_o: key ``out`` is the
+    output at zero state, ``out/x`` its derivative in x.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_B: gear-B ratio, input / output-shaft speed
+
+    Returns a dict: T_m, T_m/w_out, T_m/dw_out, T_m/T_o, T_B, T_B/w_out, T_B/dw_out, T_B/T_o.
+    """
+    _t0 = C1*C8
+    _t1 = C4*C5
+    _t2 = (_t0 - _t1)**(-1.0)
+    _t3 = C2*C8
+    _t4 = C4*C6
+    _t5 = d11*r_B
+    _t6 = d21*r_B
+    _t7 = _t2/F
+    _t8 = C1*C6
+    _t9 = C2*C5
+    return _broadcast({
+        "T_m": 0,
+        "T_m/w_out": (_t2*(_t0*_t5 + _t0*d12 - _t1*_t5 - _t1*d12 + _t3*_t6 + _t3*d22 - _t4*_t6 -
+                      _t4*d22)),
+        "T_m/dw_out": _t2*(-C4*I_out + C8*I_in*r_B),
+        "T_m/T_o": _t7*(_t3 - _t4),
+        "T_B": 0,
+        "T_B/w_out": _t2*(_t6*_t8 - _t6*_t9 + _t8*d22 - _t9*d22),
+        "T_B/dw_out": _t2*(C1*I_out - C5*I_in*r_B),
+        "T_B/T_o": _t7*(_t8 - _t9),
+    }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_B)
+
 def theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o):
     """End of the torque phase at gear-A speed with T_A = 0 (Theorem 1, Eq:Pttr): motor torque,
     on-coming torque, motor power.
@@ -340,6 +384,50 @@ def theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_
         "T_B": _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t19 - _t15*_t19),
         "P_m": _t18*r_A*w_out,
     }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out, dw_out, T_o)
+
+def theorem1_affine(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A):
+    """Exact offsets and gains of ``theorem1`` (outputs T_m, T_B), affine in w_out, dw_out, T_o:
+    key ``out`` is the output at zero state, ``out/x`` its derivative in x.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_A: gear-A ratio, input / output-shaft speed
+
+    Returns a dict: T_m, T_m/w_out, T_m/dw_out, T_m/T_o, T_B, T_B/w_out, T_B/dw_out, T_B/T_o.
+    """
+    _t0 = C1*C8
+    _t1 = C4*C5
+    _t2 = (_t0 - _t1)**(-1.0)
+    _t3 = C2*C8
+    _t4 = C4*C6
+    _t5 = d11*r_A
+    _t6 = d21*r_A
+    _t7 = _t2/F
+    _t8 = C1*C6
+    _t9 = C2*C5
+    return _broadcast({
+        "T_m": 0,
+        "T_m/w_out": (_t2*(_t0*_t5 + _t0*d12 - _t1*_t5 - _t1*d12 + _t3*_t6 + _t3*d22 - _t4*_t6 -
+                      _t4*d22)),
+        "T_m/dw_out": _t2*(-C4*I_out + C8*I_in*r_A),
+        "T_m/T_o": _t7*(_t3 - _t4),
+        "T_B": 0,
+        "T_B/w_out": _t2*(_t6*_t8 - _t6*_t9 + _t8*d22 - _t9*d22),
+        "T_B/dw_out": _t2*(C1*I_out - C5*I_in*r_A),
+        "T_B/T_o": _t7*(_t8 - _t9),
+    }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A)
 
 def open_B(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out, T_m,
            T_o):

@@ -1,7 +1,7 @@
 """The C99 sources in generated/c agree with the NumPy modules and the solver.
 
 Every generated/c/*.c is compiled with the machine's C compiler under -std=c99 -Wall -Wextra
--Werror -pedantic -O2 and linked, all four together, with a harness written here. The harness
+-Werror -pedantic -O2 and linked, all together, with a harness written here. The harness
 reads requests from stdin (one a line) and prints the C results; they are compared with the
 generated NumPy modules (constants of every shift), gearsym.theorem1.theorem1_batch and
 theorem3_batch (Theorems 1 and 3) and scipy.special.lambertw, on a few hundred random inputs
@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import importlib
 import math
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy as sp
+from _c_harness import CC, CDIR, CFLAGS, SHARED, SOURCES, compile_harness, rng_for, run_harness
 from scipy.special import lambertw
 
 from gearsym import units
@@ -43,12 +43,6 @@ def _lambert(coefficients: dict) -> dict:
                for n in ("c0", "c1", "c2")}
     return {**out, "k": co["k"]}
 
-ROOT = Path(__file__).resolve().parent.parent
-CDIR = ROOT / "generated" / "c"
-SOURCES = sorted(CDIR.glob("*.c"))
-SHARED = ("gearsym_cform", "gearsym_runtime")  # shipped once, next to every architecture
-CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
-CC = shutil.which("cc") or shutil.which("gcc")
 RTOL = 1e-9
 HELD_RTOL = 1e-6  # the held-torque inertia phase: two integrators
 EDGE = 1e-9  # relative distance to a feasibility boundary within which flags may differ
@@ -177,30 +171,7 @@ int main(void)
 
 @pytest.fixture(scope="module")
 def harness(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("c_harness")
-    src = tmp / "harness.c"
-    src.write_text(harness_source(sorted(MODULES)), encoding="utf-8")
-    exe = tmp / "harness"
-    r = subprocess.run([CC, *CFLAGS, "-I", str(CDIR), str(src), *map(str, SOURCES), "-o",
-                        str(exe), "-lm"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, f"compile failed:\n{r.stderr}"
-    return exe
-
-
-def run_harness(exe: Path, requests: list[list]) -> list[list[float]]:
-    """Send requests (lists of tokens) and parse one result line per request."""
-    text = "".join(" ".join(_token(x) for x in req) + "\n" for req in requests)
-    r = subprocess.run([str(exe)], input=text, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    lines = r.stdout.splitlines()
-    assert len(lines) == len(requests)
-    return [[float(x) for x in line.split()] for line in lines]
-
-
-def _token(x) -> str:
-    if isinstance(x, (float, np.floating)):
-        return repr(float(x))  # shortest round-trip text: strtod reads back the same double
-    return str(x)
+    return compile_harness(harness_source(sorted(MODULES)), tmp_path_factory.mktemp("c_harness"))
 
 
 # ------------------------------------------------------------------ compilation
@@ -223,10 +194,6 @@ def test_each_header_is_self_contained_and_guarded(header, tmp_path):
 
 
 # ------------------------------------------------------------------ random inputs
-def rng_for(*key) -> np.random.Generator:
-    return np.random.default_rng([20261213, *(sum(map(ord, str(k))) for k in key)])
-
-
 def random_params(mod, rng) -> dict[str, float]:
     return {k: float(v) * float(rng.uniform(0.7, 1.4)) for k, v in mod.PARAMETERS.items()}
 

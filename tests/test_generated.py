@@ -50,11 +50,13 @@ def gearsym_command() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "gearsym"]
 
 
-RUNTIME = ("gearsym_runtime.h", "gearsym_runtime.c")  # hand-written, copied next to the C
+RUNTIME = ("gearsym_runtime.h", "gearsym_runtime.c", "gearsym_boundary.h",
+           "gearsym_boundary.c")  # hand-written, copied next to the C
 COPIED = re.compile(r"^// Copied by gearsym from gearsym/runtime/(?P<name>[\w.]+) \(hand-written, "
                     r"shipped once\)\. Do not edit: regenerate with `(?P<command>[^`]+)`\.$")
 SHARED_C = ["c/gearsym_cform.c", "c/gearsym_cform.h", "c/gearsym_runtime.c",
-            "c/gearsym_runtime.h"]
+            "c/gearsym_runtime.h", "c/gearsym_vehicle.c", "c/gearsym_vehicle.h",
+            "c/gearsym_boundary.c", "c/gearsym_boundary.h"]
 
 
 def expected_template(rel: str) -> str:
@@ -62,7 +64,8 @@ def expected_template(rel: str) -> str:
     name = Path(rel).name
     fixed = {"__init__.py": "init.py.j2", "cform.py": "cform.py.j2",
              "vehicle.py": "vehicle.py.j2", "gearsym_cform.h": "cform.h.j2",
-             "gearsym_cform.c": "cform.c.j2"}
+             "gearsym_cform.c": "cform.c.j2", "gearsym_vehicle.h": "vehicle.h.j2",
+             "gearsym_vehicle.c": "vehicle.c.j2"}
     if name in fixed:
         return fixed[name]
     return {".py": "arch.py.j2", ".h": "arch.h.j2", ".c": "arch.c.j2"}[Path(name).suffix]
@@ -218,7 +221,7 @@ def test_derive_writes_numpy_module_and_c_sources(runs):
         if Path(rel).name in RUNTIME:
             assert COPIED.match(first)["command"] == command
             continue
-        if Path(rel).name.startswith("gearsym_cform"):
+        if Path(rel).name.startswith(("gearsym_cform", "gearsym_vehicle")):
             assert HEADER.match(first)["command"] == command
             continue
         m = HEADER.match(first)
@@ -256,7 +259,8 @@ def test_derived_c_sources_compile(runs, tmp_path):
     if cc is None:
         pytest.skip("no C compiler")
     assert runs["derive"].returncode == 0, runs["derive"].stderr
-    for name in ("simpson", "gearsym_cform", "gearsym_runtime"):
+    for name in ("simpson", "gearsym_cform", "gearsym_runtime", "gearsym_vehicle",
+                 "gearsym_boundary"):
         src = runs["derived"] / "c" / f"{name}.c"
         r = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
                             "-c", str(src), "-o", str(tmp_path / f"{name}.o")],

@@ -222,6 +222,51 @@ void gearsym_cform_stuck_B(const gearsym_constants *c, double w_out, double dw_o
     out[1] = _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t18 - _t15*_t18);
 }
 
+void gearsym_cform_stuck_B_affine(const gearsym_constants *c, double out[8])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C4 = c->C4;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C8 = c->C8;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double r_B = c->r_B;
+    const double _t0 = C1*C8;
+    const double _t1 = C4*C5;
+    const double _t2 = 1.0/(_t0 - _t1);
+    const double _t3 = C2*C8;
+    const double _t4 = C4*C6;
+    const double _t5 = d11*r_B;
+    const double _t6 = d21*r_B;
+    const double _t7 = _t2/F;
+    const double _t8 = C1*C6;
+    const double _t9 = C2*C5;
+    (void)c;
+    /* T_m */
+    out[0] = 0;
+    /* T_m/w_out */
+    out[1] = _t2*(_t0*_t5 + _t0*d12 - _t1*_t5 - _t1*d12 + _t3*_t6 + _t3*d22 - _t4*_t6 - _t4*d22);
+    /* T_m/dw_out */
+    out[2] = _t2*(-C4*I_out + C8*I_in*r_B);
+    /* T_m/T_o */
+    out[3] = _t7*(_t3 - _t4);
+    /* T_B */
+    out[4] = 0;
+    /* T_B/w_out */
+    out[5] = _t2*(_t6*_t8 - _t6*_t9 + _t8*d22 - _t9*d22);
+    /* T_B/dw_out */
+    out[6] = _t2*(C1*I_out - C5*I_in*r_B);
+    /* T_B/T_o */
+    out[7] = _t7*(_t8 - _t9);
+}
+
 void gearsym_cform_theorem1(const gearsym_constants *c, double w_out, double dw_out, double T_o,
                             double out[3])
 {
@@ -267,6 +312,51 @@ void gearsym_cform_theorem1(const gearsym_constants *c, double w_out, double dw_
     out[1] = _t17*(C1*_t1 + C1*_t12 + C1*_t16 + C1*_t3 - C5*_t0 - C5*_t8 - _t10*_t19 - _t15*_t19);
     /* P_m */
     out[2] = _t18*r_A*w_out;
+}
+
+void gearsym_cform_theorem1_affine(const gearsym_constants *c, double out[8])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C4 = c->C4;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C8 = c->C8;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double r_A = c->r_A;
+    const double _t0 = C1*C8;
+    const double _t1 = C4*C5;
+    const double _t2 = 1.0/(_t0 - _t1);
+    const double _t3 = C2*C8;
+    const double _t4 = C4*C6;
+    const double _t5 = d11*r_A;
+    const double _t6 = d21*r_A;
+    const double _t7 = _t2/F;
+    const double _t8 = C1*C6;
+    const double _t9 = C2*C5;
+    (void)c;
+    /* T_m */
+    out[0] = 0;
+    /* T_m/w_out */
+    out[1] = _t2*(_t0*_t5 + _t0*d12 - _t1*_t5 - _t1*d12 + _t3*_t6 + _t3*d22 - _t4*_t6 - _t4*d22);
+    /* T_m/dw_out */
+    out[2] = _t2*(-C4*I_out + C8*I_in*r_A);
+    /* T_m/T_o */
+    out[3] = _t7*(_t3 - _t4);
+    /* T_B */
+    out[4] = 0;
+    /* T_B/w_out */
+    out[5] = _t2*(_t6*_t8 - _t6*_t9 + _t8*d22 - _t9*d22);
+    /* T_B/dw_out */
+    out[6] = _t2*(C1*I_out - C5*I_in*r_A);
+    /* T_B/T_o */
+    out[7] = _t7*(_t8 - _t9);
 }
 
 void gearsym_cform_open_B(const gearsym_constants *c, double w_in, double w_out, double dw_out,

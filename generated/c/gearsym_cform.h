@@ -114,6 +114,19 @@ void gearsym_cform_stuck_A_affine(const gearsym_constants *c, double out[8]);
 void gearsym_cform_stuck_B(const gearsym_constants *c, double w_out, double dw_out, double T_o,
                            double out[2]);
 
+/* Exact offsets and gains of ``stuck_B``, affine in w_out, dw_out, T_o: key ``out`` is the output
+   at zero state, ``out/x`` its derivative in x.
+ * out[]: T_m, T_m/w_out, T_m/dw_out, T_m/T_o, T_B, T_B/w_out, T_B/dw_out, T_B/T_o. */
+#define GEARSYM_STUCK_B_AFFINE_T_M 0
+#define GEARSYM_STUCK_B_AFFINE_T_M_BY_W_OUT 1
+#define GEARSYM_STUCK_B_AFFINE_T_M_BY_DW_OUT 2
+#define GEARSYM_STUCK_B_AFFINE_T_M_BY_T_O 3
+#define GEARSYM_STUCK_B_AFFINE_T_B 4
+#define GEARSYM_STUCK_B_AFFINE_T_B_BY_W_OUT 5
+#define GEARSYM_STUCK_B_AFFINE_T_B_BY_DW_OUT 6
+#define GEARSYM_STUCK_B_AFFINE_T_B_BY_T_O 7
+void gearsym_cform_stuck_B_affine(const gearsym_constants *c, double out[8]);
+
 /* End of the torque phase at gear-A speed with T_A = 0 (Theorem 1, Eq:Pttr): motor torque,
    on-coming torque, motor power.
  * out[]: T_m, T_B, P_m. */
@@ -122,6 +135,19 @@ void gearsym_cform_stuck_B(const gearsym_constants *c, double w_out, double dw_o
 #define GEARSYM_THEOREM1_P_M 2
 void gearsym_cform_theorem1(const gearsym_constants *c, double w_out, double dw_out, double T_o,
                             double out[3]);
+
+/* Exact offsets and gains of ``theorem1`` (outputs T_m, T_B), affine in w_out, dw_out, T_o: key
+   ``out`` is the output at zero state, ``out/x`` its derivative in x.
+ * out[]: T_m, T_m/w_out, T_m/dw_out, T_m/T_o, T_B, T_B/w_out, T_B/dw_out, T_B/T_o. */
+#define GEARSYM_THEOREM1_AFFINE_T_M 0
+#define GEARSYM_THEOREM1_AFFINE_T_M_BY_W_OUT 1
+#define GEARSYM_THEOREM1_AFFINE_T_M_BY_DW_OUT 2
+#define GEARSYM_THEOREM1_AFFINE_T_M_BY_T_O 3
+#define GEARSYM_THEOREM1_AFFINE_T_B 4
+#define GEARSYM_THEOREM1_AFFINE_T_B_BY_W_OUT 5
+#define GEARSYM_THEOREM1_AFFINE_T_B_BY_DW_OUT 6
+#define GEARSYM_THEOREM1_AFFINE_T_B_BY_T_O 7
+void gearsym_cform_theorem1_affine(const gearsym_constants *c, double out[8]);
 
 /* On-coming element open (T_B = 0): input acceleration and the off-going torque that keeps the
    output on its no-jerk trajectory (speed/inertia phase).

@@ -121,13 +121,14 @@ class _NumPy(NumPyPrinter):
 
 
 class _C(C99CodePrinter):
-    def __init__(self, struct: str | None = None, names: tuple[str, ...] = ()) -> None:
+    def __init__(self, struct: str | None = None, names: tuple[str, ...] = (),
+                 field=c_name) -> None:
         super().__init__()
-        self._struct, self._names = struct, set(names)
+        self._struct, self._names, self._field = struct, set(names), field
 
-    def _print_Symbol(self, expr):  # parameters live in a struct, mangled
+    def _print_Symbol(self, expr):  # parameters live in a struct, mangled (``field``)
         if self._struct and expr.name in self._names:
-            return f"{self._struct}->{c_name(expr.name)}"
+            return f"{self._struct}->{self._field(expr.name)}"
         return expr.name
 
     def _print_Integer(self, expr):
@@ -292,10 +293,15 @@ _VEHICLE_UNITS = {
 AFFINE = {
     "residuals": ("w_in", "dw_in", "w_out", "dw_out", "T_m", "T_o", "T_A", "T_B"),
     "stuck_A": ("w_out", "dw_out", "T_o"),
+    "stuck_B": ("w_out", "dw_out", "T_o"),
+    "theorem1": ("w_out", "dw_out", "T_o"),
     "open_B": ("w_in", "w_out", "dw_out", "T_m", "T_o"),
     "transfer": ("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A"),
     "sync_coefficients": ("w_in0", "w_out0", "a_out", "T_m", "T_o"),
 }
+#: Of these, the functions with outputs that are not affine: the outputs that are. Theorem 1's
+#: P_m = r_A w_out T_m is quadratic; its T_m and T_B are affine (the TCU boundary's closed form).
+AFFINE_OUTPUTS = {"theorem1": ("T_m", "T_B")}
 
 
 def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
@@ -345,10 +351,12 @@ def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
         if name in AFFINE:
             variables = tuple(S[n] for n in AFFINE[name])
             assert set(variables) <= set(st), name
-            out.append((f"{name}_affine", f"Exact offsets and gains of ``{name}``, affine in "
-                        f"{', '.join(AFFINE[name])}: key ``out`` is the output at zero state, "
-                        "``out/x`` its derivative in x.",
-                        affine_parts(name, outputs, variables), ()))
+            keep = AFFINE_OUTPUTS.get(name, tuple(outputs))
+            which = "" if len(keep) == len(outputs) else f" (outputs {', '.join(keep)})"
+            out.append((f"{name}_affine", f"Exact offsets and gains of ``{name}``{which}, "
+                        f"affine in {', '.join(AFFINE[name])}: key ``out`` is the output at "
+                        "zero state, ``out/x`` its derivative in x.",
+                        affine_parts(name, {k: outputs[k] for k in keep}, variables), ()))
     return out
 
 
@@ -397,12 +405,21 @@ def render_cform_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:
     return h, c
 
 
+#: The hand-written C runtime, shipped next to every generated C source: the theorems' checks
+#: (``gearsym_runtime``) and the feasibility boundary for a TCU (``gearsym_boundary``).
+RUNTIME_C = ("gearsym_runtime.h", "gearsym_runtime.c", "gearsym_boundary.h",
+             "gearsym_boundary.c")
+
+
 def runtime_c_files(command: str = REGENERATE_BUILTINS) -> dict[str, str]:
-    """The hand-written C runtime (``gearsym/runtime/gearsym_runtime.{h,c}``) and the
-    generated C-form, by name: what every generated C source needs next to it."""
+    """The hand-written C runtime (``gearsym/runtime/``, :data:`RUNTIME_C`), the generated
+    C-form and the generated vehicle load, by name: what every generated C source needs next
+    to it."""
     h, c = render_cform_c(command)
-    files = {"gearsym_cform.h": h, "gearsym_cform.c": c}
-    for name in ("gearsym_runtime.h", "gearsym_runtime.c"):
+    vh, vc = render_vehicle_c(command)
+    files = {"gearsym_cform.h": h, "gearsym_cform.c": c, "gearsym_vehicle.h": vh,
+             "gearsym_vehicle.c": vc}
+    for name in RUNTIME_C:
         text = resources.files("gearsym.runtime").joinpath(name).read_text(encoding="utf-8")
         files[name] = "// " + c_text(
             f"Copied by gearsym from gearsym/runtime/{name} (hand-written, shipped once). "
@@ -410,11 +427,17 @@ def runtime_c_files(command: str = REGENERATE_BUILTINS) -> dict[str, str]:
     return files
 
 
-def render_vehicle() -> str:
-    """``generated/vehicle.py``: road load and wheel load torque (section 2.1), NumPy."""
+#: The vehicle's parameters (section 2.1), in the order of ``gearsym_vehicle``'s fields.
+VEHICLE_FIELDS = ("m", "r_w", "A_f", "C_d", "C_r", "rho", "g", "alpha")
+
+
+def _vehicle_functions(printer, affine: bool = False) -> list[Function]:
+    """The vehicle load of section 2.1 (gearsym.driveline), printed by ``printer``; with
+    ``affine`` also ``output_torque_affine``, T_o's exact offset and gain in a_r."""
     red = driveline.no_jerk_reduction()
     v = driveline
     args = (v.m, v.r_w, v.A_f, v.C_d, v.C_r, v.rho, v.g, v.alpha, v.v)
+    assert tuple(map(str, args[:-1])) == VEHICLE_FIELDS
     T_v = driveline.road_load()
     T_o = red.output_torque_vehicle
     poly = sp.Poly(T_v, v.v)
@@ -423,19 +446,47 @@ def render_vehicle() -> str:
     coeffs = {f"T_v{i}": poly.coeff_monomial(v.v**i) for i in range(3)}
     fns = [
         _function("road_load", "Road-load torque on the wheel T_v (Eq:forces), N m.",
-                  {"T_v": T_v}, args, _NumPy(), used_only=True),
+                  {"T_v": T_v}, args, printer, used_only=True),
         _function("road_load_polynomial", "Coefficients of the road load in the speed: "
                   "T_v = T_v0 + T_v1 v + T_v2 v^2 (Eq:forces), exact.", coeffs, args[:-1],
-                  _NumPy(), used_only=True),
+                  printer, used_only=True),
         _function("output_torque", "Wheel load torque T_o = I_v a_r / r_w + T_v "
-                  "(Definition 1), N m.", {"T_o": T_o}, (*args, v.a_r), _NumPy(),
+                  "(Definition 1), N m.", {"T_o": T_o}, (*args, v.a_r), printer,
                   used_only=True),
     ]
+    if affine:
+        fns.append(_function(
+            "output_torque_affine", "Exact offset and gain of ``output_torque``, affine in "
+            "a_r (Definition 1): ``T_o`` at a_r = 0 (the road load), ``T_o/a_r`` = m r_w.",
+            affine_parts("output_torque", {"T_o": T_o}, (v.a_r,)), args, printer,
+            used_only=True))
+    return fns
+
+
+def render_vehicle() -> str:
+    """``generated/vehicle.py``: road load and wheel load torque (section 2.1), NumPy."""
     env = _environment()
     tpl = "vehicle.py.j2"
     return env.get_template(tpl).render(
-        header=_header(tpl, "gearsym.driveline", REGENERATE_BUILTINS, "#"), functions=fns,
-        units=_VEHICLE_UNITS)
+        header=_header(tpl, "gearsym.driveline", REGENERATE_BUILTINS, "#"),
+        functions=_vehicle_functions(_NumPy()), units=_VEHICLE_UNITS)
+
+
+def render_vehicle_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:
+    """``gearsym_vehicle.h`` and ``gearsym_vehicle.c``: the same SymPy expressions as
+    ``generated/vehicle.py`` (road load Eq:forces, wheel load Definition 1) in C99, on a
+    ``gearsym_vehicle`` struct of the vehicle's parameters."""
+    env = _environment()
+    what = "gearsym.driveline"
+    printer = _C("veh", VEHICLE_FIELDS, field=lambda name: name)
+    fns = _vehicle_functions(printer, affine=True)
+    fields = [(n, _VEHICLE_UNITS[n]) for n in VEHICLE_FIELDS]
+    ctx = {"functions": fns, "fields": fields, "units": _VEHICLE_UNITS}
+    h = env.get_template("vehicle.h.j2").render(
+        header=_header("vehicle.h.j2", what, command, "//"), **ctx)
+    c = env.get_template("vehicle.c.j2").render(
+        header=_header("vehicle.c.j2", what, command, "//"), **ctx)
+    return h, c
 
 
 def _parameter_units(top: Topology) -> dict[str, str]:

@@ -1,0 +1,88 @@
+/*
+ * gearsym's feasibility boundary for a TCU (Beaudoin & Boulet, conclusion): for the vehicle
+ * at speed v before a shift, the largest (and the smallest, most negative) acceleration or
+ * driver torque demand at which a no-jerk shift is still possible, for the shifts Theorem 1
+ * (upshift off a one-way element) and Theorem 3 (power-on downshift) decide. C99, no
+ * allocation, libm only. SI units; a demand is a fraction of the motor torque available
+ * (1.0 = 100 %).
+ *
+ * "Feasible" is the verdict of gearsym check (GEARSYM_FEASIBLE; the map's feasible == 1):
+ * the motor over its speed limit in gear A or a demand over 100 % before the shift is not;
+ * with the motor braking in gear A (T_m < 0) the braking shift of scenario 3 decides (a
+ * one-way element carries no negative torque; the motor's torque, power and speed limits in
+ * gears A and B); otherwise gearsym_theorem1() or gearsym_theorem3().
+ *
+ * Theorem 1 has a closed form: every quantity check compares is affine in the acceleration
+ * a_r (the exact gains SymPy derived: gearsym_cform_*_affine, gearsym_vehicle_output_torque_
+ * affine) but the motor power at the end of the torque phase (Eq:Pttr), which is quadratic;
+ * the boundary is one of their roots. Theorem 3's synchronisation (Eq:thm3adapt) has none in
+ * a_r: the range is scanned with gearsym_theorem3() and the transition bisected to tol.
+ */
+#ifndef GEARSYM_BOUNDARY_H
+#define GEARSYM_BOUNDARY_H
+
+#include "gearsym_runtime.h"
+#include "gearsym_vehicle.h"
+
+/* Which theorem decides the shift while the motor drives (gearsym check's dispatch). */
+#define GEARSYM_THEOREM_1 1 /* upshift off a one-way element */
+#define GEARSYM_THEOREM_3 3 /* downshift */
+
+/* Which of the shift's elements are one-way (they bind the braking shift, scenario 3). */
+#define GEARSYM_OFF_GOING_ONE_WAY 1
+#define GEARSYM_ON_COMING_ONE_WAY 2
+
+/* One shift of one vehicle, as gearsym check sees it. */
+typedef struct {
+    const gearsym_constants *c;   /* the shift's C-form constants (<name>_constants_of) */
+    const gearsym_motor *motor;
+    const gearsym_vehicle *veh;
+    int theorem;                  /* GEARSYM_THEOREM_1 or GEARSYM_THEOREM_3 */
+    int one_way;                  /* GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY */
+    double t_tr;                  /* torque-transfer time, s (Theorem 1; check's 0.2) */
+    double max_sync_time;         /* s, slower synchronisation is infeasible (Theorem 3,
+                                     check's --max-sync-time); +INFINITY for none */
+} gearsym_shift_case;
+
+/* Result codes of the boundary searches (or GEARSYM_BAD_INPUT). */
+#define GEARSYM_BOUNDARY_FOUND 1  /* the limit lies inside the range */
+#define GEARSYM_BOUNDARY_NONE 0   /* nothing in the range is feasible; NAN written */
+#define GEARSYM_BOUNDARY_AT_END 2 /* the range's end is feasible: the limit lies beyond it */
+
+/* Driver torque demand (fraction) at speed v (m/s) and acceleration a_r (m/s^2): the motor
+ * torque in gear A (gearsym_cform_stuck_A with Definition 1's wheel load) over
+ * gearsym_torque_available at the gear-A input speed. */
+double gearsym_demand_of_accel(const gearsym_constants *c, const gearsym_motor *m,
+                               const gearsym_vehicle *veh, double v, double a_r);
+
+/* Its inverse: the acceleration (m/s^2) at which the demand is dtd (fraction), from the exact
+ * affine gains (gearsym_cform_stuck_A_affine, gearsym_vehicle_output_torque_affine); NAN if
+ * the demand does not depend on the acceleration. */
+double gearsym_accel_of_demand(const gearsym_constants *c, const gearsym_motor *m,
+                               const gearsym_vehicle *veh, double v, double dtd);
+
+/* gearsym check's verdict at speed v (m/s) and acceleration a_r (m/s^2): GEARSYM_FEASIBLE,
+ * GEARSYM_INFEASIBLE, GEARSYM_NO_VERDICT, GEARSYM_NOT_APPLICABLE or GEARSYM_BAD_INPUT. */
+int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
+
+/*
+ * The largest (gearsym_max_accel) or smallest (gearsym_min_accel) acceleration in
+ * [a_lo, a_hi] (m/s^2) at which gearsym_shift_verdict() is GEARSYM_FEASIBLE, at speed v
+ * (m/s), written to *a. Theorem 1 and the braking shift: exact (a root of the closed form);
+ * Theorem 3: within tol (m/s^2) inside the feasible side. Returns GEARSYM_BOUNDARY_FOUND,
+ * GEARSYM_BOUNDARY_AT_END (*a is the range's end), GEARSYM_BOUNDARY_NONE (*a = NAN) or
+ * GEARSYM_BAD_INPUT (NaN or infinite input, a_lo > a_hi, tol <= 0, an unknown theorem).
+ */
+int gearsym_max_accel(const gearsym_shift_case *s, double v, double a_lo, double a_hi,
+                      double tol, double *a);
+int gearsym_min_accel(const gearsym_shift_case *s, double v, double a_lo, double a_hi,
+                      double tol, double *a);
+
+/* The same on the demand axis: the largest / smallest feasible demand (fraction) in
+ * [d_lo, d_hi], tol a fraction too (max_dtd(speed) of the TCU). */
+int gearsym_max_dtd(const gearsym_shift_case *s, double v, double d_lo, double d_hi,
+                    double tol, double *dtd);
+int gearsym_min_dtd(const gearsym_shift_case *s, double v, double d_lo, double d_hi,
+                    double tol, double *dtd);
+
+#endif

@@ -1,0 +1,379 @@
+"""The feasibility boundary in C (gearsym_boundary.{h,c}, issue 10 item 4) and the generated
+vehicle load in C (gearsym_vehicle.{h,c}).
+
+Every generated/c/*.c is compiled with a harness written here (tests/_c_harness.py). The C
+boundary, ``gearsym_max_accel``/``min_accel`` and ``gearsym_max_dtd``/``min_dtd``, is compared
+with what Python computes independently: ``gearsym.boundary`` (the map's grid refined by
+bisection on the batched verdict) and ``gearsym.check`` itself on either side of the C value
+(feasible just inside, not feasible just outside), for the dct-owc's 1:2 upshift (Theorem 1,
+closed form) and the dct's and dbt's 2:1 downshifts (Theorem 3, bracketed root), at several
+speeds, on both axes, with the default and with ``--set``-style parameters. The C verdict
+(``gearsym_shift_verdict``) is compared with the map's cells, the demand conversions with
+``adapters.scenario`` and the C vehicle load with generated/vehicle.py.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+
+import numpy as np
+import pytest
+from _c_harness import CC, compile_harness, rng_for, run_harness
+
+import gearsym
+from gearsym.generated import ARCHITECTURES
+from gearsym.generated import vehicle as vehicle_load
+from gearsym.numeric import check as dispatch
+from gearsym.numeric.adapters import scenario
+from gearsym.numeric.setup import setup, split_overrides
+from gearsym.units import KMH, PERCENT
+
+pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on this machine")
+
+MODULES = {stem: importlib.import_module(f"gearsym.generated.{stem}")
+           for stem in ARCHITECTURES.values()}
+VEHICLE = ("m", "r_w", "A_f", "C_d", "C_r", "rho", "g", "alpha")  # gearsym_vehicle's fields
+FEASIBLE = 1
+FOUND, NONE, AT_END = 1, 0, 2
+C_TOL = 1e-5       # the C search's tol (m/s^2, or a demand fraction)
+PY_TOL = 1e-3      # gearsym.boundary's (m/s^2 or percent)
+STEP = 1e-4        # how far inside / outside the C value check is asked
+
+
+# ------------------------------------------------------------------ the harness
+def _arch(stem: str) -> str:
+    mod = MODULES[stem]
+    P = f"gearsym_{stem}"
+    n = len(mod.PARAMETERS)
+    enums = ", ".join(f"GEARSYM_{stem.upper()}_SHIFT_{s.replace(':', '_').upper()}"
+                      for s in mod.SHIFTS)
+    fill = "\n".join(f"    p.p_{name} = v[{i}];" for i, name in enumerate(mod.PARAMETERS))
+    return f"""
+static int constants_{stem}(int shift, gearsym_constants *c)
+{{
+    static const {P}_shift shifts[] = {{{enums}}};
+    {P}_params p;
+    double v[{n}];
+    if (!read_doubles(v, {n})) return 0;
+{fill}
+    return {P}_constants_of(shifts[shift], &p, c) == 0;
+}}
+"""
+
+
+def harness_source() -> str:
+    stems = sorted(MODULES)
+    includes = "\n".join(f'#include "{s}.h"' for s in stems)
+    dispatch = "\n".join(
+        f'    {"else " if i else ""}if (strcmp(arch, "{s}") == 0) ok = constants_{s}(shift, c);'
+        for i, s in enumerate(stems))
+    return f"""/* Requests: V vehicle(8) v a_r | OP ARCH SHIFT params... motor(3) vehicle(8) theorem
+ * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), G demand conversions at (v, a)
+ * and (v, dtd = y), M/N max/min accel on [x, y] to tol z, D/E max/min demand likewise. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "gearsym_boundary.h"
+{includes}
+
+static int read_doubles(double *v, int n)
+{{
+    int i;
+    for (i = 0; i < n; ++i) {{
+        if (scanf("%lf", &v[i]) != 1) {{
+            return 0;
+        }}
+    }}
+    return 1;
+}}
+
+static void put(double x)
+{{
+    printf(" %.17g", x);
+}}
+
+static void read_vehicle(gearsym_vehicle *veh, const double *v)
+{{
+{chr(10).join(f"    veh->{k} = v[{i}];" for i, k in enumerate(VEHICLE))}
+}}
+{"".join(_arch(s) for s in stems)}
+static int constants(const char *arch, int shift, gearsym_constants *c)
+{{
+    int ok = 0;
+{dispatch}
+    return ok;
+}}
+
+int main(void)
+{{
+    char op[8], arch[32];
+    while (scanf("%7s", op) == 1) {{
+        gearsym_vehicle veh;
+        gearsym_constants c;
+        gearsym_motor m;
+        gearsym_shift_case s;
+        double v[18], out[3], x;
+        int shift;
+        if (strcmp(op, "V") == 0) {{
+            if (!read_doubles(v, 10)) return 1;
+            read_vehicle(&veh, v);
+            put(gearsym_vehicle_road_load(&veh, v[8]));
+            gearsym_vehicle_road_load_polynomial(&veh, out);
+            put(out[0]);
+            put(out[1]);
+            put(out[2]);
+            put(gearsym_vehicle_output_torque(&veh, v[8], v[9]));
+            gearsym_vehicle_output_torque_affine(&veh, v[8], out);
+            put(out[0]);
+            put(out[1]);
+            printf("\\n");
+            continue;
+        }}
+        if (scanf("%31s %d", arch, &shift) != 2 || !constants(arch, shift, &c)) return 1;
+        if (!read_doubles(v, 18)) return 1;
+        m.P_max = v[0];
+        m.T_max = v[1];
+        m.w_max = v[2];
+        read_vehicle(&veh, v + 3);
+        s.c = &c;
+        s.motor = &m;
+        s.veh = &veh;
+        s.theorem = (int)v[11];
+        s.one_way = (int)v[12];
+        s.t_tr = v[13];
+        s.max_sync_time = v[14];
+        if (strcmp(op, "S") == 0) {{
+            printf("%d", gearsym_shift_verdict(&s, v[15], v[16]));
+        }} else if (strcmp(op, "G") == 0) {{
+            put(gearsym_demand_of_accel(&c, &m, &veh, v[15], v[16]));
+            put(gearsym_accel_of_demand(&c, &m, &veh, v[15], v[17]));
+        }} else if (strcmp(op, "M") == 0 || strcmp(op, "N") == 0) {{
+            double tol;
+            if (!read_doubles(&tol, 1)) return 1;
+            printf("%d", (op[0] == 'M' ? gearsym_max_accel : gearsym_min_accel)(
+                             &s, v[15], v[16], v[17], tol, &x));
+            put(x);
+        }} else if (strcmp(op, "D") == 0 || strcmp(op, "E") == 0) {{
+            double tol;
+            if (!read_doubles(&tol, 1)) return 1;
+            printf("%d", (op[0] == 'D' ? gearsym_max_dtd : gearsym_min_dtd)(
+                             &s, v[15], v[16], v[17], tol, &x));
+            put(x);
+        }} else {{
+            return 1;
+        }}
+        printf("\\n");
+    }}
+    return 0;
+}}
+"""
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory):
+    return compile_harness(harness_source(), tmp_path_factory.mktemp("c_boundary"))
+
+
+# ------------------------------------------------------------------ cases
+ARCH = {"dct-owc": "dct_owc", "dct": "dct", "dbt": "dbt"}
+CASES = [("dct-owc", "1:2", (20.0, 45.0, 65.0, 90.0)),   # Theorem 1
+         ("dct", "2:1", (8.0, 18.0, 30.0, 45.0)),        # Theorem 3
+         ("dbt", "2:1", (8.0, 18.0, 30.0, 45.0))]        # Theorem 3, held torque
+PARAMS = [{}, {"P_max": 150e3, "m": 8000.0}, {"T_max": 380.0, "m": 5000.0}]
+ACCEL, DTD = (-2.5, 3.0, 111), (-100.0, 100.0, 201)  # gearsym.boundary's grids
+
+
+class Case:
+    """One shift of one vehicle, from Python's own setup: what the C is given."""
+
+    def __init__(self, arch: str, shift: str, params: dict):
+        self.arch, self.shift, self.params = arch, shift, params
+        self.stem = ARCH[arch]
+        mod = MODULES[self.stem]
+        s = setup(arch, shift, 30.0, accel=0.0, params=params)
+        self.sh, self.veh, self.motor = s.shift, s.vehicle, s.motor
+        self.topo, _ = split_overrides(params, mod.PARAMETERS)
+        self.index = list(mod.SHIFTS).index(self.sh.name)
+        self.theorem = 1 if self.sh.upshift else 3  # check's dispatch (theorem_for)
+        assert not self.sh.upshift or self.sh.off_one_way
+        self.one_way = (1 if self.sh.off_kind.startswith("one-way") else 0) | (
+            2 if self.sh.on_kind.startswith("one-way") else 0)
+
+    def request(self, op: str, *tail: float) -> list:
+        mod = MODULES[self.stem]
+        m, veh = self.motor, self.veh
+        return [op, self.stem, self.index, *(self.topo[k] for k in mod.PARAMETERS),
+                m.P_max, m.T_max, m.w_max, *(getattr(veh, k) for k in VEHICLE),
+                self.theorem, self.one_way, 0.2, math.inf, *tail]
+
+    def check(self, kmh: float, accel: float | None = None, dtd: float | None = None):
+        return gearsym.check(self.arch, self.shift, speed_kmh=kmh, accel=accel, dtd=dtd,
+                             params=self.params or None).feasible
+
+
+CASE_PARAMS = [(a, s, k, p) for a, s, k in CASES for p in PARAMS]
+CASE_IDS = [f"{a}-{s}-{'-'.join(p) or 'default'}" for a, s, _, p in CASE_PARAMS]
+
+
+# ------------------------------------------------------------------ the boundary
+def c_boundaries(harness, case: Case, axis: str, speeds) -> dict:
+    """{(side, km/h): (rc, value)} of the C search on the axis's whole range, value in m/s^2
+    or percent (as gearsym.boundary)."""
+    lo, hi, _ = ACCEL if axis == "accel" else DTD
+    scale = 1.0 if axis == "accel" else PERCENT  # the C's demand is a fraction
+    ops = {"max": "M", "min": "N"} if axis == "accel" else {"max": "D", "min": "E"}
+    keys = [(side, kmh) for side in ("max", "min") for kmh in speeds]
+    got = run_harness(harness, [case.request(ops[side], kmh * KMH, lo * scale, hi * scale,
+                                             C_TOL) for side, kmh in keys])
+    return {k: (int(rc), x / scale) for k, (rc, x) in zip(keys, got)}
+
+
+@pytest.mark.parametrize("axis", ["accel", "dtd"])
+@pytest.mark.parametrize(("arch", "shift", "speeds", "params"), CASE_PARAMS, ids=CASE_IDS)
+def test_boundary_is_checks_boundary(harness, arch, shift, speeds, params, axis):
+    """Bisection on check, point by point: check is feasible STEP inside the C value, not
+    feasible STEP (plus the C tol) outside it, nor anywhere further out up to the range's end
+    (so the value is the extreme one); at the range's end where the C says the limit lies
+    beyond; nowhere in the range where the C says nothing is feasible."""
+    case = Case(arch, shift, params)
+    lo, hi, _ = ACCEL if axis == "accel" else DTD
+    unit = 1.0 if axis == "accel" else 1 / PERCENT  # STEP and C_TOL in the axis's unit
+    found = 0
+    for (side, kmh), (rc, value) in c_boundaries(harness, case, axis, speeds).items():
+        sign, end = (1, hi) if side == "max" else (-1, lo)
+        where = f"{arch} {shift} {params} {axis} {side} at {kmh} km/h: C {rc} {value}"
+
+        def feasible(u, kmh=kmh):
+            return case.check(kmh, **{axis: float(u)}) is True
+
+        if rc == NONE:
+            assert math.isnan(value), where
+            assert not any(feasible(u) for u in np.linspace(lo, hi, 9)), where
+            continue
+        if rc == AT_END:
+            assert value == end and feasible(end), where
+            continue
+        assert rc == FOUND, where
+        found += 1
+        step, tol = STEP * unit, C_TOL * unit
+        assert feasible(value - sign * step), where
+        outside = value + sign * (step + tol)
+        assert not any(feasible(u) for u in np.linspace(outside, end, 6)), where
+    assert found >= 2, f"{arch} {shift} {params} {axis}: few boundaries inside the range"
+
+
+# gearsym.boundary on a grid fine enough for the feasible pockets (the dct's Theorem 3 is
+# feasible just above 0 % after a no-verdict point at 0 %); not the dbt, whose batched
+# held-torque verdicts take about 0.25 s a point.
+@pytest.mark.parametrize("axis", ["accel", "dtd"])
+@pytest.mark.parametrize(("arch", "shift", "speeds", "params"),
+                         [c for c in CASE_PARAMS if c[0] != "dbt"],
+                         ids=[i for c, i in zip(CASE_PARAMS, CASE_IDS) if c[0] != "dbt"])
+def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis):
+    case = Case(arch, shift, params)
+    rng = ACCEL if axis == "accel" else DTD
+    py = gearsym.boundary(arch, shift, speed_kmh=list(speeds), params=params or None,
+                          tol=PY_TOL, **{axis: rng})
+    key = "accel_{}_mps2" if axis == "accel" else "dtd_{}_percent"
+    unit = 1.0 if axis == "accel" else 1 / PERCENT
+    for (side, kmh), (rc, value) in c_boundaries(harness, case, axis, speeds).items():
+        i = list(speeds).index(kmh)
+        want = py[key.format(side)][i]
+        where = f"{arch} {shift} {params} {axis} {side} at {kmh} km/h: C {rc} {value}, " \
+                f"Python {want}"
+        if rc == NONE:
+            assert math.isnan(want), where
+            continue
+        assert value == pytest.approx(want, abs=PY_TOL + C_TOL * unit + 1e-9), where
+        assert (rc == AT_END) == bool(py[f"{side}_at_range_end"][i]), where
+
+
+def test_theorem1_boundary_is_the_closed_form_root(harness):
+    """dct-owc 1:2 at 65 km/h: the largest acceleration is where the torque phase needs
+    exactly P_max (Eq:Pttr; the paper's 1.0 m/s^2 needs 303.4 kW against 200 kW), to
+    rounding: no tol enters the closed form."""
+    case = Case("dct-owc", "1:2", {})
+    ((rc, a),) = run_harness(harness, [case.request("M", 65 * KMH, 0.0, 3.0, 1e-1)])
+    assert rc == FOUND
+    v = gearsym.check("dct-owc", "1:2", speed_kmh=65.0, accel=a)
+    assert v.theorem == "1"
+    assert v.values["required_power_W"] == pytest.approx(v.values["power_limit_W"], rel=1e-9)
+    assert case.check(65.0, accel=a * (1 - 1e-7)) is True
+    assert case.check(65.0, accel=a * (1 + 1e-7)) is False
+
+
+def test_boundary_range_ends_and_bad_input(harness):
+    case = Case("dct", "2:1", {})
+    v = 18 * KMH
+    got = run_harness(harness, [case.request("M", v, 0.1, 0.1, C_TOL),
+                                case.request("M", v, 1.0, 0.5, C_TOL),
+                                case.request("M", v, 0.0, 1.0, 0.0),
+                                case.request("M", math.nan, 0.0, 1.0, C_TOL),
+                                case.request("D", v, 0.2, 0.1, C_TOL)])
+    assert got[0][0] in (AT_END, NONE) and (got[0][1] == 0.1) == (got[0][0] == AT_END)
+    assert (got[0][0] == AT_END) == (case.check(18.0, accel=0.1) is True)
+    for rc, x in got[1:]:
+        assert rc == -3 and math.isnan(x)
+
+
+# ------------------------------------------------------------------ the verdict
+@pytest.mark.parametrize(("arch", "shift", "speeds", "params"), CASE_PARAMS, ids=CASE_IDS)
+def test_verdict_is_checks(harness, arch, shift, speeds, params):
+    """gearsym_shift_verdict against check's verdict (numeric/check.py) at random points;
+    where they differ, the point is within 1e-6 m/s^2 of a change of check's verdict."""
+    case = Case(arch, shift, params)
+    rng = rng_for("verdict", arch, shift, *params)
+    kmh = rng.uniform(1.0, 120.0, 100)
+    a = rng.uniform(-3.0, 3.5, 100)
+    got = run_harness(harness, [case.request("S", k * KMH, x, 0.0) for k, x in zip(kmh, a)])
+
+    def feasible(k, x):
+        sc = scenario(case.sh, case.veh, case.motor, k * KMH, accel=x)
+        return dispatch.check(case.sh, sc, case.motor, 0.2).feasible is True
+
+    want = [feasible(k, x) for k, x in zip(kmh, a)]
+    for k, x, (rc,), w in zip(kmh, a, got, want):
+        if (rc == FEASIBLE) != w:
+            assert feasible(k, x - 1e-6) != feasible(k, x + 1e-6), (k, x, rc, w)
+    assert 0.02 < np.mean(want) < 0.98, np.mean(want)  # both verdicts exercised
+
+
+@pytest.mark.parametrize(("arch", "shift", "speeds", "params"), CASE_PARAMS[::3],
+                         ids=CASE_IDS[::3])
+def test_demand_conversions_match_the_scenario(harness, arch, shift, speeds, params):
+    """gearsym_demand_of_accel / accel_of_demand against adapters.scenario (Definition 1,
+    stuck_A) on random speeds, accelerations and demands."""
+    case = Case(arch, shift, params)
+    rng = rng_for("demand", arch)
+    v = rng.uniform(0.5, 35.0, 100)
+    a = rng.uniform(-3.0, 3.0, 100)
+    d = rng.uniform(-1.0, 1.0, 100)
+    got = np.array(run_harness(harness, [case.request("G", *x) for x in zip(v, a, d)]))
+    by_accel = scenario(case.sh, case.veh, case.motor, v, accel=a)
+    by_demand = scenario(case.sh, case.veh, case.motor, v, dtd=d)
+    np.testing.assert_allclose(got[:, 0], by_accel.dtd, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(got[:, 1], by_demand.a, rtol=1e-12, atol=1e-12)
+
+
+# ------------------------------------------------------------------ the vehicle load
+def test_vehicle_c_matches_generated_vehicle_py(harness):
+    rng = rng_for("vehicle")
+    rows = []
+    for _ in range(200):
+        veh = {"m": rng.uniform(800, 40e3), "r_w": rng.uniform(0.2, 0.6),
+               "A_f": rng.uniform(1.5, 10.0), "C_d": rng.uniform(0.2, 1.0),
+               "C_r": rng.uniform(0.0, 0.02), "rho": rng.uniform(1.0, 1.3),
+               "g": rng.uniform(9.7, 9.9), "alpha": rng.uniform(-0.2, 0.2)}
+        rows.append((veh, rng.uniform(0.0, 45.0), rng.uniform(-4.0, 4.0)))
+    got = np.array(run_harness(harness, [["V", *(veh[k] for k in VEHICLE), v, a]
+                                         for veh, v, a in rows]))
+    for (veh, v, a), row in zip(rows, got):
+        T_v = vehicle_load.road_load(**veh, v=v)["T_v"]
+        poly = vehicle_load.road_load_polynomial(**veh)
+        T_o = vehicle_load.output_torque(**veh, v=v, a_r=a)["T_o"]
+        T_o0 = vehicle_load.output_torque(**veh, v=v, a_r=0.0)["T_o"]
+        want = [T_v, poly["T_v0"], poly["T_v1"], poly["T_v2"], T_o, T_o0,
+                vehicle_load.output_torque(**veh, v=v, a_r=1.0)["T_o"] - T_o0]
+        np.testing.assert_allclose(row, want, rtol=1e-12, atol=1e-9)
