@@ -8,7 +8,9 @@
 #define GEARSYM_NEAR 1e3 /* |a/b| beyond which the root near the c1 = 0 one is guessed */
 #define GEARSYM_SMALL 1e-2 /* |x| below which phi1, phi2 are Taylor polynomials; k t below
                               which sync_time takes the second-order expansion */
-#define GEARSYM_HELD_STEP 1e-4   /* s, RK4 step of the held-torque inertia phase */
+#define GEARSYM_HELD_MAX_STEP 0.05 /* s, largest step of the held-torque inertia phase */
+#define GEARSYM_HELD_RTOL 1e-10 /* its tolerances (numeric/theorem3.py HELD_RTOL, _ATOL) */
+#define GEARSYM_HELD_ATOL 1e-9
 #define GEARSYM_HELD_HORIZON 60.0 /* s, beyond which the input never synchronises */
 
 double gearsym_torque_available(const gearsym_motor *m, double w)
@@ -407,16 +409,28 @@ static double held_rhs(const held_law *L, double t, double w)
     return L->d0 + L->dw * w + L->dO * (L->w_out0 + L->a_out * t) + L->dT * held_torque(L, t, w);
 }
 
-/* Explicit RK4 at a fixed step from gear-A speed until gear-B speed (a TCU has no ODE
- * solver), the crossing located on the last step by its cubic Hermite interpolant. Returns
- * 1 and the sync time in *t_s, 0 if the input does not synchronise within the horizon, -1
- * where the motor torque does not move the off-going torque (no law). */
+/* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
+ * tolerances and step rule of numeric/theorem3.py held_torque_batch), the crossing located
+ * on the accepted step by Newton on its cubic Hermite interpolant. Returns 1 and the sync
+ * time in *t_s, 0 if the input does not synchronise within the horizon, -1 where the motor
+ * torque does not move the off-going torque (no law). */
 static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                             double a_out, double T_o, double *t_s)
 {
+    static const double C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
+    static const double A[6][5] = {
+        {0, 0, 0, 0, 0},
+        {1.0 / 5, 0, 0, 0, 0},
+        {3.0 / 40, 9.0 / 40, 0, 0, 0},
+        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0},
+        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0},
+        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
+    static const double B[6] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
+                                11.0 / 84};
+    static const double E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
+                                -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
     held_law L;
-    double g[12], t = 0.0, w, gap;
-    const double h = GEARSYM_HELD_STEP;
+    double g[12], t = 0.0, w, d, h = 1e-3;
     gearsym_cform_open_B_affine(c, g);
     L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
     L.ao = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
@@ -436,34 +450,72 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         return -1;
     }
     w = c->r_A * w_out0;
-    gap = w - c->r_B * w_out0;
-    while (t < GEARSYM_HELD_HORIZON) {
-        const double k1 = held_rhs(&L, t, w);
-        const double k2 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k1);
-        const double k3 = held_rhs(&L, t + 0.5 * h, w + 0.5 * h * k2);
-        const double k4 = held_rhs(&L, t + h, w + h * k3);
-        const double w1 = w + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
-        const double gap1 = w1 - c->r_B * (w_out0 + a_out * (t + h));
-        if (gap < 0.0 && gap1 >= 0.0) { /* bisect the cubic Hermite on the step */
-            const double d0 = k1 - c->r_B * a_out, d1 = held_rhs(&L, t + h, w1) - c->r_B * a_out;
-            double lo = 0.0, hi = 1.0;
-            int i;
-            for (i = 0; i < 60; ++i) {
-                const double s = 0.5 * (lo + hi), s2 = s * s, s3 = s2 * s;
-                const double v = (2 * s3 - 3 * s2 + 1) * gap + (s3 - 2 * s2 + s) * h * d0
-                                 + (-2 * s3 + 3 * s2) * gap1 + (s3 - s2) * h * d1;
-                if (v < 0.0) {
-                    lo = s;
-                } else {
-                    hi = s;
-                }
+    d = held_rhs(&L, t, w);
+    while (t < GEARSYM_HELD_HORIZON - 1e-12) {
+        double k[7], w1, d1, err, scale, gap0, gap1, hh = h;
+        int i, j;
+        if (hh > GEARSYM_HELD_MAX_STEP) {
+            hh = GEARSYM_HELD_MAX_STEP;
+        }
+        if (hh > GEARSYM_HELD_HORIZON - t) {
+            hh = GEARSYM_HELD_HORIZON - t;
+        }
+        k[0] = d;
+        for (i = 1; i < 6; ++i) {
+            double s = 0.0;
+            for (j = 0; j < i; ++j) {
+                s += A[i][j] * k[j];
             }
-            *t_s = t + 0.5 * (lo + hi) * h;
+            k[i] = held_rhs(&L, t + C[i] * hh, w + hh * s);
+        }
+        {
+            double s = 0.0;
+            for (j = 0; j < 6; ++j) {
+                s += B[j] * k[j];
+            }
+            w1 = w + hh * s;
+        }
+        d1 = held_rhs(&L, t + hh, w1);
+        k[6] = d1;
+        err = 0.0;
+        for (j = 0; j < 7; ++j) {
+            err += E[j] * k[j];
+        }
+        scale = GEARSYM_HELD_ATOL
+                + GEARSYM_HELD_RTOL * (fabs(w) > fabs(w1) ? fabs(w) : fabs(w1));
+        err = fabs(hh * err) / scale;
+        {   /* the step rule of numeric/ode.py next_step */
+            double f = 0.9 * pow(err > 1e-10 ? err : 1e-10, -0.2);
+            h = hh * (f < 0.2 ? 0.2 : (f > 5.0 ? 5.0 : f));
+        }
+        if (!(err <= 1.0)) {
+            if (!isfinite(err)) {
+                return 0;
+            }
+            continue;
+        }
+        gap0 = w - c->r_B * (w_out0 + a_out * t);
+        gap1 = w1 - c->r_B * (w_out0 + a_out * (t + hh));
+        if (gap0 < 0.0 && gap1 >= 0.0) { /* Newton on the Hermite cubic of the gap */
+            const double g0 = d - c->r_B * a_out, g1 = d1 - c->r_B * a_out;
+            double s = gap1 > gap0 ? -gap0 / (gap1 - gap0) : 0.0;
+            for (i = 0; i < 4; ++i) {
+                const double s2 = s * s, s3 = s2 * s;
+                const double v = (2 * s3 - 3 * s2 + 1) * gap0 + (s3 - 2 * s2 + s) * hh * g0
+                                 + (-2 * s3 + 3 * s2) * gap1 + (s3 - s2) * hh * g1;
+                const double dv = (6 * s2 - 6 * s) * gap0 + (3 * s2 - 4 * s + 1) * hh * g0
+                                  + (-6 * s2 + 6 * s) * gap1 + (3 * s2 - 2 * s) * hh * g1;
+                if (fabs(dv) > 0.0) {
+                    s -= v / dv;
+                }
+                s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+            }
+            *t_s = t + s * hh;
             return 1;
         }
-        t += h;
+        t += hh;
         w = w1;
-        gap = gap1;
+        d = d1;
     }
     return 0;
 }

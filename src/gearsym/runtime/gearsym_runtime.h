@@ -67,7 +67,7 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
  * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
  * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none; where
  * T_max would make the off-going friction element drive, the time under the held-torque law
- * (fixed-step RK4, as numeric/theorem3.py held_torque_law).
+ * (Dormand-Prince with error control, as numeric/theorem3.py held_torque_batch).
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);
