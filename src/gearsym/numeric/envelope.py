@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import GearsymError
 from ..units import KMH, PERCENT
-from . import theorem2_batch
+from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
 from .check import theorem_for
 from .regen import regen_batch
@@ -175,11 +175,13 @@ def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
 
 
 def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
-    if failed_conditions(conditions(sh), ("transfer_slows_input", "motor_drives_input_B_open")):
-        _set(out, m, binding="premise")
-        return
+    """The Theorem 2 cells, in :func:`.theorem2.theorem2`'s order: the off-going element
+    that would have to drive, then the shift's sign conditions, then the batched search."""
     drive = m & (sc.T_A0 * sh.consts["k_A"] <= 0)
     _set(out, drive, binding="off-going element would have to drive")
+    if failed_conditions(conditions(sh), theorem2.PREMISES):
+        _set(out, m & ~drive, binding="premise")
+        return
     # Where the motor is over its speed limit before the shift, check's verdict is decided
     # there (_pre_shift): no speed phase is integrated and its figures stay nan.
     m = m & ~drive & ~(sh.consts["r_A"] * sc.w_out0 > motor.w_max)

@@ -16,6 +16,9 @@ from ..generated import cform
 from .adapters import affine, conditions, failed_conditions, no_verdict
 from .types import Motor, Scenario, Shift, Verdict
 
+#: Theorem 2's sign conditions (section 4.2.2; gearsym.generated.cform.CONDITIONS).
+PREMISES = ("transfer_slows_input", "motor_drives_input_B_open")
+
 
 @dataclass(frozen=True)
 class Theorem2Model:
@@ -198,7 +201,7 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
         v.reason = ("no verdict: the off-going element would have to slip against its torque "
                     "to raise the motor speed (sign of T_A k_A), outside Theorem 2's strategy.")
         return v
-    failed = failed_conditions(cond, ("transfer_slows_input", "motor_drives_input_B_open"))
+    failed = failed_conditions(cond, PREMISES)
     if failed:
         return no_verdict(v, failed)
     m = theorem2_model(sh, sc, motor, dTdt_max)
