@@ -76,3 +76,26 @@ def output_torque(m, r_w, A_f, C_d, C_r, rho, g, alpha, v, a_r):
         "T_o": (a_r*m*r_w + r_w*((1/2)*A_f*C_d*rho*v**2 + C_r*_t0*_np.cos(alpha) +
                 _t0*_np.sin(alpha))),
     }, m, r_w, A_f, C_d, C_r, rho, g, alpha, v, a_r)
+
+def output_torque_affine(m, r_w, A_f, C_d, C_r, rho, g, alpha, v):
+    """Exact offset and gain of ``output_torque``, affine in a_r (Definition 1): ``T_o`` at a_r
+    = 0 (the road load), ``T_o/a_r`` = m r_w.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        m: vehicle mass, kg
+        r_w: wheel radius, m
+        A_f: frontal area, m^2
+        C_d: aerodynamic drag coefficient
+        C_r: rolling-resistance coefficient
+        rho: air density, kg/m^3
+        g: gravity, m/s^2
+        alpha: road slope, rad
+        v: vehicle speed, m/s
+
+    Returns a dict: T_o, T_o/a_r.
+    """
+    _t0 = g*m
+    return _broadcast({
+        "T_o": r_w*((1/2)*A_f*C_d*rho*v**2 + C_r*_t0*_np.cos(alpha) + _t0*_np.sin(alpha)),
+        "T_o/a_r": m*r_w,
+    }, m, r_w, A_f, C_d, C_r, rho, g, alpha, v)

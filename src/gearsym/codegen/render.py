@@ -464,12 +464,13 @@ def _vehicle_functions(printer, affine: bool = False) -> list[Function]:
 
 
 def render_vehicle() -> str:
-    """``generated/vehicle.py``: road load and wheel load torque (section 2.1), NumPy."""
+    """``generated/vehicle.py``: road load and wheel load torque (section 2.1) and the
+    latter's exact gain in the acceleration, NumPy."""
     env = _environment()
     tpl = "vehicle.py.j2"
     return env.get_template(tpl).render(
         header=_header(tpl, "gearsym.driveline", REGENERATE_BUILTINS, "#"),
-        functions=_vehicle_functions(_NumPy()), units=_VEHICLE_UNITS)
+        functions=_vehicle_functions(_NumPy(), affine=True), units=_VEHICLE_UNITS)
 
 
 def render_vehicle_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:

@@ -87,8 +87,8 @@ def scenario(sh: Shift, veh: Vehicle, motor: Motor, speed: float,
         if dtd is None:
             raise GearsymError("give the acceleration (--accel) or the demand (--dtd).")
         g = call(cform.stuck_A_affine, sh.consts)
-        T_o0 = vehicle_load.output_torque(**road, a_r=0.0)["T_o"]
-        T_o1 = vehicle_load.output_torque(**road, a_r=1.0)["T_o"] - T_o0  # Definition 1: affine
+        load = vehicle_load.output_torque_affine(**road)  # Definition 1: exact gain in a_r
+        T_o0, T_o1 = load["T_o"], load["T_o/a_r"]
         s0 = g["T_m"] + g["T_m/w_out"] * w_out0 + g["T_m/T_o"] * T_o0
         s1 = g["T_m/dw_out"] * F / r_w + g["T_m/T_o"] * T_o1
         accel = (dtd * avail - s0) / s1
