@@ -391,7 +391,7 @@ def _sync_f_block(f0, f1, f2, k):
         a, b, c, kk = (x[rest] for x in (f0, f1, f2, k))
         exists, t_max, cv, near = _exists(a, b, c, kk)
         start = np.where(near > 0, near, 0.5 * t_max)
-        again = _halley(a, b, c, kk, cv, start, 3)
+        again = np.where(exists, _halley(a, b, c, kk, cv, start, 3), np.nan)
         out[rest] = again
         closed = exists & np.isnan(again) | (a == 0)
         closed &= np.isfinite(a) & np.isfinite(b) & np.isfinite(c) & np.isfinite(kk)
