@@ -43,11 +43,20 @@ def _plan(sh: Shift, motor: Motor) -> dict:
     return p
 
 
+def _affine_in(gains: tuple, xs: tuple) -> np.ndarray:
+    """gains[0] + sum(gains[i + 1] xs[i]), skipping the exact zeros SymPy gave (f0 is
+    (r_A - r_B) w_out0 alone, f2 proportional to a_out)."""
+    out = np.full(xs[0].shape, gains[0])
+    for g, x in zip(gains[1:], xs):
+        if g:
+            out += g * x
+    return out
+
+
 def _closed_form_block(p: dict, w_out0, a_out, T_o):
     """Theorem 3's closed form at T_max on a block: f0, f1, f2, t_s (nan where it never
     synchronises) and whether the off-going element only brakes along it."""
-    f = [p[c][0] + p[c][1] * w_out0 + p[c][2] * a_out + p[c][3] * T_o
-         for c in ("f0", "f1", "f2")]
+    f = [_affine_in(p[c], (w_out0, a_out, T_o)) for c in ("f0", "f1", "f2")]
     t = sync_time(*f, p["k"])
     synced = np.flatnonzero(np.isfinite(t))
     admissible = np.ones(t.shape, dtype=bool)
@@ -79,20 +88,23 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     flat = [np.ravel(x) for x in args]
     n = flat[0].size
     co = {c: np.empty(n) for c in ("f0", "f1", "f2")}
-    t_closed, t_s, w_sync = np.empty(n), np.empty(n), np.empty(n)
-    admissible, feasible, no_verdict, torque_limited = (np.empty(n, dtype=bool)
-                                                        for _ in range(4))
+    t_closed, t_s, w_sync = np.empty(n), np.empty(n), np.full(n, np.nan)
+    admissible = np.empty(n, dtype=bool)
+    feasible, no_verdict = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    torque_limited = np.ones(n, dtype=bool)  # the verdict where it never synchronises
     drives = np.zeros(n, dtype=bool)  # no motor torque keeps the element braking
     r_B = sh.consts["r_B"]
 
     def decide(j, t):  # the verdict where t_s = t (nan: never synchronises)
         t_s[j] = t
-        w_sync[j] = w = r_B * (flat[0][j] + flat[1][j] * t)
-        synced = np.isfinite(t) & ~drives[j]
-        torque_limited[j] = tl = ~synced | (motor.T_max * w <= motor.P_max)
-        within_speed = synced & (w <= motor.w_max)
-        feasible[j] = within_speed & tl
-        no_verdict[j] = drives[j] | (within_speed & ~tl)
+        k = np.flatnonzero(np.isfinite(t) & ~drives[j])  # synchronised: the motor's limits
+        if len(k):
+            jk, tk = (j.start + k if isinstance(j, slice) else j[k]), t[k]
+            w_sync[jk] = w = r_B * (flat[0][jk] + flat[1][jk] * tk)
+            torque_limited[jk] = tl = motor.T_max * w <= motor.P_max
+            within_speed = w <= motor.w_max
+            feasible[jk] = within_speed & tl
+            no_verdict[jk] = within_speed & ~tl
 
     with np.errstate(all="ignore"):
         for i in range(0, n, _BLOCK):
@@ -112,6 +124,9 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
         else:
             t_held, held[inadmissible] = out
     if len(inadmissible):
+        w_sync[inadmissible] = np.nan  # decided again, from the defaults
+        torque_limited[inadmissible], feasible[inadmissible] = True, False
+        no_verdict[inadmissible] = drives[inadmissible]
         with np.errstate(invalid="ignore"):
             decide(inadmissible, t_held)
 

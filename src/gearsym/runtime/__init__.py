@@ -367,17 +367,19 @@ def _halley_done(f0, k, concave, t, f, step, df, d2f):
 
 def _sync_f_block(f0, f1, f2, k):
     out = np.full(f0.shape, np.nan)
-    s = -np.sign(f0)
-    u = f2 - k * f1
-    su = s * u
-    rises = s * f1 > 0
-    # the cheap part of sync_exists first: where it already says no, there is no root
-    maybe = ((su > 0) & (s * f2 > 0) | (su == 0) & rises | (su < 0) & rises) & (k >= 0)
-    idx = np.flatnonzero(maybe & (f0 != 0))
+    # the cheap part of sync_exists first: where it already says no, there is no root. With
+    # s = -sign(f0): s u > 0 is f0 u < 0 (convex), s f1 > 0 is f0 f1 < 0 (h rises), ...
+    fu = f0 * (f2 - k * f1)
+    maybe = (fu < 0) & (f0 * f2 < 0) | (fu >= 0) & (f0 * f1 < 0)  # excludes f0 = 0
+    if not np.all(k >= 0):
+        maybe &= k >= 0
+    idx = np.flatnonzero(maybe)
     failed = np.zeros(f0.shape, dtype=bool)
     if len(idx):
-        a, b, c, kk, cv = (x[idx] for x in (f0, f1, f2, k, su < 0))
-        x = quadratic_time(0.5 * (c - kk * b), b, a)
+        a, b, c, kk = (x[idx] for x in (f0, f1, f2, k))
+        uu = c - kk * b
+        cv = a * uu > 0  # concave: s u < 0
+        x = quadratic_time(0.5 * uu, b, a)
         done = _halley(a, b, c, kk, cv, x, 2)
         ok = np.isfinite(done)
         if not ok.all():  # three steps where two did not converge
@@ -386,7 +388,7 @@ def _sync_f_block(f0, f1, f2, k):
             ok = np.isfinite(done)
         out[idx[ok]] = done[ok]
         failed[idx[~ok]] = True
-    rest = np.flatnonzero(failed | (f0 == 0) & maybe)
+    rest = np.flatnonzero(failed | (f0 == 0) & (k >= 0))
     if len(rest):  # the whole existence test; where f has a maximum, from near it again
         a, b, c, kk = (x[rest] for x in (f0, f1, f2, k))
         exists, t_max, cv, near = _exists(a, b, c, kk)
