@@ -22,6 +22,24 @@ SHARED = ("gearsym_boundary", "gearsym_cform", "gearsym_runtime", "gearsym_vehic
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CC = shutil.which("cc") or shutil.which("gcc")
 
+#: The harnesses' input and output: read n doubles from stdin, print one at full precision.
+HARNESS_IO = r"""static int read_doubles(double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (scanf("%lf", &v[i]) != 1) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static void put(double x)
+{
+    printf(" %.17g", x);
+}
+"""
+
 
 def compile_harness(source: str, tmp: Path) -> Path:
     """``source`` compiled and linked with every generated C source; the executable."""

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 import pytest
-from _c_harness import CC, compile_harness, rng_for, run_harness
+from _c_harness import CC, HARNESS_IO, compile_harness, rng_for, run_harness
 
 import gearsym
 from gearsym.generated import ARCHITECTURES
@@ -78,22 +78,7 @@ def harness_source() -> str:
 #include "gearsym_boundary.h"
 {includes}
 
-static int read_doubles(double *v, int n)
-{{
-    int i;
-    for (i = 0; i < n; ++i) {{
-        if (scanf("%lf", &v[i]) != 1) {{
-            return 0;
-        }}
-    }}
-    return 1;
-}}
-
-static void put(double x)
-{{
-    printf(" %.17g", x);
-}}
-
+{HARNESS_IO}
 static void read_vehicle(gearsym_vehicle *veh, const double *v)
 {{
 {chr(10).join(f"    veh->{k} = v[{i}];" for i, k in enumerate(VEHICLE))}

@@ -18,7 +18,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from _c_harness import CC, CDIR, CFLAGS, SHARED, SOURCES, compile_harness, rng_for, run_harness
+from _c_harness import (
+    CC,
+    CDIR,
+    CFLAGS,
+    HARNESS_IO,
+    SHARED,
+    SOURCES,
+    compile_harness,
+    rng_for,
+    run_harness,
+)
 from scipy.special import lambertw
 
 from gearsym import units
@@ -135,22 +145,7 @@ def harness_source(stems: list[str]) -> str:
 
 {includes}
 
-static int read_doubles(double *v, int n)
-{{
-    int i;
-    for (i = 0; i < n; ++i) {{
-        if (scanf("%lf", &v[i]) != 1) {{
-            return 0;
-        }}
-    }}
-    return 1;
-}}
-
-static void put(double x)
-{{
-    printf(" %.17g", x);
-}}
-{runs}
+{HARNESS_IO}{runs}
 int main(void)
 {{
     char op[8], arch[32];

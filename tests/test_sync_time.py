@@ -9,13 +9,12 @@ same scan."""
 from __future__ import annotations
 
 import math
-import shutil
 import subprocess
-from pathlib import Path
 
 import mpmath
 import numpy as np
 import pytest
+from _c_harness import CC, compile_harness
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -155,15 +154,9 @@ int main(void)
 
 def test_c_sync_time_is_the_first_root(tmp_path):
     """The C runtime's gearsym_sync_time (the TCU's) against the same reference."""
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
+    if CC is None:
         pytest.skip("no C compiler (cc/gcc) on this machine")
-    cdir = Path(__file__).resolve().parent.parent / "generated" / "c"
-    (tmp_path / "main.c").write_text(C_MAIN, encoding="utf-8")
-    exe = tmp_path / "sync"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I",
-                    str(cdir), str(tmp_path / "main.c"), str(cdir / "gearsym_runtime.c"),
-                    str(cdir / "gearsym_cform.c"), "-o", str(exe), "-lm"], check=True)
+    exe = compile_harness(C_MAIN, tmp_path)
     rng = np.random.default_rng(20261215)
     n = 150
     cases = [(float(rng.choice([-1, 1]) * 10 ** rng.uniform(-2, 3)),
