@@ -271,9 +271,10 @@ def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: f
 
 def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: float,
                      horizon: float = 60.0):
-    """The inertia phase under :func:`held_torque_law`, integrated from gear-A speed until
-    gear-B speed. Returns None where the law does not exist, else (t_s or None, the motor
-    torque at the start)."""
+    """The inertia phase under :func:`held_torque_law` for one scenario, integrated by SciPy
+    (``solve_ivp``) from gear-A speed until gear-B speed: the independent reference that
+    :func:`held_torque_batch` (what the checks run) and the C are tested against. Returns
+    None where the law does not exist, else (t_s or None, the motor torque at the start)."""
     law = held_torque_law(sh, motor, w_out0, a_out, T_o)
     if law is None:
         return None
@@ -292,7 +293,7 @@ def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: 
 
 HELD_RTOL, HELD_ATOL = 1e-10, 1e-9  # the scalar held_torque_sync's
 HELD_MAX_STEP = 0.05  # s
-HELD_HORIZON = 60.0  # s, beyond which the input never synchronises
+HELD_HORIZON = 60.0  # s, beyond which the input never synchronises (held_torque_sync's too)
 
 
 def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
