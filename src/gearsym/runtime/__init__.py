@@ -123,7 +123,9 @@ def _blockwise(block, *args):
     cache); a float for scalar arguments."""
     arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in args))
     shape = arrays[0].shape
-    flat = [np.ravel(x) for x in arrays]
+    # a scalar stays one number read with stride 0 (NumPy's array-scalar loops), not a copy
+    flat = [np.broadcast_to(float(x), (a.size,)) if np.ndim(x) == 0 else np.ravel(a)
+            for x, a in zip(args, arrays)]
     t = np.empty(flat[0].shape)
     with np.errstate(all="ignore"):
         for i in range(0, t.size, _BLOCK):
@@ -382,8 +384,8 @@ def _sync_f_block(f0, f1, f2, k):
         x = quadratic_time(0.5 * uu, b, a)
         done = _halley(a, b, c, kk, cv, x, 2)
         ok = np.isfinite(done)
-        if not ok.all():  # three steps where two did not converge
-            j = np.flatnonzero(~ok)
+        j = np.flatnonzero(~ok & np.isfinite(x))
+        if len(j):  # three steps where two did not converge (no start: the whole test)
             done[j] = _halley(*(v[j] for v in (a, b, c, kk, cv, x)), 3)
             ok = np.isfinite(done)
         out[idx[ok]] = done[ok]
