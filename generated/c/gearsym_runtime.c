@@ -569,11 +569,11 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
     double f[4], best, w_sync;
     int j;
     *t_s = -1.0;
-    if (p->status != 0) {
-        return p->status;
-    }
     if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o)) {
         return GEARSYM_BAD_INPUT;
+    }
+    if (p->status != 0) {
+        return p->status;
     }
     for (j = 0; j < 3; ++j) {
         f[j] = p->f[j][0] + p->f[j][1] * w_out0 + p->f[j][2] * a_out + p->f[j][3] * T_o;
@@ -608,10 +608,6 @@ int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double 
                      double a_out, double T_o, double *t_s)
 {
     gearsym_theorem3_plan p;
-    *t_s = -1.0;
-    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o) || !finite_motor(m)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    gearsym_theorem3_prepare(c, m, &p);
+    gearsym_theorem3_prepare(c, m, &p); /* both halves check their inputs */
     return gearsym_theorem3_planned(&p, w_out0, a_out, T_o, t_s);
 }

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..generated import cform
-from ..runtime import sync_residual, sync_time, torque_available
+from ..runtime import sync_residual, sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
 from .ode import cross, dopri, next_step
 from .types import Motor, Scenario, Shift, Verdict
@@ -242,6 +242,14 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     return v
 
 
+def held_torque(T_A, w, gain: float, sign: float, motor: Motor):
+    """The law of :func:`held_torque_law` itself, for scalars or arrays: T_max where the
+    off-going torque at T_max, ``T_A``, has the sign of the slip (``sign``), else the torque
+    that zeroes it, T_max - T_A / ``gain`` (gain = dT_A/dT_m); never above T_avail(w)."""
+    held = np.where(sign * T_A < 0, motor.T_max - T_A / gain, motor.T_max)
+    return np.minimum(held, motor.T_avail(w))
+
+
 def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: float):
     """Theorem 3's inertia-phase motor torque law (the one ``check``, ``trajectory`` and the
     batch use): T_max, lowered where T_max would make the off-going friction element carry
@@ -256,12 +264,8 @@ def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: f
     sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
 
     def T_m_of(t: float, w: float) -> float:
-        wo = w_out0 + a_out * t
-        best = motor.T_max
-        T_A = c0 + g[0] * w + g[1] * wo + g[2] * best
-        if sign * T_A < 0:
-            best = best - T_A / g[2]  # the torque that zeroes T_A
-        return min(best, motor.T_avail(w))
+        T_A = c0 + g[0] * w + g[1] * (w_out0 + a_out * t) + g[2] * motor.T_max
+        return float(held_torque(T_A, w, g[2], sign, motor))
 
     def dw_in(t: float, w: float) -> float:
         return d0 + h[0] * w + h[1] * (w_out0 + a_out * t) + h[2] * T_m_of(t, w)
@@ -318,8 +322,7 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
 
     def torque(j, t, w):
         T_A = cA[j] + ga[0] * w + ga[1] * (w_out0[j] + a_out[j] * t)
-        held = np.where(sign * T_A < 0, T_max - T_A / ga[2], T_max)
-        return np.minimum(held, torque_available(T_max, motor.P_max, w))
+        return held_torque(T_A, w, ga[2], sign, motor)
 
     def rhs(j, t, w):
         return cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t) + gd[2] * torque(j, t, w)
