@@ -144,7 +144,8 @@ def variant(doc: dict, data) -> tuple[dict, dict[str, str], set[str]]:
 
 # ------------------------------------------------------------------ results
 def _shifts(module) -> list[str]:
-    names = sorted(module.SHIFTS)
+    """A few shifts made in motion (a shift between reverse and a forward gear exits 2)."""
+    names = sorted(adapters.in_motion(module, dict(module.PARAMETERS)))
     return names if len(names) <= MAX_SHIFTS else names[:MAX_SHIFTS - 1] + names[-1:]
 
 

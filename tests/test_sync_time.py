@@ -49,6 +49,8 @@ def first_root(f0: float, f1: float, f2: float, k: float) -> float:
         for i in np.flatnonzero(s[1:] * s[:-1] <= 0):
             lo, hi = mpmath.mpf(SCAN[i]), mpmath.mpf(SCAN[i + 1])
             flo, fhi = f_exact(f0, f1, f2, k, lo), f_exact(f0, f1, f2, k, hi)
+            if lo > 0 and flo == 0:  # a root on the scan itself (f0 -1, f1 1, f2 10, k 10: t = 1)
+                return float(lo)
             if hi > 0 and fhi == 0:
                 return float(hi)
             if flo * fhi < 0:  # a sign change in 60 digits too
@@ -80,7 +82,8 @@ coefficients = st.tuples(
 )
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(coefficients)
 def test_sync_time_is_the_first_root(c):
     f0, f1, f2, k = c
@@ -108,7 +111,7 @@ def pytest_approx(want: float, cond: float = 1.0):
     return pytest.approx(want, rel=1e-9 + 1e-14 * cond, abs=1e-15)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(coefficients.filter(lambda c: c[3] > 0))
 def test_sync_time_agrees_with_the_lambert_root_where_damped(c):
     """A second closed form: the Lambert W root of c0 + c1 t + c2 exp(-k t)

@@ -585,8 +585,12 @@ def test_theorem2_verdict_considers_every_reachable_delta_m():
     assert delta_s(DBT_STALL, dm_max) < 0
     x = 0.96 * dm_max  # reached earlier in the speed phase, and sufficient:
     assert delta_s(DBT_STALL, x) > 1.0
-    assert (out["feasible"], out["delta_m_required_rad_s"] is not None) == (True, True), (
-        out["reason"], x)
+    assert out["delta_m_required_rad_s"] is not None, (out["reason"], x)
+    # Theorem 2 alone is satisfied; the shift is still not feasible, since gear 2 would need
+    # more than T_max at the end (both gears carry the demand, tests/test_gear_b.py).
+    g = out["gear_B"]
+    assert g["motor_torque_required_Nm"] > VEH.T_max >= g["motor_torque_available_Nm"]
+    assert out["feasible"] is False and "cannot carry the demand" in out["reason"]
 
 
 # ------------------------------------------------------------------ friction sign (Eq:T1)

@@ -149,12 +149,16 @@ def check_results(tmp_path_factory: pytest.TempPathFactory) -> list[tuple]:
         derived = tmp / f"derived{seed}"
         rc, _, err = _run(["derive", str(path), "--out", str(derived)])
         assert rc == 0, (seed, err)
+        rc, out, err = _run(["ratios", str(path), "--format", "json"])
+        assert rc == 0, (seed, err)
+        sign = {g_["gear"]: g_["ratio"] > 0 for g_ in json.loads(out)["gears"]}
         for shift in gearsym.analyze(gearsym.parse(g.text)).shifts:
+            a, b = shift.split(":")
             for how, value, speed in SCENARIOS:
                 rc, out, err = _run(["check", str(derived), "--shift", shift, "--speed", speed,
                                      how, value, "--format", "json"])
                 results.append((seed, shift, how, value, rc, json.loads(out) if rc == 0
-                                else err.strip(), _undamped(g.data)))
+                                else err.strip(), _undamped(g.data), sign[a] != sign[b]))
     return results
 
 
@@ -165,7 +169,10 @@ def test_every_shift_gets_a_verdict_or_a_named_premise(check_results: list[tuple
     failures = []
     for r in check_results:
         rc, answer = r[4], r[5]
-        if rc != 0:
+        if r[-1]:  # reverse <-> forward: not a shift in motion, refused (exit 2, one line)
+            if rc != 2 or "in motion" not in answer or "\n" in answer:
+                failures.append(r)
+        elif rc != 0:
             failures.append(r)
         elif answer["feasible"] not in (True, False, None) or not answer.get("reason"):
             failures.append(r)
@@ -175,7 +182,7 @@ def test_every_shift_gets_a_verdict_or_a_named_premise(check_results: list[tuple
 def test_undamped_files_get_an_answer_too(check_results: list[tuple]) -> None:
     """Issue 8.2: without damping (k = 0) Theorem 3 once divided by zero; the sample holds
     undamped files, and each of their shifts answers (exit 0, a verdict or a named premise)."""
-    undamped = [r for r in check_results if r[-1]]
+    undamped = [r for r in check_results if r[-2] and not r[-1]]
     assert undamped
     assert all(r[4] == 0 and r[5]["feasible"] in (True, False, None) for r in undamped), [
         r for r in undamped if r[4] != 0]

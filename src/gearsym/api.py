@@ -125,7 +125,7 @@ class ShiftMap:
                "coverage": self.coverage}
         for k in ("motor_torque_Nm", "required_power_W", "power_limit_W",
                   "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
-                  "sync_time_s"):
+                  "sync_time_s", "transfer_start_s", "shift_end_s"):
             if np.isfinite(f[k]).any():
                 out[k] = f[k]
         if self.boundary is not None:
@@ -137,7 +137,8 @@ class ShiftMap:
         f = {k: self[k] for k in self.fields}
         keys = ("theorem", "binding", "margin", "margin_unit", "accel_mps2", "dtd_percent",
                 "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
-                "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s")
+                "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s", "transfer_start_s",
+                "shift_end_s")
         rows = []
         for i, v in enumerate(self.speed_kmh):
             for j in range(len(self.values)):
@@ -175,8 +176,15 @@ class _Progress:
         sys.stderr.flush()
 
 
-def _shifts(module, shift: str) -> list[str]:
-    return list(module.SHIFTS) if shift == "all" else [shift]
+def _shifts(module, shift: str, params: Mapping[str, float] | None) -> list[str]:
+    """``[shift]``, or for ``"all"`` every shift made in motion (no reverse to forward)."""
+    if shift != "all":
+        return [shift]
+    from .numeric.adapters import in_motion
+    from .numeric.setup import split_overrides
+
+    topo, _ = split_overrides(params or {}, module.PARAMETERS)
+    return in_motion(module, topo)
 
 
 def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
@@ -201,7 +209,7 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
     values = _values(accel if accel is not None else dtd,
                      "--accel" if accel is not None else "--dtd")
     _setup_checks(transfer_time)
-    names = _shifts(load_module(arch), shift)
+    names = _shifts(load_module(arch), shift, params)
     maps = {}
     for name in names:
         s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
@@ -304,8 +312,9 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
                      "--accel" if accel is not None else "--dtd")
     _setup_checks(transfer_time)
     for extreme in (designs[0], designs[-1]):  # bad input fails here, before any cluster
-        _setup(arch, _shifts(module, shift)[0], float(speeds[0]), 0.0, None, transfer_time,
-               vehicle, {**(params or {}), **extreme})
+        p = {**(params or {}), **extreme}
+        _setup(arch, _shifts(module, shift, p)[0], float(speeds[0]), 0.0, None, transfer_time,
+               vehicle, p)
     results = _run_dask(designs, scheduler, workers, progress,
                         lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
                                    params, d, max_sync_time))

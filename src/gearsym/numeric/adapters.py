@@ -59,8 +59,26 @@ def shift_of(module: ModuleType, shift: str, params: dict[str, float]) -> Shift:
                            f" (shifts: {known}; or up, down).")
     meta = module.SHIFTS[shift]
     consts = call(getattr(module, meta["constants"]), params)
+    if not consts["r_A"] * consts["r_B"] > 0:
+        a, b = shift.split(":")
+        raise GearsymError(
+            f"--shift {shift}: gear {a} (ratio {float(consts['r_A']):.4g}) and gear {b} (ratio "
+            f"{float(consts['r_B']):.4g}) turn the input in opposite directions for one "
+            f"direction of travel, so a shift between them reverses the motor: it is not a "
+            f"gearshift in motion (the vehicle stops and the motor turns the other way), and "
+            f"there is no no-jerk shift to decide. Shifts in motion of {module.NAME}: "
+            f"{', '.join(in_motion(module, params)) or 'none'}.")
     return Shift(module.NAME, shift, meta["off"], meta["on"], meta["off_kind"],
                  meta["on_kind"], consts)
+
+
+def in_motion(module: ModuleType, params: dict[str, float]) -> list[str]:
+    """The module's single-transition shifts between gears that turn the input the same way
+    (ratios of one sign at ``params``): the shifts made in motion. A shift between reverse and
+    a forward gear is not one of them."""
+    r = call(module.ratios, params)
+    return [name for name in module.SHIFTS
+            if r[name.split(":")[0]] * r[name.split(":")[1]] > 0]
 
 
 def scenario(sh: Shift, veh: Vehicle, motor: Motor, speed: float,

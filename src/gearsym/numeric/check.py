@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from ..units import KMH
+from .gear_b import gear_B_batch, never_carries
 from .regen import regen
 from .theorem1 import theorem1
 from .theorem2 import theorem2
@@ -33,6 +34,8 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v = theorem2(sh, sc, motor, t_tr, dTdt_max)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
+    if which != "regen":  # the braking shift checks both gears itself
+        _gear_B(v, sh, sc, motor, shift_end(which, v.values, t_tr))
     w_in0 = sh.consts["r_A"] * sc.w_out0
     v.values = {**v.values, "scenario": {
         "speed_kmh": sc.v0 / KMH, "accel_mps2": sc.a, "dtd_percent": 100 * sc.dtd,
@@ -55,6 +58,51 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     return v
 
 
+def shift_end(which: str, values: dict, t_tr: float) -> float | None:
+    """When the theorem's construction ends in gear B (s), None where it has none: Theorem 1
+    after the torque phase (t_tr), Theorem 2 after the transfer from the smallest sufficient
+    Delta_M, Theorem 3 after the torque phase that follows synchronisation. The inertia phase
+    of Theorems 1 and 2 is taken as short (the motor torque is free to lower in it)."""
+    if which == "1":
+        return t_tr
+    if which == "2":
+        t1 = values.get("transfer_start_s")
+        return None if t1 is None else t1 + t_tr
+    t_s = values.get("sync_time_s")
+    return None if t_s is None else t_s + t_tr
+
+
+def _gear_B(v: Verdict, sh: Shift, sc: Scenario, motor: Motor, t_end: float | None) -> None:
+    """Gear B carries the demand (:mod:`.gear_b`): at the construction's end where the theorem
+    found the shift feasible; for a cell without a verdict, where it cannot at any end."""
+    b_name = sh.name.split(":")[1]
+    if v.feasible and t_end is not None:
+        g = gear_B_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_end)
+        when = f"at the end of the shift ({t_end:.3f} s)"
+    elif v.feasible is None and bool(never_carries(sh, motor, sc.w_out0, sc.a_out, sc.T_o)):
+        g = gear_B_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, 0.0)
+        when = "at any end of the shift (the need only grows as the output speeds up)"
+    else:
+        return
+    w, T_m, avail = float(g["w"]), float(g["T_m"]), float(g["avail"])
+    v.values["gear_B"] = {"gear": b_name, "shift_end_s": t_end, "motor_speed_rad_s": w,
+                          "motor_torque_required_Nm": T_m, "motor_torque_available_Nm": avail,
+                          "motor_power_required_W": abs(T_m) * w,
+                          "motor_power_available_W": avail * w}
+    if bool(g["over_speed"]):
+        v.feasible = False
+        v.reason = (f"gear {b_name} cannot carry the demand: the motor would exceed its speed "
+                    f"limit in gear {b_name} {when} ({w:.1f} > {motor.w_max:.1f} rad/s), so "
+                    f"the shift cannot end without jerk.")
+    elif bool(g["over_torque"]):
+        what = "power" if avail < motor.T_max else "torque"
+        v.feasible = False
+        v.reason = (f"gear {b_name} cannot carry the demand: {when} the motor would need "
+                    f"{T_m:.1f} N m in gear {b_name} at {w:.1f} rad/s, beyond the "
+                    f"{avail:.1f} N m its {what} limit allows, so the shift cannot end "
+                    "without jerk.")
+
+
 # What each figure of a verdict is, for people: key -> (label, unit, scale from SI).
 LABELS: dict[str, tuple[str, str, float]] = {
     "required_power_W": ("motor power the torque phase needs at its end", "kW", 1e-3),
@@ -69,6 +117,8 @@ LABELS: dict[str, tuple[str, str, float]] = {
                       "rad/s", 1.0),
     "speed_phase_s": ("duration of the speed phase up to the largest Delta_M", "s", 1.0),
     "speed_phase_end": ("what ends the speed phase", "", 1.0),
+    "transfer_start_s": ("start of the torque transfer from the smallest sufficient Delta_M",
+                         "s", 1.0),
     "motor_ramp_rate_Nm_s": ("motor torque ramp-rate limit", "N m/s", 1.0),
     "transfer_time_s": ("torque-transfer time t_tr", "s", 1.0),
     "sync_time_s": ("time until the motor synchronises with gear {b}", "s", 1.0),
@@ -82,6 +132,7 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "motor_torque_Nm": ("motor torque at the start", "N m", 1.0),
 }
 _NONE = {"delta_m_required_rad_s": "none (no Delta_M keeps Delta_S >= 0)",
+         "transfer_start_s": "none (no Delta_M keeps Delta_S >= 0)",
          "sync_time_s": "never (the motor does not synchronise)",
          "motor_ramp_rate_Nm_s": "unlimited"}
 _SUFFIXES = (("_Nm_s", "N m/s"), ("_rad_s", "rad/s"), ("_Nm", "N m"), ("_W", "W"),
@@ -103,6 +154,9 @@ def value_lines(v: Verdict) -> list[str]:
             continue
         if key == "motor_limits":  # regen: required and available, gear by gear
             out.extend(_limit_lines(value))
+            continue
+        if key == "gear_B":  # the motor in gear B at the end of the shift
+            out.extend(_limit_lines([value]))
             continue
         label, unit, scale = LABELS.get(key, (None, "", 1.0))
         if label is None:

@@ -22,6 +22,7 @@ from ..units import KMH, PERCENT
 from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
 from .check import theorem_for
+from .gear_b import gear_B_batch, never_carries
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -43,12 +44,14 @@ BINDINGS = {
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
     "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+    "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
+                                      "the end of the shift",
 }
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
 FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
            "power_limit_W", "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
-           "sync_time_s")
+           "sync_time_s", "transfer_start_s", "shift_end_s")
 CHUNK = 16384  # points per batch: memory stays at the grid's outputs plus one chunk
 
 
@@ -122,6 +125,7 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
     if rest.any():
         {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
             out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
+        _gear_B(out, sh, sc, motor, rest, which, t_tr)
     _pre_shift(out, sh, sc, motor)
     return Cells(out.pop("feasible"), out.pop("theorem"), out.pop("binding"),
                  out.pop("margin_unit"), out)
@@ -189,8 +193,15 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
     if not len(idx):
         return
     b = theorem2_batch.Batch(sh, motor, veh.dTdt_max, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0)
-    r = theorem2_batch.search(b, idx, t_tr, refine=figures)
+    # Refined always: the transfer's start decides gear B's check at the end of the shift.
+    r = theorem2_batch.search(b, idx, t_tr, refine=True)
     ok = np.isfinite(r["delta_m_required"])
+    t1 = np.full(len(idx), np.nan)
+    go = np.flatnonzero(ok & (r["delta_m_required"] > 0))
+    t1[ok] = 0.0
+    if len(go):
+        t1[go] = theorem2_batch.speed_phase(b, idx[go], r["delta_m_required"][go, None])[3][:, 0]
+    out["transfer_start_s"][idx] = t1
     out["feasible"][idx] = ok.astype(float)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
     out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
@@ -238,6 +249,21 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
         m = m & ~slow
     _set(out, m, feasible=1.0, binding="none", margin=motor.w_max - w_sync,
          margin_unit="rad/s")
+
+
+def _gear_B(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, which: str,
+            t_tr: float) -> None:
+    """check's gear-B test (:func:`.check.shift_end`, :mod:`.gear_b`): feasible cells at the
+    end of their construction, cells without a verdict where gear B never carries."""
+    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + t_tr,
+           "3": out["sync_time_s"] + t_tr}[which]
+    feas = m & (out["feasible"] == 1.0) & np.isfinite(end)
+    _set(out, feas, shift_end_s=end)
+    g = gear_B_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, np.where(feas, end, 0.0))
+    none = m & np.isnan(out["feasible"])
+    bad = feas & ~g["carries"] | none & never_carries(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    _set(out, bad, feasible=0.0, binding="gear B cannot carry the demand", margin=g["margin"],
+         margin_unit=g["margin_unit"])
 
 
 def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:

@@ -207,8 +207,9 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
     m = theorem2_model(sh, sc, motor, dTdt_max)
     dm_max, required, ds_max, t_max, stop = theorem2_search(m, t_tr)
     v.feasible = required is not None
+    t1 = None if required is None else speed_phase(m, required)[0]
     v.values = {"delta_m_max_rad_s": dm_max, "delta_m_required_rad_s": required,
-                "delta_s_rad_s": ds_max, "speed_phase_s": t_max,
+                "delta_s_rad_s": ds_max, "speed_phase_s": t_max, "transfer_start_s": t1,
                 "speed_phase_end": stop, "motor_ramp_rate_Nm_s": m.ramp_rate,
                 "transfer_time_s": t_tr}
     why = {"speed limit": "the motor speed limit", "stall": "Delta_M stops growing",

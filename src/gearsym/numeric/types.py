@@ -51,7 +51,9 @@ class Shift:
 
     @property
     def upshift(self) -> bool:
-        return self.consts["r_A"] > self.consts["r_B"]
+        """The ratio falls in the direction of travel (|r_B| < |r_A|; a shift between two
+        reverse gears too)."""
+        return abs(self.consts["r_A"]) > abs(self.consts["r_B"])
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@
 
 #define GEARSYM_DEMAND_SLACK 1e-9 /* check: a demand over 1 + 1e-9 is over 100 % */
 #define GEARSYM_SCAN 64           /* Theorem 3: samples per interval of the scan */
-#define GEARSYM_MAX_BREAKS 24
+#define GEARSYM_MAX_BREAKS 32
 
 /* The scenario of gearsym check (numeric/adapters.py scenario) at speed v, acceleration a. */
 typedef struct {
@@ -49,16 +49,61 @@ static int regen(const gearsym_shift_case *s, const scenario *sc)
     return GEARSYM_FEASIBLE;
 }
 
-/* The verdict of the theorem alone (motor driving in gear A). */
+/* Gear B carries the demand at the end t_end of the construction (numeric/gear_b.py
+ * gear_B_batch): the motor torque gear B stuck needs at w_out(t_end) within its torque and
+ * power limits, its speed within n_max. */
+static int gear_B_carries(const gearsym_shift_case *s, const scenario *sc, double t_end)
+{
+    double B[2];
+    const double w_out = sc->w_out0 + sc->a_out * t_end, w_B = s->c->r_B * w_out;
+    gearsym_cform_stuck_B(s->c, w_out, sc->a_out, sc->T_o, B);
+    return w_B <= s->motor->w_max &&
+           fabs(B[GEARSYM_STUCK_B_T_M]) <= gearsym_torque_available(s->motor, w_B) *
+                                                (1.0 + GEARSYM_DEMAND_SLACK);
+}
+
+/* Gear B cannot carry the demand at any end (numeric/gear_b.py never_carries): it fails at
+ * the start while the output speeds up and its need only grows with the output speed. */
+static int gear_B_never_carries(const gearsym_shift_case *s, const scenario *sc)
+{
+    double B[2], g[8];
+    const double w_B = s->c->r_B * sc->w_out0;
+    if (sc->a_out < 0.0 || gear_B_carries(s, sc, 0.0)) {
+        return 0;
+    }
+    if (w_B > s->motor->w_max) {
+        return 1;
+    }
+    gearsym_cform_stuck_B(s->c, sc->w_out0, sc->a_out, sc->T_o, B);
+    gearsym_cform_stuck_B_affine(s->c, g);
+    return B[GEARSYM_STUCK_B_T_M] > 0.0 && g[GEARSYM_STUCK_B_AFFINE_T_M_BY_W_OUT] >= 0.0;
+}
+
+/* The verdict of the theorem (motor driving in gear A) with gear B's test at the end of its
+ * construction: Theorem 1 after the torque phase (t_tr), Theorem 3 after the torque phase
+ * that follows synchronisation (t_s + t_tr); numeric/check.py shift_end. */
 static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
 {
-    double x, y;
+    double x, y, t_end;
     int rc;
     if (s->theorem == GEARSYM_THEOREM_1) {
-        return gearsym_theorem1(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, s->t_tr, &x, &y);
+        rc = gearsym_theorem1(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, s->t_tr, &x, &y);
+        t_end = s->t_tr;
+    } else {
+        rc = gearsym_theorem3(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, &x);
+        if (rc == GEARSYM_FEASIBLE && x > s->max_sync_time) {
+            return GEARSYM_INFEASIBLE;
+        }
+        t_end = x + s->t_tr;
     }
-    rc = gearsym_theorem3(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, &x);
-    return (rc == GEARSYM_FEASIBLE && x > s->max_sync_time) ? GEARSYM_INFEASIBLE : rc;
+    if (rc == GEARSYM_FEASIBLE && !gear_B_carries(s, sc, t_end)) {
+        return GEARSYM_INFEASIBLE;
+    }
+    if ((rc == GEARSYM_NO_VERDICT || rc == GEARSYM_NOT_APPLICABLE) &&
+        gear_B_never_carries(s, sc)) {
+        return GEARSYM_INFEASIBLE;
+    }
+    return rc;
 }
 
 /* check's overrides before the shift: over speed in gear A, a demand over 100 %. */
@@ -71,8 +116,7 @@ static int valid_case(const gearsym_shift_case *s)
 {
     return s != NULL && s->c != NULL && s->motor != NULL && s->veh != NULL &&
            (s->theorem == GEARSYM_THEOREM_1 || s->theorem == GEARSYM_THEOREM_3) &&
-           !isnan(s->max_sync_time) && (s->theorem != GEARSYM_THEOREM_1 ||
-                                        (isfinite(s->t_tr) && s->t_tr > 0.0));
+           !isnan(s->max_sync_time) && isfinite(s->t_tr) && s->t_tr > 0.0;
 }
 
 int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r)
@@ -182,7 +226,8 @@ static void along(const double *g, int i, int iw, int id, int iT, double w0, dou
 
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
  * sign: the motor braking (regen), the demand at +-100 %, the braking shift's torques and
- * limits, and (Theorem 1) the end of the torque phase's torque, speed and power. Between two
+ * limits, and (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
+ * at that end. Between two
  * of them the verdict is constant but for Theorem 3's synchronisation. */
 static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
 {
@@ -222,6 +267,18 @@ static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
         add_linear(b, p0, p1, 0.0);
         if (isfinite(m->P_max)) { /* P_m = w_in T_m = P_max */
             add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 - m->P_max);
+        }
+        /* gear B at the end of the shift (t_tr): its torque, power (|T_m| w = P_max) and speed */
+        GEARSYM_ALONG(gB, GEARSYM_STUCK_B_AFFINE_T_M, k * s->t_tr);
+        p0 = c->r_B * w0;
+        p1 = c->r_B * k * s->t_tr;
+        add_linear(b, q0, q1, m->T_max);
+        add_linear(b, q0, q1, -m->T_max);
+        add_linear(b, p0, p1, m->w_max);
+        add_linear(b, p0, p1, 0.0);
+        if (isfinite(m->P_max)) {
+            add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 - m->P_max);
+            add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 + m->P_max);
         }
     }
 #undef GEARSYM_ALONG

@@ -10,7 +10,9 @@
  * the motor over its speed limit in gear A or a demand over 100 % before the shift is not;
  * with the motor braking in gear A (T_m < 0) the braking shift of scenario 3 decides (a
  * one-way element carries no negative torque; the motor's torque, power and speed limits in
- * gears A and B); otherwise gearsym_theorem1() or gearsym_theorem3().
+ * gears A and B); otherwise gearsym_theorem1() or gearsym_theorem3(), and gear B must
+ * carry the demand at the end of the shift (the motor's torque, power and speed in gear B
+ * at t_tr for Theorem 1, at t_s + t_tr for Theorem 3).
  *
  * Theorem 1 has a closed form: every quantity check compares is affine in the acceleration
  * a_r (the exact gains SymPy derived: gearsym_cform_*_affine, gearsym_vehicle_output_torque_
@@ -39,7 +41,8 @@ typedef struct {
     const gearsym_vehicle *veh;
     int theorem;                  /* GEARSYM_THEOREM_1 or GEARSYM_THEOREM_3 */
     int one_way;                  /* GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY */
-    double t_tr;                  /* torque-transfer time, s (Theorem 1; check's 0.2) */
+    double t_tr;                  /* torque-transfer time, s (check's 0.2; Theorem 1's torque
+                                     phase, and the end of the shift in gear B) */
     double max_sync_time;         /* s, slower synchronisation is infeasible (Theorem 3,
                                      check's --max-sync-time); +INFINITY for none */
 } gearsym_shift_case;
