@@ -303,49 +303,17 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
 def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                     values: np.ndarray, axis: str, feasible: np.ndarray, t_tr: float = 0.2,
                     max_sync_time: float | None = None, tol: float = 1e-4) -> dict:
-    """The feasibility boundary per speed (for a TCU): the largest and the smallest value of
-    the grid's axis (acceleration m/s^2 or demand %) where the verdict is feasible, refined by
-    bisection on the batched verdict between the last feasible grid value and the next one.
+    """The feasibility boundary per speed (for a TCU) on the grid's range: the largest and
+    the smallest value of the axis (acceleration m/s^2 or demand %) where the verdict is
+    feasible, searched between the roots of the verdict's affine criteria as the C boundary
+    searches (:func:`.boundary.boundary`), so a feasible band narrower than the grid step is
+    found.
 
     Returns arrays by speed: ``accel_max_mps2``, ``dtd_max_percent`` (the demand at that
     point), ``accel_min_mps2``, ``dtd_min_percent`` (nan where nothing is feasible) and
     ``max_at_range_end``, ``min_at_range_end`` (the limit lies beyond the range).
     """
-    ok = feasible == 1.0
-    S, V = ok.shape
-    speed_kmh = np.asarray(speed_kmh, float)
-    any_ok = ok.any(axis=1)
-    j_hi = np.where(any_ok, V - 1 - ok[:, ::-1].argmax(axis=1), 0)
-    j_lo = np.where(any_ok, ok.argmax(axis=1), 0)
+    from .boundary import boundary
 
-    def feasible_at(rows, x):
-        kw = {"accel": x} if axis == "accel_mps2" else {"dtd": x * PERCENT}
-        c = verdicts(sh, veh, motor, speed_kmh[rows] * KMH, t_tr=t_tr,
-                     max_sync_time=max_sync_time, figures=False, **kw)
-        return c.feasible == 1.0, c
-
-    def refine(good, bad_idx):
-        rows = np.flatnonzero(any_ok & (bad_idx >= 0) & (bad_idx < V))
-        x = np.where(any_ok, values[good], np.nan)
-        a, b = values[good[rows]], values[np.clip(bad_idx[rows], 0, V - 1)]
-        for _ in range(64):
-            if not len(rows) or np.max(np.abs(b - a)) <= tol:
-                break
-            mid = 0.5 * (a + b)
-            f, _ = feasible_at(rows, mid)
-            a, b = np.where(f, mid, a), np.where(f, b, mid)
-        x[rows] = a
-        return x
-
-    x_hi = refine(j_hi, np.where(j_hi < V - 1, j_hi + 1, -1))
-    x_lo = refine(j_lo, np.where(j_lo > 0, j_lo - 1, -1))
-    out = {"speed_kmh": speed_kmh, "max_at_range_end": any_ok & (j_hi == V - 1),
-           "min_at_range_end": any_ok & (j_lo == 0)}
-    for side, x in (("max", x_hi), ("min", x_lo)):
-        rows = np.flatnonzero(any_ok)
-        acc, dem = np.full(S, np.nan), np.full(S, np.nan)
-        if len(rows):
-            _, c = feasible_at(rows, x[rows])
-            acc[rows], dem[rows] = c.figures["accel_mps2"], c.figures["dtd_percent"]
-        out[f"accel_{side}_mps2"], out[f"dtd_{side}_percent"] = acc, dem
-    return out
+    return boundary(sh, veh, motor, speed_kmh, values, axis, feasible, t_tr, max_sync_time,
+                    tol)
