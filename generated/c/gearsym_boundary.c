@@ -7,6 +7,7 @@
 #define GEARSYM_DEMAND_SLACK 1e-9 /* check: a demand over 1 + 1e-9 is over 100 % */
 #define GEARSYM_SCAN 64           /* Theorem 3: samples per interval of the scan */
 #define GEARSYM_MAX_BREAKS 24
+#define GEARSYM_EDGE 1e-12        /* see add_break */
 
 /* The scenario of gearsym check (numeric/adapters.py scenario) at speed v, acceleration a. */
 typedef struct {
@@ -137,9 +138,12 @@ typedef struct {
     double lo, hi;
 } breaks;
 
+/* A root within GEARSYM_EDGE (relative) of an end of the range is that end, to rounding: it
+ * splits off no interval (numeric/boundary.py does the same). */
 static void add_break(breaks *b, double x)
 {
-    if (x > b->lo && x < b->hi && b->n < GEARSYM_MAX_BREAKS) {
+    const double eps = GEARSYM_EDGE * (1.0 + fabs(b->lo) + fabs(b->hi));
+    if (x - b->lo > eps && b->hi - x > eps && b->n < GEARSYM_MAX_BREAKS) {
         b->x[b->n++] = x;
     }
 }
@@ -240,12 +244,12 @@ static void sort(double *x, int n)
     }
 }
 
-/* Theorem 3's own verdict at a (the closed-form criteria constant around it). */
-static int synchronises(const gearsym_shift_case *s, double v, double a)
+/* check's verdict at a scanned point: Theorem 3's inside the interval (the closed-form
+ * criteria constant there), the whole verdict at its ends, which are roots of those criteria
+ * (the motor braking by rounding at the end of a range, a demand of exactly 100 %). */
+static int feasible_at(const gearsym_shift_case *s, double v, double a)
 {
-    scenario sc;
-    scenario_of(s, v, a, &sc);
-    return theorem_verdict(s, &sc) == GEARSYM_FEASIBLE;
+    return gearsym_shift_verdict(s, v, a) == GEARSYM_FEASIBLE;
 }
 
 /* The extreme feasible acceleration in [lo, hi] towards dir (+1 largest, -1 smallest). */
@@ -296,7 +300,7 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
             continue;
         }
         /* Theorem 3: scan from x_out inwards, bisect the first transition (bracketed) */
-        if (synchronises(s, v, x_out)) {
+        if (feasible_at(s, v, x_out)) {
             *out = x_out;
             return GEARSYM_BOUNDARY_FOUND;
         } else {
@@ -305,14 +309,14 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
             for (j = 1; j <= GEARSYM_SCAN; ++j) {
                 const double x = j == GEARSYM_SCAN ? x_in
                                                    : x_out + (x_in - x_out) * j / GEARSYM_SCAN;
-                if (synchronises(s, v, x)) {
+                if (feasible_at(s, v, x)) {
                     double good = x;
                     while (fabs(bad - good) > tol) {
                         const double m = 0.5 * (bad + good);
                         if (m == bad || m == good) {
                             break;
                         }
-                        if (synchronises(s, v, m)) {
+                        if (feasible_at(s, v, m)) {
                             good = m;
                         } else {
                             bad = m;

@@ -40,6 +40,7 @@ from .vehicle import Vehicle
 
 SCAN = 64  # samples per interval where Theorem 2 or 3 decides (GEARSYM_SCAN in the C)
 DEMAND_SLACK = 1e-9  # check: a demand over 1 + 1e-9 is over 100 % (GEARSYM_DEMAND_SLACK)
+EDGE = 1e-12  # roots nearer a range end than this (relative) split nothing (GEARSYM_EDGE)
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,9 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, max_sync: float | None)
     roots = breakpoints(c)
     edges = []
     for r in range(c.speed.size):
-        x = roots[r][np.isfinite(roots[r]) & (roots[r] > lo[r]) & (roots[r] < hi[r])]
+        x = roots[r]
+        eps = EDGE * (1 + abs(lo[r]) + abs(hi[r]))  # a root at an end (rounding) adds none
+        x = x[np.isfinite(x) & (x - lo[r] > eps) & (hi[r] - x > eps)]
         edges.append(np.unique(np.concatenate(([lo[r], hi[r]], x))))
     rows = np.concatenate([np.full(len(e) - 1, r) for r, e in enumerate(edges)]).astype(int)
     mid = np.concatenate([0.5 * (e[:-1] + e[1:]) for e in edges])
