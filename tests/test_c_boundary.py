@@ -249,16 +249,21 @@ def test_boundary_is_checks_boundary(harness, arch, shift, speeds, params, axis)
     assert found >= 2, f"{arch} {shift} {params} {axis}: few boundaries inside the range"
 
 
-# gearsym.boundary on a grid fine enough for the feasible pockets (the dct's Theorem 3 is
-# feasible just above 0 % after a no-verdict point at 0 %); not the dbt, whose batched
-# held-torque verdicts take about 0.25 s a point.
+# gearsym.boundary splits the range at the same roots and scans as the C does, so it agrees
+# on the map's fine grid and on a coarse one alike (the dct's Theorem 3 is feasible just above
+# 0 %, between grid values); not the dbt, whose batched held-torque verdicts take about 0.25 s
+# a point.
+COARSE = {"accel": (-2.5, 3.0, 12), "dtd": (-100.0, 100.0, 11)}  # the same ends, 0.5 / 20
+
+
+@pytest.mark.parametrize("grid", ["fine", "coarse"])
 @pytest.mark.parametrize("axis", ["accel", "dtd"])
 @pytest.mark.parametrize(("arch", "shift", "speeds", "params"),
                          [c for c in CASE_PARAMS if c[0] != "dbt"],
                          ids=[i for c, i in zip(CASE_PARAMS, CASE_IDS) if c[0] != "dbt"])
-def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis):
+def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis, grid):
     case = Case(arch, shift, params)
-    rng = ACCEL if axis == "accel" else DTD
+    rng = COARSE[axis] if grid == "coarse" else ACCEL if axis == "accel" else DTD
     py = gearsym.boundary(arch, shift, speed_kmh=list(speeds), params=params or None,
                           tol=PY_TOL, **{axis: rng})
     key = "accel_{}_mps2" if axis == "accel" else "dtd_{}_percent"
@@ -273,6 +278,27 @@ def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params,
             continue
         assert value == pytest.approx(want, abs=PY_TOL + C_TOL * unit + 1e-9), where
         assert (rc == AT_END) == bool(py[f"{side}_at_range_end"][i]), where
+
+
+def test_narrow_band_of_docs_envelope_in_c_and_python(harness):
+    """docs/envelope.md: the dct's 2:1 at 30 km/h, P_max = 150 kW, m = 8000 kg, is feasible
+    only from about 0.6 to 8.8 % demand; on a 0-100 % range the C and gearsym.boundary on an
+    11-value grid (no feasible cell) give the same two edges, and check agrees."""
+    params = {"P_max": 150e3, "m": 8000.0}
+    case = Case("dct", "2:1", params)
+    py = gearsym.boundary("dct", "2:1", speed_kmh=[30.0], dtd=(0.0, 100.0, 11),
+                          params=params, tol=PY_TOL)
+    got = run_harness(harness, [case.request(op, 30 * KMH, 0.0, 1.0, C_TOL)
+                                for op in ("D", "E")])
+    for (rc, x), side in zip(got, ("max", "min")):
+        assert rc == FOUND, side
+        assert x / PERCENT == pytest.approx(py[f"dtd_{side}_percent"][0],
+                                            abs=PY_TOL + C_TOL / PERCENT), side
+    (_, hi), (_, lo) = got
+    assert 0.003 < lo < 0.01 < 0.08 < hi < 0.095
+    for d, want in ((lo / PERCENT + 0.01, True), (hi / PERCENT - 0.01, True),
+                    (lo / PERCENT - 0.01, False), (hi / PERCENT + 0.01, False)):
+        assert (case.check(30.0, dtd=d) is True) == want, d
 
 
 def test_theorem1_boundary_is_the_closed_form_root(harness):

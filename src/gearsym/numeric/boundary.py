@@ -156,6 +156,12 @@ def _theorem1_end(c: Along) -> Iterator[np.ndarray]:
 CRITERIA: tuple[Callable[[Along], Iterator[np.ndarray]], ...] = (
     _gear_A, _off_going, _gear_B, _theorem1_end)
 
+#: The theorems whose whole verdict is a combination of :data:`CRITERIA`' signs, hence
+#: constant between their roots (one verdict per interval). A criterion that is not affine in
+#: the acceleration (nor a product of two affine ones) takes its theorem out of this set: its
+#: intervals are then scanned, as Theorems 2 and 3 are.
+CLOSED_FORM = frozenset({"regen", "1"})
+
 
 def breakpoints(c: Along) -> np.ndarray:
     """Every root of :data:`CRITERIA`, shape (speeds, roots), nan where a criterion has none."""
@@ -209,7 +215,7 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, max_sync: float | None)
     sc = scenario(c.sh, c.veh, c.motor, c.speed[rows], accel=mid)
     w0 = c.sh.consts["r_A"] * np.broadcast_to(sc.w_out0, rows.shape)
     blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
-    closed = (sc.T_m0 < 0) | (c.theorem == "1")
+    closed = np.where(sc.T_m0 < 0, "regen" in CLOSED_FORM, c.theorem in CLOSED_FORM)
     feasible = _verdict(c, rows, mid, max_sync)
     i = 0
     for r, e in enumerate(edges):
