@@ -10,6 +10,7 @@ Eq:Pttr) for the roots and for Theorem 1's boundary, and the scalar ``gearsym.ch
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -232,3 +233,28 @@ def test_one_value_range_and_a_range_past_the_motor():
     b = gearsym.boundary("dct", "2:1", speed_kmh=[30.0], accel=(4.0, 6.0, 3))
     assert math.isnan(b["accel_max_mps2"][0]) and math.isnan(b["accel_min_mps2"][0])
     assert gearsym.check("dct", "2:1", speed_kmh=30.0, accel=5.0).feasible is False
+
+
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "topologies"
+
+
+@pytest.mark.parametrize(("topology", "shift"), [("simpson.toml", "3:1"), ("zf8hp.toml", "1:2")])
+def test_boundary_of_docs_topologies_is_checks(topology, shift):
+    """Planetary topologies (derived, not built in): on a coarse grid the scalar check is
+    feasible just inside the boundary and not feasible just outside it nor further out."""
+    arch = str(DOCS / topology)
+    rng = (-2.5, 3.0)
+    b = gearsym.boundary(arch, shift, speed_kmh=[15.0, 50.0], accel=(*rng, 12))
+    found = 0
+    for i, kmh in enumerate(b["speed_kmh"]):
+        def ok(x, kmh=float(kmh)):
+            return gearsym.check(arch, shift, speed_kmh=kmh, accel=float(x)).feasible is True
+
+        for side, sign, end in (("max", 1, rng[1]), ("min", -1, rng[0])):
+            x = b[f"accel_{side}_mps2"][i]
+            if math.isnan(x) or b[f"{side}_at_range_end"][i]:
+                continue
+            found += 1
+            assert ok(x - sign * 3e-3), (kmh, side, x)
+            assert not any(ok(u) for u in np.linspace(x + sign * 3e-3, end, 4)), (kmh, side, x)
+    assert found >= 3

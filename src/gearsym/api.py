@@ -235,9 +235,12 @@ def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = N
              tol: float = 1e-3) -> dict | dict[str, dict]:
     """The feasibility boundary for a TCU: for each speed, the largest acceleration (and the
     driver demand there) at which a no-jerk shift is feasible, and the smallest (the most
-    negative, braking), searched on the ``accel`` (or ``dtd``) range and refined by
-    bisection on the verdict to ``tol`` (m/s^2 or percent). ``nan`` where no point of the
-    range is feasible; a value at the range's end means the range did not reach the limit."""
+    negative, braking), on the ``accel`` (or ``dtd``) range: split at the roots of the
+    verdict's affine criteria, exact where the regen shift or Theorem 1 decides, scanned and
+    bisected to ``tol`` (m/s^2 or percent) where Theorem 2 or 3 does, whatever the grid's
+    step (:mod:`gearsym.numeric.boundary`, as ``gearsym_boundary.c``). ``nan`` where no
+    point of the range is feasible; a value at the range's end means the range did not reach
+    the limit."""
     m = map(arch, shift, speed_kmh=speed_kmh, accel=accel, dtd=dtd,
             transfer_time=transfer_time, vehicle=vehicle, params=params,
             max_sync_time=max_sync_time, boundary=False)
