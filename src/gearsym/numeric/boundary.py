@@ -26,7 +26,7 @@ into ``breakpoints`` in ``gearsym_boundary.c``.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -70,30 +70,22 @@ def product_roots(p: Line, q: Line, target: float) -> tuple[np.ndarray, np.ndarr
     return r1, r2
 
 
-@dataclass(frozen=True)
 class Along:
-    """One shift at an array of speeds: the C-form outputs along the acceleration."""
+    """One shift at an array of speeds (m/s): the C-form outputs along the acceleration a,
+    with Definition 1's wheel load ``T_o(a) = T_v + m r_w a`` and ``dw_out = a_out = k a``,
+    ``k = F / r_w``. ``theorem`` is check's dispatch where the motor drives (1, 2 or 3)."""
 
-    sh: Shift
-    veh: Vehicle
-    motor: Motor
-    speed: np.ndarray  # m/s
-    t_tr: float
-    theorem: str  # the theorem that decides where the motor drives (check's dispatch)
-    k: float = field(init=False)  # dw_out / da_r = F / r_w
-    w_out0: np.ndarray = field(init=False)
-    load: Line = field(init=False)  # Definition 1's wheel load T_o(a)
-
-    def __post_init__(self) -> None:
-        v = self.veh
-        road = dict(m=v.m, r_w=v.r_w, A_f=v.A_f, C_d=v.C_d, C_r=v.C_r, rho=v.rho, g=v.g,
-                    alpha=v.alpha, v=self.speed)
+    def __init__(self, sh: Shift, veh: Vehicle, motor: Motor, speed: np.ndarray, t_tr: float,
+                 theorem: str) -> None:
+        self.sh, self.veh, self.motor, self.t_tr, self.theorem = sh, veh, motor, t_tr, theorem
+        self.speed = np.asarray(speed, float)
+        road = dict(m=veh.m, r_w=veh.r_w, A_f=veh.A_f, C_d=veh.C_d, C_r=veh.C_r, rho=veh.rho,
+                    g=veh.g, alpha=veh.alpha, v=self.speed)
         g = vehicle_load.output_torque_affine(**road)
-        k = self.sh.consts["F"] / v.r_w
-        object.__setattr__(self, "k", k)
-        object.__setattr__(self, "w_out0", k * self.speed)
-        object.__setattr__(self, "load", Line(np.broadcast_to(g["T_o"], self.speed.shape),
-                                              np.broadcast_to(g["T_o/a_r"], self.speed.shape)))
+        self.k = sh.consts["F"] / veh.r_w
+        self.w_out0 = self.k * self.speed
+        self.load = Line(np.broadcast_to(g["T_o"], self.speed.shape),
+                         np.broadcast_to(g["T_o/a_r"], self.speed.shape))
 
     def line(self, fn: str, output: str, t_end: float = 0.0) -> Line:
         """``output`` of ``cform.<fn>`` (affine in w_out, dw_out, T_o; gains from
