@@ -39,6 +39,7 @@ from .types import Motor, Scenario, Shift
 from .vehicle import Vehicle
 
 SCAN = 64  # samples per interval where Theorem 2 or 3 decides (GEARSYM_SCAN in the C)
+SPLIT = 4  # points of a bracket per round of its refinement
 DEMAND_SLACK = 1e-9  # check: a demand over 1 + 1e-9 is over 100 % (GEARSYM_DEMAND_SLACK)
 EDGE = 1e-12  # roots nearer a range end than this (relative) split nothing (GEARSYM_EDGE)
 
@@ -163,35 +164,32 @@ def breakpoints(c: Along) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- the search
-@dataclass
-class _Job:
-    """One speed, one side: the extreme feasible acceleration towards ``dir``."""
+class _Verdicts:
+    """check's verdict (``feasible == 1``) at (speed row, acceleration) points, batched and
+    remembered: the two sides of a speed share their scans, the map's grid is known."""
 
-    row: int
-    dir: int  # +1 the largest acceleration, -1 the smallest
-    tol: float  # m/s^2
-    intervals: list  # (x_out, x_in, kind) from the searched end inwards
-    grid: tuple  # (accelerations, feasible) of the map's grid at this speed
-    next: int = 0
-    value: float = np.nan
-    bracket: tuple | None = None  # (good, bad) to bisect
+    def __init__(self, c: Along, max_sync: float | None) -> None:
+        self.c, self.max_sync, self.memo = c, max_sync, {}
 
+    def __call__(self, rows, accel) -> np.ndarray:
+        keys = list(zip(np.asarray(rows, int).tolist(), np.asarray(accel, float).tolist()))
+        todo = [k for k in dict.fromkeys(keys) if k not in self.memo]
+        if todo:
+            from .envelope import verdicts
 
-def _verdict(c: Along, rows: np.ndarray, accel: np.ndarray, max_sync: float | None
-             ) -> np.ndarray:
-    from .envelope import verdicts
-
-    if not len(rows):
-        return np.zeros(0, bool)
-    cells = verdicts(c.sh, c.veh, c.motor, c.speed[rows], accel=accel, t_tr=c.t_tr,
-                     max_sync_time=max_sync, figures=False)
-    return cells.feasible == 1.0
+            r, x = (np.array(t) for t in zip(*todo))
+            cells = verdicts(self.c.sh, self.c.veh, self.c.motor, self.c.speed[r.astype(int)],
+                             accel=x.astype(float), t_tr=self.c.t_tr,
+                             max_sync_time=self.max_sync, figures=False)
+            self.memo.update(zip(todo, (cells.feasible == 1.0).tolist()))
+        return np.array([self.memo[k] for k in keys], bool)
 
 
-def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, max_sync: float | None) -> list:
-    """Per speed the sorted intervals of [lo, hi] between the roots, each with its kind:
-    ``"blocked"`` (decided before the shift), ``True``/``False`` (regen or Theorem 1: the
-    verdict at the midpoint, constant on it) or ``"scan"`` (Theorems 2 and 3)."""
+def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> list:
+    """Per speed the sorted intervals (a, b) of [lo, hi] between the roots, each with its
+    kind: ``"blocked"`` (decided before the shift: a demand over 100 %), ``True``/``False``
+    (:data:`CLOSED_FORM`: the verdict at the midpoint, constant on the interval) or
+    ``"scan"``."""
     roots = breakpoints(c)
     edges = []
     for r in range(c.speed.size):
@@ -208,72 +206,70 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, max_sync: float | None)
     w0 = c.sh.consts["r_A"] * np.broadcast_to(sc.w_out0, rows.shape)
     blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
     closed = np.where(sc.T_m0 < 0, "regen" in CLOSED_FORM, c.theorem in CLOSED_FORM)
-    feasible = _verdict(c, rows, mid, max_sync)
+    feasible = np.zeros(rows.size, bool)
+    ask = ~blocked & closed
+    feasible[ask] = verdict(rows[ask], mid[ask])
     i = 0
     for r, e in enumerate(edges):
         for j in range(len(e) - 1):
-            kind = ("blocked" if blocked[i] else bool(feasible[i]) if closed[i] else "scan")
+            kind = "blocked" if blocked[i] else bool(feasible[i]) if closed[i] else "scan"
             out[r].append((e[j], e[j + 1], kind))
             i += 1
     return out
 
 
-def _advance(job: _Job) -> bool:
-    """Walk the job's closed-form intervals from where it stands; True where a scan is due."""
-    while job.next < len(job.intervals):
-        x_out, _, kind = job.intervals[job.next]
-        if kind == "scan":
-            return True
-        if kind is True:
-            job.value = x_out
-            return False
-        job.next += 1
-    return False
+@dataclass
+class _Job:
+    """One speed, one side: the extreme feasible acceleration towards ``dir``."""
+
+    row: int
+    dir: int  # +1 the largest acceleration, -1 the smallest
+    tol: float  # m/s^2
+    intervals: list  # (a, b, kind), ordered from the searched end inwards
+    grid: np.ndarray  # the map's grid values at this speed (m/s^2)
+    next: int = 0
+    value: float = np.nan
+    bracket: tuple | None = None  # (good, bad) to bisect
+
+    def x_out(self) -> float:
+        """The end of the current interval nearer the searched end."""
+        a, b, _ = self.intervals[self.next]
+        return b if self.dir > 0 else a
+
+    def advance(self) -> bool:
+        """Walk the closed-form and blocked intervals; True where a scan is due."""
+        while self.next < len(self.intervals):
+            kind = self.intervals[self.next][2]
+            if kind == "scan":
+                return True
+            if kind is True:  # feasible throughout: the boundary is the root
+                self.value = self.x_out()
+                return False
+            self.next += 1
+        return False
+
+    def scan(self) -> np.ndarray:
+        """The interval's SCAN + 1 points and the grid's values inside it, from x_out."""
+        a, b, _ = self.intervals[self.next]
+        pts = a + (b - a) * np.arange(SCAN + 1) / SCAN  # the same points for either side
+        pts[-1] = b
+        pts = np.concatenate((pts, self.grid[(self.grid >= a) & (self.grid <= b)]))
+        return pts[np.argsort(np.abs(pts - self.x_out()), kind="stable")]
 
 
-def _scan_points(job: _Job) -> tuple[np.ndarray, np.ndarray]:
-    """The scan of the job's interval from x_out inwards, with the grid's values inside it:
-    (points ordered from x_out, mask of the points whose verdict the grid already gives)."""
-    x_out, x_in, _ = job.intervals[job.next]
-    scan = x_out + (x_in - x_out) * np.arange(SCAN + 1) / SCAN
-    scan[-1] = x_in
-    ga, _ = job.grid
-    inside = ga[(ga - min(x_out, x_in) >= 0) & (max(x_out, x_in) - ga >= 0)]
-    pts = np.concatenate((scan, inside))
-    known = np.concatenate((np.zeros(scan.size, bool), np.ones(inside.size, bool)))
-    order = np.argsort(np.abs(pts - x_out), kind="stable")
-    return pts[order], known[order]
-
-
-def search(c: Along, lo: np.ndarray, hi: np.ndarray, dirs: np.ndarray, tols: np.ndarray,
-           grids: list, max_sync: float | None = None) -> np.ndarray:
-    """The extreme feasible acceleration per speed in [lo, hi] towards ``dirs`` (+1 the
-    largest, -1 the smallest; nan where nothing is feasible), assuming the searched end
-    itself is not feasible (the caller knows it from the map): the C's ``search``."""
-    ints = _intervals(c, lo, hi, max_sync)
-    jobs = []
-    for r in range(c.speed.size):
-        # from the searched end inwards, x_out the end nearer to it
-        seq = ([(b, a, k) for a, b, k in ints[r][::-1]] if dirs[r] > 0 else ints[r])
-        jobs.append(_Job(r, int(dirs[r]), float(tols[r]), seq, grids[r]))
-    pending = [j for j in jobs if _advance(j)]
-    while pending:  # one interval per job and round, all scanned in one batch
-        scans = [_scan_points(j) for j in pending]
-        ga_of = {id(j): dict(zip(*j.grid)) for j in pending}
-        todo_rows, todo_x = [], []
-        for j, (pts, known) in zip(pending, scans):
-            todo_rows += [j.row] * int((~known).sum())
-            todo_x += list(pts[~known])
-        f = _verdict(c, np.array(todo_rows, int), np.array(todo_x, float), max_sync)
-        k = 0
-        still = []
-        for j, (pts, known) in zip(pending, scans):
-            ok = np.empty(pts.size, bool)
-            n = int((~known).sum())
-            ok[~known] = f[k:k + n]
-            k += n
-            ok[known] = [ga_of[id(j)][x] for x in pts[known]]
-            hit = np.flatnonzero(ok)
+def search(c: Along, jobs: list[_Job], verdict: _Verdicts) -> None:
+    """The C's ``search`` for every job at once (their searched ends not feasible, the map
+    says): intervals from the searched end inwards, the first with a feasible point decides;
+    one batched verdict per round over every job's next scan, then the bisections."""
+    pending = [j for j in jobs if j.advance()]
+    while pending:
+        scans = [j.scan() for j in pending]
+        ok = verdict(np.concatenate([np.full(p.size, j.row) for j, p in zip(pending, scans)]),
+                     np.concatenate(scans))
+        k, still = 0, []
+        for j, pts in zip(pending, scans):
+            hit = np.flatnonzero(ok[k:k + pts.size])
+            k += pts.size
             if hit.size:
                 if hit[0] == 0:
                     j.value = pts[0]
@@ -281,32 +277,37 @@ def search(c: Along, lo: np.ndarray, hi: np.ndarray, dirs: np.ndarray, tols: np.
                     j.bracket = (pts[hit[0]], pts[hit[0] - 1])
                 continue
             j.next += 1
-            if _advance(j):
+            if j.advance():
                 still.append(j)
         pending = still
-    _bisect(c, [j for j in jobs if j.bracket is not None], max_sync)
-    return np.array([j.value for j in jobs])
+    _bisect([j for j in jobs if j.bracket is not None], verdict)
 
 
-def _bisect(c: Along, jobs: list, max_sync: float | None) -> None:
-    """Bisect every bracketed job to its tol at once; the value on the feasible side."""
+def _bisect(jobs: list[_Job], verdict: _Verdicts) -> None:
+    """Refine every bracketed job to its tol at once, :data:`SPLIT` evenly spaced points of
+    each bracket a round (where the verdict is integrated, a round costs about the slowest
+    point, not the number of points), keeping the outermost feasible point and the next one
+    outwards; the value on the feasible side."""
     if not jobs:
         return
     rows = np.array([j.row for j in jobs])
     good = np.array([j.bracket[0] for j in jobs])
     bad = np.array([j.bracket[1] for j in jobs])
     tol = np.array([j.tol for j in jobs])
+    frac = np.arange(1, SPLIT + 1) / (SPLIT + 1)  # from bad (outwards) to good
     for _ in range(200):
-        act = np.abs(bad - good) > tol
         mid = 0.5 * (good + bad)
-        act &= (mid != good) & (mid != bad)
-        if not act.any():
+        act = np.flatnonzero((np.abs(bad - good) > tol) & (mid != good) & (mid != bad))
+        if not act.size:
             break
-        f = _verdict(c, rows[act], mid[act], max_sync)
-        g, b = good[act], bad[act]
-        good[act], bad[act] = np.where(f, mid[act], g), np.where(f, b, mid[act])
+        x = bad[act, None] + (good[act] - bad[act])[:, None] * frac
+        f = verdict(np.repeat(rows[act], SPLIT), x.ravel()).reshape(x.shape)
+        first = np.where(f.any(axis=1), f.argmax(axis=1), SPLIT)  # the outermost feasible
+        n = np.arange(act.size)
+        good[act] = np.column_stack((x, good[act]))[n, first]
+        bad[act] = np.column_stack((bad[act], x))[n, first]
     for j, x in zip(jobs, good):
-        j.value = x
+        j.value = float(x)
 
 
 def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
@@ -334,34 +335,36 @@ def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
     if demand:
         vv, dd = np.repeat(v, values.size), np.tile(values * PERCENT, S)
         grid_a = np.asarray(scenario(sh, veh, motor, vv, dtd=dd).a, float).reshape(S, -1)
-        T = c.line("stuck_A", "T_m")
-        slope = T.q1 / c.avail("r_A")  # d dtd / d a
+        slope = c.line("stuck_A", "T_m").q1 / c.avail("r_A")  # d dtd / d a
     else:
         grid_a = np.broadcast_to(values, (S, values.size))
         slope = np.ones(S)
+    verdict = _Verdicts(c, max_sync_time)
+    verdict.memo.update(zip(zip(np.repeat(np.arange(S), values.size).tolist(),
+                                grid_a.ravel().tolist()), ok.ravel().tolist()))
     a_ends = np.sort(grid_a[:, [0, -1]], axis=1)
     lo, hi = a_ends[:, 0], a_ends[:, 1]
-    grids = [(grid_a[r], ok[r]) for r in range(S)]
-    unit = PERCENT if demand else 1.0
     with np.errstate(divide="ignore"):
-        tols = np.abs(tol * unit / slope)
+        tols = np.abs(tol * (PERCENT if demand else 1.0) / slope)
+    sides = (("max", -1, 1), ("min", 0, -1))
+    ints = _intervals(c, lo, hi, verdict)
+    jobs: dict = {}
+    for side, end, sign in sides:
+        for r in np.flatnonzero(~ok[:, end]).tolist():
+            d = sign * (-1 if slope[r] < 0 else 1)  # towards the searched end, in m/s^2
+            jobs[side, r] = _Job(r, d, float(tols[r]), ints[r][::-1] if d > 0 else ints[r],
+                                 grid_a[r])
+    search(c, list(jobs.values()), verdict)
     out: dict = {"speed_kmh": speed_kmh, "max_at_range_end": ok[:, -1].copy(),
                  "min_at_range_end": ok[:, 0].copy()}
-    for side, end, at_end in (("max", -1, ok[:, -1]), ("min", 0, ok[:, 0])):
-        dirs = (1 if side == "max" else -1) * np.where(slope < 0, -1, 1)
-        rows = np.flatnonzero(~at_end)
-        a = np.full(S, np.nan)
-        a[at_end] = grid_a[at_end, end]
-        if len(rows):
-            sub = Along(sh, veh, motor, v[rows], t_tr, c.theorem)
-            a[rows] = search(sub, lo[rows], hi[rows], dirs[rows], tols[rows],
-                             [grids[r] for r in rows], max_sync_time)
+    for side, end, _ in sides:
+        a = np.array([grid_a[r, end] if ok[r, end] else jobs[side, r].value for r in range(S)])
         dtd = np.full(S, np.nan)
         found = np.isfinite(a)
         if found.any():
             dtd[found] = np.asarray(scenario(sh, veh, motor, v[found], accel=a[found]).dtd,
                                     float) / PERCENT
         if demand:
-            dtd[at_end] = values[end]
+            dtd[ok[:, end]] = values[end]
         out[f"accel_{side}_mps2"], out[f"dtd_{side}_percent"] = a, dtd
     return out
