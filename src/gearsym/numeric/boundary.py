@@ -12,7 +12,8 @@ part of the verdict is constant:
 - where Theorem 2 (the speed phase and the transfer, integrated) or Theorem 3 (the first root
   of Eq:thm3adapt, or the held-torque phase) decides, :data:`SCAN` + 1 evenly spaced points
   are scanned from the searched end inwards (with the map's own grid values inside the
-  interval) and the first change of verdict is bisected to ``tol`` (a bracketed root);
+  interval) and the first change of verdict is refined to ``tol`` (a bracketed root,
+  :data:`SPLIT` points a round);
 - where ``check`` decides before the shift (a demand over 100 %), nothing is feasible.
 
 This is ``gearsym_boundary.c``'s search (its ``breakpoints`` and ``search``), so the Python and
