@@ -251,16 +251,19 @@ def test_boundary_is_checks_boundary(harness, arch, shift, speeds, params, axis)
 
 # gearsym.boundary splits the range at the same roots and scans as the C does, so it agrees
 # on the map's fine grid and on a coarse one alike (the dct's Theorem 3 is feasible just above
-# 0 %, between grid values); not the dbt, whose batched held-torque verdicts take about 0.25 s
-# a point.
+# 0 %, between grid values); the dbt, whose batched held-torque verdicts are slow, on the
+# coarse grid only.
 COARSE = {"accel": (-2.5, 3.0, 12), "dtd": (-100.0, 100.0, 11)}  # the same ends, 0.5 / 20
 
 
-@pytest.mark.parametrize("grid", ["fine", "coarse"])
+MATCH = [(*c, g) for c, i in zip(CASE_PARAMS, CASE_IDS) for g in ("fine", "coarse")
+         if c[0] != "dbt" or g == "coarse"]  # the dbt on the coarse grid only (its cost)
+MATCH_IDS = [f"{i}-{g}" for c, i in zip(CASE_PARAMS, CASE_IDS) for g in ("fine", "coarse")
+             if c[0] != "dbt" or g == "coarse"]
+
+
 @pytest.mark.parametrize("axis", ["accel", "dtd"])
-@pytest.mark.parametrize(("arch", "shift", "speeds", "params"),
-                         [c for c in CASE_PARAMS if c[0] != "dbt"],
-                         ids=[i for c, i in zip(CASE_PARAMS, CASE_IDS) if c[0] != "dbt"])
+@pytest.mark.parametrize(("arch", "shift", "speeds", "params", "grid"), MATCH, ids=MATCH_IDS)
 def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis, grid):
     case = Case(arch, shift, params)
     rng = COARSE[axis] if grid == "coarse" else ACCEL if axis == "accel" else DTD
