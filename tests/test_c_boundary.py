@@ -3,8 +3,9 @@ vehicle load in C (gearsym_vehicle.{h,c}).
 
 Every generated/c/*.c is compiled with a harness written here (tests/_c_harness.py). The C
 boundary, ``gearsym_max_accel``/``min_accel`` and ``gearsym_max_dtd``/``min_dtd``, is compared
-with what Python computes independently: ``gearsym.boundary`` (the map's grid refined by
-bisection on the batched verdict) and ``gearsym.check`` itself on either side of the C value
+with what Python computes independently: ``gearsym.boundary`` (numeric/boundary.py: the same
+roots and scan, over the batched verdict, on fine and coarse grids) and ``gearsym.check``
+itself on either side of the C value
 (feasible just inside, not feasible just outside), for the dct-owc's 1:2 upshift (Theorem 1,
 closed form) and the dct's and dbt's 2:1 downshifts (Theorem 3, bracketed root), at several
 speeds, on both axes, with the default and with ``--set``-style parameters. The C verdict
