@@ -11,7 +11,8 @@ import pytest
 from gearsym.cli import main
 
 UNIT = re.compile(r": (-?\d[\d.e+-]*) (kW|W|N m|N m/s|rad/s|s)$")
-WORDS = ("unlimited", "none (", "never (", "speed limit", "power limit", "stall", "torque")
+WORDS = ("unlimited", "none (", "never (", "speed limit", "power limit", "stall", "torque",
+         "rate-limited", "linear")  # the transfer shape (transfer_profile)
 
 
 def check(capsys, *argv):
@@ -39,8 +40,9 @@ def test_every_figure_has_a_label_and_a_unit(capsys, argv):
 
 
 def test_a_negative_delta_s_names_the_delta_m_it_comes_from(capsys):
+    # The paper's linear ramp over 1.2 s reverses the clutch (a faster transfer would not).
     text, data = check(capsys, "dct", "--shift", "up", "--speed", "65", "--accel", "1.0",
-                       "--transfer-time", "1.2")
+                       "--transfer-time", "1.2", "--transfer-profile", "linear")
     assert data["feasible"] is False and data["delta_s_rad_s"] < 0
     (line,) = [ln for ln in text.splitlines() if ln.strip().startswith("Delta_S")]
     from_dm = float(re.search(r"largest Delta_M, (-?[\d.]+) rad/s", line).group(1))

@@ -111,19 +111,21 @@ def test_binding_matches_the_reason(maps):
         assert word in v.reason, (name, v.reason)
 
 
-def test_theorem2_batch_agrees_with_scalar():
-    """The batched search against the scalar theorem2_search on random scenarios."""
+@pytest.mark.parametrize("profile", ["rate-limited", "linear"])
+def test_theorem2_batch_agrees_with_scalar(profile):
+    """The batched search against the scalar theorem2_search on random scenarios, for the
+    best admissible transfer and the paper's linear ramp."""
     s = setup("dct", "1:2", 50, accel=1.0)
     rng = np.random.default_rng(3)
     sp, ac = rng.uniform(3, 110, 24), rng.uniform(0.05, 2.5, 24)
     sc = scenario(s.shift, s.vehicle, s.motor, sp * KMH, accel=ac)
     b = theorem2_batch.Batch(s.shift, s.motor, s.vehicle.dTdt_max, sc.w_out0, sc.a_out,
                              sc.T_o, sc.T_m0)
-    r = theorem2_batch.search(b, np.arange(24), 0.2)
+    r = theorem2_batch.search(b, np.arange(24), 0.2, profile=profile)
     for i in range(24):
         si = setup("dct", "1:2", float(sp[i]), accel=float(ac[i]))
         m = theorem2_model(si.shift, si.scenario, si.motor, si.vehicle.dTdt_max)
-        dm, req, ds, t_max, stop = theorem2_search(m, 0.2)
+        dm, req, ds, t_max, stop = theorem2_search(m, 0.2, profile=profile)
         assert abs(r["delta_m_max"][i] - dm) <= DM_TOL
         assert abs(r["delta_s"][i] - ds) <= DM_TOL
         assert r["speed_phase_end"][i] == {"speed limit": 0, "stall": 1, "time": 2}[stop]

@@ -468,7 +468,7 @@ def speed_phase(case, torque, t_end=None, target=None, stop_at_limits=False):
 
 def delta_s(case, delta_m: float, t_tr: float = T_TR) -> float:
     """Speed phase to Delta_M, then T_A ramped linearly to 0 over t_tr (the motor law
-    continuing): Delta_S at the end of the transfer."""
+    continuing, held at the speed limit): Delta_S at the end of the transfer."""
     u = upshift(case)
     if delta_m > 0:
         # (stopping at a stall too: the largest Delta_M is reached tangentially)
@@ -480,7 +480,10 @@ def delta_s(case, delta_m: float, t_tr: float = T_TR) -> float:
 
     def rhs(t, y):
         T_A = T_A1 * (1 - (t - t1) / t_tr)
-        return [u.dm.transfer(y[0], u.w_out(t), u.a_out, u.law(t, y[0]), u.T_o, T_A)[0]]
+        dw = u.dm.transfer(y[0], u.w_out(t), u.a_out, u.law(t, y[0]), u.T_o, T_A)[0]
+        # The speed limit holds in the transfer too: at n_max the motor torque is lowered
+        # so that the input does not speed up further.
+        return [0.0 if y[0] >= VEH.w_max and dw > 0 else dw]
 
     sol = solve_ivp(rhs, (t1, t1 + t_tr), [w1], method="DOP853", rtol=1e-11, atol=1e-9,
                     dense_output=True)
@@ -497,7 +500,7 @@ def theorem2_verdict(case):
     sh, sc = shift_and_scenario(arch, "1:2", kmh, a)
     assert sc.T_o == pytest.approx(wheel_load(kmh * KMH, a), rel=1e-12)
     assert sc.T_m0 == pytest.approx(upshift(case).T_m0, rel=1e-10)
-    return theorem2.theorem2(sh, sc, MOTOR, T_TR, VEH.dTdt_max)
+    return theorem2.theorem2(sh, sc, MOTOR, T_TR, VEH.dTdt_max, "linear")
 
 
 @pytest.mark.parametrize(("case", "end"), [(DCT1, "speed limit"), (DBT1, "stall")],
@@ -576,7 +579,8 @@ def test_theorem2_verdict_considers_every_reachable_delta_m():
     speed phase ends in a stall, Delta_S is not monotone in Delta_M (the last rad/s take
     long, and meanwhile the output speeds up and the power-limited motor torque falls), so
     the largest Delta_M is not the best one to start the transfer from."""
-    out = cli("dbt", "--shift", "up", "--speed", "50", "--accel", "1.2")
+    out = cli("dbt", "--shift", "up", "--speed", "50", "--accel", "1.2", "--transfer-profile",
+              "linear")  # the paper's ramp, which delta_s integrates
     dm_max = out["delta_m_max_rad_s"]
     assert (out["theorem"], out["speed_phase_end"]) == ("2", "stall")
     t_end, w_end, reached = speed_phase(DBT_STALL, upshift(DBT_STALL).law, stop_at_limits=True)

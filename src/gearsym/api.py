@@ -60,7 +60,7 @@ def _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params):
 def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None,
           dtd: float | None = None, transfer_time: float = 0.2, vehicle=None,
           params: Mapping[str, float] | None = None,
-          max_sync_time: float | None = None):
+          max_sync_time: float | None = None, transfer_profile: str = "rate-limited"):
     """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
     check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
 
@@ -70,11 +70,15 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     ``vehicle`` a vehicle file or :class:`gearsym.numeric.vehicle.Vehicle`. Returns a
     :class:`gearsym.numeric.types.Verdict`: ``feasible`` (True, False or None for no verdict),
     ``theorem``, ``reason``, ``values``; ``to_dict()`` is the JSON of ``check``.
+    ``transfer_profile``: Theorem 2's torque transfer inside ``transfer_time``, the best
+    admissible one (``"rate-limited"``) or the paper's linear ramp (``"linear"``).
     """
     from .numeric.check import check as run
 
     s = _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params)
-    v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time)
+    _profile_check(transfer_profile)
+    v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time,
+            transfer_profile)
     v.architecture = architecture_name(arch, s.shift.arch)
     return v
 
@@ -183,7 +187,8 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         dtd: Range | None = None, transfer_time: float = 0.2, vehicle=None,
         params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
         boundary: bool = True, progress: bool = False,
-        figures: bool = True) -> ShiftMap | dict[str, ShiftMap]:
+        figures: bool = True,
+        transfer_profile: str = "rate-limited") -> ShiftMap | dict[str, ShiftMap]:
     """``check`` on every point of the grid ``speed_kmh`` x ``accel`` (m/s^2) or ``dtd``
     (percent), each ``"LO:HI:N"``, ``(LO, HI, N)`` or a list of values. ``shift="all"`` maps
     every single-transition shift and returns ``{shift: ShiftMap}``. With ``boundary`` each
@@ -201,15 +206,16 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
     values = _values(accel if accel is not None else dtd,
                      "--accel" if accel is not None else "--dtd")
     _setup_checks(transfer_time)
+    _profile_check(transfer_profile)
     names = _shifts(load_module(arch), shift)
     maps = {}
     for name in names:
         s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
         bar = _Progress(f"map {s.shift.name}", progress)
         f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis, transfer_time,
-                          max_sync_time, bar, figures)
-        b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time)
-             if boundary else None)
+                          max_sync_time, bar, figures, transfer_profile)
+        b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time,
+                       profile=transfer_profile) if boundary else None)
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
                                       speeds, axis, values, f,
                                       vehicle is None and s.vehicle.name == "paper"
@@ -223,6 +229,14 @@ def _vehicle_params(params) -> bool:
     return any(k in KEYS for k in (params or {}))
 
 
+def _profile_check(profile) -> None:
+    from .numeric.types import TRANSFER_PROFILES as PROFILES
+
+    if profile not in PROFILES:
+        raise GearsymError(f"--transfer-profile {profile!r}: expected one of "
+                           f"{', '.join(PROFILES)}.")
+
+
 def _setup_checks(transfer_time) -> None:
     if not isinstance(transfer_time, (int, float)) or not transfer_time > 0 \
             or transfer_time == float("inf"):
@@ -232,7 +246,7 @@ def _setup_checks(transfer_time) -> None:
 def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
              dtd: Range | None = None, transfer_time: float = 0.2, vehicle=None,
              params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
-             tol: float = 1e-3) -> dict | dict[str, dict]:
+             tol: float = 1e-3, transfer_profile: str = "rate-limited") -> dict | dict[str, dict]:
     """The feasibility boundary for a TCU: for each speed, the largest acceleration (and the
     driver demand there) at which a no-jerk shift is feasible, and the smallest (the most
     negative, braking), searched on the ``accel`` (or ``dtd``) range and refined by
@@ -240,22 +254,23 @@ def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = N
     range is feasible; a value at the range's end means the range did not reach the limit."""
     m = map(arch, shift, speed_kmh=speed_kmh, accel=accel, dtd=dtd,
             transfer_time=transfer_time, vehicle=vehicle, params=params,
-            max_sync_time=max_sync_time, boundary=False)
+            max_sync_time=max_sync_time, boundary=False, transfer_profile=transfer_profile)
     maps = m if isinstance(m, dict) else {m.shift: m}
     out = {}
     for name, sm in maps.items():
         s = _setup(arch, name, float(sm.speed_kmh[0]), 0.0, None, transfer_time, vehicle,
                    params)
         out[name] = _boundary(s, sm.speed_kmh, sm.values, sm.axis, sm.fields, transfer_time,
-                              max_sync_time, tol)
+                              max_sync_time, tol, transfer_profile)
     return out if isinstance(m, dict) else out[m.shift]
 
 
-def _boundary(s, speeds, values, axis, fields, t_tr, max_sync, tol: float = 1e-3) -> dict:
+def _boundary(s, speeds, values, axis, fields, t_tr, max_sync, tol: float = 1e-3,
+              profile: str = "rate-limited") -> dict:
     from .numeric.envelope import boundary_search
 
     return boundary_search(s.shift, s.vehicle, s.motor, speeds, values, axis,
-                           fields["feasible"], t_tr, max_sync, tol)
+                           fields["feasible"], t_tr, max_sync, tol, profile)
 
 
 # ---------------------------------------------------------------- sweep
@@ -267,12 +282,12 @@ def sweep_designs(vary: Mapping[str, Range]) -> list[dict[str, float]]:
 
 
 def _design(arch, shift, speeds, values, axis, transfer_time, vehicle, params, design,
-            max_sync_time) -> dict:
+            max_sync_time, transfer_profile: str = "rate-limited") -> dict:
     """Coverage of one design (runs on a Dask worker)."""
     kw = {"accel" if axis == "accel_mps2" else "dtd": values}
     maps = map(arch, shift, speed_kmh=speeds, transfer_time=transfer_time, vehicle=vehicle,
                params={**(params or {}), **design}, max_sync_time=max_sync_time,
-               boundary=False, figures=False, **kw)
+               boundary=False, figures=False, transfer_profile=transfer_profile, **kw)
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     per = {k: m.coverage for k, m in maps.items()}
     return {"params": design, "coverage": float(np.mean(list(per.values()))),
@@ -283,7 +298,8 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
           accel: Range | None = None, dtd: Range | None = None, transfer_time: float = 0.2,
           vehicle=None, params: Mapping[str, float] | None = None,
           max_sync_time: float | None = None, scheduler: str | None = None,
-          workers: int | None = None, progress: bool = False) -> dict:
+          workers: int | None = None, progress: bool = False,
+          transfer_profile: str = "rate-limited") -> dict:
     """A map for every combination of ``vary`` (``{NAME: "LO:HI:N" | (LO, HI, N) | values}``,
     topology, vehicle or motor parameters) and each design's coverage, ranked (highest
     first). Runs on Dask distributed: a local cluster of ``workers`` processes by default,
@@ -303,12 +319,13 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     values = _values(accel if accel is not None else dtd,
                      "--accel" if accel is not None else "--dtd")
     _setup_checks(transfer_time)
+    _profile_check(transfer_profile)
     for extreme in (designs[0], designs[-1]):  # bad input fails here, before any cluster
         _setup(arch, _shifts(module, shift)[0], float(speeds[0]), 0.0, None, transfer_time,
                vehicle, {**(params or {}), **extreme})
     results = _run_dask(designs, scheduler, workers, progress,
                         lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
-                                   params, d, max_sync_time))
+                                   params, d, max_sync_time, transfer_profile))
     ranked = sorted(results, key=lambda r: -r["coverage"])
     out = {"architecture": architecture_name(arch, module.NAME), "shift": shift,
            "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked}

@@ -20,6 +20,7 @@ from .builtins import BUILTINS
 from .errors import GearsymError, did_you_mean
 from .jsonable import jsonable
 from .numeric.types import DEFAULT_TRANSFER_TIME
+from .numeric.types import TRANSFER_PROFILES as PROFILES
 
 if TYPE_CHECKING:  # the commands that derive import SymPy themselves; check and the rest don't
     import sympy as sp
@@ -248,7 +249,7 @@ def cmd_check(args: argparse.Namespace) -> None:
 
     s = _setup(args, args.shift, args.speed, args.accel, args.dtd)
     v = check(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max,
-              args.max_sync_time)
+              args.max_sync_time, args.transfer_profile)
     v.architecture = _architecture(args.arch, s)
     if args.format == "json":
         _emit_json(v.to_dict())
@@ -272,7 +273,13 @@ def cmd_check(args: argparse.Namespace) -> None:
 def add_check_options(p: argparse.ArgumentParser) -> None:
     """The options every scenario command shares (check, map, sweep) after its axes."""
     p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
-                   help=f"torque-transfer duration t_tr, s (default {DEFAULT_TRANSFER_TIME:g})")
+                   help=f"torque-transfer window t_tr, s (default {DEFAULT_TRANSFER_TIME:g}); "
+                        "Theorem 2 decides over every transfer shape inside it that keeps "
+                        "each element within its torque-rate limit")
+    p.add_argument("--transfer-profile", choices=PROFILES, default="rate-limited",
+                   help="Theorem 2's torque transfer: rate-limited (default; the best "
+                        "admissible one, the off-going torque falling at the rate limit) or "
+                        "linear (the paper's ramp over the whole window t_tr)")
     p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
                    help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
     p.add_argument("--vehicle", metavar="FILE",

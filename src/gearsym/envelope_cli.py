@@ -81,7 +81,7 @@ def _sets(items) -> dict[str, float]:
 def _kw(args) -> dict:
     kw = {"speed_kmh": args.speed, "transfer_time": args.transfer_time,
           "vehicle": args.vehicle, "params": _sets(args.set),
-          "max_sync_time": args.max_sync_time}
+          "max_sync_time": args.max_sync_time, "transfer_profile": args.transfer_profile}
     kw["accel" if args.accel is not None else "dtd"] = (args.accel if args.accel is not None
                                                          else args.dtd)
     return kw

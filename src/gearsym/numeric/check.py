@@ -22,15 +22,18 @@ def theorem_for(sh: Shift, sc: Scenario) -> str:
 
 
 def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-          dTdt_max: float = DEFAULT_DTDT_MAX, max_sync_time: float | None = None) -> Verdict:
-    """Pick the theorem that decides this shift in this scenario, and apply it."""
+          dTdt_max: float = DEFAULT_DTDT_MAX, max_sync_time: float | None = None,
+          transfer_profile: str = "rate-limited") -> Verdict:
+    """Pick the theorem that decides this shift in this scenario, and apply it.
+    ``transfer_profile``: Theorem 2's torque transfer, the best admissible one inside t_tr
+    (``"rate-limited"``) or the paper's linear ramp over t_tr (``"linear"``)."""
     which = theorem_for(sh, sc)
     if which == "regen":
         v = regen(sh, sc, motor)
     elif which == "1":
         v = theorem1(sh, sc, motor, t_tr)
     elif which == "2":
-        v = theorem2(sh, sc, motor, t_tr, dTdt_max)
+        v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
     w_in0 = sh.consts["r_A"] * sc.w_out0
@@ -70,7 +73,10 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "speed_phase_s": ("duration of the speed phase up to the largest Delta_M", "s", 1.0),
     "speed_phase_end": ("what ends the speed phase", "", 1.0),
     "motor_ramp_rate_Nm_s": ("motor torque ramp-rate limit", "N m/s", 1.0),
-    "transfer_time_s": ("torque-transfer time t_tr", "s", 1.0),
+    "transfer_time_s": ("torque-transfer window t_tr", "s", 1.0),
+    "transfer_profile": ("torque-transfer shape", "", 1.0),
+    "transfer_duration_s": ("duration of the transfer used (the off-going torque falling at "
+                            "the rate limit)", "s", 1.0),
     "sync_time_s": ("time until the motor synchronises with gear {b}", "s", 1.0),
     "sync_speed_rad_s": ("motor speed at synchronisation (gear {b})", "rad/s", 1.0),
     "sync_time_closed_form_s": ("synchronisation time by the paper's closed form "

@@ -12,6 +12,7 @@ verdict each cell names the limit that decides it (``binding``) and how far it i
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -34,8 +35,9 @@ BINDINGS = {
     "motor power": "the motor power limit P_max",
     "motor torque": "the motor torque limit T_max",
     "motor speed": "the motor speed limit n_max",
-    "delta_s < 0 after the transfer": "Theorem 2: every reachable Delta_M ends the torque "
-                                      "transfer with the off-going torque reversed",
+    "delta_s < 0 after the transfer": "Theorem 2: every reachable Delta_M ends the best "
+                                      "admissible torque transfer (or the linear ramp) with "
+                                      "the off-going torque reversed",
     "never synchronises": "Theorem 3: the motor never reaches gear-B speed",
     "off-going element would have to drive": "the friction element would have to drive "
                                              "instead of brake (a premise of the strategy)",
@@ -99,10 +101,11 @@ def _set(out: dict, where: np.ndarray, **fields) -> None:
 
 def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
              t_tr: float = 0.2, max_sync_time: float | None = None,
-             figures: bool = True) -> Cells:
+             figures: bool = True, transfer_profile: str = "rate-limited") -> Cells:
     """``check``'s verdict at every point (speed m/s, acceleration m/s^2 or demand as a
     fraction; flat arrays of one length), with the deciding limit and its margin. Without
-    ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only)."""
+    ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only);
+    ``transfer_profile`` is Theorem 2's torque transfer (``check``'s)."""
     speed = np.asarray(speed, float)
     n = speed.size
     sc = scenario(sh, veh, motor, speed, accel=None if accel is None else np.asarray(accel, float),
@@ -120,7 +123,8 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
         _regen(out, sh, sc, motor, regen)
     rest = ~regen
     if rest.any():
-        {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
+        theorem2_cells = functools.partial(_theorem2, profile=transfer_profile)
+        {"1": _theorem1, "2": theorem2_cells, "3": _theorem3}[which](
             out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
     _pre_shift(out, sh, sc, motor)
     return Cells(out.pop("feasible"), out.pop("theorem"), out.pop("binding"),
@@ -174,7 +178,8 @@ def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
     _set(out, bad & ~power, binding="motor torque")
 
 
-def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
+def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
+              profile: str = "rate-limited") -> None:
     """The Theorem 2 cells, in :func:`.theorem2.theorem2`'s order: the off-going element
     that would have to drive, then the shift's sign conditions, then the batched search."""
     drive = m & (sc.T_A0 * sh.consts["k_A"] <= 0)
@@ -189,7 +194,7 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
     if not len(idx):
         return
     b = theorem2_batch.Batch(sh, motor, veh.dTdt_max, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0)
-    r = theorem2_batch.search(b, idx, t_tr, refine=figures)
+    r = theorem2_batch.search(b, idx, t_tr, refine=figures, profile=profile)
     ok = np.isfinite(r["delta_m_required"])
     out["feasible"][idx] = ok.astype(float)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
@@ -272,7 +277,7 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                   values: np.ndarray, axis: str, t_tr: float = 0.2,
                   max_sync_time: float | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  figures: bool = True) -> dict:
+                  figures: bool = True, transfer_profile: str = "rate-limited") -> dict:
     """Verdicts on the grid speed_kmh x values (``axis`` ``accel_mps2`` or ``dtd_percent``),
     in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values), the
     text fields as int8 codes (:func:`decode`)."""
@@ -288,7 +293,7 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
         kw = ({"accel": vs[lo:hi]} if axis == "accel_mps2"
               else {"dtd": vs[lo:hi] * PERCENT})
         c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
-                     figures=figures, **kw)
+                     figures=figures, transfer_profile=transfer_profile, **kw)
         out["feasible"][lo:hi] = c.feasible
         out["theorem"][lo:hi] = encode("theorem", c.theorem)
         out["binding"][lo:hi] = encode("binding", c.binding)
@@ -302,7 +307,8 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
 
 def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                     values: np.ndarray, axis: str, feasible: np.ndarray, t_tr: float = 0.2,
-                    max_sync_time: float | None = None, tol: float = 1e-4) -> dict:
+                    max_sync_time: float | None = None, tol: float = 1e-4,
+                    transfer_profile: str = "rate-limited") -> dict:
     """The feasibility boundary per speed (for a TCU): the largest and the smallest value of
     the grid's axis (acceleration m/s^2 or demand %) where the verdict is feasible, refined by
     bisection on the batched verdict between the last feasible grid value and the next one.
@@ -321,7 +327,8 @@ def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
     def feasible_at(rows, x):
         kw = {"accel": x} if axis == "accel_mps2" else {"dtd": x * PERCENT}
         c = verdicts(sh, veh, motor, speed_kmh[rows] * KMH, t_tr=t_tr,
-                     max_sync_time=max_sync_time, figures=False, **kw)
+                     max_sync_time=max_sync_time, figures=False,
+                     transfer_profile=transfer_profile, **kw)
         return c.feasible == 1.0, c
 
     def refine(good, bad_idx):

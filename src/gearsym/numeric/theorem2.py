@@ -14,7 +14,7 @@ from scipy.optimize import brentq
 from ..errors import GearsymError
 from ..generated import cform
 from .adapters import affine, conditions, failed_conditions, no_verdict
-from .types import Motor, Scenario, Shift, Verdict
+from .types import TRANSFER_PROFILES, Motor, Scenario, Shift, Verdict
 
 #: Theorem 2's sign conditions (section 4.2.2; gearsym.generated.cform.CONDITIONS).
 PREMISES = ("transfer_slows_input", "motor_drives_input_B_open")
@@ -36,6 +36,7 @@ class Theorem2Model:
     speed: tuple[float, np.ndarray]
     torque_A: tuple[float, np.ndarray]
     transfer: tuple[float, np.ndarray]
+    dTdt_max: float = math.inf  # N m/s, every element's torque-rate limit
 
     def w_out(self, t):
         return self.sc.w_out0 + self.sc.a_out * t
@@ -57,8 +58,24 @@ class Theorem2Model:
         c0, g = self.transfer
         return c0 + g[0] * w + g[1] * self.w_out(t) + g[2] * self.T_m(t, w) + g[3] * T_A
 
+    def dw_held(self, t, w, T_A):
+        """dw_transfer with the motor speed limit kept: at w_max the motor torque is held
+        below the limit so that the speed does not rise further (Batch.dw_held)."""
+        d = self.dw_transfer(t, w, T_A)
+        return 0.0 if w >= self.motor.w_max and d > 0 else d
+
     def delta(self, t, w):
         return w - self.sh.consts["r_A"] * self.w_out(t)
+
+    def batch(self):
+        """This model as a one-point :class:`.theorem2_batch.Batch` (the rate-limited transfer
+        is integrated by the batch code for ``check`` and ``map`` alike)."""
+        from .theorem2_batch import Batch
+
+        sc = self.sc
+        return Batch(self.sh, self.motor, self.dTdt_max, np.array([sc.w_out0], float),
+                     np.array([sc.a_out], float), np.array([sc.T_o], float),
+                     np.array([sc.T_m0], float))
 
 
 def integrate(phase: str, *args, **kwargs):
@@ -85,7 +102,7 @@ def theorem2_model(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> Th
     # would be a clutch torque step (section 4.2.2), so T_m ramps within the rate limit.
     gain = abs(torque_A[1][2])
     ramp = math.inf if gain < 1e-12 else dTdt_max / gain
-    return Theorem2Model(sh, sc, motor, ramp, speed, torque_A, transfer)
+    return Theorem2Model(sh, sc, motor, ramp, speed, torque_A, transfer, dTdt_max)
 
 
 def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
@@ -122,30 +139,105 @@ def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
     return float(sol.t[-1]), float(sol.y[0, -1]), "time"
 
 
-def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float) -> tuple[float, float]:
-    """Torque transfer of duration t_tr from (t1, w1), T_A ramped linearly to zero.
-    Returns (Delta_S, smallest Delta_M during the transfer)."""
+PROFILES = TRANSFER_PROFILES
+
+
+def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float,
+                   profile: str = "linear") -> tuple[float, float]:
+    """Torque transfer from (t1, w1), the motor held at its speed limit. ``"linear"``: T_A
+    ramped linearly to zero over t_tr (the paper's figures); ``"rate-limited"``: the best
+    admissible transfer, T_A falling at the largest rate every element's limit allows
+    (:func:`.theorem2_batch.rate_limited_transfer`; docs/theorem2.md). Returns (Delta_S,
+    smallest Delta_M during the transfer)."""
+    if profile == "rate-limited":
+        return rate_limited(m, t1, w1, t_tr)[:2]
     T_A1 = m.T_A(t1, w1)
-
-    def rhs(t, y):
-        return [m.dw_transfer(t, y[0], T_A1 * (1 - (t - t1) / t_tr))]
-
-    sol = integrate("Theorem 2 torque-transfer phase", rhs, (t1, t1 + t_tr), [w1],
-                    rtol=1e-9, atol=1e-9, dense_output=True, max_step=t_tr / 20)
+    path = held_path(m, lambda t: T_A1 * (1 - (t - t1) / t_tr), t1, w1, t1 + t_tr, t_tr / 20)
     ts = np.linspace(t1, t1 + t_tr, 41)
-    deltas = m.delta(ts, sol.sol(ts)[0])
+    deltas = m.delta(ts, path(ts))
     return float(deltas[-1]), float(deltas.min())
 
 
-def delta_s(m: Theorem2Model, delta_m: float, t_tr: float) -> tuple[float, float]:
+def held_path(m: Theorem2Model, T_A, t1: float, w1: float, t2: float, max_step: float):
+    """w_in(t) on [t1, t2] of the transfer with off-going torque ``T_A(t)``, the motor at its
+    limit and held at the speed limit (w_in' = 0 while the limit torque would raise it),
+    integrated piecewise between the events where the hold starts and ends (a discontinuous
+    right-hand side would make the solver crawl). Returns a vectorised w_in(t)."""
+    w_lim = m.motor.w_max
+    pieces: list[tuple[float, float, object]] = []
+    t, w = t1, w1
+    for _ in range(64):
+        if t >= t2:
+            break
+        if w >= w_lim and m.dw_transfer(t, w, T_A(t)) > 1e-12:
+            w_held = w
+
+            def release(tt, y, w_held=w_held):
+                return m.dw_transfer(tt, w_held, T_A(tt))
+
+            release.terminal, release.direction = True, -1
+            sol = integrate("Theorem 2 torque-transfer phase", lambda tt, y: [0.0], (t, t2),
+                            [w], events=[release], rtol=1e-9, atol=1e-9, max_step=max_step)
+            end = float(sol.t[-1])
+            pieces.append((t, end, w_held))
+            t = end
+            continue
+
+        def hit(tt, y):
+            return y[0] - w_lim
+
+        hit.terminal, hit.direction = True, 1
+        sol = integrate("Theorem 2 torque-transfer phase",
+                        lambda tt, y: [m.dw_transfer(tt, y[0], T_A(tt))], (t, t2), [w],
+                        events=[hit], rtol=1e-9, atol=1e-9, dense_output=True,
+                        max_step=max_step)
+        end = float(sol.t[-1])
+        pieces.append((t, end, sol.sol))
+        t, w = end, (w_lim if len(sol.t_events[0]) else float(sol.y[0, -1]))
+    if t < t2:  # the hold chattered: the rest at the limit
+        pieces.append((t, t2, min(w, w_lim)))
+
+    def at(ts):
+        ts = np.atleast_1d(np.asarray(ts, float))
+        out = np.empty_like(ts)
+        for k, tt in enumerate(ts):
+            for a, b, f in pieces:
+                if tt <= b or (a, b, f) == pieces[-1]:
+                    out[k] = f if isinstance(f, float) else float(f(min(max(tt, a), b))[0])
+                    break
+        return out
+
+    return at
+
+
+def rate_limited(m: Theorem2Model, t1: float, w1: float, t_tr: float
+                 ) -> tuple[float, float, float]:
+    """The rate-limited transfer from (t1, w1): (Delta_S, smallest Delta_M, duration s)."""
+    ds, low, dur = rate_limited_many(m, [t1], [w1], t_tr)
+    return float(ds[0]), float(low[0]), float(dur[0])
+
+
+def rate_limited_many(m: Theorem2Model, t1s, w1s, t_tr: float):
+    """The rate-limited transfer from several starts at once (the batch code on copies of
+    this one point): arrays (Delta_S, smallest Delta_M, duration s)."""
+    from .theorem2_batch import rate_limited_transfer
+
+    n = len(t1s)
+    return rate_limited_transfer(m.batch(), np.zeros(n, dtype=np.int64),
+                                 np.asarray(t1s, float), np.asarray(w1s, float), t_tr)
+
+
+def delta_s(m: Theorem2Model, delta_m: float, t_tr: float,
+            profile: str = "linear") -> tuple[float, float]:
     """(Delta_S, smallest Delta_M during the transfer) for a torque transfer started at
     Delta_M (Theorem 2). No jerk needs the smallest to stay >= 0: the off-going element must
     not reverse its torque."""
     t1, w1, _ = speed_phase(m, delta_m)
-    return transfer_phase(m, t1, w1, t_tr)
+    return transfer_phase(m, t1, w1, t_tr, profile)
 
 
-def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
+def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17,
+                    profile: str = "linear"):
     """The largest reachable Delta_M and the smallest sufficient one (Theorem 2).
 
     Delta_S is not monotone in Delta_M where the speed phase stalls (the last rad/s take long
@@ -177,10 +269,28 @@ def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
         return t1, float(dense(t1)[0])
 
     def low(x: float) -> float:
-        return transfer_phase(m, *start(x), t_tr)[1]
+        return transfer_phase(m, *start(x), t_tr, profile)[1]
 
-    ds_max = transfer_phase(m, t_max, w_max, t_tr)[0]
     xs = np.linspace(0.0, dm_max, samples) if dm_max > 0 else np.zeros(1)
+    if profile == "rate-limited":  # every candidate in one call of the batch code
+        def lows_at(points):
+            st = [start(x) for x in points]
+            return rate_limited_many(m, [a for a, _ in st], [b for _, b in st], t_tr)[1]
+
+        ds, lo, _ = rate_limited_many(m, [t_max] + [start(x)[0] for x in xs],
+                                      [w_max] + [start(x)[1] for x in xs], t_tr)
+        ds_max, lows = float(ds[0]), [float(v) for v in lo[1:]]
+        first = next((i for i, v in enumerate(lows) if v >= -tol), None)
+        if first is None or first == 0:
+            return dm_max, (None if first is None else 0.0), ds_max, t_max, stop
+        a, c = float(xs[first - 1]), float(xs[first])
+        while c - a > 1e-4:  # the first sufficient Delta_M, 8 points a round
+            pts = np.linspace(a, c, 10)[1:-1]
+            ok = np.flatnonzero(lows_at(pts) >= -tol)
+            k = int(ok[0]) if len(ok) else len(pts)
+            a, c = (float(pts[k - 1]) if k > 0 else a), (float(pts[k]) if k < len(pts) else c)
+        return dm_max, c, ds_max, t_max, stop
+    ds_max = transfer_phase(m, t_max, w_max, t_tr, profile)[0]
     lows = [low(x) for x in xs]
     first = next((i for i, lo in enumerate(lows) if lo >= -tol), None)
     if first is None:
@@ -192,8 +302,14 @@ def theorem2_search(m: Theorem2Model, t_tr: float, samples: int = 17):
     return dm_max, required, ds_max, t_max, stop
 
 
-def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float) -> Verdict:
-    """Theorem 2: exists Delta_M >= 0 reachable at the motor limit with Delta_S >= 0."""
+def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,
+             profile: str = "rate-limited") -> Verdict:
+    """Theorem 2: exists Delta_M >= 0 reachable at the motor limit with Delta_S >= 0
+    (Eq:Th2E1-Eq:Th2T2), over every admissible transfer inside the window t_tr (``profile``
+    ``"rate-limited"``, the best one) or the paper's linear ramp over t_tr (``"linear"``)."""
+    if profile not in PROFILES:
+        raise GearsymError(f"--transfer-profile {profile!r}: expected one of "
+                           f"{', '.join(PROFILES)}.")
     v = Verdict(sh.arch, sh.name, None, "2", "")
     cond = conditions(sh)
     v.conditions = cond
@@ -205,22 +321,50 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
     if failed:
         return no_verdict(v, failed)
     m = theorem2_model(sh, sc, motor, dTdt_max)
-    dm_max, required, ds_max, t_max, stop = theorem2_search(m, t_tr)
+    dm_max, required, ds_max, t_max, stop = theorem2_search(m, t_tr, profile=profile)
     v.feasible = required is not None
     v.values = {"delta_m_max_rad_s": dm_max, "delta_m_required_rad_s": required,
                 "delta_s_rad_s": ds_max, "speed_phase_s": t_max,
                 "speed_phase_end": stop, "motor_ramp_rate_Nm_s": m.ramp_rate,
-                "transfer_time_s": t_tr}
+                "transfer_time_s": t_tr, "transfer_profile": profile}
     why = {"speed limit": "the motor speed limit", "stall": "Delta_M stops growing",
            "time": "the integration horizon"}[stop]
+    if profile == "linear":
+        shape = f"a {t_tr:g} s linear torque transfer"
+        duration = t_tr
+    else:
+        t1, w1 = ((t_max, w_max_of(m, t_max, dm_max)) if required is None
+                  else speed_phase(m, required)[:2])
+        duration = rate_limited(m, t1, w1, t_tr)[2]
+        v.values["transfer_duration_s"] = duration
+        shape = (f"the fastest torque transfer the rate limit dTdt_max = {dTdt_max:g} N m/s "
+                 f"allows ({duration:.3g} s, the off-going torque falling at the limit)")
     if v.feasible:
         v.reason = (f"raising the motor speed at the motor limit reaches Delta_M = "
-                    f"{dm_max:.1f} rad/s ({why}); a {t_tr:g} s torque transfer started from "
-                    f"Delta_M = {required:.1f} rad/s (the smallest that suffices) ends with "
-                    "Delta_S >= 0.")
+                    f"{dm_max:.1f} rad/s ({why}); {shape} started from Delta_M = "
+                    f"{required:.1f} rad/s (the smallest that suffices) ends with "
+                    "Delta_S >= 0, the motor within its speed limit.")
+    elif profile == "linear":
+        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
+                    f"{shape} from any reachable Delta_M reverses the off-going torque (from "
+                    f"the largest it ends at Delta_S = {ds_max:.1f} rad/s). Another transfer "
+                    "shape may avoid the jerk: this is the paper's ramp, not a limit of the "
+                    "hardware (without --transfer-profile linear gearsym decides over every "
+                    "admissible transfer).")
+    elif duration > t_tr * (1 + 1e-12):
+        v.reason = (f"the off-going torque cannot fall to zero inside the transfer window "
+                    f"t_tr = {t_tr:g} s within the rate limit dTdt_max = {dTdt_max:g} N m/s "
+                    f"on every element (the fastest transfer takes {duration:.3g} s): no "
+                    "admissible transfer exists, jerk is unavoidable.")
     else:
-        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); a "
-                    f"{t_tr:g} s torque transfer from any reachable Delta_M reverses the "
-                    f"off-going torque (from the largest it ends at Delta_S = {ds_max:.1f} "
-                    "rad/s): jerk is unavoidable.")
+        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
+                    f"even {shape}, the best admissible one, reverses the off-going torque "
+                    f"from every reachable Delta_M (from the largest it ends at Delta_S = "
+                    f"{ds_max:.1f} rad/s, the motor held at its speed limit): jerk is "
+                    "unavoidable.")
     return v
+
+
+def w_max_of(m: Theorem2Model, t: float, delta_m: float) -> float:
+    """The input speed at time t where Delta_M = delta_m."""
+    return delta_m + m.sh.consts["r_A"] * m.w_out(t)

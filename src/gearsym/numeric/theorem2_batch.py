@@ -49,6 +49,11 @@ class Batch:
         self.a0, self.ag = ob["T_A"], _gains(sh, cform.open_B, "T_A", ("w_in", "w_out", "T_m"))
         self.t0 = tr["dw_in"]
         self.tg = _gains(sh, cform.transfer, "dw_in", ("w_in", "w_out", "T_m", "T_A"))
+        # The on-coming torque of the transfer, T_B = b0 + bg . (w_in, w_out, T_m, T_A): its
+        # rate binds the rate-limited transfer (every element within dTdt_max).
+        self.b0 = tr["T_B"]
+        self.bg = _gains(sh, cform.transfer, "T_B", ("w_in", "w_out", "T_m", "T_A"))
+        self.dTdt_max = dTdt_max
         gain = abs(self.ag[2])
         self.ramp = math.inf if gain < 1e-12 else dTdt_max / gain
 
@@ -60,9 +65,11 @@ class Batch:
         self.sp0, self.sp1 = self.s0 + g[1] * self.w_out0, g[1] * self.a_out
         self.ap0, self.ap1 = self.a0 + h[1] * self.w_out0, h[1] * self.a_out
         self.tp0, self.tp1 = self.t0 + k[1] * self.w_out0, k[1] * self.a_out
+        q = self.bg
+        self.bp0, self.bp1 = self.b0 + q[1] * self.w_out0, q[1] * self.a_out
 
     _PER_POINT = ("w_out0", "a_out", "T_m0", "s0", "a0", "t0", "sp0", "sp1", "ap0", "ap1",
-                  "tp0", "tp1")
+                  "tp0", "tp1", "b0", "bp0", "bp1")
 
     def take(self, idx) -> Batch:
         """The same maps for the points ``idx`` only (so the right-hand sides index
@@ -107,6 +114,45 @@ class Batch:
 
     def delta(self, idx, t, w):
         return w - self.r_A * self.w_out(idx, t)
+
+    def dw_held(self, idx, t, w, T_A):
+        """The transfer's input acceleration with the motor speed limit kept: at w_max the
+        motor torque is held below T_avail so that w_in' = 0 where the limit torque would
+        raise the speed further (as the speed phase stops at the limit). Returns (w_in',
+        held mask)."""
+        free = self.dw_transfer(idx, t, w, T_A)
+        held = (w >= self.motor.w_max) & (free > 0)
+        return np.where(held, 0.0, free), held
+
+    def fall_rate(self, idx, t, w, T_A, sign):
+        """The largest rate at which |T_A| may fall (N m/s) with |dT_A/dt| <= dTdt_max and
+        |dT_B/dt| <= dTdt_max: dT_B/dt = q + p dT_A/dt along the transfer, where q is the
+        drift of T_B through w_out, w_in and T_m (the motor at its limit, or held at the
+        speed limit) and p its gain in T_A."""
+        return self.fall(idx, t, w, T_A, sign)[0]
+
+    def fall(self, idx, t, w, T_A, sign):
+        """(:meth:`fall_rate`, the input acceleration :meth:`dw_held` gives there)."""
+        R = self.dTdt_max
+        g, q_ = self.tg, self.bg
+        dw, held = self.dw_held(idx, t, w, T_A)
+        m = self.motor
+        power = m.P_max < m.T_max * w
+        w_p = np.where(power, w, 1.0)  # power-limited: w > P_max / T_max > 0
+        dTm_free = np.where(power, -m.P_max / w_p ** 2, 0.0) * dw
+        if math.isfinite(self.ramp):  # T_m still ramping up to the limit (coupled models)
+            ramping = self._at("T_m0", idx) + self.ramp * t < self.T_avail(w)
+            dTm_free = np.where(ramping, self.ramp, dTm_free)
+        q_free = self._at("bp1", idx) + q_[0] * dw + q_[2] * dTm_free
+        # held: T_m = -(tp0 + tp1 t + g0 w + g3 T_A) / g2 with w' = 0
+        q_held = self._at("bp1", idx) - q_[2] * self._at("tp1", idx) / g[2]
+        p = np.where(held, q_[3] - q_[2] * g[3] / g[2], q_[3])
+        q = np.where(held, q_held, q_free)
+        gs = p * sign
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hi = np.where(gs > 0, (q + R) / gs, (q - R) / gs)
+        r = np.where(np.abs(gs) < 1e-12, R, np.minimum(R, hi))
+        return np.clip(r, 1e-9 * R, R), dw
 
 
 RTOL, ATOL = 1e-9, 1e-9  # the scalar solver's
@@ -271,7 +317,8 @@ def _stall_root(f, t, w0, d0, w1, d1, h, a_r):
 
 def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     """The torque transfer of duration t_tr from (t1, w1) for points ``idx``, T_A ramped to
-    zero. Returns (Delta_S, smallest Delta_M on the scalar solver's 41 sample times)."""
+    zero, the motor held at its speed limit (:meth:`Batch.dw_held`). Returns (Delta_S,
+    smallest Delta_M on the scalar solver's 41 sample times)."""
     b = b.take(idx)
     T_A1 = b.T_A(None, t1, w1)
     h = t_tr / TRANSFER_STEPS
@@ -279,16 +326,68 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     slope = T_A1 / t_tr
 
     def f(tt, ww):
-        return b.dw_transfer(None, tt, ww, T_A1 - slope * (tt - t1))
+        return b.dw_held(None, tt, ww, T_A1 - slope * (tt - t1))[0]
 
     w, t = np.asarray(w1, float), np.asarray(t1, float)
+    cap = np.maximum(w, b.motor.w_max)  # a start above the limit (decided before) stays put
     low = b.delta(None, t, w)
     for step in range(1, TRANSFER_STEPS + 1):
-        w = rk4(f, t, w, h)
+        w = np.minimum(rk4(f, t, w, h), cap)
         t = t1 + step * h
         if step % every == 0:
             low = np.minimum(low, b.delta(None, t, w))
     return b.delta(None, t, w), low
+
+
+def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
+                          steps: int = TRANSFER_STEPS):
+    """The best admissible torque transfer from (t1, w1) for points ``idx``: T_A falls from
+    its speed-phase value to zero at the largest rate that keeps every element within
+    dTdt_max (:meth:`Batch.fall_rate`), the motor at its limit (held at the speed limit).
+    Integrated in T_A itself (fixed RK4 steps from T_A(t1) to 0), so the transfer ends
+    exactly at T_A = 0. docs/theorem2.md proves it keeps Delta_M largest at every time.
+
+    Returns (Delta_S, smallest Delta_M on the steps, duration s). A transfer that cannot end
+    inside the window t_tr counts as reversed: its smallest Delta_M is returned as at most
+    -1 - (duration - t_tr).
+    """
+    b = b.take(idx)
+    t1, w1 = np.asarray(t1, float), np.asarray(w1, float)
+    T_A1 = b.T_A(None, t1, w1)
+    sign = np.where(T_A1 < 0, -1.0, 1.0)
+    du = -T_A1 / steps
+
+    def f(u, y):  # y = (t, w); d/dT_A of both: dt/dT_A = -1/(sign r)
+        t, w = y
+        r, dw = b.fall(None, t, w, u, sign)
+        dt = -1.0 / (sign * r)
+        return np.stack([dt, dw * dt])
+
+    y = np.stack([t1, w1])
+    cap = np.maximum(w1, b.motor.w_max)  # a start above the limit (decided before) stays put
+    low = b.delta(None, y[0], y[1])
+    u = T_A1.copy()
+    for _ in range(steps):
+        k1 = f(u, y)
+        k2 = f(u + du / 2, y + du / 2 * k1)
+        k3 = f(u + du / 2, y + du / 2 * k2)
+        k4 = f(u + du, y + du * k3)
+        y = y + du / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y[1] = np.minimum(y[1], cap)
+        u = u + du
+        low = np.minimum(low, b.delta(None, y[0], y[1]))
+    duration = y[0] - t1
+    late = duration > t_tr * (1 + 1e-12)
+    low = np.where(late, np.minimum(low, -1.0 - (duration - t_tr)), low)
+    return b.delta(None, y[0], y[1]), low, duration
+
+
+def transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float, profile: str = "rate-limited"):
+    """(Delta_S, smallest Delta_M) of the torque transfer ``profile`` (``"rate-limited"``,
+    the best admissible one, or ``"linear"``, the paper's ramp over t_tr)."""
+    if profile == "linear":
+        return transfer_phase(b, idx, t1, w1, t_tr)
+    return rate_limited_transfer(b, idx, t1, w1, t_tr)[:2]
 
 
 def _start(b: Batch, idx, x, t_a, w_a):
@@ -300,22 +399,22 @@ def _start(b: Batch, idx, x, t_a, w_a):
 
 
 def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
-           refine: bool = True) -> dict:
+           refine: bool = True, profile: str = "rate-limited") -> dict:
     """Theorem 2's search (the scalar ``theorem2_search``) for points ``idx``.
 
     Returns arrays ``delta_m_max``, ``delta_m_required`` (nan where none suffices),
     ``delta_s``, ``best_low`` (largest smallest-Delta_M over the candidates, rad/s),
     ``speed_phase_s`` and ``speed_phase_end`` (0 speed limit, 1 stall, 2 time). Without
     ``refine`` a sufficient Delta_M is the first sufficient candidate (the verdict is the
-    same; only the figure is coarser).
+    same; only the figure is coarser). ``profile`` is the torque transfer (:func:`transfer`).
     """
     n = len(idx)
     t_max, w_max, code = speed_phase(b, idx)
     dm_max = np.maximum(b.delta(idx, t_max, w_max), 0.0)
     tol = 1e-9 * (1 + np.abs(dm_max))
-    ds_max, _ = transfer_phase(b, idx, t_max, w_max, t_tr)
+    ds_max, _ = transfer(b, idx, t_max, w_max, t_tr, profile)
     w0 = b.r_A * b.w_out0[idx]
-    _, low0 = transfer_phase(b, idx, np.zeros(n), w0, t_tr)
+    _, low0 = transfer(b, idx, np.zeros(n), w0, t_tr, profile)
     lows = np.full((n, samples), -np.inf)
     lows[:, 0] = low0
     starts_t = np.zeros((n, samples))
@@ -332,7 +431,7 @@ def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
         rows = np.repeat(j, samples - 1)
         wc = xs[:, 1:] + b.r_A * b.w_out(j[:, None], t_c)
         wc[:, -1] = w_max[need]
-        _, lc = transfer_phase(b, rows, t_c.ravel(), wc.ravel(), t_tr)
+        _, lc = transfer(b, rows, t_c.ravel(), wc.ravel(), t_tr, profile)
         lows[need, 1:] = lc.reshape(len(need), samples - 1)
     ok = lows >= -tol[:, None]
     any_ok = ok.any(axis=1)
@@ -341,12 +440,13 @@ def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
     ref = np.flatnonzero(first > 0)
     if len(ref) and refine:
         required[ref] = _refine(b, idx, ref, first[ref], dm_max[ref], lows[ref], starts_t[ref],
-                                t_tr, samples)
+                                t_tr, samples, profile=profile)
     return {"delta_m_max": dm_max, "delta_m_required": required, "delta_s": ds_max,
             "best_low": lows.max(axis=1), "speed_phase_s": t_max, "speed_phase_end": code}
 
 
-def _refine(b, idx, ref, first, dm_max, lows, starts_t, t_tr, samples, xtol: float = 1e-4):
+def _refine(b, idx, ref, first, dm_max, lows, starts_t, t_tr, samples, xtol: float = 1e-4,
+            profile: str = "rate-limited"):
     """The root of the transfer's smallest Delta_M between the last insufficient and the
     first sufficient candidate (Illinois method), restarting the speed phase from the last
     insufficient candidate's start."""
@@ -370,7 +470,7 @@ def _refine(b, idx, ref, first, dm_max, lows, starts_t, t_tr, samples, xtol: flo
         lo, hi = np.minimum(a[live], c[live]), np.maximum(a[live], c[live])
         xl = np.where((xl > lo) & (xl < hi), xl, 0.5 * (lo + hi))
         t1, w1 = _start(b, j[live], xl, t_a[live], w_a[live])
-        fx = transfer_phase(b, j[live], t1, w1, t_tr)[1]
+        fx = transfer(b, j[live], t1, w1, t_tr, profile)[1]
         x[live] = xl
         same = np.sign(fx) == np.sign(fc[live])
         # Illinois: keep the bracket [a, c] with f(a) f(c) < 0

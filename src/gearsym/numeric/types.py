@@ -9,6 +9,9 @@ from ..jsonable import jsonable
 from ..runtime import torque_available
 
 DEFAULT_TRANSFER_TIME = 0.2  # s, t_tr of Theorem 2 (contract default)
+#: Theorem 2's torque-transfer shapes: the best admissible one inside the window t_tr (the
+#: off-going torque falling at the rate limit), and the paper's linear ramp over t_tr.
+TRANSFER_PROFILES = ("rate-limited", "linear")
 DEFAULT_DTDT_MAX = 20000.0  # N m/s, clutch torque-rate limit when a vehicle file has none
 
 

@@ -70,12 +70,14 @@ def lim_downshift(archs=("dct", "dbt"), speed_kmh: float = 18.0, accels=None) ->
 
 
 def table4(t_tr: float = DEFAULT_TRANSFER_TIME) -> list[dict]:
-    """Table 4 (tbl:SummaryCap), computed: every scenario of Table 3 on every built-in."""
+    """Table 4 (tbl:SummaryCap), computed: every scenario of Table 3 on every built-in, with
+    the paper's settings (Theorem 2's linear transfer over t_tr)."""
     rows = []
     for sc in TABLE3:
         for arch in TABLE4_COLUMNS:
             s = paper_setup(sc.number, arch)
-            v = check(s.shift, s.scenario, s.motor, t_tr, s.vehicle.dTdt_max)
+            v = check(s.shift, s.scenario, s.motor, t_tr, s.vehicle.dTdt_max,
+                      transfer_profile="linear")
             rows.append({"scenario": sc.number, "architecture": arch, "shift": v.shift,
                          "theorem": v.theorem, "feasible": v.feasible, "reason": v.reason,
                          "dtd_percent": v.values["scenario"]["dtd_percent"]})
