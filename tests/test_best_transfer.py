@@ -229,6 +229,8 @@ def test_best_transfer_against_brute_force(cell):
     margin = float(np.max(low_best))  # > 0: some start keeps the slip positive
     if abs(margin) > 0.05:
         assert v.feasible is (margin > 0), (v.reason, margin)
+    if v.feasible is False:  # the dct case of the proof: no admissible transfer exists
+        assert "jerk is unavoidable" in v.reason, v.reason
     if v.feasible:
         dur = v.values["transfer_duration_s"]
         T1_req = c.out_need(0.0) / P["i1"]
@@ -243,7 +245,7 @@ def test_issue_cells():
     rate-limited transfer ends first."""
     lin = gearsym.check("dct", "1:2", speed_kmh=60, accel=1.2, transfer_profile="linear")
     best = gearsym.check("dct", "1:2", speed_kmh=60, accel=1.2)
-    assert lin.feasible is False and "unavoidable" not in lin.reason
+    assert lin.feasible is False and "jerk is unavoidable" not in lin.reason
     assert best.feasible is True and best.values["transfer_profile"] == "rate-limited"
     c = Cell(60, 1.2)
     t1, w1 = c.starts()
@@ -295,3 +297,14 @@ def test_feasible_cells_keep_the_speed_limit(profile, axis):
         low, _, top = (c.linear if profile == "linear" else c.best)(t1, w1)
         assert top[0] <= VEH.w_max * (1 + 1e-12)
         assert low[0] >= -0.05, (kmh, a, req, low[0])
+
+
+def test_unproved_best_is_not_called_unavoidable():
+    """dbt (ring and sun inertias): the on-coming torque depends on w_in and T_m, where the
+    proof does not cover the rate-limited transfer; a NOT feasible verdict does not claim
+    that jerk is unavoidable. The linear profile never does."""
+    v = gearsym.check("dbt", "1:2", speed_kmh=35, accel=2.2)
+    assert v.feasible is False and v.theorem == "2"
+    assert "jerk is unavoidable" not in v.reason and "not proved" in v.reason
+    lin = gearsym.check("dct", "1:2", speed_kmh=35, accel=2.2, transfer_profile="linear")
+    assert lin.feasible is False and "jerk is unavoidable" not in lin.reason

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -111,19 +112,27 @@ def test_binding_matches_the_reason(maps):
         assert word in v.reason, (name, v.reason)
 
 
-@pytest.mark.parametrize("profile", ["rate-limited", "linear"])
-def test_theorem2_batch_agrees_with_scalar(profile):
+SIMPSON = str(Path(__file__).resolve().parent.parent / "docs" / "topologies" / "simpson.toml")
+
+
+@pytest.mark.parametrize(("arch", "profile", "n"), [
+    ("dct", "rate-limited", 24), ("dct", "linear", 24),
+    # the planetary sets: T_B depends on w_in and T_m, so the rate-limited transfer's rate
+    # depends on the state
+    ("dbt", "rate-limited", 8), (SIMPSON, "rate-limited", 8)], ids=["dct", "dct-linear",
+                                                                   "dbt", "simpson"])
+def test_theorem2_batch_agrees_with_scalar(arch, profile, n):
     """The batched search against the scalar theorem2_search on random scenarios, for the
     best admissible transfer and the paper's linear ramp."""
-    s = setup("dct", "1:2", 50, accel=1.0)
+    s = setup(arch, "1:2", 50, accel=1.0)
     rng = np.random.default_rng(3)
-    sp, ac = rng.uniform(3, 110, 24), rng.uniform(0.05, 2.5, 24)
+    sp, ac = rng.uniform(3, 110, n), rng.uniform(0.05, 2.5, n)
     sc = scenario(s.shift, s.vehicle, s.motor, sp * KMH, accel=ac)
     b = theorem2_batch.Batch(s.shift, s.motor, s.vehicle.dTdt_max, sc.w_out0, sc.a_out,
                              sc.T_o, sc.T_m0)
-    r = theorem2_batch.search(b, np.arange(24), 0.2, profile=profile)
-    for i in range(24):
-        si = setup("dct", "1:2", float(sp[i]), accel=float(ac[i]))
+    r = theorem2_batch.search(b, np.arange(n), 0.2, profile=profile)
+    for i in range(n):
+        si = setup(arch, "1:2", float(sp[i]), accel=float(ac[i]))
         m = theorem2_model(si.shift, si.scenario, si.motor, si.vehicle.dTdt_max)
         dm, req, ds, t_max, stop = theorem2_search(m, 0.2, profile=profile)
         assert abs(r["delta_m_max"][i] - dm) <= DM_TOL

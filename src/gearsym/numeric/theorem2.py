@@ -356,13 +356,29 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
                     f"t_tr = {t_tr:g} s within the rate limit dTdt_max = {dTdt_max:g} N m/s "
                     f"on every element (the fastest transfer takes {duration:.3g} s): no "
                     "admissible transfer exists, jerk is unavoidable.")
-    else:
+    elif best_is_proved(m):
         v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
                     f"even {shape}, the best admissible one, reverses the off-going torque "
                     f"from every reachable Delta_M (from the largest it ends at Delta_S = "
                     f"{ds_max:.1f} rad/s, the motor held at its speed limit): jerk is "
                     "unavoidable.")
+    else:
+        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
+                    f"{shape} reverses the off-going torque from every reachable Delta_M "
+                    f"(from the largest it ends at Delta_S = {ds_max:.1f} rad/s, the motor "
+                    "held at its speed limit). Here the on-coming torque depends on the "
+                    "input speed or the motor torque, where docs/theorem2.md does not prove "
+                    "this transfer the best one: no no-jerk shift is known, but jerk is not "
+                    "proved unavoidable.")
     return v
+
+
+def best_is_proved(m: Theorem2Model) -> bool:
+    """Whether docs/theorem2.md's proof that the rate-limited transfer is the best admissible
+    one covers this shift: the on-coming torque of the transfer does not depend on w_in or
+    T_m (the fall rate is then one constant)."""
+    _, g = affine(cform.transfer, m.sh.consts, "T_B", ("w_in", "w_out", "T_m", "T_A"))
+    return abs(g[0]) < 1e-12 and abs(g[2]) < 1e-12
 
 
 def w_max_of(m: Theorem2Model, t: float, delta_m: float) -> float:
