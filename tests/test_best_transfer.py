@@ -308,3 +308,34 @@ def test_unproved_best_is_not_called_unavoidable():
     assert "jerk is unavoidable" not in v.reason and "not proved" in v.reason
     lin = gearsym.check("dct", "1:2", speed_kmh=35, accel=2.2, transfer_profile="linear")
     assert lin.feasible is False and "jerk is unavoidable" not in lin.reason
+
+
+@pytest.mark.parametrize("arch", ["dct", "dbt"])
+def test_trajectory_runs_an_admissible_transfer(arch):
+    """``gearsym trajectory`` runs check's transfer: on its own full-residual time series the
+    element torques move within dTdt_max through the torque phase, the off-going one falls
+    monotonically to 0 without reversing, and the slip stays >= 0 (60 km/h, 1.2 m/s^2,
+    where the paper's linear ramp reverses the clutch on the dct)."""
+    from gearsym.numeric import trajectory
+    from gearsym.numeric.setup import setup
+
+    s = setup(arch, "1:2", 60, accel=1.2)
+    v = gearsym.check(arch, "1:2", speed_kmh=60, accel=1.2)
+    assert v.feasible is True
+    tr = trajectory.for_setup(s.shift, s.scenario, s.motor, T_TR, s.vehicle.dTdt_max)
+    assert tr.info["transfer_profile"] == "rate-limited"
+    k = np.flatnonzero(tr.phase == "torque")
+    k = np.concatenate([[k[0] - 1], k])  # from the last point of the speed phase
+    t, T_A, T_B = tr.t[k], tr.T_A[k], tr.T_B[k]
+    assert t[-1] - t[0] == pytest.approx(tr.info["transfer_duration_s"], rel=0.02)
+    assert t[-1] - t[0] <= T_TR
+    for T in (T_A, T_B):
+        assert np.max(np.abs(np.diff(T) / np.diff(t))) <= R * 1.01
+    assert np.all(np.sign(T_A[:-1]) == np.sign(T_A[0])) and abs(T_A[-1]) < 1e-6 * abs(T_A[0])
+    assert np.all(np.diff(np.abs(T_A)) <= 1e-9)
+    slip = tr.w_in[k] - tr.r_A * tr.w_out[k]
+    assert slip.min() >= -1e-6 and tr.w_in[k].max() <= VEH.w_max
+    if arch == "dct":
+        lin = trajectory.for_setup(s.shift, s.scenario, s.motor, T_TR, s.vehicle.dTdt_max,
+                                   transfer_profile="linear")
+        assert lin.info["delta_s_rad_s"] < 0

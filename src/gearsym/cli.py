@@ -411,7 +411,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--accel", type=float, metavar="MPS2",
                    help="prescribed vehicle acceleration, m/s^2")
     p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME,
-                   metavar="S", help="torque-transfer duration t_tr, s (default 0.2)")
+                   metavar="S", help="torque-transfer window t_tr, s (default 0.2)")
+    p.add_argument("--transfer-profile", choices=PROFILES, default="rate-limited",
+                   help="Theorem 2's torque transfer, as for check: rate-limited (default) or "
+                        "linear (the paper's ramp over t_tr)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a topology, vehicle or motor parameter (n_max in rpm)")
     p.add_argument("--vehicle", metavar="FILE",
@@ -487,7 +490,7 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
         shift, speed, accel = args.shift, args.speed, args.accel
     s = _setup(args, shift, speed, accel, None)
     tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
-                              s.vehicle.dTdt_max)
+                              s.vehicle.dTdt_max, transfer_profile=args.transfer_profile)
     name = tr.name
     if args.out is not None:
         from .paper import plots

@@ -18,7 +18,14 @@ import numpy as np
 from ..generated import cform
 from .adapters import call
 from .check import theorem_for
-from .theorem2 import delta_s, integrate, speed_phase, theorem2_model, theorem2_search
+from .theorem2 import (
+    delta_s,
+    integrate,
+    rate_limited,
+    speed_phase,
+    theorem2_model,
+    theorem2_search,
+)
 from .theorem3 import held_torque_law
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 
@@ -252,14 +259,18 @@ def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT
 
 def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                      dTdt_max: float = DEFAULT_DTDT_MAX, delta_m: float | None = None,
-                     inertia: float = 0.2, name: str = "T02", caption: str = "") -> Trajectory:
+                     inertia: float = 0.2, name: str = "T02", caption: str = "",
+                     profile: str = "linear") -> Trajectory:
     """Theorem 2's strategy (Figs. T02, Trajectory): speed phase at the motor limit to
-    Delta_M, torque transfer over t_tr with T_A ramped to 0, inertia phase to gear B."""
+    Delta_M, torque transfer with T_A falling to 0, inertia phase to gear B. ``profile``
+    ``"linear"`` (the paper's figures): T_A ramped linearly over t_tr; ``"rate-limited"``
+    (``check``'s default): over the duration of the rate-limited transfer from that start
+    (:func:`.theorem2.rate_limited`; its average rate, exact where the rate is constant)."""
     m = theorem2_model(sh, sc, motor, dTdt_max)
-    dm_max, required, _, _, _ = theorem2_search(m, t_tr)
+    dm_max, required, _, _, _ = theorem2_search(m, t_tr, profile=profile)
     if delta_m is None:
         delta_m = dm_max if required is None else 0.5 * (required + dm_max)
-        if required is not None and delta_s(m, delta_m, t_tr)[1] < 0:  # not monotone
+        if required is not None and delta_s(m, delta_m, t_tr, profile)[1] < 0:  # not monotone
             delta_m = required
     delta_m = min(delta_m, dm_max)
     b = _Builder(sh, sc, motor)
@@ -272,8 +283,11 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
         b.integrate("speed", duration, lambda t, w: m.T_m(t - t_s0, w),
                     lambda t, w: {"T_B": 0.0}, "T_A")
     t1, T_A1 = b.t, b.parts[-1]["T_A"][-1]
-    b.integrate("torque", t_tr, lambda t, w: m.T_m(t - t_s0, w),
-                lambda t, w: {"T_A": T_A1 * max(0.0, 1 - (t - t1) / t_tr)}, "T_B")
+    d_tr = t_tr
+    if profile == "rate-limited":
+        d_tr = rate_limited(m, t1 - t_s0, b.parts[-1]["w_in"][-1], t_tr)[2]
+    b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
+                lambda t, w: {"T_A": T_A1 * max(0.0, 1 - (t - t1) / d_tr)}, "T_B")
     b.inertia_within_limits("B", "A", inertia)
     b.in_gear("gear B", "B", POST)
     torque = next(p for p in b.parts if p["phase"][0] == "torque")
@@ -282,6 +296,7 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
                                    "delta_m_rad_s": delta_m, "delta_m_max_rad_s": dm_max,
                                    "delta_s_rad_s": float(delta_end),
                                    "speed_phase_s": t1 - t_s0, "transfer_time_s": t_tr,
+                                   "transfer_profile": profile, "transfer_duration_s": d_tr,
                                    "motor_ramp_rate_Nm_s": m.ramp_rate})
 
 
@@ -327,9 +342,10 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
 
 
 def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-              dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "", caption: str = "") -> Trajectory:
+              dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "", caption: str = "",
+              transfer_profile: str = "rate-limited") -> Trajectory:
     """The trajectory of the strategy that the deciding theorem's proof uses
-    (:func:`gearsym.numeric.check.theorem_for`)."""
+    (:func:`gearsym.numeric.check.theorem_for`); ``transfer_profile`` as for ``check``."""
     which = theorem_for(sh, sc)
     name = name or f"{sh.arch}_{sh.name.replace(':', '_')}"
     if which == "regen":
@@ -337,5 +353,6 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
     if which == "1":
         return one_way_upshift(sh, sc, motor, t_tr, name=name, caption=caption)
     if which == "2":
-        return friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
+        return friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
+                                profile=transfer_profile)
     return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
