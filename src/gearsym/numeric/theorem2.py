@@ -3,6 +3,7 @@ then a torque transfer that must end with Delta_S >= 0 (Eq:Th2E1-Eq:Th2T2)."""
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -67,6 +68,7 @@ class Theorem2Model:
     def delta(self, t, w):
         return w - self.sh.consts["r_A"] * self.w_out(t)
 
+    @functools.cached_property
     def batch(self):
         """This model as a one-point :class:`.theorem2_batch.Batch` (the rate-limited transfer
         is integrated by the batch code for ``check`` and ``map`` alike)."""
@@ -223,7 +225,7 @@ def rate_limited_many(m: Theorem2Model, t1s, w1s, t_tr: float):
     from .theorem2_batch import rate_limited_transfer
 
     n = len(t1s)
-    return rate_limited_transfer(m.batch(), np.zeros(n, dtype=np.int64),
+    return rate_limited_transfer(m.batch, np.zeros(n, dtype=np.int64),
                                  np.asarray(t1s, float), np.asarray(w1s, float), t_tr)
 
 
