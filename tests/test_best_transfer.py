@@ -272,6 +272,10 @@ def test_unavoidable_only_when_no_transfer_fits():
     r = min(1500.0, (P["i2"] * 1500.0 - P["c_o"] * c.a_out) / P["i1"])
     assert T1 / r > T_TR
     assert v.values["transfer_duration_s"] == pytest.approx(T1 / r, rel=0.05)
+    m = gearsym.map("dct", "1:2", speed_kmh=[60.0], accel=[1.2], boundary=False,
+                    params={"dTdt_max": 1500.0})
+    assert m["binding"][0, 0] == "torque-rate limit" and m.feasible[0, 0] == 0.0
+    assert m["margin"][0, 0] == pytest.approx(T_TR - T1 / r, rel=0.05, abs=2e-3)
 
 
 @pytest.mark.parametrize("profile", ["rate-limited", "linear"])

@@ -45,6 +45,8 @@ BINDINGS = {
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
     "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+    "torque-rate limit": "Theorem 2: within dTdt_max the off-going torque cannot fall to zero "
+                         "inside the transfer window t_tr (no admissible transfer)",
 }
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
@@ -210,7 +212,13 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
                        np.where(power, "motor power", "motor torque"),
                        np.where(r["speed_phase_end"] == 0, "motor speed",
                                 "delta_s < 0 after the transfer"))
+    # check's order: a transfer that cannot end inside the window is named first
+    late = r["transfer_duration"] > t_tr * (1 + 1e-12)
+    binding = np.where(late, "torque-rate limit", binding)
     out["binding"][idx] = np.where(ok, "none", binding)
+    out["margin"][idx] = np.where(~ok & late, t_tr - r["transfer_duration"],
+                                  out["margin"][idx])
+    out["margin_unit"][idx] = np.where(~ok & late, "s", "rad/s")
 
 
 def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:

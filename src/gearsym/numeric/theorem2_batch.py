@@ -404,7 +404,8 @@ def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
 
     Returns arrays ``delta_m_max``, ``delta_m_required`` (nan where none suffices),
     ``delta_s``, ``best_low`` (largest smallest-Delta_M over the candidates, rad/s),
-    ``speed_phase_s`` and ``speed_phase_end`` (0 speed limit, 1 stall, 2 time). Without
+    ``speed_phase_s``, ``speed_phase_end`` (0 speed limit, 1 stall, 2 time) and
+    ``transfer_duration`` (s, of the transfer from the largest Delta_M). Without
     ``refine`` a sufficient Delta_M is the first sufficient candidate (the verdict is the
     same; only the figure is coarser). ``profile`` is the torque transfer (:func:`transfer`).
     """
@@ -412,7 +413,11 @@ def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
     t_max, w_max, code = speed_phase(b, idx)
     dm_max = np.maximum(b.delta(idx, t_max, w_max), 0.0)
     tol = 1e-9 * (1 + np.abs(dm_max))
-    ds_max, _ = transfer(b, idx, t_max, w_max, t_tr, profile)
+    if profile == "linear":
+        ds_max, _ = transfer_phase(b, idx, t_max, w_max, t_tr)
+        duration = np.full(n, t_tr)
+    else:
+        ds_max, _, duration = rate_limited_transfer(b, idx, t_max, w_max, t_tr)
     w0 = b.r_A * b.w_out0[idx]
     _, low0 = transfer(b, idx, np.zeros(n), w0, t_tr, profile)
     lows = np.full((n, samples), -np.inf)
@@ -442,7 +447,8 @@ def search(b: Batch, idx: np.ndarray, t_tr: float, samples: int = SAMPLES,
         required[ref] = _refine(b, idx, ref, first[ref], dm_max[ref], lows[ref], starts_t[ref],
                                 t_tr, samples, profile=profile)
     return {"delta_m_max": dm_max, "delta_m_required": required, "delta_s": ds_max,
-            "best_low": lows.max(axis=1), "speed_phase_s": t_max, "speed_phase_end": code}
+            "best_low": lows.max(axis=1), "speed_phase_s": t_max, "speed_phase_end": code,
+            "transfer_duration": duration}
 
 
 def _refine(b, idx, ref, first, dm_max, lows, starts_t, t_tr, samples, xtol: float = 1e-4,

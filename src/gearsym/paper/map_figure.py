@@ -21,6 +21,7 @@ COLOURS = {
     "demand over 100 %": "#f7f7f7",
     "sync time": "#fee08b",
     "premise": "#bababa",
+    "torque-rate limit": "#8c510a",
 }
 LABELS = {"none": "feasible", "delta_s < 0 after the transfer": "ΔS < 0 after transfer"}
 
