@@ -84,12 +84,18 @@ def integrate(phase: str, *args, **kwargs):
     """solve_ivp with LSODA, which turns to a stiff method where a light shaft with strong
     damping makes a phase stiff (RK45 would take billions of steps: a hang); a failure
     (that LSODA also reports as a warning) is an error."""
+    message = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sol = solve_ivp(*args, method="LSODA", **kwargs)
-    if not sol.success:
+        try:
+            sol = solve_ivp(*args, method="LSODA", **kwargs)
+            if not sol.success:
+                message = sol.message
+        except ValueError as e:  # LSODA's steps collapsed (times no longer increasing)
+            message = str(e)
+    if message is not None:
         raise GearsymError(f"the {phase} cannot be integrated at these values "
-                           f"({sol.message}); the shaft dynamics are too stiff (a very light "
+                           f"({message}); the shaft dynamics are too stiff (a very light "
                            "shaft with strong damping).")
     return sol
 

@@ -143,15 +143,18 @@ class Batch:
         if math.isfinite(self.ramp):  # T_m still ramping up to the limit (coupled models)
             ramping = self._at("T_m0", idx) + self.ramp * t < self.T_avail(w)
             dTm_free = np.where(ramping, self.ramp, dTm_free)
-        q_free = self._at("bp1", idx) + q_[0] * dw + q_[2] * dTm_free
+        # (a gain that is exactly zero contributes nothing, even against an infinite rate)
+        q_free = (self._at("bp1", idx) + (q_[0] * dw if q_[0] else 0.0)
+                  + (q_[2] * dTm_free if q_[2] else 0.0))
         # held: T_m = -(tp0 + tp1 t + g0 w + g3 T_A) / g2 with w' = 0
-        q_held = self._at("bp1", idx) - q_[2] * self._at("tp1", idx) / g[2]
-        p = np.where(held, q_[3] - q_[2] * g[3] / g[2], q_[3])
+        q_held = self._at("bp1", idx) - (q_[2] * self._at("tp1", idx) / g[2] if q_[2] else 0.0)
+        p = np.where(held, q_[3] - (q_[2] * g[3] / g[2] if q_[2] else 0.0), q_[3])
         q = np.where(held, q_held, q_free)
         gs = p * sign
         with np.errstate(divide="ignore", invalid="ignore"):
             hi = np.where(gs > 0, (q + R) / gs, (q - R) / gs)
         r = np.where(np.abs(gs) < 1e-12, R, np.minimum(R, hi))
+        r = np.where(np.isnan(r), 1e-9 * R, r)  # a drift beyond numbers: no admissible fall
         return np.clip(r, 1e-9 * R, R), dw
 
 
@@ -367,6 +370,16 @@ def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
     cap = np.maximum(w1, b.motor.w_max)  # a start above the limit (decided before) stays put
     low = b.delta(None, y[0], y[1])
     u = T_A1.copy()
+    with np.errstate(all="ignore"):  # an absurdly stiff shaft overflows: a transfer of inf
+        y, low = _fall(f, y, u, du, steps, cap, low, b)
+    duration = y[0] - t1
+    late = ~(duration <= t_tr * (1 + 1e-12))  # nan (overflow) too
+    low = np.where(late, np.minimum(low, -1.0 - (duration - t_tr)), low)
+    return b.delta(None, y[0], y[1]), low, duration
+
+
+def _fall(f, y, u, du, steps, cap, low, b):
+    """The RK4 steps of :func:`rate_limited_transfer` in T_A."""
     for _ in range(steps):
         k1 = f(u, y)
         k2 = f(u + du / 2, y + du / 2 * k1)
@@ -376,10 +389,7 @@ def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
         y[1] = np.minimum(y[1], cap)
         u = u + du
         low = np.minimum(low, b.delta(None, y[0], y[1]))
-    duration = y[0] - t1
-    late = duration > t_tr * (1 + 1e-12)
-    low = np.where(late, np.minimum(low, -1.0 - (duration - t_tr)), low)
-    return b.delta(None, y[0], y[1]), low, duration
+    return y, low
 
 
 def transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float, profile: str = "rate-limited"):

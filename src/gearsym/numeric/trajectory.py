@@ -286,6 +286,8 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
     d_tr = t_tr
     if profile == "rate-limited":
         d_tr = rate_limited(m, t1 - t_s0, b.parts[-1]["w_in"][-1], t_tr)[2]
+        if not 1e-9 < d_tr <= t_tr:  # no admissible transfer fits (or degenerate): the window
+            d_tr = t_tr
     b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
                 lambda t, w: {"T_A": T_A1 * max(0.0, 1 - (t - t1) / d_tr)}, "T_B")
     b.inertia_within_limits("B", "A", inertia)
