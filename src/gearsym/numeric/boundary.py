@@ -187,8 +187,8 @@ class _Verdicts:
     """check's verdict (``feasible == 1``) at (speed row, acceleration) points, batched and
     remembered: the two sides of a speed share their scans, the map's grid is known."""
 
-    def __init__(self, c: Along, max_sync: float | None) -> None:
-        self.c, self.max_sync, self.memo = c, max_sync, {}
+    def __init__(self, c: Along, max_sync: float | None, profile: str = "rate-limited") -> None:
+        self.c, self.max_sync, self.profile, self.memo = c, max_sync, profile, {}
 
     def __call__(self, rows, accel) -> np.ndarray:
         keys = list(zip(np.asarray(rows, int).tolist(), np.asarray(accel, float).tolist()))
@@ -199,7 +199,8 @@ class _Verdicts:
             r, x = (np.array(t) for t in zip(*todo))
             cells = verdicts(self.c.sh, self.c.veh, self.c.motor, self.c.speed[r.astype(int)],
                              accel=x.astype(float), t_tr=self.c.t_tr,
-                             max_sync_time=self.max_sync, figures=False)
+                             max_sync_time=self.max_sync, figures=False,
+                             transfer_profile=self.profile)
             self.memo.update(zip(todo, (cells.feasible == 1.0).tolist()))
         return np.array([self.memo[k] for k in keys], bool)
 
@@ -331,7 +332,8 @@ def _bisect(jobs: list[_Job], verdict: _Verdicts) -> None:
 
 def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
              values: np.ndarray, axis: str, feasible: np.ndarray, t_tr: float = 0.2,
-             max_sync_time: float | None = None, tol: float = 1e-4) -> dict:
+             max_sync_time: float | None = None, tol: float = 1e-4,
+             transfer_profile: str = "rate-limited") -> dict:
     """The feasibility boundary per speed on the grid's range (``values`` on ``axis``,
     ``accel_mps2`` or ``dtd_percent``; ``feasible`` the map's verdicts, speeds x values): the
     largest and the smallest feasible value, to ``tol`` in the axis's unit where Theorem 2 or
@@ -358,7 +360,7 @@ def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
     else:
         grid_a = np.broadcast_to(values, (S, values.size))
         slope = np.ones(S)
-    verdict = _Verdicts(c, max_sync_time)
+    verdict = _Verdicts(c, max_sync_time, transfer_profile)
     verdict.memo.update(zip(zip(np.repeat(np.arange(S), values.size).tolist(),
                                 grid_a.ravel().tolist()), ok.ravel().tolist()))
     a_ends = np.sort(grid_a[:, [0, -1]], axis=1)

@@ -23,15 +23,18 @@ def theorem_for(sh: Shift, sc: Scenario) -> str:
 
 
 def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-          dTdt_max: float = DEFAULT_DTDT_MAX, max_sync_time: float | None = None) -> Verdict:
-    """Pick the theorem that decides this shift in this scenario, and apply it."""
+          dTdt_max: float = DEFAULT_DTDT_MAX, max_sync_time: float | None = None,
+          transfer_profile: str = "rate-limited") -> Verdict:
+    """Pick the theorem that decides this shift in this scenario, and apply it.
+    ``transfer_profile``: Theorem 2's torque transfer, the best admissible one inside t_tr
+    (``"rate-limited"``) or the paper's linear ramp over t_tr (``"linear"``)."""
     which = theorem_for(sh, sc)
     if which == "regen":
         v = regen(sh, sc, motor)
     elif which == "1":
         v = theorem1(sh, sc, motor, t_tr)
     elif which == "2":
-        v = theorem2(sh, sc, motor, t_tr, dTdt_max)
+        v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
     if which != "regen":  # the braking shift checks both gears itself
@@ -60,14 +63,15 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
 
 def shift_end(which: str, values: dict, t_tr: float) -> float | None:
     """When the theorem's construction ends in gear B (s), None where it has none: Theorem 1
-    after the torque phase (t_tr), Theorem 2 after the transfer from the smallest sufficient
-    Delta_M, Theorem 3 after the torque phase that follows synchronisation. The inertia phase
-    of Theorems 1 and 2 is taken as short (the motor torque is free to lower in it)."""
+    after the torque phase (t_tr), Theorem 2 after the transfer used from the smallest
+    sufficient Delta_M, Theorem 3 after the torque phase that follows synchronisation. The
+    inertia phase of Theorems 1 and 2 is taken as short (the motor torque is free to fall in
+    it)."""
     if which == "1":
         return t_tr
-    if which == "2":
+    if which == "2":  # the transfer used: its duration, or the whole window (linear)
         t1 = values.get("transfer_start_s")
-        return None if t1 is None else t1 + t_tr
+        return None if t1 is None else t1 + values.get("transfer_duration_s", t_tr)
     t_s = values.get("sync_time_s")
     return None if t_s is None else t_s + t_tr
 
@@ -120,7 +124,10 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "transfer_start_s": ("start of the torque transfer from the smallest sufficient Delta_M",
                          "s", 1.0),
     "motor_ramp_rate_Nm_s": ("motor torque ramp-rate limit", "N m/s", 1.0),
-    "transfer_time_s": ("torque-transfer time t_tr", "s", 1.0),
+    "transfer_time_s": ("torque-transfer window t_tr", "s", 1.0),
+    "transfer_profile": ("torque-transfer shape", "", 1.0),
+    "transfer_duration_s": ("duration of the transfer used (the off-going torque falling at "
+                            "the rate limit)", "s", 1.0),
     "sync_time_s": ("time until the motor synchronises with gear {b}", "s", 1.0),
     "sync_speed_rad_s": ("motor speed at synchronisation (gear {b})", "rad/s", 1.0),
     "sync_time_closed_form_s": ("synchronisation time by the paper's closed form "

@@ -12,6 +12,7 @@ verdict each cell names the limit that decides it (``binding``) and how far it i
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,8 +36,9 @@ BINDINGS = {
     "motor power": "the motor power limit P_max",
     "motor torque": "the motor torque limit T_max",
     "motor speed": "the motor speed limit n_max",
-    "delta_s < 0 after the transfer": "Theorem 2: every reachable Delta_M ends the torque "
-                                      "transfer with the off-going torque reversed",
+    "delta_s < 0 after the transfer": "Theorem 2: every reachable Delta_M ends the best "
+                                      "admissible torque transfer (or the linear ramp) with "
+                                      "the off-going torque reversed",
     "never synchronises": "Theorem 3: the motor never reaches gear-B speed",
     "off-going element would have to drive": "the friction element would have to drive "
                                              "instead of brake (a premise of the strategy)",
@@ -46,12 +48,14 @@ BINDINGS = {
     "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
     "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
                                       "the end of the shift",
+    "torque-rate limit": "Theorem 2: within dTdt_max the off-going torque cannot fall to zero "
+                         "inside the transfer window t_tr (no admissible transfer)",
 }
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
 FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
            "power_limit_W", "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
-           "sync_time_s", "transfer_start_s", "shift_end_s")
+           "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s")
 CHUNK = 16384  # points per batch: memory stays at the grid's outputs plus one chunk
 
 
@@ -102,10 +106,11 @@ def _set(out: dict, where: np.ndarray, **fields) -> None:
 
 def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
              t_tr: float = 0.2, max_sync_time: float | None = None,
-             figures: bool = True) -> Cells:
+             figures: bool = True, transfer_profile: str = "rate-limited") -> Cells:
     """``check``'s verdict at every point (speed m/s, acceleration m/s^2 or demand as a
     fraction; flat arrays of one length), with the deciding limit and its margin. Without
-    ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only)."""
+    ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only);
+    ``transfer_profile`` is Theorem 2's torque transfer (``check``'s)."""
     speed = np.asarray(speed, float)
     n = speed.size
     sc = scenario(sh, veh, motor, speed, accel=None if accel is None else np.asarray(accel, float),
@@ -123,7 +128,8 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
         _regen(out, sh, sc, motor, regen)
     rest = ~regen
     if rest.any():
-        {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
+        theorem2_cells = functools.partial(_theorem2, profile=transfer_profile)
+        {"1": _theorem1, "2": theorem2_cells, "3": _theorem3}[which](
             out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
         _gear_B(out, sh, sc, motor, rest, which, t_tr)
     _pre_shift(out, sh, sc, motor)
@@ -178,7 +184,8 @@ def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
     _set(out, bad & ~power, binding="motor torque")
 
 
-def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
+def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
+              profile: str = "rate-limited") -> None:
     """The Theorem 2 cells, in :func:`.theorem2.theorem2`'s order: the off-going element
     that would have to drive, then the shift's sign conditions, then the batched search."""
     drive = m & (sc.T_A0 * sh.consts["k_A"] <= 0)
@@ -194,14 +201,22 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
         return
     b = theorem2_batch.Batch(sh, motor, veh.dTdt_max, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0)
     # Refined always: the transfer's start decides gear B's check at the end of the shift.
-    r = theorem2_batch.search(b, idx, t_tr, refine=True)
+    r = theorem2_batch.search(b, idx, t_tr, refine=True, profile=profile)
     ok = np.isfinite(r["delta_m_required"])
-    t1 = np.full(len(idx), np.nan)
+    # The transfer used (check's): from the smallest sufficient Delta_M, at t1 and w1.
+    t1, w1 = np.full(len(idx), np.nan), np.full(len(idx), np.nan)
+    t1[ok], w1[ok] = 0.0, sh.consts["r_A"] * sc.w_out0[idx[ok]]
     go = np.flatnonzero(ok & (r["delta_m_required"] > 0))
-    t1[ok] = 0.0
     if len(go):
         t1[go] = theorem2_batch.speed_phase(b, idx[go], r["delta_m_required"][go, None])[3][:, 0]
+        w1[go] = r["delta_m_required"][go] + b.r_A * b.w_out(idx[go], t1[go])
+    duration = np.full(len(idx), t_tr)
+    used = np.flatnonzero(ok)
+    if profile != "linear" and len(used):
+        duration[used] = theorem2_batch.rate_limited_transfer(b, idx[used], t1[used], w1[used],
+                                                              t_tr)[2]
     out["transfer_start_s"][idx] = t1
+    out["transfer_duration_s"][idx] = np.where(ok, duration, np.nan)
     out["feasible"][idx] = ok.astype(float)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
     out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
@@ -216,7 +231,13 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures) -> None:
                        np.where(power, "motor power", "motor torque"),
                        np.where(r["speed_phase_end"] == 0, "motor speed",
                                 "delta_s < 0 after the transfer"))
+    # check's order: a transfer that cannot end inside the window is named first
+    late = r["transfer_duration"] > t_tr * (1 + 1e-12)
+    binding = np.where(late, "torque-rate limit", binding)
     out["binding"][idx] = np.where(ok, "none", binding)
+    out["margin"][idx] = np.where(~ok & late, t_tr - r["transfer_duration"],
+                                  out["margin"][idx])
+    out["margin_unit"][idx] = np.where(~ok & late, "s", "rad/s")
 
 
 def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
@@ -255,7 +276,7 @@ def _gear_B(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, which: st
             t_tr: float) -> None:
     """check's gear-B test (:func:`.check.shift_end`, :mod:`.gear_b`): feasible cells at the
     end of their construction, cells without a verdict where gear B never carries."""
-    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + t_tr,
+    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + out["transfer_duration_s"],
            "3": out["sync_time_s"] + t_tr}[which]
     feas = m & (out["feasible"] == 1.0) & np.isfinite(end)
     _set(out, feas, shift_end_s=end)
@@ -298,7 +319,7 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                   values: np.ndarray, axis: str, t_tr: float = 0.2,
                   max_sync_time: float | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  figures: bool = True) -> dict:
+                  figures: bool = True, transfer_profile: str = "rate-limited") -> dict:
     """Verdicts on the grid speed_kmh x values (``axis`` ``accel_mps2`` or ``dtd_percent``),
     in chunks of :data:`CHUNK` points; every field an array of shape (speeds, values), the
     text fields as int8 codes (:func:`decode`)."""
@@ -314,7 +335,7 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
         kw = ({"accel": vs[lo:hi]} if axis == "accel_mps2"
               else {"dtd": vs[lo:hi] * PERCENT})
         c = verdicts(sh, veh, motor, sp[lo:hi] * KMH, t_tr=t_tr, max_sync_time=max_sync_time,
-                     figures=figures, **kw)
+                     figures=figures, transfer_profile=transfer_profile, **kw)
         out["feasible"][lo:hi] = c.feasible
         out["theorem"][lo:hi] = encode("theorem", c.theorem)
         out["binding"][lo:hi] = encode("binding", c.binding)
@@ -328,7 +349,8 @@ def grid_verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
 
 def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                     values: np.ndarray, axis: str, feasible: np.ndarray, t_tr: float = 0.2,
-                    max_sync_time: float | None = None, tol: float = 1e-4) -> dict:
+                    max_sync_time: float | None = None, tol: float = 1e-4,
+                    transfer_profile: str = "rate-limited") -> dict:
     """The feasibility boundary per speed (for a TCU) on the grid's range: the largest and
     the smallest value of the axis (acceleration m/s^2 or demand %) where the verdict is
     feasible, searched between the roots of the verdict's affine criteria as the C boundary
@@ -342,4 +364,4 @@ def boundary_search(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
     from .boundary import boundary
 
     return boundary(sh, veh, motor, speed_kmh, values, axis, feasible, t_tr, max_sync_time,
-                    tol)
+                    tol, transfer_profile)
