@@ -60,9 +60,13 @@ def _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params):
 def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None,
           dtd: float | None = None, transfer_time: float = 0.2, vehicle=None,
           params: Mapping[str, float] | None = None,
-          max_sync_time: float | None = None):
+          max_sync_time: float | None = None, method: str = "theorem"):
     """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
     check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
+
+    ``method``: ``"theorem"`` (default), ``"ocp"`` (the optimal-control oracle of
+    :mod:`gearsym.numeric.ocp` decides, the theorem's verdict beside it) or ``"auto"`` (the
+    oracle only where no theorem gives a verdict); needs the ``gearsym[ocp]`` extra.
 
     ``arch``: a built-in name, a topology file or a ``gearsym derive`` folder; ``shift``:
     ``up``, ``down`` or ``A:B``; ``accel`` in m/s^2 or ``dtd`` in percent; ``params``
@@ -76,6 +80,11 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     s = _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params)
     v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time)
     v.architecture = architecture_name(arch, s.shift.arch)
+    if method != "theorem":
+        from .numeric.ocp import decide
+
+        v = decide(s.shift, s.scenario, s.motor, v, method, transfer_time,
+                   s.vehicle.dTdt_max, max_sync_time)
     return v
 
 

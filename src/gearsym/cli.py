@@ -250,6 +250,11 @@ def cmd_check(args: argparse.Namespace) -> None:
     v = check(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max,
               args.max_sync_time)
     v.architecture = _architecture(args.arch, s)
+    if args.method != "theorem":
+        from .numeric.ocp import decide
+
+        v = decide(s.shift, s.scenario, s.motor, v, args.method, args.transfer_time,
+                   s.vehicle.dTdt_max, args.max_sync_time)
     if args.format == "json":
         _emit_json(v.to_dict())
         return
@@ -262,6 +267,14 @@ def cmd_check(args: argparse.Namespace) -> None:
           f"DTD {scn['dtd_percent']:.1f} %")
     label = ("scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}")
     label = v.values.get("blocked_by", label)
+    if v.values.get("method") == "ocp":
+        from .numeric.ocp import text_lines
+
+        print(f"no-jerk gearshift: {verdict} (decided by the optimal-control oracle)")
+        print(f"  {v.reason}")
+        for line in text_lines(v):
+            print(f"  {line}")
+        return
     print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
     for line in value_lines(v):
@@ -376,6 +389,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="driver torque demand at the start, percent of the motor torque "
                           "available")
     add_check_options(p)
+    p.add_argument("--method", choices=("theorem", "ocp", "auto"), default="theorem",
+                   help="who decides: the paper's theorems (default), the optimal-control "
+                        "oracle (ocp: direct collocation with CasADi/IPOPT, the gearsym[ocp] "
+                        "extra; the theorem's verdict is shown beside it), or auto (the "
+                        "oracle only where no theorem gives a verdict)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",

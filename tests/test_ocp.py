@@ -1,0 +1,223 @@
+"""The optimal-control oracle (issue 16.2) against hand computations from the paper.
+
+Every reference here is written from the paper's equations for the parallel-shaft
+transmission (Eq:dct1, Eq:dct2 with the friction law Eq:T1 and the one-way law
+Eq:torqueOWC), Definition 1's no-jerk trajectory and the vehicle load of section 2.1, with the
+built-in parameters typed in from dct.toml / dct-owc.toml and the paper's vehicle:
+
+    I_m w_m'   = -c_m w_m + T_m - T_1 - T_2                 (Eq:dct1)
+    I_out a_o  = -c_o w_out - T_o + i_1 T_1 + i_2 T_2       (Eq:dct2), a_o = a / r_w
+
+- Theorem 1 (one-way clutch 1, Eq:Pttr): at the end of the torque transfer T_1 = 0 and the
+  motor still turns at i_1 w_out, so T_2 = (I_out a_o + c_o w_out + T_o) / i_2 and
+  T_m = I_m i_1 a_o + c_m i_1 w_out + T_2; the power T_m i_1 w_out is needed. The oracle
+  must find a shift when P_max is 3 % above it and none when 3 % below.
+- A witness of the oracle is replayed here: Eq:dct2 at every sample, Eq:dct1 integrated by
+  scipy from its sampled torques, the motor limits, the slip-direction law, the torque-rate
+  limit, the start in gear 1 and the end locked in gear 2.
+- A downshift the theorems leave without a verdict (the motor leaves the torque-limited
+  region before it synchronises): a construction written here (T_1 = 0, T_m = T_avail(w_m),
+  integrated until w_m = i_1 w_out, then gear 1 must carry the demand) proves the shift
+  possible, so the oracle must find one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import gearsym
+
+pytest.importorskip("casadi")
+
+
+# dct.toml / dct-owc.toml and the paper's vehicle (vehicles/paper.toml), typed in
+I_m, I_out, c_m, c_o, i1, i2 = 0.3, 0.05, 0.02, 0.04, 12.0, 6.0
+m, r_w, A_f, C_d, C_r, rho, g = 6500.0, 0.3, 6.0, 0.7, 0.007, 1.2, 9.81
+P_max, T_max, w_max, dTdt = 200e3, 450.0, 8000 * 2 * math.pi / 60, 20000.0
+
+
+def load(v_kmh: float, a: float) -> tuple[float, float, float]:
+    """(w_out0, a_out, T_o) of Definition 1 (final drive 1 in dct)."""
+    v = v_kmh / 3.6
+    T_o = m * a * r_w + r_w * (0.5 * rho * C_d * A_f * v * v + C_r * m * g)
+    return v / r_w, a / r_w, T_o
+
+
+def theorem1_power(v_kmh: float, a: float, t_tr: float = 0.2) -> float:
+    w0, a_o, T_o = load(v_kmh, a)
+    w_out = w0 + a_o * t_tr
+    T_2 = (I_out * a_o + c_o * w_out + T_o) / i2
+    T_m = I_m * i1 * a_o + c_m * i1 * w_out + T_2
+    return T_m * i1 * w_out
+
+
+@pytest.mark.parametrize("factor, found", [(1.03, True), (0.97, False)])
+def test_one_way_upshift_needs_the_power_of_eq_pttr(factor, found):
+    P = theorem1_power(65.0, 1.0)
+    assert 2.5e5 < P < 3.5e5  # the paper's scenario 1 is beyond its 200 kW motor
+    v = gearsym.check("dct-owc", "up", speed_kmh=65.0, accel=1.0, method="ocp",
+                      params={"P_max": factor * P})
+    assert v.feasible is found, v.reason
+    assert v.values["method"] == "ocp"
+    if not found:  # the reason names the power limit or the residual it leaves
+        assert "evidence, not proof" in v.reason
+        assert v.values["witness"] is None
+
+
+def replay(witness: dict, v_kmh: float, a: float, gear_a: float, gear_b: float) -> None:
+    """Check a dct witness (A = clutch of gear_a, B = clutch of gear_b) from the paper."""
+    s = witness["samples"]
+    t, Tm, w = (np.array(s[k]) for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s"))
+    TA, TB = np.array(s["T_A_Nm"]), np.array(s["T_B_Nm"])
+    T1, T2 = (TA, TB) if gear_a == i1 else (TB, TA)
+    w0, a_o, T_o = load(v_kmh, a)
+    w_out = w0 + a_o * t
+    scale = max(T_max, abs(T1).max(), abs(T2).max())
+    # Definition 1 through Eq:dct2 at every sample
+    assert np.abs(I_out * a_o + c_o * w_out + T_o - i1 * T1 - i2 * T2).max() < 1e-5 * scale
+    # Eq:dct1 integrated phase by phase from the sampled torques (linear between samples;
+    # the motor torque may jump where a phase starts), from the speed the replay reached
+    phase = np.array(s["phase"])
+    u = Tm - T1 - T2
+    w_replay = w[0]
+    for name in dict.fromkeys(s["phase"]):
+        sel = phase == name
+        tt, uu = t[sel], u[sel]
+        assert w[sel][0] == pytest.approx(w_replay, abs=1e-3 * w.max())
+        if tt[-1] - tt[0] < 1e-9:
+            continue
+        sol = solve_ivp(lambda x, y, tt=tt, uu=uu: [(-c_m * y[0] + np.interp(x, tt, uu)) / I_m],
+                        (tt[0], tt[-1]), [w[sel][0]], t_eval=tt, rtol=1e-10, atol=1e-8,
+                        max_step=(tt[-1] - tt[0]) / 50)
+        assert np.abs(sol.y[0] - w[sel]).max() < 1e-3 * w.max(), name
+        w_replay = sol.y[0][-1]
+    # the motor
+    assert np.all(np.abs(Tm) <= T_max * (1 + 1e-6))
+    assert np.all(np.abs(Tm * w) <= P_max * (1 + 1e-6))
+    assert np.all(np.abs(w) <= w_max * (1 + 1e-6))
+    # the friction law: a slipping clutch carries the sign of its slip (Eq:T1)
+    for T, r in ((T1, i1), (T2, i2)):
+        slip = w - r * w_out
+        tol = 1e-6 * scale
+        assert np.all((np.abs(slip) < 1e-5 * w.max()) | (T * np.sign(slip) >= -tol))
+    # the torque-rate limit
+    dt = np.diff(t)
+    ok = dt > 1e-12
+    for T in (T1, T2):
+        assert np.all(np.abs(np.diff(T))[ok] <= dTdt * dt[ok] * (1 + 1e-6) + 1e-6 * scale)
+    # start in gear A with its torque, end locked in gear B with A open
+    assert w[0] == pytest.approx(gear_a * w_out[0], rel=1e-9)
+    TA0 = (I_out * a_o + c_o * w0 + T_o) / gear_a
+    assert TA[0] == pytest.approx(TA0, rel=1e-6)
+    assert TB[0] == pytest.approx(0.0, abs=1e-6 * scale)
+    hold = np.array(s["phase"]) == "hold in gear B"
+    assert hold.sum() >= 2
+    assert np.abs(w[hold] - gear_b * w_out[hold]).max() < 1e-6 * w.max()
+    assert np.abs(TA[hold]).max() < 1e-6 * scale
+
+
+def test_friction_upshift_witness_replays_in_the_paper_model():
+    v = gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0, method="ocp")
+    assert v.feasible is True, v.reason
+    replay(v.values["witness"], 65.0, 1.0, i1, i2)
+    names = [p["name"] for p in v.values["witness"]["phases"]]
+    assert names == ["speed phase", "torque transfer", "inertia phase", "hold in gear B"]
+    transfer = v.values["witness"]["phases"][1]
+    assert transfer["end_s"] - transfer["start_s"] == pytest.approx(0.2)
+
+
+def hand_downshift(v_kmh: float, dtd: float, horizon: float = 5.0) -> bool | None:
+    """True when this construction makes the dct 2:1 downshift without jerk: the inertia
+    phase with T_1 = 0 and T_m = min(T_max, P_max / w_m) (T_2 from Eq:dct2, which must keep
+    the sign of clutch 2's slip, w_m > i_2 w_out: T_2 >= 0) until w_m = i_1 w_out; then
+    gear 1 must carry the demand after a 0.2 s transfer (T_m <= T_avail at i_1 w_out)."""
+    v = v_kmh / 3.6
+    w0 = v / r_w
+    road = r_w * (0.5 * rho * C_d * A_f * v * v + C_r * m * g)
+    # the demand in gear 2: T_m = I_m i2 a_o + c_m i2 w_out + (I_out a_o + c_o w_out + T_o)/i2
+    # with T_o = m a r_w + road; solve for a at T_m = dtd * T_avail(i2 w0)
+    avail = min(T_max, P_max / (i2 * w0))
+    k_a = I_m * i2 / r_w + (I_out / r_w + m * r_w) / i2
+    a = (dtd * avail - c_m * i2 * w0 - (c_o * w0 + road) / i2) / k_a
+    a_o, T_o = a / r_w, m * a * r_w + road
+
+    def rhs(t, y):
+        w_out = w0 + a_o * t
+        T2 = (I_out * a_o + c_o * w_out + T_o) / i2
+        return [(-c_m * y[0] + min(T_max, P_max / y[0]) - T2) / I_m]
+
+    def sync(t, y):
+        return y[0] - i1 * (w0 + a_o * t)
+
+    sync.terminal, sync.direction = True, 1
+    sol = solve_ivp(rhs, (0, horizon), [i2 * w0], events=sync, rtol=1e-10, atol=1e-8)
+    if not len(sol.t_events[0]):
+        return None
+    t_end = sol.t_events[0][0] + 0.2
+    w_out = w0 + a_o * t_end
+    T_m = I_m * i1 * a_o + c_m * i1 * w_out + (I_out * a_o + c_o * w_out + T_o) / i1
+    return bool(T_m <= min(T_max, P_max / (i1 * w_out)) and i1 * w_out <= w_max)
+
+
+def test_a_downshift_without_a_theorem_is_decided_by_the_oracle():
+    assert hand_downshift(40.0, 0.8) is True  # the construction above makes it
+    th = gearsym.check("dct", "down", speed_kmh=40.0, dtd=80.0)
+    assert th.feasible is None  # no theorem applies (beyond the torque-limited region)
+    v = gearsym.check("dct", "down", speed_kmh=40.0, dtd=80.0, method="auto")
+    assert v.values["method"] == "ocp"
+    assert v.feasible is True, v.reason
+    replay(v.values["witness"], 40.0, v.values["scenario"]["accel_mps2"], i2, i1)
+
+
+def test_auto_keeps_the_theorem_where_it_decides():
+    v = gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0, method="auto")
+    assert v.values["method"] == "theorem"
+    assert "witness" not in v.values
+    assert v.feasible is gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0).feasible
+
+
+def test_a_downshift_into_overspeed_has_no_witness():
+    # dct 2:1 at 80 km/h: gear 2 turns the motor at i2 w_out, within n_max; gear 1 would turn
+    # it at i1 w_out > n_max (and w_out only grows), so no shift can end locked in gear 1
+    v_kmh = 80.0
+    w0 = v_kmh / 3.6 / r_w
+    assert i2 * w0 < w_max < i1 * w0
+    v = gearsym.check("dct", "down", speed_kmh=v_kmh, dtd=50.0, method="ocp")
+    assert v.feasible is False
+    assert v.values["ocp"]["max_violation"] > 1e-3
+
+
+def test_cli_json_and_text():
+    run = [sys.executable, "-m", "gearsym", "check", "dct-owc", "--shift", "up", "--speed",
+           "30", "--accel", "1.0", "--method", "ocp"]
+    out = subprocess.run([*run, "--format", "json"], capture_output=True, text=True,
+                         check=True)
+    data = json.loads(out.stdout)
+    assert data["method"] == "ocp" and data["feasible"] is True
+    assert data["theorem"] == "1" and data["theorem_feasible"] is True
+    w = data["witness"]
+    assert [p["name"] for p in w["phases"]] == ["torque transfer", "inertia phase",
+                                                "hold in gear B"]
+    assert len(w["samples"]["t_s"]) == len(w["samples"]["motor_torque_Nm"])
+    # Theorem 1's power at the end of the transfer, from the hand formula, is the witness's
+    P = theorem1_power(30.0, 1.0)
+    k = w["samples"]["phase"].index("inertia phase") - 1
+    assert abs(w["samples"]["motor_torque_Nm"][k] * w["samples"]["motor_speed_rad_s"][k]) \
+        == pytest.approx(P, rel=1e-6)
+    text = subprocess.run(run, capture_output=True, text=True, check=True).stdout
+    assert "optimal-control oracle" in text and "Theorem 1 says: feasible" in text
+    bad = subprocess.run([*run[:-1], "simplex"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_missing_casadi_is_a_clear_message(monkeypatch):
+    monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
+    with pytest.raises(gearsym.GearsymError, match=r"gearsym\[ocp\]"):
+        gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0, method="ocp")
