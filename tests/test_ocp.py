@@ -221,3 +221,60 @@ def test_missing_casadi_is_a_clear_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
     with pytest.raises(gearsym.GearsymError, match=r"gearsym\[ocp\]"):
         gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0, method="ocp")
+
+
+# ------------------------------------------------------------------ sample of every shift
+SHIFTS = [(arch, shift) for arch in ("dct", "dct-owc", "dbt", "dbt-owc")
+          for shift in ("up", "down")]
+
+
+def sample(arch: str, shift: str, n: int = 3, seed: int = 16):
+    """n cells (speed, demand) of one shift, fixed seed: speeds below 95 % of the speed at
+    which the faster-turning gear reaches n_max (typed in: 8000 rpm, r_w = 0.3 m)."""
+    from gearsym.numeric.setup import setup
+
+    c = setup(arch, shift, 30.0, dtd_percent=50.0).shift.consts
+    r = max(abs(c["r_A"]), abs(c["r_B"]))
+    v_lim = w_max * r_w / (r * c["F"]) * 3.6
+    rng = np.random.default_rng(seed)
+    return [(float(rng.uniform(5.0, 0.95 * v_lim)), float(rng.uniform(5.0, 100.0)))
+            for _ in range(n)]
+
+
+@pytest.mark.parametrize("arch, shift", SHIFTS)
+def test_oracle_and_theorems_agree_on_a_sample_up_to_the_known_classes(arch, shift):
+    """On a fixed sample the oracle and the theorem agree, or they differ in one of the
+    classes docs/certify.md explains: no theorem applies (the oracle decides); Theorem 2's
+    linear transfer misses a shift the oracle finds (Theorem 2 infeasible, oracle found);
+    a synchronisation slower than the oracle's horizon (Theorem 3 feasible with t_s above
+    it). Every witness found is checked again at every node to the oracle's tolerance."""
+    from gearsym.numeric.ocp import INERTIA_PHASE_MAX, TOL
+
+    for speed, dtd in sample(arch, shift):
+        v = gearsym.check(arch, shift, speed_kmh=speed, dtd=dtd, method="ocp")
+        th, found = v.values["theorem_feasible"], v.feasible
+        where = f"{arch} {shift} {speed:.2f} km/h {dtd:.2f} %: {v.reason}"
+        if found:
+            assert v.values["ocp"]["max_violation"] <= TOL
+        if th is None or th == found:
+            continue
+        if th is False:
+            assert v.theorem == "2", where
+        else:
+            assert v.theorem == "3", where
+            sync = gearsym.check(arch, shift, speed_kmh=speed, dtd=dtd).values["sync_time_s"]
+            assert sync > INERTIA_PHASE_MAX - 0.5, where
+
+
+@pytest.mark.parametrize("speed, dtd", [(42.77, 7.06), (42.77, 81.23), *sample("dct", "down",
+                                                                                n=4, seed=5)])
+def test_dct_downshift_oracle_matches_the_hand_construction(speed, dtd):
+    """dct 2:1: before synchronisation clutch 1 slips backwards (w_m < i_1 w_out), so by
+    Eq:T1 T_1 <= 0 and by Eq:dct2 T_2 = (L - i_1 T_1) / i_2; Eq:dct1 then gives
+    I_m w_m' = -c_m w_m + T_m - L / i_2 + (i_1 / i_2 - 1) T_1, largest at T_1 = 0 and
+    T_m = T_avail(w_m). So :func:`hand_downshift` is the fastest synchronisation there is,
+    and the oracle (inertia phase at most 5 s) finds a shift exactly where it syncs within
+    5 s and gear 1 then carries the demand, whatever Theorem 3 says."""
+    hand = hand_downshift(speed, dtd / 100, horizon=5.0)
+    v = gearsym.check("dct", "down", speed_kmh=speed, dtd=dtd, method="ocp")
+    assert v.feasible is (hand is True), v.reason
