@@ -278,3 +278,24 @@ def test_dct_downshift_oracle_matches_the_hand_construction(speed, dtd):
     hand = hand_downshift(speed, dtd / 100, horizon=5.0)
     v = gearsym.check("dct", "down", speed_kmh=speed, dtd=dtd, method="ocp")
     assert v.feasible is (hand is True), v.reason
+
+
+def test_a_slow_synchronisation_is_found_with_a_longer_horizon():
+    """dbt-owc 2:1 at 39.43 km/h, 5.14 %: Theorem 3 synchronises after about 12.8 s, beyond
+    the oracle's default 5 s inertia phase (docs/certify.md, class 3); with a 20 s horizon
+    the oracle finds the shift, and its inertia phase lasts longer than 5 s."""
+    kw = dict(speed_kmh=39.43, dtd=5.14, method="ocp")
+    assert gearsym.check("dbt-owc", "down", **kw).feasible is False
+    v = gearsym.check("dbt-owc", "down", max_sync_time=20.0, **kw)
+    assert v.feasible is True, v.reason
+    inertia = next(p for p in v.values["witness"]["phases"] if p["name"] == "inertia phase")
+    assert inertia["end_s"] - inertia["start_s"] > 5.0
+
+
+def test_a_scenario_beyond_the_motor_before_the_shift_is_not_started():
+    # dct gear 1 at 80 km/h: the motor turns at i1 v / r_w > n_max before the shift starts
+    assert i1 * 80.0 / 3.6 / r_w > w_max
+    v = gearsym.check("dct", "up", speed_kmh=80.0, dtd=50.0, method="ocp")
+    assert v.feasible is False
+    assert v.values["ocp"]["status"] == "not started"
+    assert "motor speed limit before the shift" in v.reason

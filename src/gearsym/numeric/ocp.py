@@ -272,7 +272,7 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
     gv = ca.vertcat(*g)
     nlp = {"x": x, "p": P, "f": objective, "g": gv}
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.max_iter": 300, "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-9,
+            "ipopt.max_iter": 150, "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-9,
             "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_constr_viol_tol": 1e-8,
             "ipopt.mu_strategy": "adaptive"}
     solver = ca.nlpsol("gearsym_ocp", "ipopt", nlp, opts)
