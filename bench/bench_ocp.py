@@ -8,7 +8,8 @@ warm-started along a row of the map; agreement counts, oracle time per cell (med
 Each cell: a speed uniform in (5 km/h, 95 % of the speed at which gear A, or gear B for a
 downshift, reaches the motor speed limit) and a driver torque demand uniform in 5-100 %
 (fixed seed); rows of ten demands share a speed and are solved in order, each from the
-previous cell's solution.
+previous cell's solution. Times are wall clock and, in brackets, this process's CPU time
+(the cost on one core when the machine is shared).
 """
 
 from __future__ import annotations
@@ -50,16 +51,17 @@ def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2) -
     r = max(abs(c["r_A"]), abs(c["r_B"])) if not base.shift.upshift else abs(c["r_A"])
     v_lim = veh.w_max * veh.r_w / (r * c["F"]) / KMH
     rows = max(1, cells // ROW)
-    out, times = [], []
+    out, times, cpu = [], [], []
     for _ in range(rows):
         speed = float(rng.uniform(5.0, 0.95 * v_lim))
         x0 = None
         for dtd in np.sort(rng.uniform(5.0, 100.0, ROW)):
             s = setup(arch, shift, speed, dtd_percent=float(dtd))
             th = check(s.shift, s.scenario, s.motor, t_tr, veh.dTdt_max)
-            t = time.perf_counter()
+            t, c0 = time.perf_counter(), time.process_time()
             res = ocp.solve(s.shift, s.scenario, s.motor, t_tr, veh.dTdt_max, x0=x0)
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c0)
             x0 = res.x if res.found else x0
             print(f"\r  {Path(arch).stem} {shift}: {len(out) + 1}/{rows * ROW} cells", end="",
                   file=sys.stderr, flush=True)
@@ -69,7 +71,8 @@ def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2) -
                         "ocp_worst": res.worst})
     print(file=sys.stderr)
     return {"arch": Path(arch).stem, "shift": base.shift.name, "cells": out,
-            "median_s": float(np.median(times)), "p95_s": float(np.percentile(times, 95))}
+            "median_s": float(np.median(times)), "p95_s": float(np.percentile(times, 95)),
+            "cpu_median_s": float(np.median(cpu)), "cpu_p95_s": float(np.percentile(cpu, 95))}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{res['arch']:>10} {res['shift']:>4}: " + ", ".join(
                 f"{k} {v}" for k, v in sorted(n.items()))
                 + f"; oracle {res['median_s'] * 1e3:.0f} ms median, "
-                  f"{res['p95_s'] * 1e3:.0f} ms p95 a cell", flush=True)
+                  f"{res['p95_s'] * 1e3:.0f} ms p95 a cell (CPU {res['cpu_median_s'] * 1e3:.0f}"
+                  f" / {res['cpu_p95_s'] * 1e3:.0f} ms)", flush=True)
             for cls in ("theorem feasible, oracle none", "theorem infeasible, oracle found"):
                 ex = next((cell for cell in res["cells"] if cell["class"] == cls), None)
                 if ex:

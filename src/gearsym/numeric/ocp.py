@@ -488,9 +488,13 @@ def _words(r: OcpResult) -> str:
     amount = "" if by is None else f" by {by:.4g} {w['unit']}".rstrip()
     t = w.get("time_s")
     when = "" if t is None or not math.isfinite(t) else f" at t = {t:.3f} s"
-    return (f"IPOPT returned {r.status} after {r.iterations} iterations; at its last point the "
-            f"most violated constraint is '{w['constraint']}' in the {w['phase']}{when}"
-            f"{amount}")
+    head = f"IPOPT returned {r.status} after {r.iterations} iterations"
+    if w["constraint"] == "no-jerk output equation":
+        return (f"{head}; the closest it came to a no-jerk shift within every limit still "
+                f"misses Definition 1's output equation by {by:.4g} N m (output-shaft "
+                f"torque) in the {w['phase']}{when}")
+    return f"{head}; at its last point the most violated constraint is '{w['constraint']}' " \
+           f"in the {w['phase']}{when}{amount}"
 
 
 def verdict(sh: Shift, sc: Scenario, motor: Motor, theorem: Verdict,
