@@ -299,3 +299,23 @@ def test_a_scenario_beyond_the_motor_before_the_shift_is_not_started():
     assert v.feasible is False
     assert v.values["ocp"]["status"] == "not started"
     assert "motor speed limit before the shift" in v.reason
+
+
+def test_trajectory_draws_the_witness(tmp_path):
+    """``gearsym trajectory --method ocp`` writes the witness as the theorems' trajectories
+    are written: its CSV's power column is T_m w_m within P_max at every node, and a cell
+    without a witness is a one-paragraph error."""
+    base = [sys.executable, "-m", "gearsym", "trajectory", "dct", "--shift", "up", "--speed",
+            "65", "--accel", "1.0", "--method", "ocp"]
+    out = subprocess.run([*base, "--out", str(tmp_path)], capture_output=True, text=True,
+                         check=True)
+    assert (tmp_path / "ocp.png").is_file() and (tmp_path / "ocp.csv").is_file(), out.stdout
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "ocp.csv").open()))
+    P = np.array([float(r["P_m_W"]) for r in rows])
+    Tw = np.array([float(r["T_m_Nm"]) * float(r["w_in_rad_s"]) for r in rows])
+    assert np.allclose(P, Tw) and P.max() <= P_max * (1 + 1e-6)
+    bad = subprocess.run([*base[:4], "dct-owc", *base[5:]], capture_output=True, text=True)
+    assert bad.returncode == 2 and "found no no-jerk shift" in bad.stderr
+    assert "Traceback" not in bad.stderr

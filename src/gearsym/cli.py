@@ -431,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write NAME.csv, NAME.png, NAME.svg and NAME.json there")
     p.add_argument("--format", choices=("csv", "json"), default="csv",
                    help="stdout format without --out (default csv)")
+    p.add_argument("--method", choices=("theorem", "ocp"), default="theorem",
+                   help="the theorems' construction (default) or the optimal-control "
+                        "oracle's witness (gearsym[ocp]; docs/certify.md)")
     p.set_defaults(func=cmd_trajectory)
 
     p = sub.add_parser("cache", help="the folder of derived topology modules",
@@ -497,8 +500,17 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
             raise GearsymError("give --scenario N, or --shift, --speed and --accel.")
         shift, speed, accel = args.shift, args.speed, args.accel
     s = _setup(args, shift, speed, accel, None)
-    tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
-                              s.vehicle.dTdt_max)
+    if args.method == "ocp":
+        from .numeric import ocp
+
+        r = ocp.solve(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max)
+        if not r.found:
+            raise GearsymError(f"{args.arch}, shift {s.shift.name}: the optimal-control oracle "
+                               f"found no no-jerk shift to draw ({ocp._words(r)}).")
+        tr = ocp.witness_trajectory(s.shift, s.scenario, s.motor, r.witness)
+    else:
+        tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
+                                  s.vehicle.dTdt_max)
     name = tr.name
     if args.out is not None:
         from .paper import plots

@@ -556,3 +556,20 @@ def text_lines(v: Verdict) -> list[str]:
         out.append(f"peak motor power: {w['peak_motor_power_W'] / 1e3:.4g} kW; peak motor "
                    f"speed: {w['peak_motor_speed_rad_s']:.4g} rad/s")
     return out
+
+
+def witness_trajectory(sh: Shift, sc: Scenario, motor: Motor, witness: dict):
+    """The oracle's witness as a :class:`gearsym.numeric.trajectory.Trajectory`, so that
+    ``gearsym trajectory --method ocp`` writes and draws it like the theorems' trajectories
+    (the samples are the collocation nodes; within every limit, so nothing is saturated)."""
+    from .trajectory import Trajectory
+
+    s = {k: np.array(v) for k, v in witness["samples"].items()}
+    w = s["motor_speed_rad_s"]
+    phases = " · ".join(p["name"] for p in witness["phases"])
+    return Trajectory("ocp", f"optimal-control oracle: {phases}", sh.arch, sh.name, s["t_s"],
+                      s["phase"], w, s["output_speed_rad_s"], s["motor_torque_Nm"],
+                      s["T_A_Nm"], s["T_B_Nm"], motor.T_avail(np.abs(w)), sc.T_o,
+                      sh.consts["r_A"], sh.consts["r_B"], np.zeros(len(w), bool),
+                      {"strategy": "optimal-control oracle (direct collocation, IPOPT)",
+                       "phases": witness["phases"]})
