@@ -319,3 +319,22 @@ def test_trajectory_draws_the_witness(tmp_path):
     bad = subprocess.run([*base[:4], "dct-owc", *base[5:]], capture_output=True, text=True)
     assert bad.returncode == 2 and "found no no-jerk shift" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+@pytest.mark.parametrize("shift, gears", [("up", (i1, i2)), ("down", (i2, i1))])
+def test_braking_shifts(shift, gears):
+    """Braking at 1.5 m/s^2 from 45 km/h: the wheel load T_o is negative, so Eq:dct2 has
+    gear 1's clutch carry T_1 = (I_out a_o + c_o w_out + T_o) / i_1 < 0, which a one-way
+    clutch cannot (Eq:torqueOWC): no dct-owc shift into or out of gear 1 exists. The dct's
+    friction clutches can: the oracle's witness (the inertia phase first in the braking
+    upshift, the torque transfer first in the braking downshift) replays in Eq:dct1-2."""
+    w0, a_o, T_o = load(45.0, -1.5)
+    assert (I_out * a_o + c_o * w0 + T_o) / i1 < 0
+    assert gearsym.check("dct-owc", shift, speed_kmh=45.0, accel=-1.5,
+                         method="ocp").feasible is False
+    v = gearsym.check("dct", shift, speed_kmh=45.0, accel=-1.5, method="ocp")
+    assert v.feasible is True, v.reason
+    replay(v.values["witness"], 45.0, -1.5, *gears)
+    first = "inertia phase" if shift == "up" else "torque transfer"
+    names = [p["name"] for p in v.values["witness"]["phases"]]
+    assert names.index(first) == 1

@@ -91,6 +91,8 @@ class Phase:
     end: tuple[str, ...] = ()
 
 
+# torque first (a power-on upshift, a braking downshift) and inertia first (a power-on
+# downshift, a braking upshift); see torque_first
 UPSHIFT = (Phase("speed phase", "slip", "open", 8),
            Phase("torque transfer", "slip", "slip", 10, ("T_A = 0",)),
            Phase("inertia phase", "open", "slip", 14, ("slip_B = 0",)),
@@ -109,12 +111,28 @@ _PARAMS = (*_GAINS, "r_A", "r_B", "k_A", "k_B", "w_out0", "a_out", "T_o", "T_A0"
            "T_max", "w_max", "dTdt_max", "sigma_A", "sigma_B", "w_scale", "T_scale")
 
 
-def phases_of(sh: Shift, refine: int = 1) -> tuple[Phase, ...]:
-    """The phase order of the shift (docs/certify.md): an upshift is an optional speed phase,
-    the torque transfer, the inertia phase and a hold in gear B (no speed phase off a one-way
-    element, whose motor speed cannot leave gear A's while it carries torque); a downshift an
-    optional hold in gear A, the inertia phase, the torque transfer and a hold in gear B."""
-    phases = (UPSHIFT[1:] if sh.off_one_way else UPSHIFT) if sh.upshift else DOWNSHIFT
+def torque_first(sh: Shift, sc: Scenario) -> bool:
+    """Whether the torque transfer comes before the inertia phase. The off-going element can
+    carry its gear-A torque (sign of ``T_A0``) while slipping only in the direction of that
+    sign (Eq:T1). Where that is the way the input must move to reach gear B's speed (a
+    power-on downshift, a braking upshift), it carries the torque through the inertia phase
+    and hands it over after synchronisation; otherwise (a power-on upshift, a braking
+    downshift) it hands it over first, to an on-coming element that slips the same way."""
+    c = sh.consts
+    sign_A = 1.0 if sc.T_A0 >= 0 else -1.0
+    return not sign_A * c["k_A"] * (c["r_B"] - c["r_A"]) * sc.w_out0 > 0
+
+
+def phases_of(sh: Shift, sc: Scenario, refine: int = 1) -> tuple[Phase, ...]:
+    """The phase order of the shift (docs/certify.md): torque first (:func:`torque_first`)
+    is an optional speed phase, the torque transfer, the inertia phase and a hold in gear B
+    (no speed phase off a one-way element, whose motor speed cannot leave gear A's while it
+    carries torque); inertia first is an optional hold in gear A, the inertia phase, the
+    torque transfer and a hold in gear B."""
+    if torque_first(sh, sc):
+        phases = UPSHIFT[1:] if sh.off_one_way else UPSHIFT
+    else:
+        phases = DOWNSHIFT
     if refine == 1:
         return phases
     return tuple(Phase(p.name, p.A, p.B, (p.nodes - 1) * refine + 1, p.end) for p in phases)
@@ -307,9 +325,9 @@ def parameters(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> dict[s
     c = sh.consts
     gains = call(cform.residuals_affine, c)
     w_out0, r_A, r_B = sc.w_out0, c["r_A"], c["r_B"]
-    if sh.upshift:  # the off-going torque keeps its gear-A sign while it is handed over
+    if torque_first(sh, sc):  # the off-going torque keeps its gear-A sign while handed over
         sigma_A = 1.0 if sc.T_A0 >= 0 else -1.0
-    else:  # the input moves from gear A's speed towards gear B's
+    else:  # it slips the way the input moves, from gear A's speed towards gear B's
         sigma_A = 1.0 if c["k_A"] * (r_B - r_A) * w_out0 >= 0 else -1.0
     sigma_B = 1.0 if c["k_B"] * (r_A - r_B) * w_out0 >= 0 else -1.0  # slip before lock-up
     end_B = call(cform.stuck_B, c, {"w_out": w_out0, "dw_out": sc.a_out, "T_o": sc.T_o})
@@ -393,7 +411,7 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         return OcpResult(False, "not started", 0, 0.0, math.inf,
                          {"constraint": f"motor {what} limit before the shift", "phase": "",
                           "time_s": 0.0, "by": None, "unit": ""}, None)
-    phases = phases_of(sh, refine)
+    phases = phases_of(sh, sc, refine)
     prob = _problem(phases, sh.off_one_way, sh.on_one_way)
     par = parameters(sh, sc, motor, dTdt_max)
     pv = np.array([par[k] for k in _PARAMS])
