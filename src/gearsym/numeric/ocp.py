@@ -183,7 +183,6 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
 
     offsets, t_start = [], 0
     prev = None  # (w, T_m, T_A, T_B) at the end of the previous phase
-    modes_prev = None
     for ip, ph in enumerate(phases):
         tau = ca.SX.sym(f"tau{ip}")
         offsets.append(sum(x.numel() for x in xs))
@@ -282,10 +281,9 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
                                                                  + p["a_out"] * t_end))
                 add(slip_B / ws, 0, 0, ("synchronised with gear B at the end of the "
                                         + ph.name, "rad/s", "w", ph.name, ph.nodes - 1))
-        prev, modes_prev = last, (mA, mB)
+        prev = last
         t_start = t_end
         objective += 1e-2 * tau
-    del modes_prev
     x = ca.vertcat(*xs)
     gv = ca.vertcat(*g)
     nlp = {"x": x, "p": P, "f": objective, "g": gv}
@@ -404,7 +402,7 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     direct collocation (IPOPT); ``x0`` warm-starts it (a neighbour's ``OcpResult.x``). The
     inertia phase lasts at most ``max_sync_time`` (default :data:`INERTIA_PHASE_MAX`);
     ``refine`` multiplies the number of node steps of every phase."""
-    ca = casadi()
+    casadi()  # a clear message when the extra is not installed
     w_in0 = sh.consts["r_A"] * sc.w_out0
     if abs(w_in0) > motor.w_max or abs(sc.T_m0) > motor.T_avail(abs(w_in0)) * (1 + 1e-9):
         what = ("speed" if abs(w_in0) > motor.w_max else "torque or power")
@@ -444,7 +442,6 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     ok, status, x, max_rel, viol = best
     worst = None if ok else _explain(prob, x, int(np.argmax(viol)), float(viol.max()), par)
     witness = _witness(prob, x, sh, sc, par) if ok else None
-    del ca
     return OcpResult(ok, status, iterations, elapsed, max_rel, worst, witness, x)
 
 
