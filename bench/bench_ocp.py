@@ -43,7 +43,8 @@ def label(th: bool | None, found: bool) -> str:
     return "theorem feasible, oracle none" if th else "theorem infeasible, oracle found"
 
 
-def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2) -> dict:
+def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2,
+              dtd: tuple[float, float] = (5.0, 100.0)) -> dict:
     """``cells`` random cells of one shift: each cell's class, and the oracle's times."""
     rng = np.random.default_rng(seed)
     base = setup(arch, shift, 30.0, dtd_percent=50.0)
@@ -55,8 +56,8 @@ def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2) -
     for _ in range(rows):
         speed = float(rng.uniform(5.0, 0.95 * v_lim))
         x0 = None
-        for dtd in np.sort(rng.uniform(5.0, 100.0, ROW)):
-            s = setup(arch, shift, speed, dtd_percent=float(dtd))
+        for d in np.sort(rng.uniform(*dtd, ROW)):
+            s = setup(arch, shift, speed, dtd_percent=float(d))
             th = check(s.shift, s.scenario, s.motor, t_tr, veh.dTdt_max)
             t, c0 = time.perf_counter(), time.process_time()
             res = ocp.solve(s.shift, s.scenario, s.motor, t_tr, veh.dTdt_max, x0=x0)
@@ -65,7 +66,7 @@ def run_shift(arch: str, shift: str, cells: int, seed: int, t_tr: float = 0.2) -
             x0 = res.x if res.found else x0
             print(f"\r  {Path(arch).stem} {shift}: {len(out) + 1}/{rows * ROW} cells", end="",
                   file=sys.stderr, flush=True)
-            out.append({"speed_kmh": speed, "dtd_percent": float(dtd),
+            out.append({"speed_kmh": speed, "dtd_percent": float(d),
                         "class": label(th.feasible, res.found), "theorem": th.theorem,
                         "theorem_reason": th.reason, "ocp_status": res.status,
                         "ocp_worst": res.worst})
@@ -81,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=16)
     ap.add_argument("--arch", action="append", help="architecture(s); default built-ins + docs")
     ap.add_argument("--json", type=Path, help="write every cell here")
+    ap.add_argument("--dtd", default="5:100", metavar="LO:HI",
+                    help="range of the demand, percent (default 5:100; -100:-5 brakes)")
     a = ap.parse_args(argv)
     if not ocp.available():
         print(ocp.INSTALL, file=sys.stderr)
@@ -89,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for arch in archs:
         for shift in ("up", "down"):
-            res = run_shift(arch, shift, a.cells, a.seed)
+            lo, hi = (float(x) for x in a.dtd.split(":"))
+            res = run_shift(arch, shift, a.cells, a.seed, dtd=(lo, hi))
             results.append(res)
             n = Counter(cell["class"] for cell in res["cells"])
             print(f"{res['arch']:>10} {res['shift']:>4}: " + ", ".join(

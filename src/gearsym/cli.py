@@ -506,7 +506,7 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
         r = ocp.solve(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max)
         if not r.found:
             raise GearsymError(f"{args.arch}, shift {s.shift.name}: the optimal-control oracle "
-                               f"found no no-jerk shift to draw ({ocp._words(r)}).")
+                               f"found no no-jerk shift to draw ({ocp.words(r)}).")
         tr = ocp.witness_trajectory(s.shift, s.scenario, s.motor, r.witness)
     else:
         tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,

@@ -493,7 +493,9 @@ def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) 
 
 
 # ------------------------------------------------------------------ the verdict
-def _words(r: OcpResult) -> str:
+def words(r: OcpResult) -> str:
+    """Why the oracle found no witness, in words: IPOPT's status and the most violated
+    constraint at its last point (or the deviation from Definition 1 it could not remove)."""
     w = r.worst or {}
     if r.status == "not started":
         return f"the scenario is beyond the {w.get('constraint', 'motor limits')}"
@@ -526,7 +528,7 @@ def verdict(sh: Shift, sc: Scenario, motor: Motor, theorem: Verdict,
         v.reason = (f"the optimal-control oracle found a no-jerk shift within every limit "
                     f"({ends}); peak motor power {r.witness['peak_motor_power_W'] / 1e3:.1f} kW.")
     else:
-        v.reason = (f"the optimal-control oracle found no no-jerk shift: {_words(r)}. IPOPT is "
+        v.reason = (f"the optimal-control oracle found no no-jerk shift: {words(r)}. IPOPT is "
                     "local, so this is evidence, not proof, that none exists.")
     v.values = {"method": "ocp", "theorem_feasible": theorem.feasible,
                 "theorem_reason": theorem.reason, "witness": r.witness,
