@@ -251,6 +251,11 @@ def cmd_check(args: argparse.Namespace) -> None:
     v = check(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max,
               args.max_sync_time, args.transfer_profile)
     v.architecture = _architecture(args.arch, s)
+    if args.method != "theorem":
+        from .numeric.ocp import decide
+
+        v = decide(s.shift, s.scenario, s.motor, v, args.method, args.transfer_time,
+                   s.vehicle.dTdt_max, args.max_sync_time)
     if args.format == "json":
         _emit_json(v.to_dict())
         return
@@ -263,6 +268,14 @@ def cmd_check(args: argparse.Namespace) -> None:
           f"DTD {scn['dtd_percent']:.1f} %")
     label = ("scenario 3, braking" if v.theorem == "regen" else f"Theorem {v.theorem}")
     label = v.values.get("blocked_by", label)
+    if v.values.get("method") == "ocp":
+        from .numeric.ocp import text_lines
+
+        print(f"no-jerk gearshift: {verdict} (decided by the optimal-control oracle)")
+        print(f"  {v.reason}")
+        for line in text_lines(v):
+            print(f"  {line}")
+        return
     print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
     for line in value_lines(v):
@@ -383,6 +396,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="driver torque demand at the start, percent of the motor torque "
                           "available")
     add_check_options(p)
+    p.add_argument("--method", choices=("theorem", "ocp", "auto"), default="theorem",
+                   help="who decides: the paper's theorems (default), the optimal-control "
+                        "oracle (ocp: direct collocation with CasADi/IPOPT, the gearsym[ocp] "
+                        "extra; the theorem's verdict is shown beside it), or auto (the "
+                        "oracle only where no theorem gives a verdict)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
@@ -423,6 +441,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write NAME.csv, NAME.png, NAME.svg and NAME.json there")
     p.add_argument("--format", choices=("csv", "json"), default="csv",
                    help="stdout format without --out (default csv)")
+    p.add_argument("--method", choices=("theorem", "ocp"), default="theorem",
+                   help="the theorems' construction (default) or the optimal-control "
+                        "oracle's witness (gearsym[ocp]; docs/certify.md)")
     p.set_defaults(func=cmd_trajectory)
 
     p = sub.add_parser("cache", help="the folder of derived topology modules",
@@ -489,8 +510,17 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
             raise GearsymError("give --scenario N, or --shift, --speed and --accel.")
         shift, speed, accel = args.shift, args.speed, args.accel
     s = _setup(args, shift, speed, accel, None)
-    tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
-                              s.vehicle.dTdt_max, transfer_profile=args.transfer_profile)
+    if args.method == "ocp":
+        from .numeric import ocp
+
+        r = ocp.solve(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max)
+        if not r.found:
+            raise GearsymError(f"{args.arch}, shift {s.shift.name}: the optimal-control oracle "
+                               f"found no no-jerk shift to draw ({ocp.words(r)}).")
+        tr = ocp.witness_trajectory(s.shift, s.scenario, s.motor, r.witness)
+    else:
+        tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
+                                  s.vehicle.dTdt_max, transfer_profile=args.transfer_profile)
     name = tr.name
     if args.out is not None:
         from .paper import plots
