@@ -79,7 +79,7 @@ def test_latex_has_delta_once_x_y_and_the_papers_T1_T2(capsys):
     full = sum(len(sp.latex(c)) for c in gearsym.shift_model("dbt").coefficients.values())
     assert len(out) < 0.6 * full
     out21 = run(capsys, "coeffs", "dbt", "--shift", "2:1", "--format", "latex")
-    assert "T_A = T_{\\mathrm{B2}} (B2 off, the paper's T_2)" in out21
+    assert "T_off = T_{\\mathrm{B2}} (B2 off-going, the paper's T_2)" in out21
 
 
 def test_json_keeps_full_forms_and_adds_the_shared_denominator(capsys):
@@ -92,7 +92,7 @@ def test_json_keeps_full_forms_and_adds_the_shared_denominator(capsys):
         num = parse_expression(data["common_denominator"]["numerators"][k], s, "test")
         assert sp.cancel(full - num / den) == 0
     assert data["X"]["expr"] == "T_m - c_m*w_in"
-    assert data["T_A"] == {"symbol": "T_B1", "element": "B1", "paper": "T_1"}
+    assert data["T_A"] == {"symbol": "T_B1", "element": "B1", "paper": "T_1", "slot": "T_off"}
 
 
 DAMPED_RING = """

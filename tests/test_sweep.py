@@ -95,3 +95,10 @@ def test_sweep_cli_writes_ranking_and_figure(tmp_path, cluster, capsys):
     assert light["coverage"] >= heavy["coverage"]
     assert (tmp_path / "sweep.png").stat().st_size > 5_000
     assert len((tmp_path / "sweep.csv").read_text().strip().splitlines()) == 3
+
+
+def test_sweep_in_this_process_is_the_dask_result(local):
+    """The default (no workers, no scheduler) runs the designs here, without Dask: the same
+    ranked designs as the local Dask cluster."""
+    here = gearsym.sweep("dct", "1:2", vary=VARY, **ENVELOPE)
+    assert here == local

@@ -76,6 +76,7 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     s = _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params)
     v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time)
     v.architecture = architecture_name(arch, s.shift.arch)
+    v.parameters = s.parameters()
     return v
 
 
@@ -98,6 +99,7 @@ class ShiftMap:
     paper_vehicle: bool = False
     boundary: dict | None = None
     upshift: bool = True
+    parameters: dict | None = None  # what the map used (Setup.parameters)
 
     def __getitem__(self, name: str) -> np.ndarray:
         from .numeric.envelope import CODES, decode
@@ -130,6 +132,8 @@ class ShiftMap:
                 out[k] = f[k]
         if self.boundary is not None:
             out["boundary"] = self.boundary
+        if self.parameters is not None:
+            out["parameters"] = self.parameters
         return jsonable(out)
 
     def to_rows(self) -> list[dict]:
@@ -221,7 +225,8 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
                                       speeds, axis, values, f,
                                       vehicle is None and s.vehicle.name == "paper"
-                                      and not _vehicle_params(params), b, s.shift.upshift)
+                                      and not _vehicle_params(params), b, s.shift.upshift,
+                                      s.parameters())
     return maps if shift == "all" else next(iter(maps.values()))
 
 
@@ -294,8 +299,12 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
           workers: int | None = None, progress: bool = False) -> dict:
     """A map for every combination of ``vary`` (``{NAME: "LO:HI:N" | (LO, HI, N) | values}``,
     topology, vehicle or motor parameters) and each design's coverage, ranked (highest
-    first). Runs on Dask distributed: a local cluster of ``workers`` processes by default,
-    or the cluster at ``scheduler`` (``tcp://HOST:PORT``); the result is the same."""
+    first). By default the designs run one after the other in this process (no Dask, and a
+    script needs no ``if __name__ == "__main__":`` guard); ``workers=N`` runs them on a local
+    Dask cluster of N worker processes (``gearsym[sweep]``; a script that starts one needs
+    the guard, as every ``multiprocessing`` program does; ``workers=1`` without Dask runs
+    here), ``scheduler`` (``tcp://HOST:PORT``) on that Dask cluster. The result is the same
+    either way."""
     from .numeric.loader import load_module
     from .numeric.setup import split_overrides
 
@@ -305,6 +314,14 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
     module = load_module(arch)
     split_overrides({k: 0.0 for k in vary}, module.PARAMETERS, "--vary")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise GearsymError(f"workers {workers!r}: must be a whole number, at least 1.")
+    if (scheduler is not None or (workers or 1) > 1) and not _have_dask():
+        raise GearsymError(("--scheduler" if scheduler is not None else f"--workers {workers}")
+                           + " runs on Dask distributed, which is not installed: pip install "
+                           "'gearsym[sweep]' (without it a sweep runs in this process: leave "
+                           "out --scheduler and --workers).")
     designs = sweep_designs(vary)
     speeds = _values(speed_kmh, "--speed")
     axis = "accel_mps2" if accel is not None else "dtd_percent"
@@ -315,19 +332,48 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
         p = {**(params or {}), **extreme}
         _setup(arch, _shifts(module, shift, p)[0], float(speeds[0]), 0.0, None, transfer_time,
                vehicle, p)
-    results = _run_dask(designs, scheduler, workers, progress,
-                        lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
-                                   params, d, max_sync_time))
+    task = lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,  # noqa: E731
+                      params, d, max_sync_time)
+    if scheduler is None and (workers is None or (workers == 1 and not _have_dask())):
+        results = _run_here(designs, progress, task)
+    else:
+        results = _run_dask(designs, scheduler, workers, progress, task)
     ranked = sorted(results, key=lambda r: -r["coverage"])
+    from .numeric.setup import used_parameters
+    from .numeric.vehicle import Vehicle, load_vehicle
+
+    topo, veh_set = split_overrides(params or {}, module.PARAMETERS)
+    veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     out = {"architecture": architecture_name(arch, module.NAME), "shift": shift,
-           "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked}
+           "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked,
+           "parameters": used_parameters(topo, veh.with_overrides(veh_set) if veh_set else veh,
+                                         params or {}),
+           "transfer_time_s": transfer_time,
+           "max_sync_time_s": max_sync_time}
     return jsonable(out)
+
+
+def _have_dask() -> bool:
+    """Whether Dask distributed (the ``sweep`` extra) can be imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("distributed") is not None
+
+
+def _run_here(designs, progress, args: Callable) -> list[dict]:
+    """Every design in this process, one after the other (no Dask)."""
+    bar = _Progress("sweep", progress)
+    results = []
+    for d in designs:
+        results.append(_design(*args(d)))
+        bar(len(results), len(designs))
+    return results
 
 
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
         from distributed import Client, LocalCluster, as_completed
-    except ImportError:  # pragma: no cover - the sweep extra is missing
+    except ImportError:  # pragma: no cover - sweep() checks first
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
     cluster = None

@@ -70,6 +70,14 @@ def _value(expr: sp.Expr, values: dict) -> float:
     return float(result)
 
 
+def _used(args: argparse.Namespace, values: dict) -> dict:
+    """``parameters`` and ``set`` of a symbolic command's JSON: every parameter's value the
+    numbers were computed with (the defaults and ``--set``), and the ``--set`` values alone."""
+    given = {name: number for name, _, number in map(_assignment, args.set)}
+    return {"parameters": {"topology": {s.name: float(v) for s, v in values.items()}},
+            "set": given}
+
+
 def _emit_json(data: object) -> None:
     json.dump(jsonable(data), sys.stdout, indent=2, allow_nan=False)  # strict JSON
     sys.stdout.write("\n")
@@ -99,11 +107,12 @@ def cmd_ratios(args: argparse.Namespace) -> None:
             "topology": top.name, "final_drive": F,
             "gears": [{"gear": g.name, "engaged": list(g.engaged), "ratio": r,
                        "total_ratio": r * F, "ratio_expr": str(g.ratio)} for g, r in rows],
-            "shifts": list(an.shifts),
+            "shifts": list(an.shifts), **_used(args, values),
         })
         return
     print(f"{top.name}: {top.title}" if top.title else top.name)
-    print(f"final drive {top.final_drive} = {F:g}; ratio = input speed / output-shaft speed")
+    drive = f"{F:g}" if top.final_drive.is_number else f"{top.final_drive} = {F:g}"
+    print(f"final drive {drive}; ratio = input speed / output-shaft speed")
     header = ("gear", "engaged", "ratio", "total", "closed form")
     table = [(g.name, " ".join(g.engaged), f"{r:.4f}", f"{r * F:.4f}", str(g.ratio))
              for g, r in rows]
@@ -135,7 +144,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b,
-            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            "substitutions": dict(a.split("=", 1) for a in args.subs), **_used(args, values),
             **printing.coefficients_json(sm, lambda v: _value(v, values)),
         })
         return
@@ -150,7 +159,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
     from .symbolic import driveline, printing
-    from .symbolic.model import w_in, w_out
+    from .symbolic.model import T_o, w_in, w_out
 
     sm, values, note = _shift_model(args)
     top = sm.topology
@@ -161,7 +170,7 @@ def cmd_equations(args: argparse.Namespace) -> None:
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b, "locked": list(sm.common),
-            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            "substitutions": dict(a.split("=", 1) for a in args.subs), **_used(args, values),
             "speeds": {k: [str(a), str(b)] for k, (a, b) in sm.speed.items()},
             "mass_matrix": [[str(x) for x in M.row(i)] for i in range(2)],
             "damping_matrix": [[str(x) for x in D.row(i)] for i in range(2)],
@@ -180,8 +189,8 @@ def cmd_equations(args: argparse.Namespace) -> None:
     out.append("\nShaft speeds (kinematics, in the free speeds w_in, w_out):")
     for shaft, (a, b) in sm.speed.items():
         out.append(f"  w_{shaft} = {a * w_in + b * w_out}")
-    out.append("\nMass-matrix form  M q' = -D q + [T_m, -T_o/F] + B [T_A, T_B],  "
-               "q = [w_in, w_out]:")
+    out.append(f"\nMass-matrix form  M q' = -D q + [T_m, {-T_o / top.final_drive}] + B "
+               f"[{printing.SLOT_A}, {printing.SLOT_B}],  q = [w_in, w_out]:")
     for name, mat in (("M", M), ("D", D), ("B", B)):
         for i in range(2):
             out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
@@ -250,6 +259,7 @@ def cmd_check(args: argparse.Namespace) -> None:
     v = check(s.shift, s.scenario, s.motor, args.transfer_time, s.vehicle.dTdt_max,
               args.max_sync_time)
     v.architecture = _architecture(args.arch, s)
+    v.parameters = s.parameters()
     if args.format == "json":
         _emit_json(v.to_dict())
         return
@@ -490,7 +500,8 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
 
         output_folder(args.out)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
-                   write_json(args.out / f"{name}.json", tr.summary()),
+                   write_json(args.out / f"{name}.json",
+                              {**tr.summary(), "parameters": s.parameters()}),
                    *plots.save(plots.trajectory_figure(tr, title=(
                        f"{Path(args.arch).name}, shift {tr.shift}, {speed:g} km/h, "
                        f"{accel:g} m/s^2")), args.out, name)]
@@ -498,7 +509,7 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
             print(path)
         return
     if args.format == "json":
-        _emit_json(jsonable({"summary": tr.summary(),
+        _emit_json(jsonable({"summary": tr.summary(), "parameters": s.parameters(),
                              "columns": {k: list(v) for k, v in tr.columns().items()}}))
         return
     import csv

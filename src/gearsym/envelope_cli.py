@@ -57,18 +57,20 @@ def add_commands(sub) -> None:
         "sweep", help="maps over every combination of varied design parameters",
         description="A map for every combination of the varied parameters and each design's "
                     "coverage (the fraction of the envelope's points where a no-jerk shift "
-                    "is feasible, per shift and overall), ranked. Runs on Dask distributed: "
-                    "a local cluster by default, or --scheduler tcp://HOST:PORT.",
+                    "is feasible, per shift and overall), ranked. Runs in this process by "
+                    "default; on Dask distributed (pip install 'gearsym[sweep]') with "
+                    "--workers N (a local cluster) or --scheduler tcp://HOST:PORT.",
         epilog="Example: gearsym sweep dct --shift 1:2 --vary P_max=150e3:250e3:5 "
                "--vary i2=5:7:5 --speed 5:120:40 --accel 0:3:31")
     _map_options(p)
     p.add_argument("--vary", action="append", default=[], required=True,
                    metavar="NAME=LO:HI:N", help="a varied parameter (repeatable)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask scheduler, tcp://HOST:PORT (default: a local "
-                        "cluster)")
+                   help="an existing Dask scheduler, tcp://HOST:PORT (default: this "
+                        "process)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local cluster: number of worker processes (default 1)")
+                   help="a local Dask cluster of N worker processes (default: the designs "
+                        "run in this process, no Dask needed; 1 without Dask: this process)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -92,6 +94,23 @@ def _out_dir(path: Path | None) -> None:
         raise GearsymError(f"--out {str(path)!r}: exists and is not a folder.")
 
 
+def _figures_or_note(what: str) -> bool:
+    """Whether matplotlib (the ``plots`` extra) is there to draw ``what``; if not, say on
+    stderr which figure is skipped and how to get it (the CSV and JSON are written anyway)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print(f"gearsym: note: {what} not drawn: matplotlib is not installed (pip install "
+              "'gearsym[plots]'); the CSV and JSON are written.", file=sys.stderr)
+        return False
+    return True
+
+
+def _progress() -> bool:
+    """A progress bar only on a terminal (no carriage-return frames in a log file)."""
+    return sys.stderr.isatty()
+
+
 def _emit(data) -> None:
     json.dump(data, sys.stdout, indent=2)
     sys.stdout.write("\n")
@@ -105,12 +124,14 @@ def cmd_map(args: argparse.Namespace) -> None:
     from . import api
 
     _out_dir(args.out)
-    maps = api.map(args.arch, args.shift, progress=True, **_kw(args))
+    maps = api.map(args.arch, args.shift, progress=_progress(), **_kw(args))
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
+    drawn = False
     if args.out is not None:
         from .jsonable import jsonable
-        from .paper import map_figure
 
+        drawn = _figures_or_note("the map figure (" + ", ".join(
+            f"{_file_name(n)}.png/.svg" for n in maps) + ")")
         args.out.mkdir(parents=True, exist_ok=True)
         for name, m in maps.items():
             base = _file_name(name)
@@ -121,7 +142,10 @@ def cmd_map(args: argparse.Namespace) -> None:
                 w.writerows(rows)
             (args.out / f"{base}.json").write_text(json.dumps(m.to_dict(), indent=1) + "\n",
                                                    encoding="utf-8")
-            map_figure.save(map_figure.map_figure(m), args.out, base)
+            if drawn:
+                from .paper import map_figure
+
+                map_figure.save(map_figure.map_figure(m), args.out, base)
             (args.out / f"{base}_boundary.json").write_text(
                 json.dumps(jsonable(m.boundary), indent=1) + "\n", encoding="utf-8")
     if args.boundary:
@@ -138,7 +162,7 @@ def cmd_map(args: argparse.Namespace) -> None:
     for m in maps.values():
         _print_map(m)
     if args.out is not None:
-        print(f"wrote CSV, JSON and figures to {args.out}/")
+        print(f"wrote CSV, JSON{' and figures' if drawn else ''} to {args.out}/")
 
 
 def _print_boundary(args, maps) -> None:
@@ -203,10 +227,8 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         raise GearsymError(f"--workers {args.workers}: must be at least 1.")
     _out_dir(args.out)
     result = api.sweep(args.arch, args.shift, vary=vary, scheduler=args.scheduler,
-                       workers=args.workers, progress=True, **_kw(args))
+                       workers=args.workers, progress=_progress(), **_kw(args))
     if args.out is not None:
-        from .paper import map_figure
-
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "sweep.json").write_text(json.dumps(result, indent=1) + "\n",
                                              encoding="utf-8")
@@ -217,7 +239,10 @@ def cmd_sweep(args: argparse.Namespace) -> None:
             for d in result["designs"]:
                 w.writerow([*d["params"].values(), d["coverage"],
                             *d["coverage_by_shift"].values()])
-        map_figure.save(map_figure.sweep_figure(result), args.out, "sweep")
+        if _figures_or_note("the sweep figure (sweep.png/.svg)"):
+            from .paper import map_figure
+
+            map_figure.save(map_figure.sweep_figure(result), args.out, "sweep")
     if args.format == "json":
         _emit(result)
         return

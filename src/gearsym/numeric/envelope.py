@@ -74,7 +74,9 @@ def parse_range(text: str, option: str) -> np.ndarray:
         raise GearsymError(f"{option} {text!r}: HI ({hi:g}) is below LO ({lo:g}).")
     if n == 1 and hi != lo:
         raise GearsymError(f"{option} {text!r}: one point (N = 1) needs LO = HI.")
-    return np.linspace(lo, hi, n)
+    # The decimal values asked for (0.3, not linspace's 0.30000000000000004), each within
+    # a few ulps of linspace's.
+    return np.array([float(f"{x:.15g}") for x in np.linspace(lo, hi, n)])
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,24 @@ class Setup:
     scenario: Scenario
     motor: Motor
     vehicle: Vehicle
+    topology_values: Mapping[str, float] | None = None  # the topology parameters used (SI)
+    set_values: Mapping[str, float] | None = None  # what the caller set (--set, params)
+
+    def parameters(self) -> dict:
+        """The parameters this scenario used, for a JSON output: ``{"topology": {NAME:
+        VALUE}, "vehicle": {"name": ..., KEY: VALUE}, "set": {NAME: VALUE}}`` (SI, ``n_max``
+        in rpm as on the command line; ``set`` only the values given by ``--set`` or
+        ``params``)."""
+        return used_parameters(self.topology_values or {}, self.vehicle, self.set_values or {})
+
+
+def used_parameters(topology: Mapping[str, float], vehicle: Vehicle,
+                    set_values: Mapping[str, float]) -> dict:
+    """``parameters`` of a JSON output (see :meth:`Setup.parameters`)."""
+    veh = {"name": vehicle.name, **{k: float(vehicle.n_max if k == "n_max" else
+                                             getattr(vehicle, k)) for k in KEYS}}
+    return {"topology": {k: float(v) for k, v in topology.items()}, "vehicle": veh,
+            "set": {k: float(v) for k, v in set_values.items()}}
 
 
 def split_overrides(values: Mapping[str, float], parameters: Mapping[str, float],
@@ -82,7 +100,7 @@ def setup(arch: str, shift: str, speed_kmh: float, accel: float | None = None,
     if not all(math.isfinite(x) for x in (sc.a, sc.T_o, sc.T_m0, sc.T_A0, sc.dtd)):
         raise GearsymError(f"{module.NAME}, shift {sh.name}: the scenario has no finite state "
                            "at these values (gear A cannot hold them).")
-    return Setup(sh, sc, motor, veh)
+    return Setup(sh, sc, motor, veh, topo, dict(params or {}))
 
 
 def check_rules(module, values: Mapping[str, float], params: Mapping[str, float]) -> None:

@@ -87,11 +87,15 @@ class Verdict:
     reason: str
     values: dict = field(default_factory=dict)
     conditions: dict = field(default_factory=dict)
+    parameters: dict | None = None  # what the check used (Setup.parameters), set by callers
 
     def as_json(self) -> dict:
-        return {"architecture": self.architecture, "shift": self.shift,
-                "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
-                **self.values, "conditions": self.conditions}
+        out = {"architecture": self.architecture, "shift": self.shift,
+               "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
+               **self.values, "conditions": self.conditions}
+        if self.parameters is not None:
+            out["parameters"] = self.parameters
+        return out
 
     def to_dict(self) -> dict:
         """The JSON of ``gearsym check --format json`` (plain Python, null for inf/nan)."""

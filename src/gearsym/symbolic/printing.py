@@ -140,9 +140,17 @@ def common_denominator(coefficients: dict[str, sp.Expr]) -> sp.Expr | None:
     return None
 
 
+#: The C-form's slots for the two element torques: names no element's torque can have
+#: (an element's torque is ``T_<element>``, and ``off``/``on`` are no elements' names in
+#: the paper's or any built-in's topology; an element named so still reads apart, since the
+#: element's own name is printed beside the slot).
+SLOT_A, SLOT_B = "T_off", "T_on"
+
+
 @dataclass(frozen=True)
 class Meaning:
-    """What the C-form's X, Y, T_A and T_B stand for in one shift."""
+    """What the C-form's X, Y and its slots T_off (off-going), T_on (on-coming) stand for in
+    one shift."""
 
     X: sp.Expr
     Y: sp.Expr
@@ -153,15 +161,37 @@ class Meaning:
     paper_T_B: str
 
 
+def paper_names(gear_a: str, gear_b: str) -> tuple[str, str]:
+    """The paper's names of the off-going and on-coming torques (Eq:DBTcom1-2): T_1 is the
+    element of gear 1 and T_2 of gear 2, in either direction. Between two other numbered
+    gears the lower gear's element plays T_1's role and the higher's T_2's (shown as
+    ``(T_1)``); between gears not both numbered (e.g. R) the paper has no name (``-``)."""
+    if (gear_a, gear_b) in (("1", "2"), ("2", "1")):
+        return f"T_{gear_a}", f"T_{gear_b}"
+    if gear_a.isdigit() and gear_b.isdigit() and int(gear_a) != int(gear_b):
+        low = int(gear_a) < int(gear_b)
+        return ("(T_1)", "(T_2)") if low else ("(T_2)", "(T_1)")
+    return "-", "-"
+
+
 def meaning(sm: ShiftModel) -> Meaning:
     """X and Y of this shift (with a damped intermediate shaft they gain its terms) and the
-    elements T_A, T_B belong to, with the paper's names T_1/T_2 (the element of gear n)."""
+    elements the slots T_off, T_on belong to, with the paper's names (:func:`paper_names`)."""
     x, y = sm.xy()
     top = sm.topology
     damped = tuple(s.name for s in top.shafts
                    if s is not top.input and s is not top.output and s.damping != 0)
-    return Meaning(x, y, damped, str(sm.T_A), str(sm.T_B),
-                   f"T_{sm.gear_a}", f"T_{sm.gear_b}")
+    pa, pb = paper_names(sm.gear_a, sm.gear_b)
+    return Meaning(x, y, damped, str(sm.T_A), str(sm.T_B), pa, pb)
+
+
+def _paper(name: str) -> str:
+    """``the paper's T_1``, ``in the role of the paper's T_1`` or nothing."""
+    if name == "-":
+        return ""
+    if name.startswith("("):
+        return f", in the role of the paper's {name.strip('()')}"
+    return f", the paper's {name}"
 
 
 def describe_text(sm: ShiftModel) -> list[str]:
@@ -169,11 +199,12 @@ def describe_text(sm: ShiftModel) -> list[str]:
     top = sm.topology
     mn = meaning(sm)
     lines = [
-        f"{top.name}, shift {sm.name}: {sm.element_a} off (T_A = {mn.T_A}, the paper's "
-        f"{mn.paper_T_A}), {sm.element_b} on (T_B = {mn.T_B}, the paper's {mn.paper_T_B})"
+        f"{top.name}, shift {sm.name}: {sm.element_a} off-going, {sm.element_b} on-coming"
         + (f", {', '.join(sm.common)} locked" if sm.common else ""),
-        f"  {top.input.inertia}*w_in'  = C1*X + C2*Y + C3*T_A + C4*T_B",
-        f"  {top.output.inertia}*w_out' = C5*X + C6*Y + C7*T_A + C8*T_B",
+        f"  {SLOT_A} = {mn.T_A} ({sm.element_a}{_paper(mn.paper_T_A)}), "
+        f"{SLOT_B} = {mn.T_B} ({sm.element_b}{_paper(mn.paper_T_B)})",
+        f"  {top.input.inertia}*w_in'  = C1*X + C2*Y + C3*{SLOT_A} + C4*{SLOT_B}",
+        f"  {top.output.inertia}*w_out' = C5*X + C6*Y + C7*{SLOT_A} + C8*{SLOT_B}",
         f"  X = {mn.X}",
         f"  Y = {mn.Y}",
     ]
@@ -195,7 +226,7 @@ def coefficients_text(sm: ShiftModel, value=None) -> str:
         rows = text_lines(den)
         out.append(f"  Delta = {rows[0]}")
         out += [f"{cont}{r}" for r in rows[1:]]
-        if value is not None:
+        if value is not None and not den.is_number:
             out.append(f"    = {value(den):.6g}")
     for k, v in C.items():
         if den is not None and v != 0:
@@ -207,14 +238,14 @@ def coefficients_text(sm: ShiftModel, value=None) -> str:
             rows = text_lines(v)
         out.append(f"{k} = {rows[0]}")
         out += [f"{cont}{r}" for r in rows[1:]]
-        if value is not None:
+        if value is not None and not v.is_number:  # "C1 = 1" needs no "= 1" below it
             out.append(f"    = {value(v):.6g}")
     return "\n".join(out)
 
 
 def coefficients_latex(sm: ShiftModel, note: str = "") -> str:
-    """C1..C8 in an amsmath ``align`` (shared denominator as ``\\Delta``), with what X, Y, T_A
-    and T_B are; ``note`` (e.g. the substitutions made) goes in a comment line."""
+    """C1..C8 in an amsmath ``align`` (shared denominator as ``\\Delta``), with what X, Y,
+    T_off and T_on are; ``note`` (e.g. the substitutions made) goes in a comment line."""
     names = symbol_names(sm)
     top = sm.topology
     mn = meaning(sm)
@@ -224,9 +255,9 @@ def coefficients_latex(sm: ShiftModel, note: str = "") -> str:
     rows: list[tuple[str, list[str]]] = []
     i_in, i_out = tex(top.input.inertia), tex(top.output.inertia)
     rows.append((rf"{i_in}\,\dot{{\omega}}_\mathrm{{in}}",
-                 [r"C_1 X + C_2 Y + C_3 T_A + C_4 T_B"]))
+                 [r"C_1 X + C_2 Y + C_3 T_\mathrm{off} + C_4 T_\mathrm{on}"]))
     rows.append((rf"{i_out}\,\dot{{\omega}}_\mathrm{{out}}",
-                 [r"C_5 X + C_6 Y + C_7 T_A + C_8 T_B"]))
+                 [r"C_5 X + C_6 Y + C_7 T_\mathrm{off} + C_8 T_\mathrm{on}"]))
     rows.append(("X", latex_lines(mn.X, names)))
     rows.append(("Y", latex_lines(mn.Y, names)))
     if den is not None:
@@ -237,9 +268,9 @@ def coefficients_latex(sm: ShiftModel, note: str = "") -> str:
         else:
             body = latex_lines(v, names)
         rows.append((f"C_{{{k[1:]}}}", body))
-    lines = [f"% {top.name}, shift {sm.name}: T_A = {tex(sm.T_A)} ({sm.element_a} off, the "
-             f"paper's {mn.paper_T_A}), T_B = {tex(sm.T_B)} ({sm.element_b} on, the paper's "
-             f"{mn.paper_T_B})"]
+    lines = [f"% {top.name}, shift {sm.name}: T_off = {tex(sm.T_A)} ({sm.element_a} off-going"
+             f"{_paper(mn.paper_T_A)}), T_on = {tex(sm.T_B)} ({sm.element_b} on-coming"
+             f"{_paper(mn.paper_T_B)})"]
     if mn.damped_intermediate:
         lines.append(f"% X and Y include the damping of {', '.join(mn.damped_intermediate)}")
     if note:
@@ -273,6 +304,8 @@ def coefficients_json(sm: ShiftModel, value) -> dict:
         "X": {"expr": str(mn.X), "latex": to_latex(mn.X, names)},
         "Y": {"expr": str(mn.Y), "latex": to_latex(mn.Y, names)},
         "damped_intermediate_shafts": list(mn.damped_intermediate),
-        "T_A": {"symbol": mn.T_A, "element": sm.element_a, "paper": mn.paper_T_A},
-        "T_B": {"symbol": mn.T_B, "element": sm.element_b, "paper": mn.paper_T_B},
+        "T_A": {"symbol": mn.T_A, "element": sm.element_a, "paper": mn.paper_T_A,
+                "slot": SLOT_A},
+        "T_B": {"symbol": mn.T_B, "element": sm.element_b, "paper": mn.paper_T_B,
+                "slot": SLOT_B},
     }
