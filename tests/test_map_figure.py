@@ -159,3 +159,43 @@ def test_a_real_map_legend_names_each_region_it_draws():
     lines = [ln for ln in ax.get_legend().get_lines()]
     assert any("feasibility boundary" in t.get_text() for t in ax.get_legend().get_texts())
     assert lines
+
+
+def test_lim_downshift_never_sync_ranges_do_not_blend_and_the_caption_reads_the_curves():
+    """Each architecture's never-synchronising range is hatched in its colour with no fill
+    (two overlapping ranges cross-hatch; no blended colour the legend lacks), and the
+    caption says of each t_s curve what the drawn curve does."""
+    from matplotlib.colors import to_rgba
+
+    from gearsym.paper import limits, plots
+
+    d = limits.lim_downshift()
+    fig = plots.lim_downshift_figure(d)
+    ax = fig.axes[0]
+    hatches = {}
+    for p in ax.patches:
+        arch = p.get_gid().removeprefix("never-")
+        assert p.get_facecolor()[3] == 0.0  # no fill to blend
+        hatches.setdefault(arch, set()).add(p.get_hatch())
+        line = next(ln for ln in ax.lines if ln.get_gid() == f"t_s-{arch}")
+        assert to_rgba(p.get_edgecolor())[:3] == to_rgba(line.get_color())[:3]
+    assert set(hatches) == set(d["t_s"])
+    assert all(len(h) == 1 for h in hatches.values())
+    assert len({h.pop() for h in hatches.values()}) == len(d["t_s"])
+    caption = limits.lim_downshift_caption(d)
+    for arch in d["t_s"]:
+        line = next(ln for ln in ax.lines if ln.get_gid() == f"t_s-{arch}")
+        y = np.asarray(line.get_ydata(), float)
+        x = np.asarray(line.get_xdata(), float)
+        y_ok = y[np.isfinite(y)]
+        part = caption.split(f"{arch}: ", 1)[1].split(f"; {'dbt' if arch == 'dct' else 'zz'}:")[0]
+        if (np.diff(y_ok) > 0).all():
+            assert part.startswith("t_s grows with a_r"), part
+        else:
+            low = int(np.argmin(y_ok))
+            assert (np.diff(y_ok[: low + 1]) < 0).all() and (np.diff(y_ok[low:]) > 0).all()
+            assert part.startswith(f"t_s falls as a_r grows up to {x[low]:.3g} m/s^2"), part
+        first_never = x[np.flatnonzero(~np.isfinite(y))[0]]
+        assert f"from {first_never:.3g} m/s^2 on the motor never synchronises" in part
+    # The paper's dbt curve falls first: the old caption ("grows with a_r") said otherwise.
+    assert "dbt: t_s falls" in caption

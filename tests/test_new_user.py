@@ -9,7 +9,6 @@ import json
 import math
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,11 @@ import pytest
 
 import gearsym
 from gearsym.cli import main
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 ZF8 = ROOT / "docs" / "topologies" / "zf8hp.toml"

@@ -7,7 +7,9 @@ The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (th
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -370,6 +372,25 @@ def _run_here(designs, progress, args: Callable) -> list[dict]:
     return results
 
 
+@contextlib.contextmanager
+def _no_phantom_main():
+    """Dask starts its workers with multiprocessing's spawn, which re-imports the main
+    module from ``__main__.__file__``; a program read from stdin has ``"<stdin>"`` there, a
+    file that does not exist, and every worker fails to start. The workers run
+    :func:`_design`, never the main module, so such a ``__file__`` is hidden while they
+    start (a real script keeps it: it needs the ``__main__`` guard, README shows it)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hide = isinstance(path, str) and not os.path.exists(path)
+    if hide:
+        del main.__file__
+    try:
+        yield
+    finally:
+        if hide:
+            main.__file__ = path
+
+
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -379,8 +400,9 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
     cluster = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+            with _no_phantom_main():
+                cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
+                                       processes=True, dashboard_address=None)
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout=10)

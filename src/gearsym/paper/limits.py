@@ -69,6 +69,38 @@ def lim_downshift(archs=("dct", "dbt"), speed_kmh: float = 18.0, accels=None) ->
     return out
 
 
+def lim_downshift_caption(d: dict) -> str:
+    """LIMdownshift's caption, read off its data: how each architecture's t_s moves with the
+    acceleration, and from where the motor never synchronises (Theorem 3, Eq:thm3)."""
+    a = np.asarray(d["accel"], dtype=float)
+    parts = []
+    for arch, ts in d["t_s"].items():
+        ts = np.asarray(ts, dtype=float)
+        ok = np.isfinite(ts)
+        if not ok.any():
+            parts.append(f"{arch}: the motor never synchronises on this range")
+            continue
+        last = int(np.flatnonzero(ok)[-1])
+        run = ts[: last + 1]
+        steps = np.diff(run[np.isfinite(run)])
+        low = int(np.nanargmin(run))
+        if (steps > 0).all():
+            trend = "t_s grows with a_r"
+        elif (steps < 0).all():
+            trend = "t_s falls as a_r grows"
+        elif (steps[:low] < 0).all() and (steps[low:] > 0).all():
+            trend = (f"t_s falls as a_r grows up to {a[low]:.3g} m/s^2 (shortest, "
+                     f"{run[low]:.2f} s), then grows")
+        else:
+            trend = "t_s rises and falls with a_r"
+        tail = (f"; from {a[last + 1]:.3g} m/s^2 on the motor never synchronises"
+                if last + 1 < len(a) and not ok[last + 1:].any() else "")
+        parts.append(f"{arch}: {trend}{tail}")
+    return (f"Power-on downshift at {d['speed_kmh']:g} km/h with the acceleration varied, "
+            "synchronisation time t_s (hatched: the motor never synchronises). "
+            + "; ".join(parts) + ".")
+
+
 def table4(t_tr: float = DEFAULT_TRANSFER_TIME) -> list[dict]:
     """Table 4 (tbl:SummaryCap), computed: every scenario of Table 3 on every built-in."""
     rows = []

@@ -125,18 +125,24 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2] - 1))
 
 
+#: Hatches of LIMdownshift's never-synchronising ranges, one per architecture: where two
+#: overlap the hatches cross, and no blend of two fills makes a colour the legend lacks.
+NEVER_HATCHES = ("////", "\\\\\\\\", "||||", "----")
+
+
 def lim_downshift_figure(d: dict):
     """LIMdownshift over the whole acceleration range computed; where an architecture never
-    synchronises, the range is shaded in its colour."""
+    synchronises, the range is hatched in its colour (no fill)."""
     fig, ax = plt.subplots(figsize=(6.6, 3.6), constrained_layout=True)
     a = np.asarray(d["accel"])
     half = 0.5 * (a[1] - a[0]) if len(a) > 1 else 0.05
     for k, (arch, ts) in enumerate(d["t_s"].items()):
         color = f"C{k}"
-        ax.plot(a, ts, marker=".", ms=3, color=color, label=f"{arch}: $t_s$")
+        ax.plot(a, ts, marker=".", ms=3, color=color, label=f"{arch}: $t_s$", gid=f"t_s-{arch}")
         never = ~np.isfinite(np.asarray(ts, dtype=float))
         for n, (i0, i1) in enumerate(_runs(never)):
-            ax.axvspan(a[i0] - half, a[i1] + half, color=color, alpha=0.12, lw=0,
+            ax.axvspan(a[i0] - half, a[i1] + half, facecolor="none", edgecolor=color,
+                       hatch=NEVER_HATCHES[k % len(NEVER_HATCHES)], lw=0, alpha=0.6,
                        gid=f"never-{arch}",
                        label=f"{arch}: never synchronises" if n == 0 else None)
     ax.set_xlim(a[0] - half, a[-1] + half)

@@ -50,9 +50,9 @@ CAPTIONS = {
             "(dct, 65 km/h, 1.0 m/s^2).",
     "LIM2": "The resulting Delta_S after the torque transfer is a function of the starting "
             "Delta_M and the transfer time t_tr (dct, 65 km/h, 1.0 m/s^2).",
+    # the figure's own trend per architecture (limits.lim_downshift_caption) follows this
     "LIMdownshift": "Power-on downshift at 18 km/h with the acceleration varied: the "
-                    "synchronisation time t_s grows with a_r; beyond a limit the motor never "
-                    "synchronises.",
+                    "synchronisation time t_s; beyond a limit the motor never synchronises.",
 }
 
 
@@ -162,7 +162,9 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
         data = compute()
         written += plots.save(draw(data), out, name)
         written.append(write_json(out / f"{name}.json", data))
-        entries.append({"name": name, "caption": CAPTIONS[name], "json": f"{name}.json"})
+        caption = (limits.lim_downshift_caption(data) if name == "LIMdownshift"
+                   else CAPTIONS[name])
+        entries.append({"name": name, "caption": caption, "json": f"{name}.json"})
         progress(name)
     motor_selection.figures(out)
     for name in ("MAP1", "MAP2"):  # the paper's names on the files
