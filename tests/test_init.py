@@ -65,3 +65,48 @@ def test_init_into_a_missing_folder_is_a_clean_error(tmp_path: Path) -> None:
     path = tmp_path / "no" / "such" / "dir.toml"
     rc, _, err = _run(["init", str(path)])
     assert rc == 2 and str(path) in err and not path.exists()
+
+
+def test_init_vehicle_writes_the_papers_vehicle_commented_and_check_reads_it(
+        tmp_path: Path) -> None:
+    """The vehicle starter holds every key of the format (docs/vehicle-format.md's table) at
+    the paper's values (Table 1 at half payload, the 200 kW, 450 N m, 8000 rpm motor), each
+    commented, and gives check the paper vehicle's verdict and figures."""
+    import re
+
+    from gearsym.numeric.vehicle import KEYS
+
+    path = tmp_path / "vehicle.toml"
+    rc, out, err = _run(["init", "--kind", "vehicle", str(path)])
+    assert rc == 0 and "--vehicle" in out, err
+    text = path.read_text(encoding="utf-8")
+    table = (Path(__file__).resolve().parents[1] / "docs" / "vehicle-format.md").read_text(
+        encoding="utf-8")
+    documented = set(re.findall(r"^\| `(\w+)` \|", table, flags=re.M)) - {"name", "title"}
+    assert documented == set(KEYS)
+    for key in KEYS:
+        (line,) = [ln for ln in text.splitlines() if ln.startswith(f"{key} ")]
+        assert "#" in line, line  # each key says what it is
+    import sys
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    packaged = Path(__file__).resolve().parents[1] / "src/gearsym/vehicles/paper.toml"
+    want = {k: v for k, v in tomllib.loads(packaged.read_text("utf-8")).items()
+            if k in KEYS}
+    got = tomllib.loads(text)
+    assert {k: v for k, v in got.items() if k in KEYS} == want
+    assert set(got) == set(KEYS) | {"name", "title"}
+    args = ["check", "dct", "--shift", "up", "--speed", "65", "--accel", "1.0", "--format",
+            "json"]
+    rc, mine, err = _run([*args, "--vehicle", str(path)])
+    assert rc == 0, err
+    rc, default, _ = _run(args)
+    mine, default = json.loads(mine), json.loads(default)
+    assert mine["parameters"]["vehicle"].pop("name") == "my-vehicle"
+    assert default["parameters"]["vehicle"].pop("name") == "paper"
+    assert mine == default
+    rc, _, err = _run(["init", "--kind", "vehicle", str(path)])
+    assert rc == 2 and "never overwrites" in err

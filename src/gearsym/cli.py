@@ -227,6 +227,10 @@ def cmd_init(args: argparse.Namespace) -> None:
             f.write(STARTERS[args.kind])
     except OSError as exc:
         raise GearsymError(f"{args.file}: cannot be written ({exc.strerror}).") from None
+    if args.kind == "vehicle":
+        print(f"wrote {args.file}: a vehicle and motor starter; try `gearsym check dct --shift "
+              f"up --speed 65 --accel 1.0 --vehicle {args.file}`")
+        return
     print(f"wrote {args.file}: a {args.kind} starter; try `gearsym ratios {args.file}`")
 
 
@@ -357,11 +361,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="target folder")
     p.set_defaults(func=cmd_derive)
 
-    p = sub.add_parser("init", help="write a commented starter topology file",
+    p = sub.add_parser("init", help="write a commented starter topology or vehicle file",
                        description="Write a commented topology file that passes `check`, to "
-                                   "edit into your own gearbox (docs/topology-format.md).")
-    p.add_argument("--kind", choices=("planetary", "parallel"), default="planetary",
-                   help="a planetary two-speed (default) or a parallel-shaft dual-clutch")
+                                   "edit into your own gearbox (docs/topology-format.md), or "
+                                   "with --kind vehicle a vehicle and motor file for "
+                                   "--vehicle (docs/vehicle-format.md).")
+    p.add_argument("--kind", choices=("planetary", "parallel", "vehicle"), default="planetary",
+                   help="a planetary two-speed (default), a parallel-shaft dual-clutch, or a "
+                        "vehicle and motor file")
     p.add_argument("file", type=Path, metavar="FILE", help="the file to create (never "
                    "overwritten)")
     p.set_defaults(func=cmd_init)

@@ -1,7 +1,9 @@
-"""Commented starter topology files for ``gearsym init`` (docs/topology-format.md).
+"""Commented starter files for ``gearsym init``: topologies (docs/topology-format.md) and a
+vehicle (docs/vehicle-format.md).
 
-Each starter is a complete, valid file (it passes ``gearsym check``) that a user edits into
-their own gearbox; the comments say what every key means.
+Each starter is a complete, valid file (a topology passes ``gearsym check``, the vehicle is
+read by ``--vehicle``) that a user edits into their own; the comments say what every key
+means.
 """
 
 from __future__ import annotations
@@ -92,4 +94,38 @@ C2 = { kind = "clutch", a = "input", b = "g2" }
 2 = ["C2"]
 '''
 
-STARTERS = {"planetary": PLANETARY, "parallel": PARALLEL}
+VEHICLE = '''\
+# A vehicle and motor file, a starting point for your own (gearsym init --kind vehicle).
+# The format: docs/vehicle-format.md. Use it with `--vehicle FILE` on check, map, sweep and
+# trajectory, e.g. `gearsym check dct --shift up --speed 65 --accel 1.0 --vehicle FILE`;
+# `--set KEY=VALUE` overrides one key for one run. Every key is required; the values here are
+# the paper's example vehicle (Beaudoin & Boulet, Table 1 at half payload, and the motor of
+# its section 3.1). SI units, except n_max in rpm as on the command line.
+
+name = "my-vehicle"    # shown in outputs (default: the file's name)
+title = "My vehicle"   # free text
+
+# Vehicle and road (the road load of the paper's Eq:forces)
+m = 6500.0             # vehicle mass, kg (1 to 1e6)
+r_w = 0.3              # wheel radius, m (0.01 to 5)
+A_f = 6.0              # frontal area, m^2 (0 to 100)
+C_d = 0.7              # aerodynamic drag coefficient (0 to 5)
+C_r = 0.007            # rolling-resistance coefficient (0 to 1)
+rho = 1.2              # air density, kg/m^3 (0 to 10)
+g = 9.81               # gravity, m/s^2 (0 to 100)
+alpha = 0.0            # road slope, rad, uphill positive (-1.5 to 1.5)
+
+# Driveline between the output shaft and the wheels (section 2.1)
+k = 10000.0            # driveline stiffness, N m/rad (1 to 1e9)
+d = 75.0               # driveline damping, N m s/rad (0 to 1e9)
+
+# Motor (Assumption 1: T_avail(w) = min(T_max, P_max / w) up to n_max)
+P_max = 200000.0       # motor power limit, W (1 to 1e8)
+T_max = 450.0          # motor torque limit, N m (0.01 to 1e6)
+n_max = 8000.0         # motor speed limit, rpm (1 to 1e6)
+
+# Shift elements
+dTdt_max = 20000.0     # clutch torque application rate limit, N m/s (1 to 1e9)
+'''
+
+STARTERS = {"planetary": PLANETARY, "parallel": PARALLEL, "vehicle": VEHICLE}
