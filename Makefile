@@ -16,9 +16,21 @@ $(STAMP): pyproject.toml
 	@echo "installed gearsym into $(VENV) (log: $(VENV)/install.log)"
 	@touch $(STAMP)
 
+# The demo needs only the figures' extra (matplotlib), not the test tools (jupyter, dask,
+# ruff...): its own stamp, unless the full environment is already there.
+DEMO_STAMP := $(VENV)/.installed-demo
+$(DEMO_STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -m pip install --quiet --upgrade pip >$(VENV)/install.log 2>&1 \
+		|| { cat $(VENV)/install.log; exit 1; }
+	@$(BIN)/python -m pip install --quiet -e '.[plots]' >>$(VENV)/install.log 2>&1 \
+		|| { cat $(VENV)/install.log; exit 1; }
+	@echo "installed gearsym with its plots extra into $(VENV) (log: $(VENV)/install.log)"
+	@touch $(DEMO_STAMP)
+
 venv: $(STAMP)
 
-demo: $(STAMP)
+demo: $(if $(wildcard $(STAMP)),$(STAMP),$(DEMO_STAMP))
 	$(BIN)/gearsym check dct-owc --shift up --speed 65 --accel 1.0
 	$(BIN)/gearsym check dct --shift up --speed 65 --accel 1.0
 	$(BIN)/gearsym reproduce --out results

@@ -201,3 +201,25 @@ def test_csv_axes_hold_the_decimal_values(tmp_path):
     speeds = {float(r["speed_kmh"]) for r in csv.DictReader(text.splitlines())}
     assert speeds == {0.1, 0.2, 0.3}
     assert not any(math.isnan(x) for x in speeds)
+
+
+# ---------------------------------------------------------------- item 8: make demo
+def test_make_demo_installs_the_plots_extra_and_not_the_test_tools(tmp_path):
+    """``make -n demo`` in a fresh copy (no .venv): the install it would run is
+    ``-e '.[plots]'``; ``make -n test`` keeps ``.[test,plots]``."""
+    import shutil
+
+    make = shutil.which("make")
+    if make is None:
+        pytest.skip("no make")
+    for name in ("Makefile", "pyproject.toml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    demo = subprocess.run([make, "-n", "demo"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60).stdout
+    installs = [ln for ln in demo.splitlines() if "pip install" in ln and "-e" in ln]
+    assert installs and all("'.[plots]'" in ln for ln in installs), demo
+    assert "test" not in " ".join(installs)
+    assert "gearsym reproduce" in demo
+    test = subprocess.run([make, "-n", "test"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60).stdout
+    assert "'.[test,plots]'" in test
