@@ -223,3 +223,50 @@ def test_make_demo_installs_the_plots_extra_and_not_the_test_tools(tmp_path):
     test = subprocess.run([make, "-n", "test"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=60).stdout
     assert "'.[test,plots]'" in test
+
+
+def test_unknown_names_get_a_did_you_mean(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["boundary", "dct"])
+    assert e.value.code == 2
+    assert "did you mean `gearsym map --boundary`?" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["chek", "dct"])
+    assert "did you mean 'check'?" in capsys.readouterr().err
+    assert main(["sweep", "dct", "--shift", "1:2", "--vary", "P_mx=1e5:2e5:2", "--speed",
+                 "10:20:2", "--accel", "0:1:2"]) == 2
+    err = capsys.readouterr().err
+    assert "--vary 'P_mx': unknown name (did you mean 'P_max'?)" in err
+    assert "P_mx=0.0" not in err  # no value the user never wrote
+
+
+def test_cache_takes_format_json(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("GEARSYM_CACHE_DIR", str(tmp_path / "cache"))
+    assert main(["cache", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d == {"folder": str(tmp_path / "cache"), "entries": 0, "size_bytes": 0}
+    assert main(["ratios", str(ZF8)]) == 0  # derives zf8hp into the cache
+    capsys.readouterr()
+    assert main(["check", str(ZF8), "--shift", "1:2", "--speed", "30", "--accel", "1"]) == 0
+    capsys.readouterr()
+    assert main(["cache", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    files = [p for p in (tmp_path / "cache").rglob("*") if p.is_file()]
+    assert d["entries"] >= 1 and d["size_bytes"] == sum(p.stat().st_size for p in files)
+
+
+def test_trajectory_says_when_the_shift_starts(capsys):
+    """t_s starts in gear A before the shift; t_shift_s is 0 where the shift starts, at the
+    scenario's output speed v0 / r_w * F (by hand: the paper's vehicle, r_w = 0.3 m, dct's
+    final drive 1)."""
+    assert main(["trajectory", "dct", "--shift", "up", "--speed", "65", "--accel", "1",
+                 "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    start = d["summary"]["shift_start_s"]
+    t, ts = np.array(d["columns"]["t_s"]), np.array(d["columns"]["t_shift_s"])
+    assert start > 0 and np.allclose(ts, t - start)
+    phase = np.array(d["columns"]["phase"])
+    assert set(phase[ts < -1e-9]) == {"gear A"}
+    i = int(np.argmin(np.abs(ts)))
+    assert ts[i] == pytest.approx(0.0, abs=1e-9)
+    assert d["columns"]["w_out_rad_s"][i] == pytest.approx(65 / 3.6 / 0.3, rel=1e-9)

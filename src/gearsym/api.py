@@ -315,6 +315,15 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     if (accel is None) == (dtd is None):
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
     module = load_module(arch)
+    from .errors import did_you_mean
+    from .numeric.vehicle import KEYS
+
+    for name in vary:
+        if name not in module.PARAMETERS and name not in KEYS:
+            raise GearsymError(
+                f"--vary {name!r}: unknown name{did_you_mean(name, [*module.PARAMETERS, *KEYS])}"
+                f"; topology parameters: {', '.join(module.PARAMETERS)}; vehicle and motor: "
+                f"{', '.join(KEYS)}.")
     split_overrides({k: 0.0 for k in vary}, module.PARAMETERS, "--vary")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):

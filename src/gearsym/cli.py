@@ -297,6 +297,12 @@ def add_check_options(p: argparse.ArgumentParser) -> None:
                    help="output format (default: text); JSON goes to stdout alone")
 
 
+#: Commands a user may look for under another name, and where they are.
+COMMAND_HINTS = {"boundary": "map --boundary", "ratio": "ratios", "coefficients": "coeffs",
+                 "coeff": "coeffs", "plot": "map --out DIR", "figures": "reproduce",
+                 "simulate": "trajectory", "version": "--version"}
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that takes every negative number as a value: ``--accel -1e3``, ``-inf``
     (argparse's own pattern knows only ``-1`` and ``-1.5``). No option starts with a digit,
@@ -306,6 +312,20 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(
             r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z|-(inf|infinity|nan)\Z", re.IGNORECASE)
+
+    def error(self, message: str):
+        """argparse's error, with a did-you-mean for an unknown command (``gearsym
+        boundary`` -> ``gearsym map --boundary``)."""
+        m = re.match(r"argument COMMAND: invalid choice: '([^']*)'", message)
+        if m:
+            word = m.group(1)
+            sub = next(a for a in self._actions if isinstance(a, argparse._SubParsersAction))
+            hint = COMMAND_HINTS.get(word.lower())
+            if hint:
+                message += f"; did you mean `gearsym {hint}`?"
+            else:
+                message += did_you_mean(word, list(sub.choices))
+        super().error(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -407,7 +427,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trajectory", help="one no-jerk gearshift trajectory",
                        description="The phase-wise no-jerk trajectory of one shift (paper "
                                    "section 3.2): motor torque, speed and power, element "
-                                   "torques; CSV on stdout or files with --out.",
+                                   "torques; CSV on stdout or files with --out. Time t_s "
+                                   "starts 0.05 s before the shift, in gear A, as the "
+                                   "paper's figures do (shift_start_s in the JSON); "
+                                   "t_shift_s counts from the shift's start.",
                        epilog="Examples: gearsym trajectory dct --scenario 1 --out traj/;  "
                               "gearsym trajectory dbt --shift up --speed 60 --accel 0.8")
     p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
@@ -437,8 +460,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "a cache folder ($GEARSYM_CACHE_DIR, else "
                                    "$XDG_CACHE_HOME/gearsym, else ~/.cache/gearsym). Without "
                                    "an action: print the folder and its size.")
-    p.add_argument("action", nargs="?", choices=("clear",),
+    p.add_argument("action", nargs="?", choices=("clear",), metavar="clear",
                    help="clear: remove every derived module")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
     p.set_defaults(func=cmd_cache)
 
     from .envelope_cli import add_commands  # map and sweep (the operating envelope)
@@ -452,9 +477,16 @@ def cmd_cache(args: argparse.Namespace) -> None:
 
     if args.action == "clear":
         removed = loader.clear_cache()
+        if args.format == "json":
+            _emit_json({"folder": str(loader.cache_dir()), "removed": removed})
+            return
         print(f"removed {removed} file{'s' * (removed != 1)} from {loader.cache_dir()}")
         return
     info = loader.cache_info()
+    if args.format == "json":
+        _emit_json({"folder": str(info.folder), "entries": info.entries,
+                    "size_bytes": info.size})
+        return
     print(info.folder)
     print(f"{info.entries} derived topology module{'s' * (info.entries != 1)}, "
           f"{info.size / 1024:.1f} KiB")

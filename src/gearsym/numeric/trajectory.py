@@ -62,14 +62,19 @@ class Trajectory:
                 "peak_T_A_Nm": float(np.max(np.abs(self.T_A))),
                 "peak_T_B_Nm": float(np.max(np.abs(self.T_B))),
                 "saturated_s": float(np.sum(self.saturated) * DT),
-                "feasible": bool(not self.saturated.any()), **self.info}
+                "feasible": bool(not self.saturated.any()),
+                "shift_start_s": PRE,  # t_s runs from PRE s before the shift, in gear A
+                **self.info}
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The CSV columns, SI."""
+        """The CSV columns, SI. ``t_s`` starts :data:`PRE` s before the shift (in gear A, as
+        the paper's figures); ``t_shift_s`` counts from the shift's start."""
         return {"t_s": self.t, "phase": self.phase, "w_in_rad_s": self.w_in,
                 "w_out_rad_s": self.w_out, "T_m_Nm": self.T_m, "T_A_Nm": self.T_A,
                 "T_B_Nm": self.T_B, "P_m_W": self.P_m, "T_avail_Nm": self.T_avail,
-                "T_o_Nm": np.full_like(self.t, self.T_o), "saturated": self.saturated}
+                "T_o_Nm": np.full_like(self.t, self.T_o), "saturated": self.saturated,
+                # time since the shift started: t_s starts PRE s earlier, in gear A
+                "t_shift_s": self.t - PRE}
 
 
 def solve_phase(sh: Shift, sc: Scenario, known: dict[str, np.ndarray],
