@@ -270,3 +270,11 @@ def test_trajectory_says_when_the_shift_starts(capsys):
     i = int(np.argmin(np.abs(ts)))
     assert ts[i] == pytest.approx(0.0, abs=1e-9)
     assert d["columns"]["w_out_rad_s"][i] == pytest.approx(65 / 3.6 / 0.3, rel=1e-9)
+
+
+def test_map_boundary_json_carries_the_parameters(capsys):
+    assert main(["map", "dct", "--shift", "1:2", "--speed", "10:80:3", "--accel", "0:3:4",
+                 "--boundary", "--set", "m=2000", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["parameters"]["set"] == {"m": 2000.0}
+    assert d["parameters"]["vehicle"]["m"] == 2000.0

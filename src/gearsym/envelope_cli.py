@@ -169,8 +169,10 @@ def _print_boundary(args, maps) -> None:
     from .jsonable import jsonable
 
     if args.format == "json":
-        data = {"architecture": next(iter(maps.values())).architecture,
-                "boundary": {k: jsonable(m.boundary) for k, m in maps.items()}}
+        first = next(iter(maps.values()))
+        data = {"architecture": first.architecture,
+                "boundary": {k: jsonable(m.boundary) for k, m in maps.items()},
+                "parameters": first.parameters}
         _emit(data)
         return
     for name, m in maps.items():
