@@ -81,3 +81,36 @@ def test_the_notebooks_map_is_check_at_its_cells(executed, tmp_path):
         assert (v.feasible is None and np.isnan(cell)) or cell == float(bool(v.feasible))
     out = next(_text(c) for c in executed.cells if "of the grid" in _text(c))
     assert f"feasible on {100 * m.coverage:.0f} % of the grid" in out
+
+
+def test_the_notebook_uses_the_public_api_only(executed):
+    """No internal module (numeric.setup, numeric.check, paper.plots, ...) in a code cell:
+    the notebook teaches gearsym.check, gearsym.map, gearsym.boundary, gearsym.trajectory."""
+    code = "\n".join(c.source for c in executed.cells if c.cell_type == "code")
+    assert not re.search(r"gearsym\.(numeric|paper)\b", code)
+    for name in ("gearsym.check(", "gearsym.map(", "gearsym.boundary(", "gearsym.trajectory("):
+        assert name in code, name
+
+
+def test_the_notebook_explains_the_verdict_and_what_makes_it_feasible(executed, tmp_path):
+    """After 'NOT feasible' the notebook says why (Theorem 2: Delta_S reverses in the
+    transfer) and shows two changes that make the shift feasible: the largest feasible
+    acceleration (check on either side of it, recomputed here) and a stronger motor; the
+    trajectory with that motor never saturates, with the paper's 200 kW it does."""
+    import gearsym
+
+    text = "\n".join(c.source for c in executed.cells if c.cell_type == "markdown")
+    assert "Why not" in text and "What makes it feasible" in text and "Delta_S" in text
+    src = executed.cells[2].source
+    toml = src.split('TOPOLOGY = """', 1)[1].split('"""', 1)[0]
+    path = tmp_path / "my_dbt.toml"
+    path.write_text(toml)
+    out = next(_text(c) for c in executed.cells if "largest feasible acceleration" in _text(c))
+    a_max = float(re.search(r"at 65 km/h: ([\d.]+) m/s\^2", out).group(1))
+    assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max - 0.01).feasible is True
+    assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max + 0.01).feasible is False
+    assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.0).feasible is False
+    assert "250 kW motor instead of 200 kW: feasible = True" in out
+    sat = next(_text(c) for c in executed.cells if "saturated for" in _text(c))
+    got = dict(re.findall(r"(\d+) kW: motor saturated for ([\d.]+) s", sat))
+    assert float(got["200"]) > 0 and float(got["250"]) == 0.0

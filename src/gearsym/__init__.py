@@ -37,11 +37,12 @@ _LAZY = {
     "ratios": "gearsym.symbolic.notebook",
     "shift_model": "gearsym.symbolic.notebook",
     "substitute": "gearsym.symbolic.subs",
-    # The numeric API (no SymPy): check, map, boundary, sweep (README, "Python API").
+    # The numeric API (no SymPy): check, map, boundary, sweep, trajectory (README).
     "check": "gearsym.api",
     "map": "gearsym.api",
     "boundary": "gearsym.api",
     "sweep": "gearsym.api",
+    "trajectory": "gearsym.api",
 }
 
 __all__ = ["BUILTINS", "GearsymError", *sorted(_LAZY)]

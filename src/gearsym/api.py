@@ -1,4 +1,5 @@
-"""The Python API of the numeric path: ``check``, ``map``, ``boundary`` and ``sweep``.
+"""The Python API of the numeric path: ``check``, ``map``, ``boundary``, ``sweep`` and
+``trajectory``.
 
 The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (the verdict's
 ``to_dict()`` is exactly the JSON of ``check``). No SymPy is imported here: a built-in or a
@@ -82,6 +83,21 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     return v
 
 
+def trajectory(arch: str, shift: str, *, speed_kmh: float, accel: float,
+               transfer_time: float = 0.2, vehicle=None,
+               params: Mapping[str, float] | None = None):
+    """The no-jerk trajectory of one shift that the deciding theorem's proof constructs
+    (``gearsym trajectory``; the paper's section 3.2 and Figures T01-T07): phase by phase,
+    motor torque, speed and power and the element torques. Returns a
+    :class:`gearsym.numeric.trajectory.Trajectory`: ``columns()`` (the CSV), ``summary()``
+    (peaks, ``feasible``: the motor never saturates) and ``figure()``. Its time ``t`` starts
+    0.05 s before the shift, in gear A, as the paper's figures do."""
+    from .numeric import trajectory as traj
+
+    s = _setup(arch, shift, speed_kmh, accel, None, transfer_time, vehicle, params)
+    return traj.for_setup(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max)
+
+
 @dataclass(frozen=True)
 class ShiftMap:
     """The verdict of ``check`` on a grid speed x acceleration (or demand) for one shift.
@@ -137,6 +153,13 @@ class ShiftMap:
         if self.parameters is not None:
             out["parameters"] = self.parameters
         return jsonable(out)
+
+    def figure(self, title: str | None = None):
+        """The map as a matplotlib figure (what ``map --out`` saves: regions shaded by the
+        deciding limit, each colour in the legend, the boundary; needs ``gearsym[plots]``)."""
+        from .paper.map_figure import map_figure
+
+        return map_figure(self, title)
 
     def to_rows(self) -> list[dict]:
         """A row per point (speed-major): the table that ``--out`` writes as CSV."""

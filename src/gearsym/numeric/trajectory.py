@@ -66,6 +66,13 @@ class Trajectory:
                 "shift_start_s": PRE,  # t_s runs from PRE s before the shift, in gear A
                 **self.info}
 
+    def figure(self, title: str | None = None):
+        """Motor torque, element torques, speeds and power against time (a matplotlib
+        figure, the paper's T01-T07 style; needs ``gearsym[plots]``)."""
+        from ..paper import plots
+
+        return plots.trajectory_figure(self, title=title)
+
     def columns(self) -> dict[str, np.ndarray]:
         """The CSV columns, SI. ``t_s`` starts :data:`PRE` s before the shift (in gear A, as
         the paper's figures); ``t_shift_s`` counts from the shift's start."""
