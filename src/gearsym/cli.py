@@ -358,8 +358,10 @@ def build_parser() -> argparse.ArgumentParser:
                  "repeatable")
     p = sub.add_parser("coeffs", help="closed-form C1-C8 of a shift",
                        description="The reduced equations of a shift in the paper's C-form: "
-                                   "I_in w_in' = C1 X + C2 Y + C3 T_A + C4 T_B, "
-                                   "I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.")
+                                   "I_in w_in' = C1 X + C2 Y + C3 T_off + C4 T_on, "
+                                   "I_out w_out' = C5 X + C6 Y + C7 T_off + C8 T_on "
+                                   "(T_off: the off-going element's torque, T_on: the "
+                                   "on-coming's).")
     common(p, ("text", "latex", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
     p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)

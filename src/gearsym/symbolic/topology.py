@@ -76,6 +76,14 @@ class Planetary:
     ring: str | None
     carrier: str | None
     ratio: sp.Expr
+    planet_inertia: sp.Expr = sp.Integer(0)  # one planet's inertia about its own axis
+    planets: sp.Expr = sp.Integer(1)  # how many planets share it
+
+    def planet_gain(self) -> sp.Expr:
+        """``g`` of a simple set's planet spin ``omega_p = omega_c + g (omega_r - omega_c)``:
+        the planet meshes the ring inside, ``z_r / z_p``, with ``z_r = z_s + 2 z_p`` (sun,
+        planets and ring of one module on one axis), so ``g = 2 beta / (beta - 1)``."""
+        return 2 * self.ratio / (self.ratio - 1)
 
 
 @dataclass(frozen=True)
@@ -365,7 +373,8 @@ def _set_ratio(scope: _Scope, key: str, spec: dict, ptype: str) -> sp.Expr:
 def _planetary_set(scope: _Scope, i: int, spec: object, taken: dict[str, str]) -> Planetary:
     source = scope.source
     key = f"planetary[{i}]"
-    _check_keys(source, key, spec, {"name", "type", "sun", "ring", "carrier", "ratio", "teeth"})
+    _check_keys(source, key, spec, {"name", "type", "sun", "ring", "carrier", "ratio", "teeth",
+                                    "planet_inertia", "planets"})
     pname = spec.get("name", f"P{i + 1}")
     _identifier(source, f"{key}.name", pname, "a planetary set name")
     _claim(source, taken, f"{key}.name", pname, "planetary set")
@@ -382,7 +391,34 @@ def _planetary_set(scope: _Scope, i: int, spec: object, taken: dict[str, str]) -
         raise _fail(source, key, None, "sun, ring and carrier must be three different "
                     f"shafts (got {spec['sun']}, {spec['ring']}, {spec['carrier']}).")
     ratio = _set_ratio(scope, key, spec, ptype)
-    return Planetary(pname, ptype, members["sun"], members["ring"], members["carrier"], ratio)
+    inertia, count = _planets(scope, key, spec, ptype, ratio)
+    return Planetary(pname, ptype, members["sun"], members["ring"], members["carrier"], ratio,
+                     inertia, count)
+
+
+def _planets(scope: _Scope, key: str, spec: dict, ptype: str,
+             ratio: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """``planet_inertia`` (each planet's inertia about its own axis, default 0: massless
+    planets, their orbiting mass lumped into the carrier) and ``planets`` (their count)."""
+    source = scope.source
+    inertia = _expression(scope, f"{key}.planet_inertia", spec.get("planet_inertia", 0))
+    count = spec.get("planets", 1)
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 64:
+        raise _fail(source, f"{key}.planets", count, "the number of planets must be a whole "
+                    "number from 1 to 64.")
+    value = _at_defaults(scope, inertia)
+    if not (value.is_extended_real and value.is_finite and value >= 0):
+        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
+                    f"a planet's inertia must not be negative (it is {value}).")
+    if inertia != 0 and ptype != "simple":
+        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
+                    "planet inertia is derived for simple sets only so far (a double-pinion "
+                    "set's two pinions need their own tooth counts); lump it into the carrier.")
+    if inertia != 0 and not _at_defaults(scope, ratio) > 1:
+        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
+                    "a simple set with planets needs a ring/sun ratio above 1 (ring teeth = "
+                    "sun teeth + 2 planet teeth).")
+    return inertia, sp.Integer(count)
 
 
 def _planetary_sets(scope: _Scope, raw: object, taken: dict[str, str]) -> list[Planetary]:
