@@ -98,8 +98,81 @@ def test_bad_planets_are_refused(extra, words):
         _model(extra)
 
 
-def test_double_pinion_planet_inertia_is_refused_with_a_reason():
-    text = (BASE % 'planet_inertia = "I_p"').replace('ratio = "beta"',
-                                                     'type = "double-pinion"\nratio = "beta"')
-    with pytest.raises(GearsymError, match="simple sets only"):
-        parse(text, "planets.toml")
+DOUBLE = """
+name = "double"
+[parameters]
+I_m = 0.3
+I_out = 0.05
+I_c = 0.04
+I_i = 0.001
+I_o = 0.0015
+c_m = 0.02
+c_o = 0.04
+[shafts]
+input   = { inertia = "I_m",   damping = "c_m", role = "input" }
+output  = { inertia = "I_out", damping = "c_o", role = "output" }
+carrier = { inertia = "I_c" }
+[[planetary]]
+name = "P1"
+type = "double-pinion"
+sun = "input"
+ring = "output"
+carrier = "carrier"
+teeth = { sun = 30, ring = 66 }
+%s
+[elements]
+B1 = { kind = "brake", shaft = "carrier" }
+C2 = { kind = "clutch", a = "input", b = "output" }
+[gears]
+1 = ["B1"]
+2 = ["C2"]
+"""
+
+
+def test_double_pinion_planets_against_an_independent_lagrangian():
+    """Sun -> inner pinion (18 teeth) -> outer pinion (20) -> ring, 4 pairs; free speeds sun
+    (input) and ring (output); the carrier from the double-pinion Willis equation."""
+    extra = ('planet_inertia = { inner = "I_i", outer = "I_o" }\nplanets = 4\n'
+             "planet_teeth = { inner = 18, outer = 20 }")
+    top = parse(DOUBLE % extra, "double.toml")
+    sm = analyze(top).shift("1:2")
+    S = top.symbols
+    I_m, I_out, I_c, I_i, I_o = (S[k] for k in ("I_m", "I_out", "I_c", "I_i", "I_o"))
+    w_s, w_r = sp.symbols("w_s w_r", real=True)
+    z_s, z_r, z_i, z_o = 30, 66, 18, 20
+    # Willis (double pinion): w_s - w_c = (z_r / z_s)(w_r - w_c)
+    beta = sp.Rational(z_r, z_s)
+    w_c = (beta * w_r - w_s) / (beta - 1)
+    w_i = w_c - sp.Rational(z_s, z_i) * (w_s - w_c)     # sun outside the inner pinion
+    w_o = w_c - sp.Rational(z_i, z_o) * (w_i - w_c)     # inner outside the outer pinion
+    assert sp.simplify((w_o - w_c) - sp.Rational(z_r, z_o) * (w_r - w_c)) == 0  # ring mesh
+    energy = (I_m * w_s**2 + I_out * w_r**2 + I_c * w_c**2
+              + 4 * (I_i * w_i**2 + I_o * w_o**2)) / 2
+    q = (w_s, w_r)
+    M = sp.Matrix(2, 2, lambda i, j: sp.diff(energy, q[i], q[j]))
+    assert sp.simplify(sm.mass_matrix - M) == sp.zeros(2, 2)
+    C = sm.coefficients
+    scale = sp.diag(I_m, I_out)
+    got = sp.Matrix([[C["C1"], C["C2"], C["C3"], C["C4"]], [C["C5"], C["C6"], C["C7"], C["C8"]]])
+    want = scale * M.inv() * sp.Matrix.hstack(sp.eye(2), sm.element_matrix)
+    assert sp.simplify(got - want) == sp.zeros(2, 4)
+    plain = analyze(parse(DOUBLE % "", "double.toml")).shift("1:2")
+    zero = analyze(parse(DOUBLE % extra.replace('"I_i"', '"0"').replace('"I_o"', '"0"'),
+                         "double.toml")).shift("1:2")
+    assert zero.coefficients == plain.coefficients and zero.mass_matrix == plain.mass_matrix
+
+
+@pytest.mark.parametrize("extra, words", [
+    ('planet_inertia = "I_i"', "is a table { inner = EXPR, outer = EXPR }"),
+    ('planet_inertia = { inner = "I_i", outer = "I_o" }', "needs its tooth counts"),
+    ('planet_inertia = { inner = "I_i", outer = "I_o" }\n'
+     'planet_teeth = { inner = 18, outer = -2 }', "needs its tooth counts"),
+])
+def test_double_pinion_planets_need_their_teeth(extra, words):
+    with pytest.raises(GearsymError, match=words):
+        parse(DOUBLE % extra, "double.toml")
+
+
+def test_a_simple_sets_planets_follow_from_its_ratio():
+    with pytest.raises(GearsymError, match="planet_teeth is for double-pinion sets"):
+        _model('planet_inertia = "I_p"\nplanet_teeth = { inner = 18, outer = 20 }')

@@ -527,8 +527,8 @@ def _rule_values(top: Topology) -> dict[str, sp.Expr]:
         out[f"damping:{s.name}"] = s.damping
     for p in top.planetary:
         out[f"{'double-pinion' if p.type == 'double-pinion' else 'simple'}:{p.name}"] = p.ratio
-        if p.planet_inertia != 0:
-            out[f"inertia:{p.name} planets"] = p.planet_inertia
+        for label, inertia, _ in p.pinions:
+            out[f"inertia:{p.name} {label}"] = inertia
     for m in top.meshes:
         out[f"mesh:{m.index}"] = m.ratio
     out["final_drive:F"] = top.final_drive

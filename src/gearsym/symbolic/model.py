@@ -129,20 +129,19 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
                     for j in range(2):
                         acc[i][j] += term[i][j]
 
-    # Planets (simple sets): their spin about their own axes is a rigid combination of the
-    # set's carrier and ring speeds, so their kinetic energy (n/2) I_p omega_p^2 adds
-    # n I_p s_p s_p^T to M like a shaft's (the constraint forces do no work).
+    # Planets: their spin about their own axes is a rigid combination of the set's carrier
+    # and sun speeds (Planetary.pinions, Willis), so their kinetic energy I_p omega_p^2 / 2
+    # adds I_p s_p s_p^T to M like a shaft's (the constraint forces do no work).
     for ps in top.planetary:
-        if ps.planet_inertia == 0:
-            continue
-        sc, sr = (kin.speed[x] if x is not HOUSING else (zero, zero)
-                  for x in (ps.carrier, ps.ring))
-        g = field(ps.planet_gain())
-        sp_ = [sc[i] + g * (sr[i] - sc[i]) for i in range(2)]
-        term = outer(field(ps.planets * ps.planet_inertia), sp_)
-        for i in range(2):
-            for j in range(2):
-                M[i][j] += term[i][j]
+        sc, ss = (kin.speed[x] if x is not HOUSING else (zero, zero)
+                  for x in (ps.carrier, ps.sun))
+        for _, inertia, gain in ps.pinions:
+            g = field(gain)
+            s_p = [sc[i] + g * (ss[i] - sc[i]) for i in range(2)]
+            term = outer(field(inertia), s_p)
+            for i in range(2):
+                for j in range(2):
+                    M[i][j] += term[i][j]
 
     def column(element: str):
         e = top.element(element)

@@ -43,9 +43,10 @@ def check_values(an: Analysis, values: dict[sp.Symbol, sp.Rational], where: str)
                        f"the C-form scales by the {role} shaft's inertia, so it must be "
                        "positive.")
     for p in top.planetary:
-        if p.planet_inertia != 0 and not positive(at(p.planet_inertia), True):
-            raise fail(f"planetary.{p.name}.planet_inertia", p.planet_inertia,
-                       at(p.planet_inertia), "a planet's inertia must not be negative.")
+        for _, inertia, _ in p.pinions:
+            if not positive(at(inertia), True):
+                raise fail(f"planetary.{p.name}.planet_inertia", inertia, at(inertia),
+                           "a planet's inertia must not be negative.")
         value = at(p.ratio)
         if not positive(value, False):
             raise fail(f"planetary.{p.name}.ratio", p.ratio, value,

@@ -76,14 +76,10 @@ class Planetary:
     ring: str | None
     carrier: str | None
     ratio: sp.Expr
-    planet_inertia: sp.Expr = sp.Integer(0)  # one planet's inertia about its own axis
-    planets: sp.Expr = sp.Integer(1)  # how many planets share it
-
-    def planet_gain(self) -> sp.Expr:
-        """``g`` of a simple set's planet spin ``omega_p = omega_c + g (omega_r - omega_c)``:
-        the planet meshes the ring inside, ``z_r / z_p``, with ``z_r = z_s + 2 z_p`` (sun,
-        planets and ring of one module on one axis), so ``g = 2 beta / (beta - 1)``."""
-        return 2 * self.ratio / (self.ratio - 1)
+    #: The spinning planets: ``(label, inertia, gain)`` per kind of pinion, ``inertia`` the
+    #: sum over that kind's pinions (count x each) about their own axes and ``gain`` their
+    #: spin ``omega_p = omega_c + gain (omega_s - omega_c)``. Empty: massless planets.
+    pinions: tuple[tuple[str, sp.Expr, sp.Expr], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -374,7 +370,7 @@ def _planetary_set(scope: _Scope, i: int, spec: object, taken: dict[str, str]) -
     source = scope.source
     key = f"planetary[{i}]"
     _check_keys(source, key, spec, {"name", "type", "sun", "ring", "carrier", "ratio", "teeth",
-                                    "planet_inertia", "planets"})
+                                    "planet_inertia", "planets", "planet_teeth"})
     pname = spec.get("name", f"P{i + 1}")
     _identifier(source, f"{key}.name", pname, "a planetary set name")
     _claim(source, taken, f"{key}.name", pname, "planetary set")
@@ -391,34 +387,72 @@ def _planetary_set(scope: _Scope, i: int, spec: object, taken: dict[str, str]) -
         raise _fail(source, key, None, "sun, ring and carrier must be three different "
                     f"shafts (got {spec['sun']}, {spec['ring']}, {spec['carrier']}).")
     ratio = _set_ratio(scope, key, spec, ptype)
-    inertia, count = _planets(scope, key, spec, ptype, ratio)
     return Planetary(pname, ptype, members["sun"], members["ring"], members["carrier"], ratio,
-                     inertia, count)
+                     _planets(scope, key, spec, ptype, ratio))
 
 
 def _planets(scope: _Scope, key: str, spec: dict, ptype: str,
-             ratio: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-    """``planet_inertia`` (each planet's inertia about its own axis, default 0: massless
-    planets, their orbiting mass lumped into the carrier) and ``planets`` (their count)."""
+             ratio: sp.Expr) -> tuple[tuple[str, sp.Expr, sp.Expr], ...]:
+    """The spinning planets of a set (:attr:`Planetary.pinions`) from ``planet_inertia``
+    (each planet's inertia about its own axis, default 0: massless planets, their orbiting
+    mass lumped into the carrier), ``planets`` (how many) and, for a double-pinion set,
+    ``planet_teeth``. Every mesh is a rolling contact of one module (Willis):
+
+    - simple: the planet meshes the sun outside and the ring inside, ``z_r = z_s + 2 z_p``,
+      so ``omega_p - omega_c = -(z_s / z_p)(omega_s - omega_c)``, ``z_s/z_p = 2/(beta - 1)``;
+    - double-pinion: the sun meshes the inner pinion, the inner the outer, the outer the
+      ring: ``omega_i - omega_c = -(z_s / z_i)(omega_s - omega_c)`` and
+      ``omega_o - omega_c = +(z_s / z_o)(omega_s - omega_c)``.
+    """
     source = scope.source
-    inertia = _expression(scope, f"{key}.planet_inertia", spec.get("planet_inertia", 0))
+    raw = spec.get("planet_inertia", 0)
     count = spec.get("planets", 1)
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 64:
         raise _fail(source, f"{key}.planets", count, "the number of planets must be a whole "
                     "number from 1 to 64.")
-    value = _at_defaults(scope, inertia)
-    if not (value.is_extended_real and value.is_finite and value >= 0):
-        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
-                    f"a planet's inertia must not be negative (it is {value}).")
-    if inertia != 0 and ptype != "simple":
-        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
-                    "planet inertia is derived for simple sets only so far (a double-pinion "
-                    "set's two pinions need their own tooth counts); lump it into the carrier.")
-    if inertia != 0 and not _at_defaults(scope, ratio) > 1:
-        raise _fail(source, f"{key}.planet_inertia", spec.get("planet_inertia"),
-                    "a simple set with planets needs a ring/sun ratio above 1 (ring teeth = "
-                    "sun teeth + 2 planet teeth).")
-    return inertia, sp.Integer(count)
+    if ptype == "simple":
+        if "planet_teeth" in spec:
+            raise _fail(source, f"{key}.planet_teeth", spec["planet_teeth"], "a simple set's "
+                        "planets follow from its ratio (ring teeth = sun teeth + 2 planet "
+                        "teeth); planet_teeth is for double-pinion sets.")
+        parts = {"planets": raw}
+    else:
+        if raw == 0:
+            parts = {}
+        elif not isinstance(raw, dict) or set(raw) != {"inner", "outer"}:
+            raise _fail(source, f"{key}.planet_inertia", raw, "a double-pinion set's planet "
+                        "inertia is a table { inner = EXPR, outer = EXPR } (each pinion's).")
+        else:
+            parts = {"inner pinions": raw["inner"], "outer pinions": raw["outer"]}
+    inertias = {}
+    for label, text in parts.items():
+        where = f"{key}.planet_inertia" + ("" if label == "planets" else f".{label.split()[0]}")
+        e = _expression(scope, where, text)
+        value = _at_defaults(scope, e)
+        if not (value.is_extended_real and value.is_finite and value >= 0):
+            raise _fail(source, where, text, f"a planet's inertia must not be negative (it is "
+                        f"{value}).")
+        if e != 0:
+            inertias[label] = e
+    if not inertias:
+        return ()
+    if ptype == "simple":
+        if not _at_defaults(scope, ratio) > 1:
+            raise _fail(source, f"{key}.planet_inertia", raw, "a simple set with planets needs "
+                        "a ring/sun ratio above 1 (ring teeth = sun teeth + 2 planet teeth).")
+        return (("planets", count * inertias["planets"], -2 / (ratio - 1)),)
+    teeth = spec.get("teeth")
+    pt = spec.get("planet_teeth")
+    ok = isinstance(pt, dict) and set(pt) == {"inner", "outer"} and all(
+        isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in pt.values())
+    if not isinstance(teeth, dict) or not ok:
+        raise _fail(source, f"{key}.planet_teeth", pt, "a double-pinion set with planet "
+                    "inertia needs its tooth counts: teeth = { sun = N, ring = N } and "
+                    "planet_teeth = { inner = N, outer = N }.")
+    z_s = teeth["sun"]
+    gains = {"inner pinions": sp.Rational(-z_s, pt["inner"]),
+             "outer pinions": sp.Rational(z_s, pt["outer"])}
+    return tuple((label, count * e, gains[label]) for label, e in inertias.items())
 
 
 def _planetary_sets(scope: _Scope, raw: object, taken: dict[str, str]) -> list[Planetary]:
