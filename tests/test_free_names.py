@@ -203,7 +203,10 @@ def _check_json(path: Path, out_dir: Path) -> list[dict]:
         rc, out, err = _run(["check", str(out_dir), "--shift", shift, "--speed", "40",
                              "--accel", "1.0", "--format", "json"])
         assert rc == 0, err
-        answers.append(json.loads(out))
+        answer = json.loads(out)
+        # The parameters used carry the file's own names: compare their values, in order.
+        answer["parameters"]["topology"] = list(answer["parameters"]["topology"].values())
+        answers.append(answer)
     return answers
 
 
