@@ -1,4 +1,5 @@
-"""The Python API of the numeric path: ``check``, ``map``, ``boundary`` and ``sweep``.
+"""The Python API of the numeric path: ``check``, ``map``, ``boundary``, ``sweep`` and
+``trajectory``.
 
 The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (the verdict's
 ``to_dict()`` is exactly the JSON of ``check``). No SymPy is imported here: a built-in or a
@@ -7,7 +8,9 @@ The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (th
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -90,7 +93,23 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
 
         v = decide(s.shift, s.scenario, s.motor, v, method, transfer_time,
                    s.vehicle.dTdt_max, max_sync_time)
+    v.parameters = s.parameters()
     return v
+
+
+def trajectory(arch: str, shift: str, *, speed_kmh: float, accel: float,
+               transfer_time: float = 0.2, vehicle=None,
+               params: Mapping[str, float] | None = None):
+    """The no-jerk trajectory of one shift that the deciding theorem's proof constructs
+    (``gearsym trajectory``; the paper's section 3.2 and Figures T01-T07): phase by phase,
+    motor torque, speed and power and the element torques. Returns a
+    :class:`gearsym.numeric.trajectory.Trajectory`: ``columns()`` (the CSV), ``summary()``
+    (peaks, ``feasible``: the motor never saturates) and ``figure()``. Its time ``t`` starts
+    0.05 s before the shift, in gear A, as the paper's figures do."""
+    from .numeric import trajectory as traj
+
+    s = _setup(arch, shift, speed_kmh, accel, None, transfer_time, vehicle, params)
+    return traj.for_setup(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max)
 
 
 @dataclass(frozen=True)
@@ -112,6 +131,7 @@ class ShiftMap:
     paper_vehicle: bool = False
     boundary: dict | None = None
     upshift: bool = True
+    parameters: dict | None = None  # what the map used (Setup.parameters)
 
     def __getitem__(self, name: str) -> np.ndarray:
         from .numeric.envelope import CODES, decode
@@ -144,7 +164,16 @@ class ShiftMap:
                 out[k] = f[k]
         if self.boundary is not None:
             out["boundary"] = self.boundary
+        if self.parameters is not None:
+            out["parameters"] = self.parameters
         return jsonable(out)
+
+    def figure(self, title: str | None = None):
+        """The map as a matplotlib figure (what ``map --out`` saves: regions shaded by the
+        deciding limit, each colour in the legend, the boundary; needs ``gearsym[plots]``)."""
+        from .paper.map_figure import map_figure
+
+        return map_figure(self, title)
 
     def to_rows(self) -> list[dict]:
         """A row per point (speed-major): the table that ``--out`` writes as CSV."""
@@ -237,7 +266,8 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
                                       speeds, axis, values, f,
                                       vehicle is None and s.vehicle.name == "paper"
-                                      and not _vehicle_params(params), b, s.shift.upshift)
+                                      and not _vehicle_params(params), b, s.shift.upshift,
+                                      s.parameters())
     return maps if shift == "all" else next(iter(maps.values()))
 
 
@@ -323,8 +353,12 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
           transfer_profile: str = "rate-limited") -> dict:
     """A map for every combination of ``vary`` (``{NAME: "LO:HI:N" | (LO, HI, N) | values}``,
     topology, vehicle or motor parameters) and each design's coverage, ranked (highest
-    first). Runs on Dask distributed: a local cluster of ``workers`` processes by default,
-    or the cluster at ``scheduler`` (``tcp://HOST:PORT``); the result is the same."""
+    first). By default the designs run on a local Dask cluster of threads in this process
+    (``gearsym[sweep]``; a script needs no ``if __name__ == "__main__":`` guard), or one after
+    the other without Dask where it is not installed; ``workers=N`` runs them on a local
+    Dask cluster of N worker processes (a script that starts one needs the guard, as every
+    ``multiprocessing`` program does; ``workers=1`` without Dask runs here), ``scheduler``
+    (``tcp://HOST:PORT``) on that Dask cluster. The result is the same either way."""
     from .numeric.loader import load_module
     from .numeric.setup import split_overrides
 
@@ -333,7 +367,24 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     if (accel is None) == (dtd is None):
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
     module = load_module(arch)
+    from .errors import did_you_mean
+    from .numeric.vehicle import KEYS
+
+    for name in vary:
+        if name not in module.PARAMETERS and name not in KEYS:
+            raise GearsymError(
+                f"--vary {name!r}: unknown name{did_you_mean(name, [*module.PARAMETERS, *KEYS])}"
+                f"; topology parameters: {', '.join(module.PARAMETERS)}; vehicle and motor: "
+                f"{', '.join(KEYS)}.")
     split_overrides({k: 0.0 for k in vary}, module.PARAMETERS, "--vary")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise GearsymError(f"workers {workers!r}: must be a whole number, at least 1.")
+    if (scheduler is not None or (workers or 1) > 1) and not _have_dask():
+        raise GearsymError(("--scheduler" if scheduler is not None else f"--workers {workers}")
+                           + " runs on Dask distributed, which is not installed: pip install "
+                           "'gearsym[sweep]' (without it a sweep runs in this process: leave "
+                           "out --scheduler and --workers).")
     designs = sweep_designs(vary)
     speeds = _values(speed_kmh, "--speed")
     axis = "accel_mps2" if accel is not None else "dtd_percent"
@@ -345,26 +396,80 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
         p = {**(params or {}), **extreme}
         _setup(arch, _shifts(module, shift, p)[0], float(speeds[0]), 0.0, None, transfer_time,
                vehicle, p)
-    results = _run_dask(designs, scheduler, workers, progress,
-                        lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,
-                                   params, d, max_sync_time, transfer_profile))
+    task = lambda d: (arch, shift, speeds, values, axis, transfer_time, vehicle,  # noqa: E731
+                      params, d, max_sync_time, transfer_profile)
+    if scheduler is None and workers in (None, 1) and not _have_dask():
+        results = _run_here(designs, progress, task)
+    else:
+        results = _run_dask(designs, scheduler, workers, progress, task)
     ranked = sorted(results, key=lambda r: -r["coverage"])
+    from .numeric.setup import used_parameters
+    from .numeric.vehicle import Vehicle, load_vehicle
+
+    topo, veh_set = split_overrides(params or {}, module.PARAMETERS)
+    veh = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     out = {"architecture": architecture_name(arch, module.NAME), "shift": shift,
-           "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked}
+           "speed_kmh": speeds, axis: values, "varied": list(vary), "designs": ranked,
+           "parameters": used_parameters(topo, veh.with_overrides(veh_set) if veh_set else veh,
+                                         params or {}),
+           "transfer_time_s": transfer_time,
+           "max_sync_time_s": max_sync_time}
     return jsonable(out)
+
+
+def _have_dask() -> bool:
+    """Whether Dask distributed (the ``sweep`` extra) can be imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("distributed") is not None
+
+
+def _run_here(designs, progress, args: Callable) -> list[dict]:
+    """Every design in this process, one after the other (no Dask)."""
+    bar = _Progress("sweep", progress)
+    results = []
+    for d in designs:
+        results.append(_design(*args(d)))
+        bar(len(results), len(designs))
+    return results
+
+
+@contextlib.contextmanager
+def _no_phantom_main():
+    """Dask starts its workers with multiprocessing's spawn, which re-imports the main
+    module from ``__main__.__file__``; a program read from stdin has ``"<stdin>"`` there, a
+    file that does not exist, and every worker fails to start. The workers run
+    :func:`_design`, never the main module, so such a ``__file__`` is hidden while they
+    start (a real script keeps it: it needs the ``__main__`` guard, README shows it)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hide = isinstance(path, str) and not os.path.exists(path)
+    if hide:
+        del main.__file__
+    try:
+        yield
+    finally:
+        if hide:
+            main.__file__ = path
 
 
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
         from distributed import Client, LocalCluster, as_completed
-    except ImportError:  # pragma: no cover - the sweep extra is missing
+    except ImportError:  # pragma: no cover - sweep() checks first
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
     cluster = None
     try:
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+        if scheduler is None and workers is None:  # local by default: threads, no spawn
+            # (a script pasted without the __main__ guard, or read from stdin, still runs)
+            cluster = LocalCluster(n_workers=1, threads_per_worker=os.cpu_count() or 1,
+                                   processes=False, dashboard_address=None)
+            client = Client(cluster)
+        elif scheduler is None:
+            with _no_phantom_main():
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None)
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout=10)

@@ -71,6 +71,14 @@ def _value(expr: sp.Expr, values: dict) -> float:
     return float(result)
 
 
+def _used(args: argparse.Namespace, values: dict) -> dict:
+    """``parameters`` and ``set`` of a symbolic command's JSON: every parameter's value the
+    numbers were computed with (the defaults and ``--set``), and the ``--set`` values alone."""
+    given = {name: number for name, _, number in map(_assignment, args.set)}
+    return {"parameters": {"topology": {s.name: float(v) for s, v in values.items()}},
+            "set": given}
+
+
 def _emit_json(data: object) -> None:
     json.dump(jsonable(data), sys.stdout, indent=2, allow_nan=False)  # strict JSON
     sys.stdout.write("\n")
@@ -100,11 +108,12 @@ def cmd_ratios(args: argparse.Namespace) -> None:
             "topology": top.name, "final_drive": F,
             "gears": [{"gear": g.name, "engaged": list(g.engaged), "ratio": r,
                        "total_ratio": r * F, "ratio_expr": str(g.ratio)} for g, r in rows],
-            "shifts": list(an.shifts),
+            "shifts": list(an.shifts), **_used(args, values),
         })
         return
     print(f"{top.name}: {top.title}" if top.title else top.name)
-    print(f"final drive {top.final_drive} = {F:g}; ratio = input speed / output-shaft speed")
+    drive = f"{F:g}" if top.final_drive.is_number else f"{top.final_drive} = {F:g}"
+    print(f"final drive {drive}; ratio = input speed / output-shaft speed")
     header = ("gear", "engaged", "ratio", "total", "closed form")
     table = [(g.name, " ".join(g.engaged), f"{r:.4f}", f"{r * F:.4f}", str(g.ratio))
              for g, r in rows]
@@ -136,7 +145,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b,
-            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            "substitutions": dict(a.split("=", 1) for a in args.subs), **_used(args, values),
             **printing.coefficients_json(sm, lambda v: _value(v, values)),
         })
         return
@@ -151,7 +160,7 @@ def cmd_coeffs(args: argparse.Namespace) -> None:
 # ---------------------------------------------------------------- equations
 def cmd_equations(args: argparse.Namespace) -> None:
     from .symbolic import driveline, printing
-    from .symbolic.model import w_in, w_out
+    from .symbolic.model import T_o, w_in, w_out
 
     sm, values, note = _shift_model(args)
     top = sm.topology
@@ -162,7 +171,7 @@ def cmd_equations(args: argparse.Namespace) -> None:
         _emit_json({
             "topology": top.name, "shift": sm.name,
             "off_going": sm.element_a, "on_coming": sm.element_b, "locked": list(sm.common),
-            "substitutions": dict(a.split("=", 1) for a in args.subs),
+            "substitutions": dict(a.split("=", 1) for a in args.subs), **_used(args, values),
             "speeds": {k: [str(a), str(b)] for k, (a, b) in sm.speed.items()},
             "mass_matrix": [[str(x) for x in M.row(i)] for i in range(2)],
             "damping_matrix": [[str(x) for x in D.row(i)] for i in range(2)],
@@ -181,8 +190,8 @@ def cmd_equations(args: argparse.Namespace) -> None:
     out.append("\nShaft speeds (kinematics, in the free speeds w_in, w_out):")
     for shaft, (a, b) in sm.speed.items():
         out.append(f"  w_{shaft} = {a * w_in + b * w_out}")
-    out.append("\nMass-matrix form  M q' = -D q + [T_m, -T_o/F] + B [T_A, T_B],  "
-               "q = [w_in, w_out]:")
+    out.append(f"\nMass-matrix form  M q' = -D q + [T_m, {-T_o / top.final_drive}] + B "
+               f"[{printing.SLOT_A}, {printing.SLOT_B}],  q = [w_in, w_out]:")
     for name, mat in (("M", M), ("D", D), ("B", B)):
         for i in range(2):
             out.append(f"  {name}[{i},:] = [{mat[i, 0]},  {mat[i, 1]}]")
@@ -219,6 +228,10 @@ def cmd_init(args: argparse.Namespace) -> None:
             f.write(STARTERS[args.kind])
     except OSError as exc:
         raise GearsymError(f"{args.file}: cannot be written ({exc.strerror}).") from None
+    if args.kind == "vehicle":
+        print(f"wrote {args.file}: a vehicle and motor starter; try `gearsym check dct --shift "
+              f"up --speed 65 --accel 1.0 --vehicle {args.file}`")
+        return
     print(f"wrote {args.file}: a {args.kind} starter; try `gearsym ratios {args.file}`")
 
 
@@ -256,6 +269,7 @@ def cmd_check(args: argparse.Namespace) -> None:
 
         v = decide(s.shift, s.scenario, s.motor, v, args.method, args.transfer_time,
                    s.vehicle.dTdt_max, args.max_sync_time)
+    v.parameters = s.parameters()
     if args.format == "json":
         _emit_json(v.to_dict())
         return
@@ -303,6 +317,12 @@ def add_check_options(p: argparse.ArgumentParser) -> None:
                    help="output format (default: text); JSON goes to stdout alone")
 
 
+#: Commands a user may look for under another name, and where they are.
+COMMAND_HINTS = {"boundary": "map --boundary", "ratio": "ratios", "coefficients": "coeffs",
+                 "coeff": "coeffs", "plot": "map --out DIR", "figures": "reproduce",
+                 "simulate": "trajectory", "version": "--version"}
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that takes every negative number as a value: ``--accel -1e3``, ``-inf``
     (argparse's own pattern knows only ``-1`` and ``-1.5``). No option starts with a digit,
@@ -312,6 +332,20 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(
             r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z|-(inf|infinity|nan)\Z", re.IGNORECASE)
+
+    def error(self, message: str):
+        """argparse's error, with a did-you-mean for an unknown command (``gearsym
+        boundary`` -> ``gearsym map --boundary``)."""
+        m = re.match(r"argument COMMAND: invalid choice: '([^']*)'", message)
+        if m:
+            word = m.group(1)
+            sub = next(a for a in self._actions if isinstance(a, argparse._SubParsersAction))
+            hint = COMMAND_HINTS.get(word.lower())
+            if hint:
+                message += f"; did you mean `gearsym {hint}`?"
+            else:
+                message += did_you_mean(word, list(sub.choices))
+        super().error(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -344,8 +378,10 @@ def build_parser() -> argparse.ArgumentParser:
                  "repeatable")
     p = sub.add_parser("coeffs", help="closed-form C1-C8 of a shift",
                        description="The reduced equations of a shift in the paper's C-form: "
-                                   "I_in w_in' = C1 X + C2 Y + C3 T_A + C4 T_B, "
-                                   "I_out w_out' = C5 X + C6 Y + C7 T_A + C8 T_B.")
+                                   "I_in w_in' = C1 X + C2 Y + C3 T_off + C4 T_on, "
+                                   "I_out w_out' = C5 X + C6 Y + C7 T_off + C8 T_on "
+                                   "(T_off: the off-going element's torque, T_on: the "
+                                   "on-coming's).")
     common(p, ("text", "latex", "json"))
     p.add_argument("--shift", metavar="A:B", help=shift_help)
     p.add_argument("--subs", action="append", default=[], metavar="NAME=EXPR", help=subs_help)
@@ -367,11 +403,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="target folder")
     p.set_defaults(func=cmd_derive)
 
-    p = sub.add_parser("init", help="write a commented starter topology file",
+    p = sub.add_parser("init", help="write a commented starter topology or vehicle file",
                        description="Write a commented topology file that passes `check`, to "
-                                   "edit into your own gearbox (docs/topology-format.md).")
-    p.add_argument("--kind", choices=("planetary", "parallel"), default="planetary",
-                   help="a planetary two-speed (default) or a parallel-shaft dual-clutch")
+                                   "edit into your own gearbox (docs/topology-format.md), or "
+                                   "with --kind vehicle a vehicle and motor file for "
+                                   "--vehicle (docs/vehicle-format.md).")
+    p.add_argument("--kind", choices=("planetary", "parallel", "vehicle"), default="planetary",
+                   help="a planetary two-speed (default), a parallel-shaft dual-clutch, or a "
+                        "vehicle and motor file")
     p.add_argument("file", type=Path, metavar="FILE", help="the file to create (never "
                    "overwritten)")
     p.set_defaults(func=cmd_init)
@@ -415,7 +454,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trajectory", help="one no-jerk gearshift trajectory",
                        description="The phase-wise no-jerk trajectory of one shift (paper "
                                    "section 3.2): motor torque, speed and power, element "
-                                   "torques; CSV on stdout or files with --out.",
+                                   "torques; CSV on stdout or files with --out. Time t_s "
+                                   "starts 0.05 s before the shift, in gear A, as the "
+                                   "paper's figures do (shift_start_s in the JSON); "
+                                   "t_shift_s counts from the shift's start.",
                        epilog="Examples: gearsym trajectory dct --scenario 1 --out traj/;  "
                               "gearsym trajectory dbt --shift up --speed 60 --accel 0.8")
     p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
@@ -451,8 +493,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "a cache folder ($GEARSYM_CACHE_DIR, else "
                                    "$XDG_CACHE_HOME/gearsym, else ~/.cache/gearsym). Without "
                                    "an action: print the folder and its size.")
-    p.add_argument("action", nargs="?", choices=("clear",),
+    p.add_argument("action", nargs="?", choices=("clear",), metavar="clear",
                    help="clear: remove every derived module")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
     p.set_defaults(func=cmd_cache)
 
     from .envelope_cli import add_commands  # map and sweep (the operating envelope)
@@ -466,9 +510,16 @@ def cmd_cache(args: argparse.Namespace) -> None:
 
     if args.action == "clear":
         removed = loader.clear_cache()
+        if args.format == "json":
+            _emit_json({"folder": str(loader.cache_dir()), "removed": removed})
+            return
         print(f"removed {removed} file{'s' * (removed != 1)} from {loader.cache_dir()}")
         return
     info = loader.cache_info()
+    if args.format == "json":
+        _emit_json({"folder": str(info.folder), "entries": info.entries,
+                    "size_bytes": info.size})
+        return
     print(info.folder)
     print(f"{info.entries} derived topology module{'s' * (info.entries != 1)}, "
           f"{info.size / 1024:.1f} KiB")
@@ -530,7 +581,8 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
 
         output_folder(args.out)
         written = [write_csv(args.out / f"{name}.csv", tr.columns()),
-                   write_json(args.out / f"{name}.json", tr.summary()),
+                   write_json(args.out / f"{name}.json",
+                              {**tr.summary(), "parameters": s.parameters()}),
                    *plots.save(plots.trajectory_figure(tr, title=(
                        f"{Path(args.arch).name}, shift {tr.shift}, {speed:g} km/h, "
                        f"{accel:g} m/s^2")), args.out, name)]
@@ -538,7 +590,7 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
             print(path)
         return
     if args.format == "json":
-        _emit_json(jsonable({"summary": tr.summary(),
+        _emit_json(jsonable({"summary": tr.summary(), "parameters": s.parameters(),
                              "columns": {k: list(v) for k, v in tr.columns().items()}}))
         return
     import csv

@@ -129,6 +129,20 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
                     for j in range(2):
                         acc[i][j] += term[i][j]
 
+    # Planets: their spin about their own axes is a rigid combination of the set's carrier
+    # and sun speeds (Planetary.pinions, Willis), so their kinetic energy I_p omega_p^2 / 2
+    # adds I_p s_p s_p^T to M like a shaft's (the constraint forces do no work).
+    for ps in top.planetary:
+        sc, ss = (kin.speed[x] if x is not HOUSING else (zero, zero)
+                  for x in (ps.carrier, ps.sun))
+        for _, inertia, gain in ps.pinions:
+            g = field(gain)
+            s_p = [sc[i] + g * (ss[i] - sc[i]) for i in range(2)]
+            term = outer(field(inertia), s_p)
+            for i in range(2):
+                for j in range(2):
+                    M[i][j] += term[i][j]
+
     def column(element: str):
         e = top.element(element)
         sa, sb = (kin.speed[x] if x is not HOUSING else (zero, zero) for x in (e.a, e.b))
