@@ -206,7 +206,7 @@ def test_csv_axes_hold_the_decimal_values(tmp_path):
 # ---------------------------------------------------------------- item 8: make demo
 def test_make_demo_installs_the_plots_extra_and_not_the_test_tools(tmp_path):
     """``make -n demo`` in a fresh copy (no .venv): the install it would run is
-    ``-e '.[plots]'``; ``make -n test`` keeps ``.[test,plots]``."""
+    ``-e '.[plots]'``; ``make -n test`` keeps ``.[test,plots,ocp]``."""
     import shutil
 
     make = shutil.which("make")
@@ -222,7 +222,7 @@ def test_make_demo_installs_the_plots_extra_and_not_the_test_tools(tmp_path):
     assert "gearsym reproduce" in demo
     test = subprocess.run([make, "-n", "test"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=60).stdout
-    assert "'.[test,plots]'" in test
+    assert "'.[test,plots,ocp]'" in test
 
 
 def test_unknown_names_get_a_did_you_mean(capsys):
