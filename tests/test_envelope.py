@@ -191,7 +191,7 @@ def test_map_all_shifts(capsys):
     (["--speed", "10:80:3", "--accel", "0:one:3"], "numbers"),
     (["--speed", "10:80", "--accel", "0:1:3"], "LO:HI:N"),
     (["--speed", "10:80:2.5", "--accel", "0:1:3"], "whole number"),
-    (["--speed", "-10:80:3", "--accel", "0:1:3"], ">= 0"),
+    (["--speed", "-10:80:3", "--accel", "0:1:3"], "from 0 to 500 km/h"),
     (["--speed", "10:80:3", "--accel", "0:1:3", "--set", "bogus=1"], "bogus"),
     (["--speed", "10:80:3", "--accel", "0:1:3", "--transfer-time", "0"], "transfer"),
 ])

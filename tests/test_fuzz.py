@@ -280,3 +280,192 @@ def test_fuzz_symbolic_sets(capsys, arch, command, sets):
     for item in sets:
         argv += ["--set", item]
     assert_contract(argv, *run_guarded(argv, capsys))
+
+
+# ----------------------------------------------------------------- the model cache (issue 19)
+DCT_TOML = ROOT / "src" / "gearsym" / "builtin" / "dct.toml"
+FEW = settings(FUZZ, max_examples=EXPLORE or 20)
+
+
+@pytest.fixture(scope="module")
+def derived_entry(tmp_path_factory):
+    """The dct's topology file under a name of its own, and its valid cache entry (derived
+    once here, copied into each example's cache)."""
+    from gearsym.numeric import loader
+
+    base = tmp_path_factory.mktemp("entry")
+    top = base / "fuzzdct.toml"
+    top.write_text(DCT_TOML.read_text(encoding="utf-8"), encoding="utf-8")
+    old = os.environ.get(loader.CACHE_ENV)
+    os.environ[loader.CACHE_ENV] = str(base / "cache")
+    try:
+        module = loader.load_module(str(top))
+    finally:
+        if old is None:
+            del os.environ[loader.CACHE_ENV]
+        else:
+            os.environ[loader.CACHE_ENV] = old
+    sys.modules.pop(module.__name__, None)
+    (entry,) = (base / "cache").glob("topology-*.py")
+    return top, entry.name, entry.read_bytes()
+
+
+KINDS = ["valid", "forged", "forged-digest", "garbage", "link", "fifo", "folder"]
+
+
+@FEW
+@given(folder_mode=st.sampled_from([0o700, 0o755, 0o750, 0o775, 0o777, 0o1777]),
+       plants=st.lists(st.tuples(
+           st.sampled_from(["ENTRY", "topology-draft.toml", ".partial-notes.txt",
+                            ".partial-ENTRY.x.tmp", "topology-" + "0" * 64 + ".py",
+                            "__pycache__", "CACHEDIR.TAG", "notes"]),
+           st.sampled_from(KINDS), st.sampled_from([0o600, 0o644, 0o664, 0o666])),
+           max_size=5, unique_by=lambda t: t[0]),
+       command=st.sampled_from(["check", "cache", "clear"]))
+def test_fuzz_cache_folder(tmp_path_factory, capsys, derived_entry, folder_mode, plants,
+                           command):
+    """Whatever the cache folder holds: exit 0 or 2, no planted code runs, no file outside
+    changes, and nothing gearsym did not write is removed."""
+    import hashlib
+
+    from gearsym.numeric import loader
+
+    top, entry_name, entry_bytes = derived_entry
+    tmp = tmp_path_factory.mktemp("fuzzcache")
+    folder, marker, victim = tmp / "cache", tmp / "MARKER", tmp / "victim.txt"
+    victim.write_text("outside\n")
+    folder.mkdir()
+    code = f"open({str(marker)!r}, 'w').write('ran')\n"
+    forged = code + f"{loader._TRAILER}{hashlib.sha256(code.encode()).hexdigest()}\n"
+    theirs = {}
+    for name, kind, mode in plants:
+        path = folder / name.replace("ENTRY", entry_name)
+        if kind == "forged-digest" and path.name == entry_name and mode & 0o022 == 0 \
+                and folder_mode & 0o022 == 0:
+            kind = "forged"  # a private entry of the user's own is the user's code
+        content = {"valid": entry_bytes, "forged": code.encode(), "garbage": b"\x00\xff(",
+                   "forged-digest": forged.encode()}.get(kind)
+        if kind == "link":
+            path.symlink_to(victim)
+        elif kind == "fifo":
+            os.mkfifo(path)
+        elif kind == "folder":
+            path.mkdir()
+        else:
+            path.write_bytes(content)
+            os.chmod(path, mode)
+            if not (kind == "valid" and path.name == entry_name):
+                theirs[path] = content
+    os.chmod(folder, folder_mode)
+    for name in [m for m in sys.modules if m.startswith("gearsym_topology_")]:
+        del sys.modules[name]
+    old = os.environ.get(loader.CACHE_ENV)
+    os.environ[loader.CACHE_ENV] = str(folder)
+    try:
+        argv = {"check": ["check", str(top), "--shift", "1:2", "--speed", "50", "--accel",
+                          "1", "--format", "json"],
+                "cache": ["cache"], "clear": ["cache", "clear"]}[command]
+        assert_contract(argv, *run_guarded(argv, capsys))
+    finally:
+        if old is None:
+            del os.environ[loader.CACHE_ENV]
+        else:
+            os.environ[loader.CACHE_ENV] = old
+        for name in [m for m in sys.modules if m.startswith("gearsym_topology_")]:
+            del sys.modules[name]
+    assert not marker.exists(), plants
+    assert victim.read_text() == "outside\n"
+    for path, content in theirs.items():
+        if path.name == entry_name and command == "check" and content != forged.encode():
+            continue  # a damaged entry of gearsym's own is derived again
+        assert path.read_bytes() == content, (path.name, plants)
+
+
+# ----------------------------------------------------------------- output folders (issue 19)
+MAP_OUT = ["map", "dct", "--shift", "1:2", "--speed", "10:20:2", "--accel", "0:1:2", "--out"]
+MAP_FILES = ["map_1-2.csv", "map_1-2.json", "map_1-2.png", "map_1-2.svg",
+             "map_1-2_boundary.json"]
+
+
+@FEW
+@given(plants=st.lists(st.tuples(st.sampled_from([*MAP_FILES, "other.txt", ".map_1-2.csv.x.tmp"]),
+                                 st.sampled_from(["link", "dangling", "folder", "file",
+                                                  "fifo"])),
+                       max_size=3, unique_by=lambda t: t[0]))
+def test_fuzz_output_folder(tmp_path_factory, capsys, plants):
+    """Whatever --out holds: exit 0 or 2, nothing outside it changes or appears, no
+    temporary is left, and on success every output is a regular file."""
+    tmp = tmp_path_factory.mktemp("fuzzout")
+    out, victim = tmp / "out", tmp / "victim.txt"
+    out.mkdir()
+    victim.write_text("outside\n")
+    for name, kind in plants:
+        path = out / name
+        if kind == "link":
+            path.symlink_to(victim)
+        elif kind == "dangling":
+            path.symlink_to(tmp / "created-outside")
+        elif kind == "folder":
+            path.mkdir()
+        elif kind == "fifo":
+            os.mkfifo(path)
+        else:
+            path.write_text("the user's\n")
+    argv = [*MAP_OUT, str(out)]
+    rc, stdout, err = run_guarded(argv, capsys)
+    assert_contract(argv, rc, stdout, err)
+    assert victim.read_text() == "outside\n" and not (tmp / "created-outside").exists()
+    assert sorted(p.name for p in tmp.iterdir()) == ["out", "victim.txt"]
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")
+                and p.name != ".map_1-2.csv.x.tmp"]
+    if rc == 0:
+        for name in MAP_FILES:
+            assert (out / name).is_file() and not (out / name).is_symlink()
+
+
+# ----------------------------------------------------------------- Ctrl-C (issue 19)
+@pytest.fixture(scope="module")
+def map_reference(tmp_path_factory):
+    """The files of an uninterrupted `map --out` (the CSV and JSON are deterministic)."""
+    out = tmp_path_factory.mktemp("reference") / "out"
+    assert cli.main([*MAP_OUT, str(out)]) == 0
+    return {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+@FEW
+@given(at=st.integers(0, 12))
+def test_fuzz_interrupt_while_writing(tmp_path_factory, capsys, monkeypatch, map_reference,
+                                      at):
+    """Ctrl-C at the ``at``-th step of writing (a file's start or its rename): exit 130 and
+    one line; every file under its final name is whole (the reference's bytes, or a
+    complete figure); no temporary is left."""
+    from gearsym import outputs
+
+    out = tmp_path_factory.mktemp("interrupt") / "out"
+    calls = []
+    real = outputs.target
+
+    def target(folder, name):
+        calls.append(name)
+        if len(calls) == at + 1:
+            raise KeyboardInterrupt
+        return real(folder, name)
+
+    monkeypatch.setattr(outputs, "target", target)
+    argv = [*MAP_OUT, str(out)]
+    rc, stdout, err = run_guarded(argv, capsys)
+    monkeypatch.setattr(outputs, "target", real)
+    finished = len(calls) <= at
+    assert rc == (0 if finished else 130), err
+    if not finished:
+        assert err.rstrip("\n").split("\n")[-1].startswith("gearsym: interrupted")
+        assert "Traceback" not in err
+    for p in out.iterdir():
+        assert not p.name.endswith(".tmp"), p.name
+        data = p.read_bytes()
+        if p.suffix in (".csv", ".json"):
+            assert data == map_reference[p.name], p.name
+        elif p.suffix == ".png":
+            assert data.endswith(b"IEND\xaeB`\x82"), p.name
+        else:
+            assert data.rstrip().endswith(b"</svg>"), p.name

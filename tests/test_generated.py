@@ -8,6 +8,7 @@ reads back with the same verdict as the topology file itself.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -212,9 +213,15 @@ def test_derive_writes_numpy_module_and_c_sources(runs):
     assert r.returncode == 0, r.stderr
     derived = runs["derived"]
     files = files_under(derived)
-    assert sorted(files) == sorted(["c/simpson.c", "c/simpson.h", "simpson.py", *SHARED_C])
+    assert sorted(files) == sorted(["c/simpson.c", "c/simpson.h", "simpson.py", *SHARED_C,
+                                    "gearsym-manifest.json"])
     assert sorted(Path(line).resolve() for line in r.stdout.split()) == sorted(
         (derived / rel).resolve() for rel in files)
+    # the manifest (issue 19.1): the module, and every other file's SHA-256, computed here
+    manifest = json.loads(files.pop("gearsym-manifest.json"))
+    assert manifest["module"] == "simpson.py"
+    assert manifest["sha256"] == {rel: hashlib.sha256(content).hexdigest()
+                                  for rel, content in files.items()}
     command = f"gearsym derive {Path(SIMPSON).name} --out DIR"
     for rel, content in files.items():
         first = content.decode().splitlines()[0]

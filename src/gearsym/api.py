@@ -8,6 +8,7 @@ The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (th
 from __future__ import annotations
 
 import itertools
+import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -21,19 +22,99 @@ from .jsonable import jsonable
 Range = str | tuple[float, float, int] | Sequence[float] | np.ndarray
 
 
-def _values(r: Range, option: str) -> np.ndarray:
-    """A grid axis from ``"LO:HI:N"``, ``(LO, HI, N)`` or explicit values."""
+def _values(r: Range, option: str, bounds: tuple[float, float, str] | None = None
+            ) -> np.ndarray:
+    """A grid axis from ``"LO:HI:N"``, ``(LO, HI, N)`` (N an integer) or a list of values:
+    at most :data:`gearsym.validate.MAX_AXIS_POINTS` values (checked before anything is
+    allocated), each within ``bounds`` (lowest, highest, unit) if given."""
     from .numeric.envelope import parse_range
+    from .validate import MAX_AXIS_POINTS
 
+    if isinstance(r, tuple) and len(r) == 3:
+        if isinstance(r[2], bool) or not isinstance(r[2], (int, np.integer)):
+            raise GearsymError(f"{option} {r!r}: a 3-tuple is (LO, HI, N) with N a whole "
+                               "number; give explicit values as a list.")
+        r = f"{r[0]}:{r[1]}:{r[2]}"
     if isinstance(r, str):
-        return parse_range(r, option)
-    if isinstance(r, tuple) and len(r) == 3 and isinstance(r[2], (int, np.integer)) \
-            and not isinstance(r[2], bool):
-        return parse_range(f"{r[0]}:{r[1]}:{r[2]}", option)
-    a = np.atleast_1d(np.asarray(r, dtype=float))
-    if a.ndim != 1 or not len(a) or not np.isfinite(a).all():
-        raise GearsymError(f"{option} {r!r}: expected LO:HI:N or a list of finite numbers.")
+        parts = r.split(":")
+        if len(parts) == 3 and parts[2].strip().lstrip("+").isdigit() \
+                and int(parts[2]) > MAX_AXIS_POINTS:
+            raise GearsymError(f"{option} {r!r}: {int(parts[2])} points; at most "
+                               f"{MAX_AXIS_POINTS} per axis.")
+        a = parse_range(r, option)
+    else:
+        if isinstance(r, (bytes, Mapping)) or not isinstance(r, (Sequence, np.ndarray)):
+            raise GearsymError(f"{option} {r!r}: expected LO:HI:N, (LO, HI, N) or a list of "
+                               "finite numbers.")
+        if len(r) > MAX_AXIS_POINTS:
+            raise GearsymError(f"{option}: {len(r)} values; at most {MAX_AXIS_POINTS} per "
+                               "axis.")
+        try:
+            a = np.atleast_1d(np.asarray(r, dtype=float))
+        except (TypeError, ValueError):
+            raise GearsymError(f"{option} {r!r}: expected a list of finite numbers.") from None
+        if a.ndim != 1 or not len(a) or not np.isfinite(a).all():
+            raise GearsymError(f"{option} {r!r}: expected LO:HI:N or a list of finite "
+                               "numbers.")
+    if bounds is not None:
+        from .validate import in_range
+
+        for x in (a.min(), a.max()):
+            in_range(option, float(x), bounds)
     return a
+
+
+def _grid_size(speeds: np.ndarray, values: np.ndarray) -> None:
+    from .validate import MAX_GRID_POINTS
+
+    n = len(speeds) * len(values)
+    if n > MAX_GRID_POINTS:
+        raise GearsymError(f"a grid of {len(speeds)} speeds x {len(values)} values is {n} "
+                           f"points; at most {MAX_GRID_POINTS} per map.")
+
+
+def _params(params) -> dict[str, float]:
+    """``params`` as a dict of name -> finite number, or an error naming the argument."""
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise GearsymError(f"params {params!r}: expected a mapping of parameter names to "
+                           "numbers, e.g. {'I_m': 0.3}.")
+    out = {}
+    for k, v in params.items():
+        if not isinstance(k, str):
+            raise GearsymError(f"params: key {k!r} is not a parameter name (a string).")
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise GearsymError(f"params {k!r}: {v!r} is not a number.")
+        try:
+            x = float(v)
+        except OverflowError:
+            raise GearsymError(f"params {k!r}: {v!r} is too large for a number.") from None
+        if x != x or abs(x) == float("inf"):
+            raise GearsymError(f"params {k!r}: {v!r} is not finite.")
+        out[k] = x
+    return out
+
+
+def _arguments(arch, shift, vehicle) -> None:
+    from .numeric.vehicle import Vehicle
+
+    if not isinstance(arch, str):
+        raise GearsymError(f"arch {arch!r}: expected a built-in name, a topology file or a "
+                           "`gearsym derive` folder (a string).")
+    if not isinstance(shift, str):
+        raise GearsymError(f"shift {shift!r}: expected 'up', 'down', 'all' or 'A:B'.")
+    if vehicle is not None and not isinstance(vehicle, (str, Vehicle)):
+        raise GearsymError(f"vehicle {vehicle!r}: expected a vehicle file's path or a "
+                           "gearsym.numeric.vehicle.Vehicle.")
+
+
+def _number(name: str, x, bounds: tuple[float, float, str]) -> float:
+    from .validate import in_range
+
+    if isinstance(x, (np.integer, np.floating)):
+        x = float(x)
+    return in_range(name, x, bounds)
 
 
 def architecture_name(arch: str, module_name: str) -> str:
@@ -43,18 +124,24 @@ def architecture_name(arch: str, module_name: str) -> str:
 
 def _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params):
     from .numeric.setup import setup
+    from .validate import ACCEL_MPS2, DTD_PERCENT, SPEED_KMH, TRANSFER_TIME_S
 
-    for name, x in (("speed_kmh", speed_kmh), ("transfer_time", transfer_time)):
-        if not isinstance(x, (int, float)) or x != x or abs(x) == float("inf"):
-            raise GearsymError(f"{name} {x!r}: must be a finite number.")
-    if speed_kmh < 0:
-        raise GearsymError(f"speed_kmh {speed_kmh!r}: must be >= 0.")
-    if transfer_time <= 0:
-        raise GearsymError(f"transfer_time {transfer_time!r}: must be positive.")
+    _arguments(arch, shift, vehicle)
+    speed_kmh = _number("speed_kmh", speed_kmh, SPEED_KMH)
+    transfer_time = _number("transfer_time", transfer_time, TRANSFER_TIME_S)
     if (accel is None) == (dtd is None):
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
-    return setup(arch, shift, speed_kmh, accel=accel, dtd_percent=dtd, params=params,
-                 vehicle=vehicle)
+    accel = None if accel is None else _number("accel", accel, ACCEL_MPS2)
+    dtd = None if dtd is None else _number("dtd", dtd, DTD_PERCENT)
+    return setup(arch, shift, speed_kmh, accel=accel, dtd_percent=dtd,
+                 params=_params(params), vehicle=vehicle)
+
+
+def _max_sync(max_sync_time) -> float | None:
+    from .validate import SYNC_TIME_S
+
+    return None if max_sync_time is None else _number("max_sync_time", max_sync_time,
+                                                       SYNC_TIME_S)
 
 
 def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None,
@@ -73,8 +160,10 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     """
     from .numeric.check import check as run
 
+    max_sync_time = _max_sync(max_sync_time)
     s = _setup(arch, shift, speed_kmh, accel, dtd, transfer_time, vehicle, params)
-    v = run(s.shift, s.scenario, s.motor, transfer_time, s.vehicle.dTdt_max, max_sync_time)
+    v = run(s.shift, s.scenario, s.motor, float(transfer_time), s.vehicle.dTdt_max,
+            max_sync_time)
     v.architecture = architecture_name(arch, s.shift.arch)
     return v
 
@@ -159,6 +248,7 @@ class _Progress:
         import time
 
         self.label, self.enabled, self.t0, self.shown = label, enabled, time.monotonic(), False
+        self.ended = False
         self._time = time.monotonic
 
     def __call__(self, done: int, total: int) -> None:
@@ -172,8 +262,16 @@ class _Progress:
         k = int(width * done / max(total, 1))
         sys.stderr.write(f"\r{self.label} [{'#' * k}{'.' * (width - k)}] {done}/{total}")
         if done >= total:
+            self.ended = True
             sys.stderr.write("\n")
         sys.stderr.flush()
+
+    def end(self) -> None:
+        """End the bar's line early (before a message)."""
+        if self.shown and not self.ended:
+            self.ended = True
+            sys.stderr.write("\n")
+            sys.stderr.flush()
 
 
 def _shifts(module, shift: str, params: Mapping[str, float] | None) -> list[str]:
@@ -199,23 +297,30 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
     sufficient Delta_M is not refined (same verdicts, faster: what a sweep needs)."""
     from .numeric.envelope import grid_verdicts
     from .numeric.loader import load_module
+    from .validate import ACCEL_MPS2, DTD_PERCENT, SPEED_KMH
 
     if (accel is None) == (dtd is None):
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
-    speeds = _values(speed_kmh, "--speed")
-    if (speeds < 0).any():
-        raise GearsymError(f"--speed {speed_kmh!r}: speeds must be >= 0.")
+    _arguments(arch, shift, vehicle)
+    params = _params(params)
+    speeds = _values(speed_kmh, "--speed", SPEED_KMH)
     axis = "accel_mps2" if accel is not None else "dtd_percent"
-    values = _values(accel if accel is not None else dtd,
-                     "--accel" if accel is not None else "--dtd")
+    values = (_values(accel, "--accel", ACCEL_MPS2) if accel is not None
+              else _values(dtd, "--dtd", DTD_PERCENT))
+    _grid_size(speeds, values)
     _setup_checks(transfer_time)
+    max_sync_time = _max_sync(max_sync_time)
     names = _shifts(load_module(arch), shift, params)
     maps = {}
     for name in names:
         s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
         bar = _Progress(f"map {s.shift.name}", progress)
-        f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis, transfer_time,
-                          max_sync_time, bar, figures)
+        try:
+            f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis,
+                              transfer_time, max_sync_time, bar, figures)
+        except BaseException:  # Ctrl-C, or an error: its message starts on a line of its own
+            bar.end()
+            raise
         b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time)
              if boundary else None)
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
@@ -232,9 +337,9 @@ def _vehicle_params(params) -> bool:
 
 
 def _setup_checks(transfer_time) -> None:
-    if not isinstance(transfer_time, (int, float)) or not transfer_time > 0 \
-            or transfer_time == float("inf"):
-        raise GearsymError(f"--transfer-time {transfer_time!r}: must be a positive number.")
+    from .validate import TRANSFER_TIME_S
+
+    _number("--transfer-time", transfer_time, TRANSFER_TIME_S)
 
 
 def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
@@ -246,6 +351,8 @@ def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = N
     negative, braking), searched on the ``accel`` (or ``dtd``) range and refined by
     bisection on the verdict to ``tol`` (m/s^2 or percent). ``nan`` where no point of the
     range is feasible; a value at the range's end means the range did not reach the limit."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 < tol < 1e6:
+        raise GearsymError(f"tol {tol!r}: must be a positive number (m/s^2 or percent).")
     m = map(arch, shift, speed_kmh=speed_kmh, accel=accel, dtd=dtd,
             transfer_time=transfer_time, vehicle=vehicle, params=params,
             max_sync_time=max_sync_time, boundary=False)
@@ -276,11 +383,15 @@ def sweep_designs(vary: Mapping[str, Range]) -> list[dict[str, float]]:
 
 def _design(arch, shift, speeds, values, axis, transfer_time, vehicle, params, design,
             max_sync_time) -> dict:
-    """Coverage of one design (runs on a Dask worker)."""
+    """Coverage of one design (runs on a Dask worker). Bad input comes back as
+    ``{"error": message}``, raised by the client, so no worker prints a traceback."""
     kw = {"accel" if axis == "accel_mps2" else "dtd": values}
-    maps = map(arch, shift, speed_kmh=speeds, transfer_time=transfer_time, vehicle=vehicle,
-               params={**(params or {}), **design}, max_sync_time=max_sync_time,
-               boundary=False, figures=False, **kw)
+    try:
+        maps = map(arch, shift, speed_kmh=speeds, transfer_time=transfer_time,
+                   vehicle=vehicle, params={**(params or {}), **design},
+                   max_sync_time=max_sync_time, boundary=False, figures=False, **kw)
+    except GearsymError as exc:
+        return {"params": design, "error": str(exc)}
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     per = {k: m.coverage for k, m in maps.items()}
     return {"params": design, "coverage": float(np.mean(list(per.values()))),
@@ -298,19 +409,39 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     or the cluster at ``scheduler`` (``tcp://HOST:PORT``); the result is the same."""
     from .numeric.loader import load_module
     from .numeric.setup import split_overrides
+    from .validate import ACCEL_MPS2, DTD_PERCENT, MAX_DESIGNS, SPEED_KMH
 
-    if not vary:
-        raise GearsymError("--vary: give at least one NAME=LO:HI:N.")
+    if not isinstance(vary, Mapping) or not vary:
+        raise GearsymError("--vary: give at least one NAME=LO:HI:N (vary: a mapping of "
+                           "names to ranges).")
     if (accel is None) == (dtd is None):
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(
+            workers, (int, np.integer)) or not 1 <= workers <= 256):
+        raise GearsymError(f"workers {workers!r}: must be a whole number from 1 to 256.")
+    if scheduler is not None:
+        _scheduler_address(scheduler)
+    _arguments(arch, shift, vehicle)
+    params = _params(params)
+    both = sorted(set(vary) & set(params))
+    if both:
+        raise GearsymError(f"--vary and --set both give {', '.join(both)}: a parameter is "
+                           "either varied or set, not both.")
     module = load_module(arch)
     split_overrides({k: 0.0 for k in vary}, module.PARAMETERS, "--vary")
-    designs = sweep_designs(vary)
-    speeds = _values(speed_kmh, "--speed")
+    axes = {name: _values(r, f"--vary {name}") for name, r in vary.items()}
+    count = int(np.prod([float(len(a)) for a in axes.values()]))
+    if count > MAX_DESIGNS:
+        raise GearsymError(f"--vary: {' x '.join(str(len(a)) for a in axes.values())} = "
+                           f"{count} designs; at most {MAX_DESIGNS} per sweep.")
+    designs = sweep_designs(axes)
+    speeds = _values(speed_kmh, "--speed", SPEED_KMH)
     axis = "accel_mps2" if accel is not None else "dtd_percent"
-    values = _values(accel if accel is not None else dtd,
-                     "--accel" if accel is not None else "--dtd")
+    values = (_values(accel, "--accel", ACCEL_MPS2) if accel is not None
+              else _values(dtd, "--dtd", DTD_PERCENT))
+    _grid_size(speeds, values)
     _setup_checks(transfer_time)
+    max_sync_time = _max_sync(max_sync_time)
     for extreme in (designs[0], designs[-1]):  # bad input fails here, before any cluster
         p = {**(params or {}), **extreme}
         _setup(arch, _shifts(module, shift, p)[0], float(speeds[0]), 0.0, None, transfer_time,
@@ -331,6 +462,8 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
     cluster = None
+    if scheduler is not None:
+        _probe_scheduler(scheduler)
     try:
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
@@ -338,17 +471,84 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout=10)
-    except OSError as exc:
+    except (OSError, ValueError, TypeError) as exc:
         raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
     try:
         futures = [client.submit(_design, *args(d), pure=False) for d in designs]
         bar = _Progress("sweep", progress)
         done = 0
-        for _ in as_completed(futures):
-            done += 1
-            bar(done, len(futures))
+        try:
+            for future in as_completed(futures):
+                done += 1
+                bar(done, len(futures))
+                result = future.result()
+                if "error" in result:
+                    shown = ", ".join(f"{k}={v:g}" for k, v in result["params"].items())
+                    raise GearsymError(f"design {shown}: {result['error']}")
+        except BaseException:  # its message starts on a line of its own
+            bar.end()
+            raise
         return client.gather(futures)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+_ADDRESS = re.compile(r"tcp://(?P<host>[A-Za-z0-9.-]{1,253}|\[[0-9A-Fa-f:.]{2,45}\])"
+                      r":(?P<port>[0-9]{1,5})\Z")
+#: A Dask scheduler's first message (its handshake) is a few hundred bytes: a peer whose
+#: first frame announces more than this is not one, and is refused before Dask reads it.
+MAX_HANDSHAKE_BYTES = 1 << 20
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _scheduler_address(address) -> tuple[str, int]:
+    """``tcp://HOST:PORT`` (HOST a name, an IPv4 address or a bracketed IPv6 address; PORT
+    1-65535), or an error that says so."""
+    m = _ADDRESS.match(address) if isinstance(address, str) else None
+    if m is None or not 1 <= int(m["port"]) <= 65535:
+        raise GearsymError(f"--scheduler {address!r}: expected the address of a Dask "
+                           "scheduler, tcp://HOST:PORT (PORT from 1 to 65535).")
+    return m["host"].strip("[]"), int(m["port"])
+
+
+def _probe_scheduler(address: str) -> None:
+    """Connect to ``address`` and read the first 8 bytes the peer sends (the byte count of
+    a Dask handshake), within :data:`CONNECT_TIMEOUT_S`: a peer that sends nothing, closes,
+    or announces more than :data:`MAX_HANDSHAKE_BYTES` is not a Dask scheduler, and Dask,
+    which would allocate what it announces, never talks to it."""
+    import socket
+    import struct
+
+    host, port = _scheduler_address(address)
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S) as sock:
+            head = _recv(sock, 8)
+            size = struct.unpack("=Q", head)[0] if len(head) == 8 else 0
+            body = _recv(sock, size) if 0 < size <= MAX_HANDSHAKE_BYTES else b""
+    except (OSError, UnicodeError) as exc:
+        raise GearsymError(f"--scheduler {address!r}: cannot connect "
+                           f"({getattr(exc, 'strerror', None) or exc}).") from None
+    ok = bool(body) and len(body) == size
+    if ok:
+        try:
+            from distributed.protocol.utils import unpack_frames
+
+            _, buffers = unpack_frames(memoryview(body), partial=True)
+            ok = sum(buffers) <= MAX_HANDSHAKE_BYTES
+        except Exception:  # noqa: BLE001 - any malformed frame: not a scheduler
+            ok = False
+    if not ok:
+        raise GearsymError(f"--scheduler {address!r}: the peer is not a Dask scheduler (its "
+                           "first message is not a Dask handshake).")
+
+
+def _recv(sock, n: int) -> bytes:
+    data = b""
+    while len(data) < n:
+        chunk = sock.recv(min(n - len(data), 1 << 16))
+        if not chunk:
+            break
+        data += chunk
+    return data

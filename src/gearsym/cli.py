@@ -203,6 +203,9 @@ def cmd_derive(args: argparse.Namespace) -> None:
     output_folder(args.out, create=False)  # created by codegen.write, once all is derived
     command = f"`gearsym derive {Path(args.arch).name} --out DIR`"
     files = codegen.architecture_files(top, command)
+    from .numeric.loader import MANIFEST, manifest_text
+
+    files[MANIFEST] = manifest_text(files, f"{codegen.module_name(top.name)}.py")
     for path in codegen.write(files, args.out):
         print(path)
 
@@ -292,6 +295,13 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(
             r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z|-(inf|infinity|nan)\Z", re.IGNORECASE)
+
+    def error(self, message: str):  # type: ignore[override]
+        """argparse's message, with the user's text escaped (errors.printable)."""
+        from .errors import printable
+
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {printable(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -511,21 +521,37 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``gearsym`` console script."""
+    """Entry point of the ``gearsym`` console script. Text on stdout and every message have
+    their non-printable characters escaped (errors.printable); Ctrl-C ends with one line and
+    exit status 130 (no file is left half-written: gearsym.outputs)."""
+    from .errors import PrintableStream, printable
+
     args = build_parser().parse_args(argv)
+    stdout = sys.stdout
+    sys.stdout = PrintableStream(stdout)
     try:
         args.func(args)
     except GearsymError as exc:
-        print(f"gearsym: error: {exc}", file=sys.stderr)
+        print(f"gearsym: error: {printable(exc)}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. piped into head
         return 0
+    except KeyboardInterrupt:
+        print("gearsym: interrupted; files already written are complete, none is left "
+              "half-written.", file=sys.stderr)
+        return 130
     except Exception as exc:  # a bug in gearsym, not bad input: no traceback unless asked
         if os.environ.get("GEARSYM_DEBUG"):
             raise
-        print(f"gearsym: internal error ({type(exc).__name__}: {exc}); please report it, "
-              "and set GEARSYM_DEBUG=1 to see the traceback.", file=sys.stderr)
+        print(f"gearsym: internal error ({type(exc).__name__}: {printable(exc)}); please "
+              "report it, and set GEARSYM_DEBUG=1 to see the traceback.", file=sys.stderr)
         return 1
+    finally:
+        try:
+            sys.stdout.flush()
+        except (BrokenPipeError, ValueError):
+            pass
+        sys.stdout = stdout
     return 0
 
 

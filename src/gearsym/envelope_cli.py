@@ -79,6 +79,11 @@ def _sets(items) -> dict[str, float]:
 
 
 def _kw(args) -> dict:
+    from .validate import SYNC_TIME_S, TRANSFER_TIME_S, in_range
+
+    in_range("--transfer-time", args.transfer_time, TRANSFER_TIME_S)  # as check does
+    if args.max_sync_time is not None:
+        in_range("--max-sync-time", args.max_sync_time, SYNC_TIME_S)
     kw = {"speed_kmh": args.speed, "transfer_time": args.transfer_time,
           "vehicle": args.vehicle, "params": _sets(args.set),
           "max_sync_time": args.max_sync_time}
@@ -88,8 +93,11 @@ def _kw(args) -> dict:
 
 
 def _out_dir(path: Path | None) -> None:
-    if path is not None and path.exists() and not path.is_dir():
-        raise GearsymError(f"--out {str(path)!r}: exists and is not a folder.")
+    """Check that ``--out`` can be created (nothing is created before the run succeeds)."""
+    if path is not None:
+        from .validate import output_folder
+
+        output_folder(path, create=False)
 
 
 def _emit(data) -> None:
@@ -108,22 +116,27 @@ def cmd_map(args: argparse.Namespace) -> None:
     maps = api.map(args.arch, args.shift, progress=True, **_kw(args))
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     if args.out is not None:
+        from . import outputs
         from .jsonable import jsonable
         from .paper import map_figure
+        from .validate import output_folder
 
-        args.out.mkdir(parents=True, exist_ok=True)
+        output_folder(args.out)
         for name, m in maps.items():
             base = _file_name(name)
             rows = m.to_rows()
-            with open(args.out / f"{base}.csv", "w", newline="", encoding="utf-8") as fh:
+
+            def table(fh, rows=rows) -> None:
                 w = csv.DictWriter(fh, fieldnames=list(rows[0]))
                 w.writeheader()
                 w.writerows(rows)
-            (args.out / f"{base}.json").write_text(json.dumps(m.to_dict(), indent=1) + "\n",
-                                                   encoding="utf-8")
+
+            outputs.write_with(args.out / f"{base}.csv", table)
+            outputs.write_text(args.out / f"{base}.json",
+                               json.dumps(m.to_dict(), indent=1) + "\n")
             map_figure.save(map_figure.map_figure(m), args.out, base)
-            (args.out / f"{base}_boundary.json").write_text(
-                json.dumps(jsonable(m.boundary), indent=1) + "\n", encoding="utf-8")
+            outputs.write_text(args.out / f"{base}_boundary.json",
+                               json.dumps(jsonable(m.boundary), indent=1) + "\n")
     if args.boundary:
         _print_boundary(args, maps)
         return
@@ -205,18 +218,22 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     result = api.sweep(args.arch, args.shift, vary=vary, scheduler=args.scheduler,
                        workers=args.workers, progress=True, **_kw(args))
     if args.out is not None:
+        from . import outputs
         from .paper import map_figure
+        from .validate import output_folder
 
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "sweep.json").write_text(json.dumps(result, indent=1) + "\n",
-                                             encoding="utf-8")
-        with open(args.out / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
+        output_folder(args.out)
+        outputs.write_text(args.out / "sweep.json", json.dumps(result, indent=1) + "\n")
+
+        def table(fh) -> None:
             w = csv.writer(fh)
             shifts = list(result["designs"][0]["coverage_by_shift"])
             w.writerow([*result["varied"], "coverage", *(f"coverage_{s}" for s in shifts)])
             for d in result["designs"]:
                 w.writerow([*d["params"].values(), d["coverage"],
                             *d["coverage_by_shift"].values()])
+
+        outputs.write_with(args.out / "sweep.csv", table)
         map_figure.save(map_figure.sweep_figure(result), args.out, "sweep")
     if args.format == "json":
         _emit(result)

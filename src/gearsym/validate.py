@@ -86,3 +86,11 @@ def output_folder(path: Path, option: str = "--out", create: bool = True) -> Pat
     if not os.access(path, os.W_OK | os.X_OK):
         raise GearsymError(f"{option} {str(path)!r}: the folder is not writable.")
     return path
+
+
+#: Largest number of values on one axis of a map (speeds, accelerations or demands) or of a
+#: varied parameter, points of one map (speeds x values) and designs of one sweep: checked
+#: before anything is allocated.
+MAX_AXIS_POINTS = 100_000
+MAX_GRID_POINTS = 1_000_000
+MAX_DESIGNS = 10_000

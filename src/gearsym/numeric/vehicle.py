@@ -79,12 +79,14 @@ class Vehicle:
 
 def _check(where: str, key: str, value: object) -> float:
     meaning, lo, hi = KEYS[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-            value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            isinstance(value, int) or math.isfinite(value)):  # an int may exceed any float
         raise GearsymError(f"{where}: key '{key}' = {value!r}: expected a finite number "
                            f"({meaning}).")
     if not lo <= value <= hi:
-        raise GearsymError(f"{where}: key '{key}' = {value!r}: must be from {lo:g} to {hi:g} "
+        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:20]}... " \
+            f"({len(repr(value))} digits)"
+        raise GearsymError(f"{where}: key '{key}' = {shown}: must be from {lo:g} to {hi:g} "
                            f"({meaning}).")
     return float(value)
 

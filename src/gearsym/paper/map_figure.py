@@ -166,7 +166,11 @@ def save(fig, folder: Path, name: str) -> list[Path]:
     """Write NAME.png and NAME.svg and close the figure."""
     plt = _pyplot()
     paths = [folder / f"{name}.png", folder / f"{name}.svg"]
-    for p in paths:
-        fig.savefig(p)
-    plt.close(fig)
+    from .. import outputs
+
+    try:
+        for p in paths:
+            outputs.save_figure(fig, p)
+    finally:
+        plt.close(fig)
     return paths

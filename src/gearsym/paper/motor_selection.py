@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import outputs
 from ..generated import vehicle as vehicle_load
 from ..numeric import types
 from ..numeric.vehicle import Vehicle, load_vehicle
@@ -397,6 +398,6 @@ def figures(out_dir: str | Path, vehicle: Vehicle | None = None,
             fig.tight_layout()
             for ext in ("png", "svg"):
                 path = out / f"{name}.{ext}"
-                fig.savefig(path, format=ext, dpi=150, metadata=_METADATA[ext])
+                outputs.save_figure(fig, path, dpi=150, metadata=_METADATA[ext])
                 paths.append(path)
     return paths

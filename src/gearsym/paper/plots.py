@@ -21,9 +21,13 @@ def save(fig, out: Path, stem: str) -> list[Path]:
     """Write ``stem``.png and ``stem``.svg; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{stem}.png", out / f"{stem}.svg"]
-    fig.savefig(paths[0], dpi=110, metadata={"Software": None})
-    fig.savefig(paths[1], metadata={"Date": None, "Creator": None})
-    plt.close(fig)
+    from .. import outputs
+
+    try:
+        outputs.save_figure(fig, paths[0], dpi=110, metadata={"Software": None})
+        outputs.save_figure(fig, paths[1], metadata={"Date": None, "Creator": None})
+    finally:
+        plt.close(fig)
     return paths
 
 

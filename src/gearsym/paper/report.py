@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import outputs
 from ..jsonable import jsonable
 from ..numeric import forward, trajectory
 from . import limits, motor_selection, plots
@@ -59,8 +60,9 @@ CAPTIONS = {
 class Progress:
     """One line per step on stderr, with the elapsed time."""
 
-    def __init__(self, total: int, stream=sys.stderr):
-        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.stream = sys.stderr if stream is None else stream  # this run's, not import's
 
     def __call__(self, what: str) -> None:
         self.done += 1
@@ -69,18 +71,20 @@ class Progress:
 
 
 def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
-    with path.open("w", newline="", encoding="utf-8") as f:
+    """Write ``columns`` as CSV to ``path``, as a new file (gearsym.outputs)."""
+    def rows(f) -> None:
         w = csv.writer(f)
         w.writerow(columns)
         for row in zip(*columns.values()):
             w.writerow([f"{x:.9g}" if isinstance(x, (float, np.floating)) else
                         (int(x) if isinstance(x, (bool, np.bool_)) else x) for x in row])
-    return path
+
+    return outputs.write_with(path, rows)
 
 
 def write_json(path: Path, data) -> Path:
-    path.write_text(json.dumps(jsonable(data), indent=2) + "\n", encoding="utf-8")
-    return path
+    """Write ``data`` as JSON to ``path``, as a new file (gearsym.outputs)."""
+    return outputs.write_text(path, json.dumps(jsonable(data), indent=2) + "\n")
 
 
 #: The scenario setup of each trajectory.
@@ -167,6 +171,7 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> list[
     motor_selection.figures(out)
     for name in ("MAP1", "MAP2"):  # the paper's names on the files
         for ext in ("png", "svg"):
+            outputs.target(out, f"{name}.{ext}")  # renamed over the name, never through it
             (out / f"{name.lower()}.{ext}").replace(out / f"{name}.{ext}")
             written.append(out / f"{name}.{ext}")
     written.append(write_json(out / "table2.json", motor_selection.table2()))
@@ -250,9 +255,7 @@ def _index(out: Path, entries, t4, summaries, t2: dict) -> Path:
                      f"<td>{s['peak_motor_power_W'] / 1e3:.1f}</td>"
                      f"<td>{s['peak_T_B_Nm']:.1f}</td><td>{s['saturated_s']:.3f}</td></tr>")
     parts.append("</table></body></html>")
-    path = out / "index.html"
-    path.write_text("\n".join(parts) + "\n", encoding="utf-8")
-    return path
+    return outputs.write_text(out / "index.html", "\n".join(parts) + "\n")
 
 
 def _markdown(out: Path, entries, t4, summaries) -> Path:
@@ -268,6 +271,4 @@ def _markdown(out: Path, entries, t4, summaries) -> Path:
               "time over the motor limit [s] |", "|---|---|---|"]
     lines += [f"| {n} | {s['peak_motor_power_W'] / 1e3:.1f} | {s['saturated_s']:.3f} |"
               for n, s in summaries.items()]
-    path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
+    return outputs.write_text(out / "report.md", "\n".join(lines) + "\n")

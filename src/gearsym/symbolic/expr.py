@@ -102,6 +102,11 @@ def parse_expression(
         raise GearsymError(f"{context}: expected an expression string, got {text!r}.")
     if len(text) > MAX_LENGTH:
         raise GearsymError(f"{context}: expression longer than {MAX_LENGTH} characters.")
+    odd = next((c for c in text if not (" " <= c <= "~" or c in "\t\n")), None)
+    if odd is not None:  # Python folds fullwidth and other letters (NFKC): names are ASCII
+        raise GearsymError(f"{context}: {text!r} holds the character {odd!r} "
+                           f"(U+{ord(odd):04X}); an expression is ASCII: numbers, parameter "
+                           "names (ASCII identifiers), + - * / ** and parentheses.")
     # A declared parameter may be a Python keyword (``lambda``): hand ast an alias for it.
     # An alias starts with "_", which no declared name does; one typed in the text stays
     # undeclared.

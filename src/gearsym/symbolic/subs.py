@@ -34,11 +34,15 @@ def substitutions(top: Topology, subs: Mapping[str, Value],
             raise GearsymError(
                 f"{context} {name!r}: unknown parameter for {top.source}"
                 f"{did_you_mean(name, list(top.symbols))}; known: {', '.join(top.symbols)}.")
-        if isinstance(value, str):
-            value = parse_expression(value, top.symbols, f"{context} {name}={value!r}")
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = exact_number(value, f"{context} {name}={value!r}")
-        elif not isinstance(value, sp.Expr):
+        try:  # SymPy refuses inf and nan with TypeError: a literal like 1e999
+            if isinstance(value, str):
+                value = parse_expression(value, top.symbols, f"{context} {name}={value!r}")
+            elif isinstance(value, (int, float)) and not isinstance(value, bool):
+                value = exact_number(value, f"{context} {name}={value!r}")
+        except TypeError:
+            raise GearsymError(f"{context} {name}={value!r}: a number in it is not "
+                               "finite.") from None
+        if not isinstance(value, sp.Expr):
             raise GearsymError(f"{context} {name}: {value!r} is not a number or expression.")
         out[top.symbols[name]] = value
     return out

@@ -32,6 +32,9 @@ GEAR_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_]{{0,{MAX_NAME - 1}}}\Z")
 MAX_ITEMS = 64  # entries of one table (parameters, shafts, ...): bounds the derivation
 MAX_TEETH = 100_000
 ELEMENT_KINDS = ("clutch", "brake", "one-way-clutch", "one-way-brake")
+#: Topology names whose files or C header guards (GEARSYM_<NAME>_H) would be the runtime's,
+#: compared after ``-`` -> ``_`` and in lower case; so is any name that starts with gearsym_.
+RESERVED_NAMES = frozenset({"runtime", "cform", "vehicle", "boundary"})
 HOUSING_NAME = "housing"  # the reserved shaft name of the transmission case (speed 0)
 HOUSING = None  # how a parsed topology holds the housing: a brake's `a`, any side or member
 
@@ -273,6 +276,11 @@ def _header(source: str, data: dict) -> tuple[str, str]:
     name = data["name"]
     if not isinstance(name, str) or not TOPOLOGY_NAME.match(name):
         raise _fail(source, "name", name, "must match [A-Za-z][A-Za-z0-9_-]*.")
+    stem = name.replace("-", "_").lower()
+    if stem in RESERVED_NAMES or stem.startswith("gearsym_"):
+        raise _fail(source, "name", name, "is taken by gearsym's own generated files (the C "
+                    "runtime gearsym_runtime, gearsym_cform, gearsym_vehicle, "
+                    "gearsym_boundary and their header guards): choose another name.")
     return name, _text(source, "title", data.get("title", ""))
 
 
