@@ -953,3 +953,23 @@ def test_vehicle_integer_too_large_for_a_float(tmp_path, capsys):
 @pytest.mark.parametrize("value", ["1e999", "-1e999", "1e999-1e999"])
 def test_subs_with_inf(capsys, value):
     refused(["coeffs", "dbt", "--subs", f"I_r={value}"], capsys, "--subs", "is not finite")
+
+
+def test_derive_never_writes_through_a_planted_subfolder_link(tmp_path, capsys):
+    """derive writes c/ under --out: a c/ planted as a link to a folder elsewhere is refused
+    and nothing appears there."""
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / "c").symlink_to(elsewhere)
+    refused(["derive", DCT_TOML, "--out", out], capsys, "resolves outside the folder")
+    assert list(elsewhere.iterdir()) == []
+
+
+def test_api_takes_paths_as_well_as_strings(tmp_path):
+    """A pathlib.Path is a path: the dct's file as a Path gives the built-in's verdict."""
+    import gearsym
+
+    kw = {"speed_kmh": 50, "accel": 1.0}
+    v = gearsym.check(DCT_TOML, "1:2", **kw)
+    assert v.to_dict()["feasible"] == gearsym.check("dct", "1:2", **kw).to_dict()["feasible"]

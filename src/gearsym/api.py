@@ -97,14 +97,16 @@ def _params(params) -> dict[str, float]:
 
 
 def _arguments(arch, shift, vehicle) -> None:
+    import os
+
     from .numeric.vehicle import Vehicle
 
-    if not isinstance(arch, str):
+    if not isinstance(arch, (str, os.PathLike)):
         raise GearsymError(f"arch {arch!r}: expected a built-in name, a topology file or a "
                            "`gearsym derive` folder (a string).")
     if not isinstance(shift, str):
         raise GearsymError(f"shift {shift!r}: expected 'up', 'down', 'all' or 'A:B'.")
-    if vehicle is not None and not isinstance(vehicle, (str, Vehicle)):
+    if vehicle is not None and not isinstance(vehicle, (str, os.PathLike, Vehicle)):
         raise GearsymError(f"vehicle {vehicle!r}: expected a vehicle file's path or a "
                            "gearsym.numeric.vehicle.Vehicle.")
 

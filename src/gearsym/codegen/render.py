@@ -602,9 +602,14 @@ def write(files: dict[str, str], out: Path) -> list[Path]:
     staged: list[tuple[str, Path]] = []
     try:
         out.mkdir(parents=True, exist_ok=True)
+        root = out.resolve()
         for rel, text in files.items():
             path = out / rel
             path.parent.mkdir(parents=True, exist_ok=True)
+            if not path.parent.resolve().is_relative_to(root):  # e.g. c/ planted as a link
+                raise GearsymError(f"{out}: {path.parent.relative_to(out)} resolves outside "
+                                   "the folder (a symbolic link?); gearsym writes only "
+                                   "inside --out: remove it or choose another --out.")
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
             staged.append((tmp, path))
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:

@@ -79,6 +79,8 @@ def load_module(arch: str) -> ModuleType:
     once per content, see :func:`derive_module`)."""
     from ..generated import ARCHITECTURES
 
+    if isinstance(arch, os.PathLike):
+        arch = os.fspath(arch)
     if not isinstance(arch, str):
         raise GearsymError(f"arch {arch!r}: expected a built-in name or a path (a string).")
     if arch in ARCHITECTURES:
