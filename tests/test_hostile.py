@@ -452,6 +452,9 @@ def test_derive_folder_is_checked_against_its_manifest_before_import(planted, tm
     refused(["check", out, *SCENARIO], capsys, "is not gearsym's")
     (out / "gearsym-manifest.json").unlink()
     refused(["check", out, *SCENARIO], capsys, "no gearsym-manifest.json")
+    refused(["check", module, *SCENARIO], capsys, "no gearsym-manifest.json")  # header alone
+    rc, _, err = run(["check", ROOT / "generated" / "dct.py", *SCENARIO], capsys)  # gearsym's
+    assert rc == 0, err
     assert not marker.exists()
 
 

@@ -16,7 +16,8 @@ written or read:
 
 - a ``gearsym derive`` folder must hold the manifest ``derive`` wrote (:data:`MANIFEST`), and
   the module it names must have the digest it records; a generated ``.py`` named directly must
-  start with gearsym's do-not-edit header (and match its folder's manifest, if there is one);
+  start with gearsym's do-not-edit header and be the module its folder's manifest names (a
+  module of gearsym's own ``generated`` package needs only the header);
 - the cache is trusted state, treated as ssh and pip treat theirs: the folder is created 0700,
   and a folder or entry that is not the user's own, or that others can write, is refused with
   the way out; entries are opened without following symbolic links and only if they are
@@ -139,17 +140,21 @@ def _from_manifest(folder: Path) -> tuple[Path, bytes]:
 
 
 def _generated_file(path: Path) -> bytes:
-    """The bytes of a generated ``.py`` named directly: gearsym's header, and its folder's
-    manifest's digest if the folder has one."""
+    """The bytes of a generated ``.py`` named directly: gearsym's header, and the module its
+    folder's manifest names, with its digest (a module of gearsym's own ``generated``
+    package needs only the header: it is part of the installed gearsym)."""
+    from .. import generated
+
     if not path.exists():
         raise GearsymError(f"{path}: no such generated module (a file written by "
                            "`gearsym derive`).")
     body = _read_regular(path, "generated module")
     _header(path, body)
-    if (path.parent / MANIFEST).exists():
-        folder_module, folder_body = _from_manifest(path.parent)
-        if folder_module.name != path.name or folder_body != body:
-            raise _not_derived(path.parent, f"{MANIFEST} does not list {path.name} as written")
+    if path.resolve().parent == Path(generated.__file__).resolve().parent:
+        return body
+    folder_module, folder_body = _from_manifest(path.parent)
+    if folder_module.name != path.name or folder_body != body:
+        raise _not_derived(path.parent, f"{MANIFEST} does not list {path.name} as written")
     return body
 
 
