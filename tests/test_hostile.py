@@ -976,3 +976,50 @@ def test_api_takes_paths_as_well_as_strings(tmp_path):
     kw = {"speed_kmh": 50, "accel": 1.0}
     v = gearsym.check(DCT_TOML, "1:2", **kw)
     assert v.to_dict()["feasible"] == gearsym.check("dct", "1:2", **kw).to_dict()["feasible"]
+
+
+def test_silent_peer_is_refused_within_the_connect_bound(capsys, monkeypatch):
+    """A peer that accepts and then says nothing: refused once the bound is spent (made
+    short here), not waited on."""
+    import socket
+
+    from gearsym import api
+
+    monkeypatch.setattr(api, "CONNECT_TIMEOUT_S", 0.5)
+    server = socket.create_server(("127.0.0.1", 0))
+    try:
+        refused([*SWEEP, "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}"],
+                capsys, "cannot connect")
+    finally:
+        server.close()
+
+
+@pytest.mark.parametrize("argv", [
+    ["check", "dbt", *SCENARIO, "--set", "\uff42eta2=3"],
+    ["ratios", "dbt", "--set", "\uff42eta2=3"],
+    ["map", "dbt", *GRID, "--set", "\uff42eta2=3"],
+])
+def test_set_names_are_not_folded(capsys, argv):
+    """--set ｂeta2=3 is an unknown name (the message suggests beta2), never beta2 = 3."""
+    refused(argv, capsys, "unknown", "\uff42eta2", "did you mean 'beta2'")
+
+
+def test_ctrl_c_to_the_process_group_of_a_sweep(tmp_path):
+    """Ctrl-C in a terminal reaches the whole process group, Dask's worker processes too:
+    only gearsym answers (exit 130, one line last), and no worker prints a traceback."""
+    import signal
+
+    proc = subprocess.Popen([sys.executable, "-c", MAIN, "sweep", "dct", "--shift", "1:2",
+                             "--speed", "10:100:50", "--accel", "0:2:50", "--vary",
+                             "P_max=150e3:250e3:40"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    seen = ""
+    while "sweep [" not in seen:
+        ch = proc.stderr.read(1)
+        assert ch, (seen, proc.wait())
+        seen += ch
+    os.killpg(proc.pid, signal.SIGINT)
+    rest = proc.stderr.read()
+    assert proc.wait(timeout=120) == 130, seen + rest
+    assert rest.rstrip("\n").split("\n")[-1].startswith("gearsym: interrupted"), rest
+    assert "Traceback" not in rest and "WARNING" not in rest and "ERROR" not in rest, rest

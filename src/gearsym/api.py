@@ -11,6 +11,7 @@ import itertools
 import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -457,44 +458,125 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     return jsonable(out)
 
 
+def _local_cluster(LocalCluster, workers: int):
+    """A local cluster whose processes ignore SIGINT: Ctrl-C reaches the whole process group,
+    and only this process answers it (one line, exit 130) and stops the cluster; the
+    workers print no traceback of their own. (Python keeps an ignored SIGINT ignored.)"""
+    import os
+    import signal
+    import threading
+
+    # The workers' own log (a cancelled task at Ctrl-C, a design's failure, which the client
+    # reports in one paragraph; a heartbeat that races the shutdown) stays out of stderr;
+    # what fails in a worker reaches the client as its exception.
+    env = {"DASK_LOGGING__DISTRIBUTED": "critical"}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update({k: v for k, v in env.items() if saved[k] is None})
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+
+
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, wait
+        from distributed import TimeoutError as DaskTimeout
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
     cluster = None
     if scheduler is not None:
         _probe_scheduler(scheduler)
-    try:
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler, timeout=10)
-    except (OSError, ValueError, TypeError) as exc:
-        raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
-    try:
-        futures = [client.submit(_design, *args(d), pure=False) for d in designs]
-        bar = _Progress("sweep", progress)
-        done = 0
+    with _DeferredInterrupt() as interrupt:
         try:
-            for future in as_completed(futures):
-                done += 1
-                bar(done, len(futures))
-                result = future.result()
-                if "error" in result:
-                    shown = ", ".join(f"{k}={v:g}" for k, v in result["params"].items())
-                    raise GearsymError(f"design {shown}: {result['error']}")
-        except BaseException:  # its message starts on a line of its own
-            bar.end()
-            raise
-        return client.gather(futures)
+            if scheduler is None:
+                cluster = _local_cluster(LocalCluster, workers or 1)
+                client = Client(cluster)
+            else:
+                client = Client(scheduler, timeout=10)
+        except (OSError, ValueError, TypeError) as exc:
+            raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
+        quiet = False
+        try:
+            futures = [client.submit(_design, *args(d), pure=False) for d in designs]
+            bar = _Progress("sweep", progress)
+            done, pending = 0, set(futures)
+            try:
+                while pending:
+                    interrupt.check()  # Ctrl-C, here rather than inside Dask's own calls
+                    try:
+                        finished, pending = wait(pending, timeout=0.25,
+                                                 return_when="FIRST_COMPLETED")
+                    except (TimeoutError, DaskTimeout):
+                        continue
+                    for future in finished:
+                        done += 1
+                        bar(done, len(futures))
+                        result = future.result()
+                        if "error" in result:
+                            shown = ", ".join(f"{k}={v:g}" for k, v in result["params"].items())
+                            raise GearsymError(f"design {shown}: {result['error']}")
+            except BaseException as exc:  # its message starts on a line of its own
+                bar.end()
+                if isinstance(exc, KeyboardInterrupt):  # what Dask logs as it stops the
+                    quiet = True                        # running tasks is not news
+                raise
+            return client.gather(futures)
+        finally:
+            with _quiet_logs("distributed", "tornado", enabled=quiet):
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+
+
+@contextmanager
+def _quiet_logs(*names: str, enabled: bool = True):
+    """The loggers ``names`` at CRITICAL inside the block (restored after)."""
+    import logging
+
+    loggers = [logging.getLogger(n) for n in names] if enabled else []
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+class _DeferredInterrupt:
+    """While a sweep talks to Dask, Ctrl-C (SIGINT) sets a flag that :meth:`check` turns into
+    ``KeyboardInterrupt`` at a point of gearsym's own: an interrupt inside Dask's calls
+    leaves its event loop logging tracebacks. In the main thread only (signals)."""
+
+    def __enter__(self) -> _DeferredInterrupt:
+        import signal
+        import threading
+
+        self.hit = threading.Event()
+        self.main = threading.current_thread() is threading.main_thread()
+        if self.main:
+            self.previous = signal.signal(signal.SIGINT, lambda signum, frame: self.hit.set())
+        return self
+
+    def check(self) -> None:
+        if self.hit.is_set():
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc) -> None:
+        import signal
+
+        if self.main:
+            signal.signal(signal.SIGINT, self.previous)
 
 
 _ADDRESS = re.compile(r"tcp://(?P<host>[A-Za-z0-9.-]{1,253}|\[[0-9A-Fa-f:.]{2,45}\])"
