@@ -983,9 +983,9 @@ def test_silent_peer_is_refused_within_the_connect_bound(capsys, monkeypatch):
     short here), not waited on."""
     import socket
 
-    from gearsym import api
+    from gearsym import dask_client
 
-    monkeypatch.setattr(api, "CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(dask_client, "CONNECT_TIMEOUT_S", 0.5)
     server = socket.create_server(("127.0.0.1", 0))
     try:
         refused([*SWEEP, "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}"],

@@ -8,10 +8,8 @@ The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (th
 from __future__ import annotations
 
 import itertools
-import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -423,7 +421,9 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
             workers, (int, np.integer)) or not 1 <= workers <= 256):
         raise GearsymError(f"workers {workers!r}: must be a whole number from 1 to 256.")
     if scheduler is not None:
-        _scheduler_address(scheduler)
+        from .dask_client import scheduler_address
+
+        scheduler_address(scheduler)
     _arguments(arch, shift, vehicle)
     params = _params(params)
     both = sorted(set(vary) & set(params))
@@ -458,33 +458,6 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
     return jsonable(out)
 
 
-def _local_cluster(LocalCluster, workers: int):
-    """A local cluster whose processes ignore SIGINT: Ctrl-C reaches the whole process group,
-    and only this process answers it (one line, exit 130) and stops the cluster; the
-    workers print no traceback of their own. (Python keeps an ignored SIGINT ignored.)"""
-    import os
-    import signal
-    import threading
-
-    # The workers' own log (a cancelled task at Ctrl-C, a design's failure, which the client
-    # reports in one paragraph; a heartbeat that races the shutdown) stays out of stderr;
-    # what fails in a worker reaches the client as its exception.
-    env = {"DASK_LOGGING__DISTRIBUTED": "critical"}
-    saved = {k: os.environ.get(k) for k in env}
-    os.environ.update({k: v for k, v in env.items() if saved[k] is None})
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None)
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-
-
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
         from distributed import Client, LocalCluster, wait
@@ -492,13 +465,15 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
+    from .dask_client import DeferredInterrupt, local_cluster, probe_scheduler, quiet_logs
+
     cluster = None
     if scheduler is not None:
-        _probe_scheduler(scheduler)
-    with _DeferredInterrupt() as interrupt:
+        probe_scheduler(scheduler)
+    with DeferredInterrupt() as interrupt:
         try:
             if scheduler is None:
-                cluster = _local_cluster(LocalCluster, workers or 1)
+                cluster = local_cluster(LocalCluster, workers or 1)
                 client = Client(cluster)
             else:
                 client = Client(scheduler, timeout=10)
@@ -531,108 +506,7 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
                 raise
             return client.gather(futures)
         finally:
-            with _quiet_logs("distributed", "tornado", enabled=quiet):
+            with quiet_logs("distributed", "tornado", enabled=quiet):
                 client.close()
                 if cluster is not None:
                     cluster.close()
-
-
-@contextmanager
-def _quiet_logs(*names: str, enabled: bool = True):
-    """The loggers ``names`` at CRITICAL inside the block (restored after)."""
-    import logging
-
-    loggers = [logging.getLogger(n) for n in names] if enabled else []
-    levels = [lg.level for lg in loggers]
-    for lg in loggers:
-        lg.setLevel(logging.CRITICAL)
-    try:
-        yield
-    finally:
-        for lg, level in zip(loggers, levels):
-            lg.setLevel(level)
-
-
-class _DeferredInterrupt:
-    """While a sweep talks to Dask, Ctrl-C (SIGINT) sets a flag that :meth:`check` turns into
-    ``KeyboardInterrupt`` at a point of gearsym's own: an interrupt inside Dask's calls
-    leaves its event loop logging tracebacks. In the main thread only (signals)."""
-
-    def __enter__(self) -> _DeferredInterrupt:
-        import signal
-        import threading
-
-        self.hit = threading.Event()
-        self.main = threading.current_thread() is threading.main_thread()
-        if self.main:
-            self.previous = signal.signal(signal.SIGINT, lambda signum, frame: self.hit.set())
-        return self
-
-    def check(self) -> None:
-        if self.hit.is_set():
-            raise KeyboardInterrupt
-
-    def __exit__(self, *exc) -> None:
-        import signal
-
-        if self.main:
-            signal.signal(signal.SIGINT, self.previous)
-
-
-_ADDRESS = re.compile(r"tcp://(?P<host>[A-Za-z0-9.-]{1,253}|\[[0-9A-Fa-f:.]{2,45}\])"
-                      r":(?P<port>[0-9]{1,5})\Z")
-#: A Dask scheduler's first message (its handshake) is a few hundred bytes: a peer whose
-#: first frame announces more than this is not one, and is refused before Dask reads it.
-MAX_HANDSHAKE_BYTES = 1 << 20
-CONNECT_TIMEOUT_S = 10.0
-
-
-def _scheduler_address(address) -> tuple[str, int]:
-    """``tcp://HOST:PORT`` (HOST a name, an IPv4 address or a bracketed IPv6 address; PORT
-    1-65535), or an error that says so."""
-    m = _ADDRESS.match(address) if isinstance(address, str) else None
-    if m is None or not 1 <= int(m["port"]) <= 65535:
-        raise GearsymError(f"--scheduler {address!r}: expected the address of a Dask "
-                           "scheduler, tcp://HOST:PORT (PORT from 1 to 65535).")
-    return m["host"].strip("[]"), int(m["port"])
-
-
-def _probe_scheduler(address: str) -> None:
-    """Connect to ``address`` and read the first 8 bytes the peer sends (the byte count of
-    a Dask handshake), within :data:`CONNECT_TIMEOUT_S`: a peer that sends nothing, closes,
-    or announces more than :data:`MAX_HANDSHAKE_BYTES` is not a Dask scheduler, and Dask,
-    which would allocate what it announces, never talks to it."""
-    import socket
-    import struct
-
-    host, port = _scheduler_address(address)
-    try:
-        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S) as sock:
-            head = _recv(sock, 8)
-            size = struct.unpack("=Q", head)[0] if len(head) == 8 else 0
-            body = _recv(sock, size) if 0 < size <= MAX_HANDSHAKE_BYTES else b""
-    except (OSError, UnicodeError) as exc:
-        raise GearsymError(f"--scheduler {address!r}: cannot connect "
-                           f"({getattr(exc, 'strerror', None) or exc}).") from None
-    ok = bool(body) and len(body) == size
-    if ok:
-        try:
-            from distributed.protocol.utils import unpack_frames
-
-            _, buffers = unpack_frames(memoryview(body), partial=True)
-            ok = sum(buffers) <= MAX_HANDSHAKE_BYTES
-        except Exception:  # noqa: BLE001 - any malformed frame: not a scheduler
-            ok = False
-    if not ok:
-        raise GearsymError(f"--scheduler {address!r}: the peer is not a Dask scheduler (its "
-                           "first message is not a Dask handshake).")
-
-
-def _recv(sock, n: int) -> bytes:
-    data = b""
-    while len(data) < n:
-        chunk = sock.recv(min(n - len(data), 1 << 16))
-        if not chunk:
-            break
-        data += chunk
-    return data
