@@ -36,7 +36,8 @@ KMH = 1 / 3.6
 SCENARIOS = ((30.0, 0.8), (18.0, 1.0), (40.0, -1.0))  # (km/h, m/s^2): driving and braking
 MAX_SHIFTS = 3  # per file: the eight-speed has dozens of single-transition shifts
 IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-TORQUE_KEYS = {"off_going_torque_Nm": "off", "on_coming_torque_Nm": "on"}
+TORQUE_KEYS = {"off_going_torque_Nm": "off", "on_coming_torque_Nm": "on",
+               "on_coming_torque_transfer_end_Nm": "on"}
 
 
 # ------------------------------------------------------------------ a tiny TOML writer

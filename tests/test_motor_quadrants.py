@@ -20,13 +20,16 @@ KMH = 1 / 3.6
 DCT = {"I_m": 0.3, "I_out": 0.05, "c_m": 0.02, "c_o": 0.04, "i1": 12.0, "i2": 6.0}
 
 
-def hand_motor_torque(r: float, kmh: float, accel: float) -> float:
+def hand_motor_torque(r: float, kmh: float, accel: float, load_kmh: float | None = None
+                      ) -> float:
+    """At speed ``kmh`` with the wheel load of ``load_kmh`` (default ``kmh``): Definition 1
+    holds the load of the shift's start through the shift."""
     veh = load_vehicle(None)
     v = kmh * KMH
     F = 1.0  # the dct file has no final drive: output shaft = wheel
     w_out, a = F * v / veh.r_w, F * accel / veh.r_w
     T_o = vehicle_load.output_torque(veh.m, veh.r_w, veh.A_f, veh.C_d, veh.C_r, veh.rho,
-                                     veh.g, veh.alpha, v, accel)["T_o"]
+                                     veh.g, veh.alpha, (load_kmh or kmh) * KMH, accel)["T_o"]
     p = DCT
     return r * p["I_m"] * a + r * p["c_m"] * w_out + (p["I_out"] * a + p["c_o"] * w_out
                                                         + T_o / F) / r
@@ -67,10 +70,17 @@ def test_braking_threshold_is_the_hand_computed_one(shift, kmh):
         assert v.theorem == "regen"
         assert v.feasible is feasible, (a, a_star, v.reason)
         for state, g in zip(v.values["motor_limits"], gears):
+            at = kmh  # gear A at the start; an upshift's gear B at the start speed too
+            if g == gears[1] and ratio[g] > ratio[gears[0]]:
+                # a downshift's gear B at the shift's end (issue 15.6): the vehicle has
+                # slowed to the speed where the motor is at sync_speed in gear B
+                assert v.values["sync_speed_rad_s"] == state["motor_speed_rad_s"]
+                at = state["motor_speed_rad_s"] / ratio[g] * VEH.r_w / KMH
+                assert at == pytest.approx(kmh + a / KMH * v.values["sync_time_s"], rel=1e-9)
             assert state["motor_torque_required_Nm"] == pytest.approx(
-                hand_motor_torque(ratio[g], kmh, a), rel=1e-9)
+                hand_motor_torque(ratio[g], at, a, load_kmh=kmh), rel=1e-9)
             assert state["motor_torque_available_Nm"] == pytest.approx(
-                hand_limit(ratio[g], kmh), rel=1e-12)
+                hand_limit(ratio[g], at), rel=1e-12)
 
 
 def test_driving_limit_still_binds():

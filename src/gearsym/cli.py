@@ -274,7 +274,8 @@ def add_check_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--transfer-time", type=float, default=DEFAULT_TRANSFER_TIME, metavar="S",
                    help=f"torque-transfer duration t_tr, s (default {DEFAULT_TRANSFER_TIME:g})")
     p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
-                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
+                   help="Theorem 3 and braking downshifts: longest acceptable "
+                   "synchronisation time, s (default: any)")
     p.add_argument("--vehicle", metavar="FILE",
                    help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",

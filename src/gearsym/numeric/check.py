@@ -26,7 +26,7 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     """Pick the theorem that decides this shift in this scenario, and apply it."""
     which = theorem_for(sh, sc)
     if which == "regen":
-        v = regen(sh, sc, motor)
+        v = regen(sh, sc, motor, t_tr, dTdt_max, max_sync_time)
     elif which == "1":
         v = theorem1(sh, sc, motor, t_tr)
     elif which == "2":
@@ -80,6 +80,17 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "off_going_torque_Nm": ("off-going element torque at the start", "N m", 1.0),
     "on_coming_torque_Nm": ("on-coming element torque at the end", "N m", 1.0),
     "motor_torque_Nm": ("motor torque at the start", "N m", 1.0),
+    # the braking downshift's construction (numeric/regen.py)
+    "strategy": ("order of the phases", "", 1.0),
+    "motor_torque_transfer_end_Nm": ("motor torque at the end of the torque phase (gear-{a} "
+                                     "speed)", "N m", 1.0),
+    "on_coming_torque_transfer_end_Nm": ("on-coming element torque at the end of the torque "
+                                         "phase", "N m", 1.0),
+    "clutch_torque_rate_Nm_s": ("clutch torque rate of the torque phase", "N m/s", 1.0),
+    "speed_limit_reached_s": ("time the motor reaches its speed limit and waits there",
+                              "s", 1.0),
+    "motor_waits_at_rad_s": ("motor speed it waits at for gear {b} to come within its limits",
+                             "rad/s", 1.0),
 }
 _NONE = {"delta_m_required_rad_s": "none (no Delta_M keeps Delta_S >= 0)",
          "sync_time_s": "never (the motor does not synchronise)",

@@ -25,7 +25,7 @@ from .check import theorem_for
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
-from .types import Motor, Scenario, Shift
+from .types import DEFAULT_DTDT_MAX, Motor, Scenario, Shift
 from .vehicle import Vehicle
 
 #: What ``binding`` may say: the limit that decides a cell.
@@ -43,6 +43,9 @@ BINDINGS = {
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
     "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+    "on-coming element would have to drive": "regen: the slipping on-coming friction element "
+                                             "would have to drive instead of brake",
+    "clutch torque rate": "regen: the torque phase over the clutch torque-rate limit dTdt_max",
 }
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
@@ -117,7 +120,7 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
     which = theorem_for(sh, Scenario(*(1.0 for _ in Scenario.__dataclass_fields__)))
     out["theorem"][:] = np.where(regen, "regen", which)
     if regen.any():
-        _regen(out, sh, sc, motor, regen)
+        _regen(out, sh, sc, motor, regen, t_tr, veh.dTdt_max, max_sync_time)
     rest = ~regen
     if rest.any():
         {"1": _theorem1, "2": _theorem2, "3": _theorem3}[which](
@@ -127,9 +130,14 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
                  out.pop("margin_unit"), out)
 
 
-def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray) -> None:
+def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, t_tr: float = 0.2,
+           dTdt_max: float = DEFAULT_DTDT_MAX, max_sync_time: float | None = None) -> None:
     """The regen cells, decided by :func:`.regen.regen_batch` (``check``'s own premises)."""
-    b = regen_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0, sc.T_A0)
+    b = regen_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, sc.T_m0, sc.T_A0, t_tr, dTdt_max,
+                    max_sync_time)
+    if "cause" in b:  # a forward braking downshift, judged along its construction
+        _regen_downshift(out, motor, m, b)
+        return
     bad = m & (b["one_way"] < 0)
     _set(out, bad, feasible=0.0, binding="one-way element would carry negative torque",
          margin=b["one_way"], margin_unit="N m")
@@ -152,6 +160,34 @@ def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray) -> None:
         rest = rest & ~over
     margin = np.minimum(b["one_way"], slack)
     _set(out, rest, feasible=1.0, binding="none", margin=margin, margin_unit="N m")
+
+
+#: regen_batch's causes of a braking downshift -> the map's binding (motor: torque or power
+#: by the speed where it binds).
+_REGEN_BINDING = {"one-way": "one-way element would carry negative torque",
+                  "gear A speed": "motor speed", "transfer speed": "motor speed",
+                  "speed": "motor speed", "premise": "premise",
+                  "transfer drives": "on-coming element would have to drive",
+                  "inertia drives": "on-coming element would have to drive",
+                  "hold drives": "on-coming element would have to drive",
+                  "clutch rate": "clutch torque rate", "never": "never synchronises",
+                  "sync time": "sync time", "": "none"}
+_REGEN_MOTOR = {"gear A torque": "A", "transfer torque": "A", "hold torque": "max",
+                "gear B torque": "B"}
+
+
+def _regen_downshift(out, motor: Motor, m: np.ndarray, b: dict) -> None:
+    cause = b["cause"]
+    _set(out, m, feasible=np.where(b["no_verdict"], np.nan, b["feasible"].astype(float)),
+         margin=b["margin"], margin_unit=b["margin_unit"], sync_time_s=b["t_s"])
+    for name, binding in _REGEN_BINDING.items():
+        _set(out, m & (cause == name), binding=binding)
+    for name, gear in _REGEN_MOTOR.items():
+        w = motor.w_max if gear == "max" else b[gear]["w"]
+        power = np.asarray(motor.T_avail(w) < motor.T_max)  # past the corner: P_max binds
+        where = m & (cause == name)
+        _set(out, where & power, binding="motor power")
+        _set(out, where & ~power, binding="motor torque")
 
 
 def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
@@ -253,7 +289,7 @@ def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
 
 #: The text fields of a grid, held as small integer codes into these names.
 CODES = {"theorem": ("", "1", "2", "3", "regen"), "binding": tuple(BINDINGS),
-         "margin_unit": ("", "W", "N m", "rad/s", "s", "%")}
+         "margin_unit": ("", "W", "N m", "rad/s", "s", "%", "N m/s")}
 
 
 def encode(field: str, names: np.ndarray) -> np.ndarray:

@@ -27,8 +27,336 @@ static void scenario_of(const gearsym_shift_case *s, double v, double a, scenari
     sc->dtd = sc->T_m0 / sc->avail0;
 }
 
+/* ---------------------------------------------------------------- the braking downshift */
+#define GEARSYM_REGEN_RTOL 1e-10   /* numeric/regen.py RTOL, ATOL, MAX_STEP, HORIZON */
+#define GEARSYM_REGEN_ATOL 1e-9
+#define GEARSYM_REGEN_MAX_STEP 0.05
+#define GEARSYM_REGEN_HORIZON 60.0
+
+/* The off-going element released (T_A = 0), the on-coming one slipping: w_in' and T_B affine
+ * in (w_in, w_out, T_m), a_out and T_o folded into the offsets (gearsym_cform_transfer_affine;
+ * numeric/regen.py _gains). */
+typedef struct {
+    double d0, dw, dO, dT; /* w_in' = d0 + dw w_in + dO w_out + dT T_m */
+    double b0, bw, bO, bT; /* T_B = b0 + bw w_in + bO w_out + bT T_m */
+    double s_B, w_out0, a_out;
+    const gearsym_motor *m;
+} regen_law;
+
+static double sign_of(double x)
+{
+    return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0);
+}
+
+/* numeric/regen.py inertia_torque: the largest motor torque within T_avail(w) that keeps
+ * sign(k_B) T_B <= 0; *admissible = 0 where none does. */
+static double inertia_torque(const regen_law *L, double t, double w, int *admissible)
+{
+    const double avail = gearsym_torque_available(L->m, w);
+    const double p = L->s_B * (L->b0 + L->bw * w + L->bO * (L->w_out0 + L->a_out * t));
+    const double q = L->s_B * L->bT, tol = 1e-9 * (1.0 + fabs(L->b0));
+    if (q > 0.0) {
+        const double hi = avail < -p / q ? avail : -p / q;
+        *admissible = hi >= -avail - tol;
+        return hi;
+    }
+    if (q < 0.0) {
+        *admissible = -p / q <= avail + tol;
+        return avail;
+    }
+    *admissible = p <= tol;
+    return avail;
+}
+
+static double regen_rhs(const regen_law *L, double t, double w)
+{
+    int ok;
+    return L->d0 + L->dw * w + L->dO * (L->w_out0 + L->a_out * t)
+           + L->dT * inertia_torque(L, t, w, &ok);
+}
+
+/* Where the cubic Hermite interpolant of an increasing y (y0 < 0 <= y1, slopes d0, d1 over a
+ * step h) reaches 0, as a fraction of the step (numeric/ode.py cross). */
+static double hermite_zero(double y0, double d0, double y1, double d1, double h)
+{
+    double s = y1 > y0 ? -y0 / (y1 - y0) : 0.0;
+    int i;
+    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    for (i = 0; i < 4; ++i) {
+        const double s2 = s * s, s3 = s2 * s;
+        const double v = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0
+                         + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * d1;
+        const double dv = (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
+                          + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1;
+        if (fabs(dv) > 0.0) {
+            s -= v / dv;
+        }
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    }
+    return s;
+}
+
+#define GEARSYM_REGEN_SYNC 1   /* w_in reached r_B w_out(t) */
+#define GEARSYM_REGEN_CAP 2    /* the motor reached its speed limit first */
+#define GEARSYM_REGEN_NEVER 0  /* the vehicle stopped or the horizon passed first */
+#define GEARSYM_REGEN_DRIVES 3 /* no admissible motor torque */
+
+/* The inertia phase from w_in = w1 at t = t_tr (numeric/regen.py _inertia, the same method,
+ * tolerances, step rule and events), the time of its end in *t_end. */
+static int regen_inertia(const regen_law *L, double r_B, double t_tr, double w1, double *t_end)
+{
+    static const double C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
+    static const double A[6][5] = {
+        {0, 0, 0, 0, 0},
+        {1.0 / 5, 0, 0, 0, 0},
+        {3.0 / 40, 9.0 / 40, 0, 0, 0},
+        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0},
+        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0},
+        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
+    static const double B[6] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
+                                11.0 / 84};
+    static const double E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
+                                -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+    const double w_max = L->m->w_max;
+    double horizon = GEARSYM_REGEN_HORIZON, t = t_tr, w = w1, d, h = 1e-3;
+    int ok;
+    if (L->a_out < 0.0 && -L->w_out0 / L->a_out < horizon) {
+        horizon = -L->w_out0 / L->a_out; /* the vehicle stops */
+    }
+    inertia_torque(L, t, w, &ok);
+    if (!ok) {
+        return GEARSYM_REGEN_DRIVES;
+    }
+    if (t >= horizon - 1e-12) {
+        return GEARSYM_REGEN_NEVER;
+    }
+    d = regen_rhs(L, t, w);
+    for (;;) {
+        double k[7], w_new, d_new, err, scale, gap0, gap1, s_sync, s_cap, hh = h;
+        int i, j;
+        if (hh > GEARSYM_REGEN_MAX_STEP) {
+            hh = GEARSYM_REGEN_MAX_STEP;
+        }
+        if (hh > horizon - t) {
+            hh = horizon - t;
+        }
+        k[0] = d;
+        for (i = 1; i < 6; ++i) {
+            double sum = 0.0;
+            for (j = 0; j < i; ++j) {
+                sum += A[i][j] * k[j];
+            }
+            k[i] = regen_rhs(L, t + C[i] * hh, w + hh * sum);
+        }
+        {
+            double sum = 0.0;
+            for (j = 0; j < 6; ++j) {
+                sum += B[j] * k[j];
+            }
+            w_new = w + hh * sum;
+        }
+        d_new = regen_rhs(L, t + hh, w_new);
+        k[6] = d_new;
+        err = 0.0;
+        for (j = 0; j < 7; ++j) {
+            err += E[j] * k[j];
+        }
+        scale = GEARSYM_REGEN_ATOL
+                + GEARSYM_REGEN_RTOL * (fabs(w) > fabs(w_new) ? fabs(w) : fabs(w_new));
+        err = fabs(hh * err) / scale;
+        {   /* the step rule of numeric/ode.py next_step */
+            double f = 0.9 * pow(err > 1e-10 ? err : 1e-10, -0.2);
+            h = hh * (f < 0.2 ? 0.2 : (f > 5.0 ? 5.0 : f));
+        }
+        if (!isfinite(err)) {
+            return GEARSYM_REGEN_NEVER;
+        }
+        if (!(err <= 1.0)) {
+            continue;
+        }
+        gap0 = w - r_B * (L->w_out0 + L->a_out * t);
+        gap1 = w_new - r_B * (L->w_out0 + L->a_out * (t + hh));
+        s_sync = (gap0 < 0.0 && gap1 >= 0.0)
+                     ? hermite_zero(gap0, d - r_B * L->a_out, gap1, d_new - r_B * L->a_out, hh)
+                     : INFINITY;
+        s_cap = (w < w_max && w_new >= w_max)
+                    ? hermite_zero(w - w_max, d, w_new - w_max, d_new, hh)
+                    : INFINITY;
+        if (isfinite(s_sync) && s_sync <= s_cap) {
+            *t_end = t + s_sync * hh;
+            return GEARSYM_REGEN_SYNC;
+        }
+        if (isfinite(s_cap)) {
+            *t_end = t + s_cap * hh;
+            return GEARSYM_REGEN_CAP;
+        }
+        t += hh;
+        w = w_new;
+        d = d_new;
+        inertia_torque(L, t, w, &ok);
+        if (!ok) {
+            return GEARSYM_REGEN_DRIVES;
+        }
+        if (t >= horizon - 1e-12) {
+            return GEARSYM_REGEN_NEVER;
+        }
+    }
+}
+
+static int over_limit(const gearsym_motor *m, double w, double T_m)
+{
+    return fabs(T_m) > gearsym_torque_available(m, w) * (1.0 + GEARSYM_DEMAND_SLACK);
+}
+
+#define GEARSYM_REGEN_BISECTIONS 60 /* numeric/regen.py BISECTIONS */
+
+static int gear_B_over(const gearsym_shift_case *s, const scenario *sc, double w_out)
+{
+    double B[2];
+    gearsym_cform_stuck_B(s->c, w_out, sc->a_out, sc->T_o, B);
+    return over_limit(s->motor, s->c->r_B * w_out, B[GEARSYM_STUCK_B_T_M]);
+}
+
+/* numeric/regen.py _later_end: gear B over its limit at the earliest end *t_s, the vehicle
+ * slowing; a later end at an output speed bisected in [w1 / r_B, w_out(*t_s)], the motor
+ * waiting at w* = r_B w_out*, the hold torque and T_B's sign checked on [t_tr, t*]. Returns 1
+ * and the new end in *t_s, 0 if there is none. */
+static int later_end(const gearsym_shift_case *s, const scenario *sc, const regen_law *L,
+                     double w1, double *t_s)
+{
+    const double r_B = s->c->r_B;
+    double good = w1 / r_B, bad = sc->w_out0 + sc->a_out * *t_s, t_star, w_star, ends[2];
+    int i;
+    if (gear_B_over(s, sc, good) || !(good < bad)) {
+        return 0;
+    }
+    for (i = 0; i < GEARSYM_REGEN_BISECTIONS; ++i) {
+        const double mid = 0.5 * (good + bad);
+        if (!gear_B_over(s, sc, mid)) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    t_star = (good - sc->w_out0) / sc->a_out;
+    w_star = r_B * good;
+    ends[0] = s->t_tr;
+    ends[1] = t_star;
+    for (i = 0; i < 2; ++i) {
+        const double w_out = sc->w_out0 + sc->a_out * ends[i];
+        const double T_h = -(L->d0 + L->dw * w_star + L->dO * w_out) / L->dT;
+        const double T_Bh = L->b0 + L->bw * w_star + L->bO * w_out + L->bT * T_h;
+        if (over_limit(s->motor, w_star, T_h) ||
+            L->s_B * T_Bh > GEARSYM_DEMAND_SLACK * (1.0 + fabs(L->b0))) {
+            return 0;
+        }
+    }
+    *t_s = t_star;
+    return 1;
+}
+
+/* A forward braking downshift (0 < r_A < r_B) along its construction (numeric/regen.py
+ * regen_batch, docs/theorems.md "Scenario 3"): the torque phase at gear-A speed over t_tr, the
+ * inertia phase at the largest admissible motor torque, a wait at the motor speed limit where
+ * it gets there first, gear B at the shift's end (or a later one), max_sync_time. No clutch torque-rate limit:
+ * gearsym_shift_case carries none (the Python checks it against the vehicle's dTdt_max). */
+static int regen_downshift(const gearsym_shift_case *s, const scenario *sc)
+{
+    const gearsym_constants *c = s->c;
+    const gearsym_motor *m = s->motor;
+    const double s_A = sign_of(c->k_A), t_tr = s->t_tr, w_max = m->w_max;
+    double g[14], w_out1, w1, T_m1, T_B1, w_top, need, t_s, t_end, B[2], w_out_s;
+    regen_law L;
+    int how;
+    if (sc->w_in0 > w_max || over_limit(m, sc->w_in0, sc->T_m0)) {
+        return GEARSYM_INFEASIBLE;
+    }
+    gearsym_cform_transfer_affine(c, g);
+    L.d0 = g[GEARSYM_TRANSFER_AFFINE_DW_IN] + g[GEARSYM_TRANSFER_AFFINE_DW_IN_BY_DW_OUT] * sc->a_out
+           + g[GEARSYM_TRANSFER_AFFINE_DW_IN_BY_T_O] * sc->T_o;
+    L.dw = g[GEARSYM_TRANSFER_AFFINE_DW_IN_BY_W_IN];
+    L.dO = g[GEARSYM_TRANSFER_AFFINE_DW_IN_BY_W_OUT];
+    L.dT = g[GEARSYM_TRANSFER_AFFINE_DW_IN_BY_T_M];
+    L.b0 = g[GEARSYM_TRANSFER_AFFINE_T_B] + g[GEARSYM_TRANSFER_AFFINE_T_B_BY_DW_OUT] * sc->a_out
+           + g[GEARSYM_TRANSFER_AFFINE_T_B_BY_T_O] * sc->T_o;
+    L.bw = g[GEARSYM_TRANSFER_AFFINE_T_B_BY_W_IN];
+    L.bO = g[GEARSYM_TRANSFER_AFFINE_T_B_BY_W_OUT];
+    L.bT = g[GEARSYM_TRANSFER_AFFINE_T_B_BY_T_M];
+    L.s_B = sign_of(c->k_B);
+    L.w_out0 = sc->w_out0;
+    L.a_out = sc->a_out;
+    L.m = m;
+    if (s_A * sc->T_A0 >= 0.0 || !(L.dT > 0.0)) {
+        return GEARSYM_NO_VERDICT; /* the inertia phase could come first: not decided here */
+    }
+    if (!(isfinite(t_tr) && t_tr > 0.0)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    /* (1) the torque phase's end: T_A = 0, w_in = r_A w_out, w_in' = r_A w_out' */
+    w_out1 = sc->w_out0 + sc->a_out * t_tr;
+    w1 = c->r_A * w_out1;
+    T_m1 = (c->r_A * sc->a_out - L.d0 - L.dw * w1 - L.dO * w_out1) / L.dT;
+    T_B1 = L.b0 + L.bw * w1 + L.bO * w_out1 + L.bT * T_m1;
+    if (L.s_B * T_B1 > GEARSYM_DEMAND_SLACK * (1.0 + fabs(L.b0))) {
+        return GEARSYM_INFEASIBLE;
+    }
+    w_top = c->r_A * (sc->w_out0 > w_out1 ? sc->w_out0 : w_out1);
+    need = fabs(sc->T_m0) > fabs(T_m1) ? fabs(sc->T_m0) : fabs(T_m1);
+    if (w_top > w_max || over_limit(m, w_top, need)) {
+        return GEARSYM_INFEASIBLE;
+    }
+    /* (2) the inertia phase */
+    how = regen_inertia(&L, c->r_B, t_tr, w1, &t_end);
+    if (how == GEARSYM_REGEN_NEVER || how == GEARSYM_REGEN_DRIVES) {
+        return GEARSYM_INFEASIBLE;
+    }
+    t_s = t_end;
+    if (how == GEARSYM_REGEN_CAP) { /* (3) wait at the speed limit for gear-B speed */
+        double ends[2];
+        int i;
+        if (!(sc->a_out < 0.0)) {
+            return GEARSYM_INFEASIBLE;
+        }
+        t_s = (w_max / c->r_B - sc->w_out0) / sc->a_out;
+        ends[0] = t_end;
+        ends[1] = t_s;
+        for (i = 0; i < 2; ++i) {
+            const double w_out = sc->w_out0 + sc->a_out * ends[i];
+            const double T_h = -(L.d0 + L.dw * w_max + L.dO * w_out) / L.dT;
+            const double T_Bh = L.b0 + L.bw * w_max + L.bO * w_out + L.bT * T_h;
+            if (over_limit(m, w_max, T_h) ||
+                L.s_B * T_Bh > GEARSYM_DEMAND_SLACK * (1.0 + fabs(L.b0))) {
+                return GEARSYM_INFEASIBLE;
+            }
+        }
+    }
+    /* (4) gear B at the shift's end; over its limit there, a later end (later_end) */
+    w_out_s = sc->w_out0 + sc->a_out * t_s;
+    gearsym_cform_stuck_B(c, w_out_s, sc->a_out, sc->T_o, B);
+    if (over_limit(m, c->r_B * w_out_s, B[GEARSYM_STUCK_B_T_M])) {
+        if (!(sc->a_out < 0.0) || !later_end(s, sc, &L, w1, &t_s)) {
+            return GEARSYM_INFEASIBLE;
+        }
+        w_out_s = sc->w_out0 + sc->a_out * t_s;
+        gearsym_cform_stuck_B(c, w_out_s, sc->a_out, sc->T_o, B);
+        if (over_limit(m, c->r_B * w_out_s, B[GEARSYM_STUCK_B_T_M])) {
+            return GEARSYM_INFEASIBLE;
+        }
+    }
+    if (t_s > GEARSYM_REGEN_HORIZON) { /* a wait beyond the horizon */
+        return GEARSYM_INFEASIBLE;
+    }
+    return t_s > s->max_sync_time ? GEARSYM_INFEASIBLE : GEARSYM_FEASIBLE;
+}
+
+static int forward_downshift(const gearsym_constants *c)
+{
+    return 0.0 < c->r_A && c->r_A < c->r_B;
+}
+
 /* The braking shift of scenario 3 (numeric/regen.py regen_batch): no one-way element with
- * negative torque, the motor within its limits in gear A and in gear B at the start speed. */
+ * negative torque; a forward downshift along its construction (regen_downshift), any other
+ * shift with the motor within its limits in gear A and in gear B at the start speed. */
 static int regen(const gearsym_shift_case *s, const scenario *sc)
 {
     const gearsym_constants *c = s->c;
@@ -38,6 +366,9 @@ static int regen(const gearsym_shift_case *s, const scenario *sc)
     if (((s->one_way & GEARSYM_OFF_GOING_ONE_WAY) && sc->T_A0 < 0.0) ||
         ((s->one_way & GEARSYM_ON_COMING_ONE_WAY) && B[GEARSYM_STUCK_B_T_B] < 0.0)) {
         return GEARSYM_INFEASIBLE;
+    }
+    if (forward_downshift(c)) {
+        return regen_downshift(s, sc);
     }
     w_B = c->r_B * sc->w_out0;
     if (sc->w_in0 > m->w_max || w_B > m->w_max ||
@@ -239,12 +570,13 @@ static void sort(double *x, int n)
     }
 }
 
-/* Theorem 3's own verdict at a (the closed-form criteria constant around it). */
+/* Theorem 3's or the braking downshift's own verdict at a (the closed-form criteria
+ * constant around it, the sign of T_m0 among them). */
 static int synchronises(const gearsym_shift_case *s, double v, double a)
 {
     scenario sc;
     scenario_of(s, v, a, &sc);
-    return theorem_verdict(s, &sc) == GEARSYM_FEASIBLE;
+    return (sc.T_m0 < 0.0 ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE;
 }
 
 /* The extreme feasible acceleration in [lo, hi] towards dir (+1 largest, -1 smallest). */
@@ -287,7 +619,8 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
         if (blocked(s, &sc)) {
             continue;
         }
-        if (sc.T_m0 < 0.0 || s->theorem == GEARSYM_THEOREM_1) { /* closed form: constant */
+        if ((sc.T_m0 < 0.0 && !forward_downshift(s->c)) ||
+            (sc.T_m0 >= 0.0 && s->theorem == GEARSYM_THEOREM_1)) { /* closed form: constant */
             if ((sc.T_m0 < 0.0 ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
                 *out = x_out;
                 return GEARSYM_BOUNDARY_FOUND;

@@ -10,7 +10,9 @@
  * the motor over its speed limit in gear A or a demand over 100 % before the shift is not;
  * with the motor braking in gear A (T_m < 0) the braking shift of scenario 3 decides (a
  * one-way element carries no negative torque; the motor's torque, power and speed limits in
- * gears A and B); otherwise gearsym_theorem1() or gearsym_theorem3().
+ * gears A and B; a forward downshift along its construction, torque phase at gear-A speed
+ * over t_tr, then the inertia phase, gear B at the shift's end, within max_sync_time,
+ * numeric/regen.py); otherwise gearsym_theorem1() or gearsym_theorem3().
  *
  * Theorem 1 has a closed form: every quantity check compares is affine in the acceleration
  * a_r (the exact gains SymPy derived: gearsym_cform_*_affine, gearsym_vehicle_output_torque_
@@ -39,9 +41,11 @@ typedef struct {
     const gearsym_vehicle *veh;
     int theorem;                  /* GEARSYM_THEOREM_1 or GEARSYM_THEOREM_3 */
     int one_way;                  /* GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY */
-    double t_tr;                  /* torque-transfer time, s (Theorem 1; check's 0.2) */
-    double max_sync_time;         /* s, slower synchronisation is infeasible (Theorem 3,
-                                     check's --max-sync-time); +INFINITY for none */
+    double t_tr;                  /* torque-transfer time, s (Theorem 1 and the braking
+                                     downshift; check's 0.2) */
+    double max_sync_time;         /* s, slower synchronisation is infeasible (Theorem 3 and
+                                     the braking downshift, check's --max-sync-time);
+                                     +INFINITY for none */
 } gearsym_shift_case;
 
 /* Result codes of the boundary searches (or GEARSYM_BAD_INPUT). */
@@ -68,8 +72,9 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
 /*
  * The largest (gearsym_max_accel) or smallest (gearsym_min_accel) acceleration in
  * [a_lo, a_hi] (m/s^2) at which gearsym_shift_verdict() is GEARSYM_FEASIBLE, at speed v
- * (m/s), written to *a. Theorem 1 and the braking shift: exact (a root of the closed form);
- * Theorem 3: within tol (m/s^2) inside the feasible side. Returns GEARSYM_BOUNDARY_FOUND,
+ * (m/s), written to *a. Theorem 1 and the braking shift but a forward downshift: exact (a
+ * root of the closed form); Theorem 3 and the braking downshift: within tol (m/s^2) inside
+ * the feasible side. Returns GEARSYM_BOUNDARY_FOUND,
  * GEARSYM_BOUNDARY_AT_END (*a is the range's end), GEARSYM_BOUNDARY_NONE (*a = NAN) or
  * GEARSYM_BAD_INPUT (NaN or infinite input, a_lo > a_hi, tol <= 0, an unknown theorem).
  */
