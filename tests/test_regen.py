@@ -28,8 +28,10 @@ import math
 
 import numpy as np
 import pytest
+from _c_harness import CC, run_harness
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+from test_c_boundary import Case, harness  # noqa: F401 (harness is a fixture)
 from test_motor_quadrants import hand_limit, hand_motor_torque
 from test_theorems_numeric import DOCS, KMH, MOTOR, T_TR, VEH, direct, module, wheel_load
 
@@ -368,3 +370,33 @@ def test_a_later_end_where_gear_B_is_over_its_power_limit_at_the_earliest():
     end = v.values["motor_limits"][1]
     assert abs(end["motor_torque_required_Nm"]) == pytest.approx(
         end["motor_torque_available_Nm"], rel=1e-8)  # at the limit: the earliest such end
+
+
+# ------------------------------------------------------------------ the C runtime
+@pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on this machine")
+@pytest.mark.parametrize("max_sync", [math.inf, 1.0, 0.45])
+@pytest.mark.parametrize("arch", ["dct", "dbt"])
+def test_the_c_verdict_is_the_maps_on_braking_cells(harness, arch, max_sync):  # noqa: F811
+    """gearsym_shift_verdict (gearsym_boundary.c, the same construction in C) against the
+    map's braking cells, with and without a sync-time limit, and the dbt's later-end cell."""
+    case = Case(arch, "2:1", {})
+    mod = module(arch)
+    sh = shift_of(mod, "2:1", dict(mod.PARAMETERS))
+    mst = None if math.isinf(max_sync) else max_sync
+    g = grid_verdicts(sh, VEH, MOTOR, SPEEDS, ACCELS, "accel_mps2", t_tr=T_TR,
+                      max_sync_time=mst)
+    cells = [(k, a, g["feasible"][i, j] == 1.0) for i, k in enumerate(SPEEDS)
+             for j, a in enumerate(ACCELS)]
+    kmh = 5 + 115 * 38 / 59
+    later = scenario(sh, VEH, MOTOR, kmh * KMH, dtd=-1.0)
+    v = dispatch.check(sh, later, MOTOR, T_TR, VEH.dTdt_max, mst)
+    cells.append((kmh, later.a, v.feasible is True))
+
+    def request(k, a):
+        r = case.request("S", k * KMH, a, 0.0)
+        r[-4] = max_sync  # the harness's max_sync_time
+        return r
+
+    got = run_harness(harness, [request(k, a) for k, a, _ in cells])
+    assert [int(x[0]) == 1 for x in got] == [bool(w) for _, _, w in cells]
+    assert any(w for *_, w in cells) and not all(w for *_, w in cells)
