@@ -311,7 +311,8 @@ def add_check_options(p: argparse.ArgumentParser) -> None:
                         "admissible one, the off-going torque falling at the rate limit) or "
                         "linear (the paper's ramp over the whole window t_tr)")
     p.add_argument("--max-sync-time", type=float, default=None, metavar="S",
-                   help="Theorem 3: longest acceptable synchronisation time, s (default: any)")
+                   help="Theorem 3 and braking downshifts: longest acceptable "
+                   "synchronisation time, s (default: any)")
     p.add_argument("--vehicle", metavar="FILE",
                    help="vehicle and motor TOML file (default: the paper's example vehicle)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",

@@ -7,8 +7,9 @@ or a product of two such lines (the motor power ``P_m = w_in T_m`` at the end of
 torque phase, Eq:Pttr). Their roots split the searched range into intervals on which that
 part of the verdict is constant:
 
-- where the motor brakes (the regen shift) or Theorem 1 decides, the verdict is constant on
-  the interval: one verdict at its midpoint decides it and the boundary is the root itself;
+- where the motor brakes (the regen shift, but for a forward downshift, whose inertia phase
+  is integrated and scanned) or Theorem 1 decides, the verdict is constant on the interval:
+  one verdict at its midpoint decides it and the boundary is the root itself;
 - where Theorem 2 (the speed phase and the transfer, integrated) or Theorem 3 (the first root
   of Eq:thm3adapt, or the held-torque phase) decides, :data:`SCAN` + 1 evenly spaced points
   are scanned from the searched end inwards (with the map's own grid values inside the
@@ -36,6 +37,7 @@ from ..generated import vehicle as vehicle_load
 from ..units import KMH, PERCENT
 from .adapters import call, scenario
 from .check import theorem_for
+from .regen import forward_downshift
 from .types import Motor, Scenario, Shift
 from .vehicle import Vehicle
 
@@ -225,7 +227,9 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
     sc = scenario(c.sh, c.veh, c.motor, c.speed[rows], accel=mid)
     w0 = c.sh.consts["r_A"] * np.broadcast_to(sc.w_out0, rows.shape)
     blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
-    closed = np.where(sc.T_m0 < 0, "regen" in CLOSED_FORM, c.theorem in CLOSED_FORM)
+    # the braking downshift is integrated (regen.forward_downshift): scanned, as in the C
+    regen_closed = "regen" in CLOSED_FORM and not forward_downshift(c.sh)
+    closed = np.where(sc.T_m0 < 0, regen_closed, c.theorem in CLOSED_FORM)
     feasible = np.zeros(rows.size, bool)
     ask = ~blocked & closed
     feasible[ask] = verdict(rows[ask], mid[ask])
