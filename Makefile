@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	@$(BIN)/python -m pip install --quiet --upgrade pip >$(VENV)/install.log 2>&1 \
 		|| { cat $(VENV)/install.log; exit 1; }
-	@$(BIN)/python -m pip install --quiet -e '.[test,plots]' >>$(VENV)/install.log 2>&1 \
+	@$(BIN)/python -m pip install --quiet -e '.[test,plots,synth]' >>$(VENV)/install.log 2>&1 \
 		|| { cat $(VENV)/install.log; exit 1; }
 	@echo "installed gearsym into $(VENV) (log: $(VENV)/install.log)"
 	@touch $(STAMP)

@@ -427,6 +427,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .envelope_cli import add_commands  # map and sweep (the operating envelope)
 
     add_commands(sub)
+    from .synth_cli import add_commands as add_synth  # synth (transmission synthesis)
+
+    add_synth(sub)
     return parser
 
 

@@ -1,0 +1,1 @@
+"""Transmission synthesis (issue 17): docs/synthesis.md."""

@@ -1,0 +1,149 @@
+"""``gearsym synth``: enumerate planetary gearboxes, remove duplicates, screen them
+numerically and write a topology file per survivor (docs/synthesis.md)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+from .errors import GearsymError
+from .jsonable import jsonable
+
+
+def _betas(text: str | None, n: int) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise GearsymError(f"--beta {text!r}: expected {n} comma-separated numbers.") from None
+    if len(values) != n:
+        raise GearsymError(f"--beta {text!r}: expected {n} value(s), one per set, got "
+                           f"{len(values)}.")
+    if not all(0 < v < 1e3 for v in values) or 1.0 in values:
+        raise GearsymError(f"--beta {text!r}: ring/sun ratios must be positive, finite and "
+                           "not 1.")
+    return values
+
+
+def cmd_synth(args: argparse.Namespace) -> None:
+    from .synth.run import run
+    from .synth.space import DOUBLE, SIMPLE, Space
+    from .synth.toml_out import to_toml
+    from .validate import output_folder
+
+    if not 1 <= args.sets <= 2:
+        raise GearsymError(f"--sets {args.sets}: this version enumerates 1 or 2 planetary "
+                           "sets.")
+    if not 0 <= args.double_pinion <= args.sets:
+        raise GearsymError(f"--double-pinion {args.double_pinion}: between 0 and --sets "
+                           f"({args.sets}).")
+    if not 2 <= args.elements <= 4:
+        raise GearsymError(f"--elements {args.elements}: this version places 2 to 4 shift "
+                           "elements.")
+    if not 2 <= args.forward <= 2 ** args.elements:
+        raise GearsymError(f"--forward {args.forward}: at least 2 forward gears.")
+    types = (SIMPLE,) * (args.sets - args.double_pinion) + (DOUBLE,) * args.double_pinion
+    space = Space(types, args.elements, args.forward, args.reverse,
+                  free_input=not args.no_free_input, housing=not args.no_housing)
+    betas = _betas(args.beta, args.sets)
+    output_folder(args.out, create=False)       # fail before the search, not after
+    verify = None
+    if args.verify_structure:
+        try:
+            import networkx  # noqa: F401
+        except ImportError:
+            raise GearsymError("--verify-structure needs networkx; install the synth extra: "
+                               "pip install 'gearsym[synth]'.") from None
+        from .synth.canonical import isomorphic, typed_graph
+
+        def verify(a, b) -> bool:
+            return isomorphic(typed_graph(a.layout, a.elements, a.gears),
+                              typed_graph(b.layout, b.elements, b.gears))
+
+    step = [0.0]
+
+    def progress(done: int, total: int, valid: int) -> None:
+        now = time.monotonic()
+        if not args.quiet and (done == total or now - step[0] > 1.0):
+            step[0] = now
+            print(f"synth: {done}/{total} layouts screened, {valid} valid candidates",
+                  file=sys.stderr, flush=True)
+
+    start = time.monotonic()
+    result = run(space, betas, progress, verify)
+    seconds = time.monotonic() - start
+    out = output_folder(args.out)
+    survivors = []
+    for i, c in enumerate(result.survivors, start=1):
+        name = f"synth-{i:04d}"
+        path = out / f"{name}.toml"
+        path.write_text(to_toml(c, name), encoding="utf-8")
+        survivors.append({"name": name, "file": str(path), **c.to_dict()})
+    options = {"sets": args.sets, "double_pinion": args.double_pinion,
+               "elements": args.elements, "forward": args.forward, "reverse": args.reverse,
+               "free_input": space.free_input, "housing": space.housing,
+               "set_ratios": list(result.betas)}
+    report = {"options": options, "counts": result.counts, "seconds": seconds,
+              "survivors": survivors}
+    (out / "synth.json").write_text(json.dumps(jsonable(report), indent=2) + "\n",
+                                    encoding="utf-8")
+    with open(out / "survivors.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["name", "gear", "engaged", "ratio"])
+        for s in survivors:
+            for g in s["gears"]:
+                w.writerow([s["name"], g["gear"], " ".join(g["engaged"]), f"{g['ratio']:.9g}"])
+    if args.format == "json":
+        json.dump(jsonable(report), sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+        return
+    c = result.counts
+    print(f"search space: {args.sets} set(s) ({args.double_pinion} double-pinion), "
+          f"{args.elements} elements, {args.forward} forward gear(s)"
+          f"{' and a reverse' if args.reverse else ''}")
+    for key in ("layouts", "raw", "valid", "valid_structures", "structurally_unique",
+                "structurally_unique_structures", "kinematically_unique"):
+        print(f"  {key.replace('_', ' ')}: {c[key]}")
+    print(f"wrote {len(survivors)} topology files, synth.json and survivors.csv to {out}/ "
+          f"({seconds:.1f} s)")
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "synth", help="enumerate planetary gearboxes and screen them",
+        description="Enumerate every way to join 1 or 2 planetary sets into shafts, place "
+                    "the input, the output and the shift elements, keep those whose gears "
+                    "each leave one degree of freedom with a finite non-zero ratio and "
+                    "follow one another by single transitions, remove structural and "
+                    "kinematic duplicates, and write a topology file per survivor "
+                    "(docs/synthesis.md).",
+        epilog="Example: gearsym synth --sets 2 --elements 3 --forward 3 --out synth/")
+    p.add_argument("--sets", type=int, default=2, metavar="N",
+                   help="planetary sets, 1 or 2 (default 2)")
+    p.add_argument("--double-pinion", type=int, default=0, metavar="M",
+                   help="how many of the sets are double-pinion (default 0)")
+    p.add_argument("--elements", type=int, default=3, metavar="K",
+                   help="shift elements (clutches and brakes), 2 to 4 (default 3)")
+    p.add_argument("--forward", type=int, default=3, metavar="F",
+                   help="forward gears wanted (default 3)")
+    p.add_argument("--reverse", action="store_true", help="want one reverse gear too")
+    p.add_argument("--beta", metavar="B1,B2",
+                   help="nominal ring/sun ratios of the sets, at which gear order and sign "
+                        "are decided (default 2.13,2.87)")
+    p.add_argument("--no-free-input", action="store_true",
+                   help="the input must be a set member's shaft (no clutch-only input shaft)")
+    p.add_argument("--no-housing", action="store_true",
+                   help="no member permanently on the housing")
+    p.add_argument("--verify-structure", action="store_true",
+                   help="confirm every structural duplicate by a networkx isomorphism")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="folder for the survivors' TOML, synth.json and survivors.csv")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_synth)
