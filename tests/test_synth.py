@@ -111,28 +111,59 @@ def brute_force(types, k, forward, reverse=False, free_input=True, housing=True,
     return out
 
 
-def _brute_layout(types, betas, names, fixed, inp, outp, k, forward, reverse):
-    col = {s: j for j, s in enumerate(names)}
-    base = []
+def _reduced(types, betas, names, fixed, G):
+    """The set laws with the gear's locks substituted: clutched shafts merged into one speed,
+    braked ones (and the housing's members) set to 0. None when an element is redundant in
+    the graph (it closes a loop of locks). Returns the rows over the free groups and each
+    shaft's group (None: held)."""
+    parent = {s: s for s in [*names, "H"]}
+
+    def root(x):
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for e in G:
+        a, b = (tuple(e[1]) if e[0] == "C" else (e[1], "H"))
+        ra, rb = root(a), root(b)
+        if ra == rb:
+            return None
+        parent[ra] = rb
+    held = root("H")
+    groups = sorted({root(s) for s in names if root(s) != held}, key=lambda x: names.index(x))
+    col = {g: j for j, g in enumerate(groups)}
+    group_of = {s: (None if root(s) == held else col[root(s)]) for s in names}
+    rows = []
     for i, kind in enumerate(types):
-        row = [Fraction(0)] * len(names)
+        row = [0] * len(groups)
         for m, c in enumerate(_set_coefs(kind, betas[i])):
             if (i, m) not in fixed:
                 s = next(s for s in names if s != FREE and (i, m) in s)
-                row[col[s]] += c
-        base.append(row)
-    base_rank, _ = _rank_null(base, len(names))
+                if group_of[s] is not None:
+                    row[group_of[s]] += c
+        rows.append(row)
+    return rows, group_of
+
+
+def _brute_layout(types, betas, names, fixed, inp, outp, k, forward, reverse):
+    base = _reduced(types, betas, names, fixed, ())[0]
+    base_rank, _ = _rank_null([[Fraction(x) for x in r] for r in base], len(names))
     elements = [("C", frozenset((a, b))) for a, b in combinations(names, 2)]
     elements += [("B", s) for s in names if s not in (inp, outp)]
 
-    def row_of(e):
-        row = [Fraction(0)] * len(names)
-        if e[0] == "C":
-            a, b = sorted(e[1], key=lambda s: col[s])
-            row[col[a]], row[col[b]] = Fraction(1), Fraction(-1)
-        else:
-            row[col[e[1]]] = Fraction(1)
-        return row
+    def ratio(G):
+        red = _reduced(types, betas, names, fixed, G)
+        if red is None:
+            return None
+        rows, group_of = red
+        ncols = len(rows[0])
+        rank, null = _rank_null([[Fraction(x) for x in r] for r in rows], ncols)
+        if rank != base_rank or len(null) != 1:        # redundant, or not one freedom
+            return None
+        gi, go = group_of[inp], group_of[outp]
+        if gi is None or go is None or null[0][gi] == 0 or null[0][go] == 0:
+            return None
+        return null[0][gi] / null[0][go]
 
     found = []
     ratio_cache: dict = {}
@@ -142,14 +173,7 @@ def _brute_layout(types, betas, names, fixed, inp, outp, k, forward, reverse):
             for G in combinations(K, size):
                 key = frozenset(G)
                 if key not in ratio_cache:
-                    rows = base + [row_of(e) for e in G]
-                    rank, null = _rank_null(rows, len(names))
-                    r = None
-                    if rank == base_rank + size and len(null) == 1:   # no redundant element
-                        wi, wo = null[0][col[inp]], null[0][col[outp]]
-                        if wi != 0 and wo != 0:
-                            r = wi / wo
-                    ratio_cache[key] = r
+                    ratio_cache[key] = ratio(G)
                 if ratio_cache[key] is not None:
                     gears[key] = ratio_cache[key]
         fwd = [g for g, r in gears.items() if r > 0]
@@ -250,26 +274,21 @@ def _structural_classes(cands, types) -> int:
 
 
 def _ratio_functions(cand, types) -> frozenset:
-    """SymPy: each gear's ratio as a rational function of the set ratios b0, b1, ..."""
+    """SymPy: each gear's ratio as a rational function of the set ratios b0, b1, ... (the
+    null vector of the reduced set laws, exactly)."""
     (names, fixed, inp, outp), _, gears, _ = cand
     names = sorted(names, key=str)
     b = sp.symbols(f"b0:{len(types)}", positive=True)
-    w = {s: sp.Symbol(f"w{j}") for j, s in enumerate(names)}
-    speed = {}
-    for s in names:
-        for mem in ([] if s == FREE else s):
-            speed[mem] = w[s]
-    eqs = []
-    for i, kind in enumerate(types):
-        c = _set_coefs(kind, b[i])
-        eqs.append(sum(c[m] * speed.get((i, m), 0) for m in range(3)))
     out = []
     for G in gears:
-        locks = [w[list(e[1])[0]] - w[list(e[1])[1]] if e[0] == "C" else w[e[1]] for e in G]
-        unknowns = [w[s] for s in names if s != inp]
-        sol = sp.solve([e.subs(w[inp], 1) for e in eqs + locks], unknowns, dict=True)
-        (sol,) = sol
-        out.append(sp.cancel(1 / sol[w[outp]]))
+        rows, group_of = _reduced(types, b, names, fixed, G)
+        M = sp.Matrix(rows)
+        if M.rows == M.cols - 1:    # full row rank: the null vector is the signed minors
+            v = [(-1) ** j * M[:, [c for c in range(M.cols) if c != j]].det()
+                 for j in range(M.cols)]
+        else:
+            (v,) = M.nullspace()
+        out.append(sp.cancel(v[group_of[inp]] / v[group_of[outp]]))
     return frozenset(out)
 
 

@@ -28,13 +28,12 @@ if TYPE_CHECKING:
 
 
 def set_permutations(types: Sequence[str]) -> list[tuple[int, ...]]:
-    """Every permutation of set indices that maps each set to one of the same type."""
-    n = len(types)
-    out = []
-    for p in permutations(range(n)):
-        if all(types[i] == types[p[i]] for i in range(n)):
-            out.append(p)
-    return out
+    """Every numbering ``p`` of the sets (set ``i`` becomes ``p[i]``) that puts them in the
+    canonical order of their types (``sorted(types)``): a relabelled copy of a candidate,
+    whatever order its sets' types come in, has the same numberings up to composition."""
+    order = sorted(types)
+    return [p for p in permutations(range(len(types)))
+            if all(order[p[i]] == types[i] for i in range(len(types)))]
 
 
 def _encode(layout: Layout, elements: Sequence[Element], gears: Sequence[Sequence[int]],
@@ -53,7 +52,7 @@ def _encode(layout: Layout, elements: Sequence[Element], gears: Sequence[Sequenc
     shafts = tuple(sorted(shaft(i) for i in range(len(layout.shafts))))
     elems = [element(e) for e in elements]
     gear_codes = tuple(sorted(tuple(sorted(elems[k] for k in g)) for g in gears))
-    return (tuple(layout.types), shafts, shaft(-1), tuple(sorted(elems)), gear_codes)
+    return (tuple(sorted(layout.types)), shafts, shaft(-1), tuple(sorted(elems)), gear_codes)
 
 
 def structural_key(layout: Layout, elements: Sequence[Element],
@@ -71,7 +70,7 @@ def kinematic_key(layout: Layout, elements: Sequence[Element],
     sorted tuple of each gear's ratios at the sample points (rounded to ``digits``)."""
     subsets = np.array([list(g) for g in gears], dtype=np.intp)
     perms = set_permutations(layout.types)
-    points = np.concatenate([samples[:, list(p)] for p in perms])       # (perms*samples, n)
+    points = np.concatenate([samples[:, list(p)] for p in perms])       # set i: column p[i]
     table = ratios_of(layout, elements, subsets, points)               # (perms*samples, gears)
     best = None
     for j in range(len(perms)):
@@ -120,7 +119,8 @@ def isomorphic(g1: nx.Graph, g2: nx.Graph) -> bool:
 
 def sample_betas(types: Sequence[str], count: int, seed: int = 17) -> np.ndarray:
     """Generic set ratios for the kinematic key: ``count`` points, uniform in 1.5..4.5
-    (a fixed seed: the key is reproducible)."""
+    (a fixed seed: the key is reproducible); column ``j`` belongs to the set numbered ``j``
+    in the canonical order of :func:`set_permutations`."""
     rng = np.random.default_rng(seed)
     return rng.uniform(1.5, 4.5, size=(count, len(types)))
 
