@@ -73,6 +73,7 @@ def _set_coefs(kind: str, b) -> tuple:
     return (1, -b, b - 1) if kind == DOUBLE else (1, b, -1 - b)
 
 
+@functools.cache
 def brute_force(types, k, forward, reverse=False, free_input=True, housing=True, betas=None):
     """Every labelled candidate of the space, from the definitions in docs/synthesis.md:
     members joined into shafts by restricted-growth labels, every subset of the chosen
@@ -368,7 +369,8 @@ def test_kinematic_classes_two_sets():
     representatives (one per networkx class) equal the kinematic count."""
     space = Space((SIMPLE, SIMPLE), 2, 2, free_input=False, housing=False)
     r = _run(space)
-    brute = brute_force(space.types, 2, 2, free_input=False, housing=False)
+    brute = brute_force(space.types, space.elements, space.forward, space.reverse,
+                        space.free_input, space.housing)
     by_key: dict = {}
     for x in brute:   # a representative per structure (our key only groups; networkx checks)
         (names, fixed, inp, outp), K, gears, _ = x
@@ -582,3 +584,15 @@ def test_search_rediscovers_dbt():
     mine = ratios_of(layout, elements, np.array(gears), [2.0, 4.0])
     theirs = _ratios_json("dbt")
     assert list(mine) == pytest.approx([theirs["1"], theirs["2"]], rel=1e-12)
+
+
+def test_synth_does_not_import_sympy(tmp_path):
+    """The screen is numeric: `gearsym synth` runs without importing SymPy."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom gearsym.cli import main\n"
+            f"rc = main(['synth', '--sets', '1', '--elements', '2', '--forward', '2', "
+            f"'--quiet', '--out', {str(tmp_path)!r}])\n"
+            "assert rc == 0, rc\nassert not [m for m in sys.modules if m.startswith('sympy')]\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
