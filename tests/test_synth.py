@@ -16,6 +16,7 @@ import json
 import random
 from fractions import Fraction
 from itertools import combinations, permutations, product
+from math import comb
 from pathlib import Path
 
 import networkx as nx
@@ -73,6 +74,10 @@ def _set_coefs(kind: str, b) -> tuple:
     return (1, -b, b - 1) if kind == DOUBLE else (1, b, -1 - b)
 
 
+# (types, k, forward, reverse, free_input, housing) -> (labelled layouts, labelled structures)
+RAW: dict = {}
+
+
 @functools.cache
 def brute_force(types, k, forward, reverse=False, free_input=True, housing=True, betas=None):
     """Every labelled candidate of the space, from the definitions in docs/synthesis.md:
@@ -109,6 +114,10 @@ def brute_force(types, k, forward, reverse=False, free_input=True, housing=True,
                         continue
                     out += _brute_layout(types, betas, names, fixed, inp, outp, k, forward,
                                          reverse)
+                    key = (types, k, forward, reverse, free_input, housing)
+                    n_lay, n_raw = RAW.get(key, (0, 0))
+                    e = len(names) * (len(names) - 1) // 2 + len(names) - 2
+                    RAW[key] = (n_lay + 1, n_raw + comb(e, k))
     return out
 
 
@@ -358,6 +367,9 @@ def test_counts_equal_brute_force(space):
     for c, key in zip(labelled, [next(iter(_ours([c]))) for c in labelled]):
         assert c.ratios == pytest.approx([float(x) for x in ratios[key]], rel=1e-9)
     r = _run(space)
+    assert (r.counts["layouts"], r.counts["raw"]) == \
+        RAW[(space.types, space.elements, space.forward, space.reverse, space.free_input,
+             space.housing)]
     assert r.counts["valid"] == len(brute)
     assert r.counts["structurally_unique"] == _structural_classes(brute, space.types)
     if space.sets == 1 or len(brute) < 50:

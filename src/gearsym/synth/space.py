@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from math import comb
 
 MEMBERS = ("sun", "ring", "carrier")
 SIMPLE, DOUBLE = "simple", "double-pinion"
@@ -114,9 +113,3 @@ def possible_elements(layout: Layout) -> list[Element]:
     out: list[Element] = [("C", a, b) for a in range(s) for b in range(a + 1, s)]
     out += [("B", a, -1) for a in range(s) if a not in (layout.input, layout.output)]
     return out
-
-
-def raw_count(space: Space) -> int:
-    """The labelled search space: every layout times every choice of ``elements`` of its
-    possible elements (counted, not built)."""
-    return sum(comb(len(possible_elements(lay)), space.elements) for lay in layouts(space))
