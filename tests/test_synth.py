@@ -608,3 +608,16 @@ def test_synth_does_not_import_sympy(tmp_path):
             f"'--quiet', '--out', {str(tmp_path)!r}])\n"
             "assert rc == 0, rc\nassert not [m for m in sys.modules if m.startswith('sympy')]\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_simpson_class_is_a_survivor():
+    """Two simple sets, four elements, three forward gears and a reverse: exactly one
+    survivor is kinematically the Simpson three-speed (its ratio functions, up to renaming
+    the set ratios)."""
+    from gearsym.synth.canonical import kinematic_key, sample_betas
+    from gearsym.synth.run import KEY_SAMPLES
+
+    layout, elements, gears = _simpson()
+    space = Space((SIMPLE, SIMPLE), 4, 3, reverse=True)
+    kkey = kinematic_key(layout, elements, gears, sample_betas(space.types, KEY_SAMPLES))
+    assert sum(s.kkey == kkey for s in _run(space).survivors) == 1
