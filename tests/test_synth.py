@@ -344,6 +344,14 @@ def test_hand_count_one_simple_set():
     assert r.counts["valid"] == 16
     assert r.counts["structurally_unique"] == 16
     assert r.counts["kinematically_unique"] == 4
+    # Why the other 140 of the 156 raw structures go, by hand: the 3 layouts of three member
+    # shafts and a free input have 3 free speeds, so a gear would engage both elements:
+    # 3 x C(8, 2) = 84 (6 clutches, 2 brakes); the 6 with a member on the housing and no free
+    # input have 1 clutch, no structure. With the carrier on the housing and the free input,
+    # the output on the sun or the ring, the only forward gear is the direct clutch (the
+    # other input clutch gives -b or -1/b, the sun-ring clutch and the brake hold the output):
+    # 2 layouts x C(4, 2) = 12. The remaining 72 - 12 - 16 = 44 have no valid gear list.
+    assert r.discarded == {"gear_size": 84, "too_few_gears": 12, "no_gear_list": 44}
     b = DEFAULT_BETAS[0]
     got = sorted(tuple(sorted(c.ratios)) for c in r.survivors)
     want = sorted(tuple(sorted((1.0, x))) for x in (1 + b, 1 / (1 + b), (1 + b) / b,

@@ -88,7 +88,12 @@ def cmd_synth(args: argparse.Namespace) -> None:
                "elements": args.elements, "forward": args.forward, "reverse": args.reverse,
                "free_input": space.free_input, "housing": space.housing,
                "set_ratios": list(result.betas)}
-    report = {"options": options, "counts": result.counts, "seconds": seconds,
+    from .synth.run import WHY
+
+    discarded = [{"reason": k, "structures": v, "why": WHY[k]}
+                 for k, v in result.discarded.items()]
+    report = {"options": options, "counts": result.counts, "discarded": discarded,
+              "seconds": seconds,
               "survivors": survivors}
     (out / "synth.json").write_text(json.dumps(jsonable(report), indent=2) + "\n",
                                     encoding="utf-8")
@@ -109,6 +114,9 @@ def cmd_synth(args: argparse.Namespace) -> None:
     for key in ("layouts", "raw", "valid", "valid_structures", "structurally_unique",
                 "structurally_unique_structures", "kinematically_unique"):
         print(f"  {key.replace('_', ' ')}: {c[key]}")
+    print("raw structures discarded:")
+    for d in discarded:
+        print(f"  {d['structures']}: {d['why']}")
     print(f"wrote {len(survivors)} topology files, synth.json and survivors.csv to {out}/ "
           f"({seconds:.1f} s)")
 

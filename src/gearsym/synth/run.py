@@ -51,6 +51,7 @@ class Result:
     space: Space
     betas: tuple[float, ...]
     counts: dict[str, int] = field(default_factory=dict)
+    discarded: dict[str, int] = field(default_factory=dict)   # raw structures, by reason
     survivors: list[Candidate] = field(default_factory=list)
 
 
@@ -116,11 +117,24 @@ def chains(masks: Sequence[int], ratios: Sequence[float], size: int, space: Spac
     return out
 
 
-def screen_layout(layout: Layout, space: Space, betas: Sequence[float]) -> list[Candidate]:
-    """Every candidate on one layout (labelled; duplicates are removed later)."""
+GEAR_SIZE, TOO_FEW_GEARS, NO_GEAR_LIST = "gear_size", "too_few_gears", "no_gear_list"
+WHY = {GEAR_SIZE: "a gear of the layout would engage no element, or every element (its free "
+                  "degrees of freedom less one is not between 1 and elements - 1)",
+       TOO_FEW_GEARS: "the layout has fewer forward gears than wanted (or no reverse gear "
+                      "when one is wanted) among all its possible elements",
+       NO_GEAR_LIST: "no list of gears of the structure meets the rules (order, single "
+                     "transitions, every element used, none in every gear)"}
+
+
+def screen_layout(layout: Layout, space: Space, betas: Sequence[float],
+                  why: list[str] | None = None) -> list[Candidate]:
+    """Every candidate on one layout (labelled; duplicates are removed later). When the
+    layout can have none, the reason (a key of ``WHY``) is appended to ``why``."""
     elements = possible_elements(layout)
     size = free_dof(layout, betas) - 1          # elements a gear engages (none redundant)
     if size < 1 or size >= space.elements or len(elements) < space.elements:
+        if why is not None:
+            why.append(GEAR_SIZE)
         return []
     subsets, ratio = gear_table(layout, elements, size, betas)
     lo, hi = RATIO_LIMITS
@@ -129,6 +143,8 @@ def screen_layout(layout: Layout, space: Space, betas: Sequence[float]) -> list[
     fwd = [i for i in np.flatnonzero(good & (ratio > 0))]
     rev = [i for i in np.flatnonzero(good & (ratio < 0))]
     if len(fwd) < space.forward or (space.reverse and not rev):
+        if why is not None:
+            why.append(TOO_FEW_GEARS)
         return []
     fmasks = [masks_all[i] for i in fwd]
     fratios = [float(ratio[i]) for i in fwd]
@@ -171,10 +187,13 @@ def run(space: Space, betas: Sequence[float] | None = None,
     structures: set[tuple] = set()
     labelled_structures: set[tuple] = set()
     unique: dict[tuple, Candidate] = {}
+    discarded = dict.fromkeys(WHY, 0)
     for n, lay in enumerate(all_layouts):
         elements = possible_elements(lay)
-        raw += comb(len(elements), space.elements)
-        for c in screen_layout(lay, space, betas):
+        here = comb(len(elements), space.elements)
+        raw += here
+        why: list[str] = []
+        for c in screen_layout(lay, space, betas, why):
             valid += 1
             labelled_structures.add((n, c.elements))
             c.skey = structural_key(c.layout, c.elements, c.gears)
@@ -184,6 +203,8 @@ def run(space: Space, betas: Sequence[float] | None = None,
                 structures.add(structural_key(c.layout, c.elements))
             elif verify is not None and not verify(kept, c):
                 raise AssertionError("structural key merged two non-isomorphic candidates")
+        if why:
+            discarded[why[0]] += here
         if progress is not None:
             progress(n + 1, len(all_layouts), valid)
     samples = sample_betas(space.types, KEY_SAMPLES)
@@ -201,5 +222,8 @@ def run(space: Space, betas: Sequence[float] | None = None,
         "structurally_unique_structures": len(structures),
         "kinematically_unique": len(kinematic),
     }
+    discarded[NO_GEAR_LIST] = raw - discarded[GEAR_SIZE] - discarded[TOO_FEW_GEARS] \
+        - len(labelled_structures)
+    result.discarded = discarded
     result.survivors = [kinematic[k] for k in sorted(kinematic, key=lambda k: kinematic[k].skey)]
     return result
