@@ -18,6 +18,7 @@ from fractions import Fraction
 from itertools import combinations, permutations, product
 from math import comb
 from pathlib import Path
+from types import SimpleNamespace
 
 import networkx as nx
 import numpy as np
@@ -448,18 +449,28 @@ def _relabel(c, rng: random.Random):
 @settings(derandomize=True, max_examples=150, deadline=None)
 @given(st.integers(0, len(_POOL) - 1), st.integers(0, 2**32))
 def test_canonical_form_invariant_under_relabelling(i, seed):
+    """The relabelled copy has the same key, and networkx finds it isomorphic (the
+    relabelling is a relabelling)."""
     c = _POOL[i]
     layout, elements, gears = _relabel(c, random.Random(seed))
     assert structural_key(layout, elements, gears) == structural_key(c.layout, c.elements,
                                                                      c.gears)
+    copy = SimpleNamespace(layout=layout, elements=elements, gears=gears)
+    (ka,), (kb,) = _ours([c]), _ours([copy])
+    TYPES.clear()
+    TYPES.update({0: SIMPLE, 1: SIMPLE})
+    match = nx.algorithms.isomorphism.categorical_node_match("t", None)
+    assert nx.is_isomorphic(_graph((*ka, None)), _graph((*kb, None)), node_match=match)
 
 
 @settings(derandomize=True, max_examples=150, deadline=None)
-@given(st.integers(0, len(_POOL) - 1), st.integers(0, len(_POOL) - 1))
-def test_canonical_form_equal_exactly_when_isomorphic(i, j):
+@given(st.integers(0, len(_POOL) - 1), st.integers(0, len(_POOL) - 1), st.integers(1, 40),
+       st.booleans())
+def test_canonical_form_equal_exactly_when_isomorphic(i, j, d, near):
     """Key equality against networkx's type-preserving isomorphism of the brute force's
-    graphs (pairs drawn from a pool where both outcomes occur)."""
-    a, b = _POOL[i], _POOL[j]
+    graphs: pairs drawn anywhere in the pool, or near each other (the enumeration puts the
+    candidates of one layout together, so near pairs differ in an element or a gear)."""
+    a, b = _POOL[i], _POOL[(i + d) % len(_POOL) if near else j]
     (ka,), (kb,) = _ours([a]), _ours([b])
     TYPES.clear()
     TYPES.update({0: SIMPLE, 1: SIMPLE})
