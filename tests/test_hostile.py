@@ -742,12 +742,20 @@ def test_ctrl_c_during_a_map_is_exit_130(tmp_path):
     proc = subprocess.Popen([sys.executable, "-c", MAIN, "map", "dct", "--shift", "1:2",
                              "--speed", "5:120:1000", "--accel", "0:3:900", "--out",
                              str(out)], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "GEARSYM_PROGRESS": "1"})  # not a terminal
+    import threading
+
+    watchdog = threading.Timer(300, proc.kill)  # no progress bar: the test fails, not hangs
+    watchdog.start()
     seen = ""
-    while "map 1:2 [" not in seen:
-        ch = proc.stderr.read(1)
-        assert ch, (seen, proc.wait())
-        seen += ch
+    try:
+        while "map 1:2 [" not in seen:
+            ch = proc.stderr.read(1)
+            assert ch, (seen, proc.wait())
+            seen += ch
+    finally:
+        watchdog.cancel()
     proc.send_signal(signal.SIGINT)
     rest = proc.stderr.read()
     assert proc.wait(timeout=120) == 130, seen + rest

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import re
 import sys
 from pathlib import Path
@@ -116,7 +117,11 @@ def _figures_or_note(what: str) -> bool:
 
 
 def _progress() -> bool:
-    """A progress bar only on a terminal (no carriage-return frames in a log file)."""
+    """A progress bar only on a terminal (no carriage-return frames in a log file), unless
+    ``GEARSYM_PROGRESS`` says otherwise (``1`` always, ``0`` never)."""
+    forced = os.environ.get("GEARSYM_PROGRESS", "").strip()
+    if forced in ("0", "1"):
+        return forced == "1"
     return sys.stderr.isatty()
 
 
