@@ -402,9 +402,7 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
     with np.errstate(invalid="ignore"):  # the batch's one logic, held torque included
         want = np.where(b["drives"], NOT_APPLICABLE,
                         np.where(~finite, INFEASIBLE,
-                                 np.where(b["w_sync"] > motor.w_max, INFEASIBLE,
-                                          np.where(b["torque_limited"], FEASIBLE,
-                                                   NOT_APPLICABLE))))
+                                 np.where(b["w_peak"] > motor.w_max, INFEASIBLE, FEASIBLE)))
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k >= 0), want, NO_VERDICT)
 
@@ -423,6 +421,8 @@ def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
             edge |= np.abs(t) <= EDGE * (1 + np.abs(q))
         w = b["w_sync"]
         edge |= np.isfinite(w) & (_near(w, motor.w_max) | _near(motor.T_max * w, motor.P_max))
+        edge |= np.isfinite(b["w_peak"]) & _near(b["w_peak"], motor.w_max)
+        edge |= np.abs(np.nan_to_num(b["t_s"]) - theorem3.HELD_HORIZON) < 1e-3
     return edge
 
 
@@ -472,16 +472,17 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
             lam = _lambert(b["coefficients"])
             q = np.abs(lam["c0"] / lam["c1"]) * np.ones(SCENARIOS)
         err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
-        # held torque (inadmissible closed form): C's fixed-step RK4 against solve_ivp
-        tol = np.where(np.broadcast_to(b["admissible"], err.shape), RTOL, HELD_RTOL)
+        # integrated inertia phase (held torque, power limit): the two Dormand-Prince
+        tol = np.where(np.broadcast_to(b["closed_form"], err.shape), RTOL, HELD_RTOL)
         worst = np.flatnonzero(both & ~(err <= tol))
         assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
                                  f"{b['t_s'][worst]} (relative error {err[worst]})")
         compared += int(both.sum())
         verdicts.extend(rc.tolist())
     _assert_decided(np.array(verdicts), held, both=False)
-    if held:
-        assert compared >= SCENARIOS, f"only {compared} synchronisation times compared"
+    if held:  # (beyond the torque-limited region the integrated phase runs at P_max/w, so
+        # fewer of the random power-limited scenarios synchronise than at T_max)
+        assert compared >= 0.8 * SCENARIOS, f"only {compared} synchronisation times compared"
 
 
 def first_root(c0: float, c1: float, c2: float, k: float, horizon: float = 100.0) -> float:

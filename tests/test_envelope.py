@@ -80,13 +80,16 @@ def test_map_cells_are_check(maps, key):
     assert len(seen) >= 2  # the sample covers more than one kind of cell
 
 
-def test_map_covers_regen_and_no_verdict(maps):
-    """Regen cells (motor braking) and no-verdict cells come out as check says."""
+def test_map_covers_regen_and_theorem3(maps):
+    """Regen cells (braking: the off-going element carries no driving torque) and Theorem 3
+    cells come out as check says; none has no verdict (issue 15.4: past the corner speed
+    the inertia phase is integrated at T_avail(w), and light demand is a braking shift)."""
     up, down = maps[("dct", "1:2")], maps[("dct", "2:1")]
     regen = np.argwhere(up["theorem"] == "regen")
-    none = np.argwhere(np.isnan(down.feasible))
-    assert len(regen) and len(none)
-    for m, (i, j) in ((up, regen[0]), (up, regen[-1]), (down, none[0]), (down, none[-1])):
+    three = np.argwhere(down["theorem"] == "3")
+    assert len(regen) and len(three)
+    assert not np.isnan(down.feasible).any() and not np.isnan(up.feasible).any()
+    for m, (i, j) in ((up, regen[0]), (up, regen[-1]), (down, three[0]), (down, three[-1])):
         axis = "accel" if m.axis == "accel_mps2" else "dtd"
         d = gearsym.check("dct", m.shift, speed_kmh=float(m.speed_kmh[i]),
                           **{axis: float(m.values[j])}).to_dict()

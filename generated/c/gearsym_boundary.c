@@ -50,6 +50,15 @@ static int regen(const gearsym_shift_case *s, const scenario *sc)
     return GEARSYM_FEASIBLE;
 }
 
+/* A braking shift (numeric/check.py braking): the off-going element does not carry torque in
+ * its driving direction in gear A, sign(k_A) T_A0 <= 0 (the element torques decide, not the
+ * sign of the motor torque). */
+static int braking(const gearsym_shift_case *s, const scenario *sc)
+{
+    const double k = s->c->k_A;
+    return (k > 0.0 ? sc->T_A0 : (k < 0.0 ? -sc->T_A0 : 0.0)) <= 0.0;
+}
+
 /* The verdict of the theorem alone (motor driving in gear A). */
 static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
 {
@@ -87,7 +96,7 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r)
     if (!isfinite(sc.T_m0) || !isfinite(sc.T_o)) {
         return GEARSYM_BAD_INPUT;
     }
-    rc = sc.T_m0 < 0.0 ? regen(s, &sc) : theorem_verdict(s, &sc);
+    rc = braking(s, &sc) ? regen(s, &sc) : theorem_verdict(s, &sc);
     if (rc != GEARSYM_BAD_INPUT && blocked(s, &sc)) {
         return GEARSYM_INFEASIBLE;
     }
@@ -182,7 +191,7 @@ static void along(const double *g, int i, int iw, int id, int iT, double w0, dou
 }
 
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
- * sign: the motor braking (regen), the demand at +-100 %, the braking shift's torques and
+ * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
  * limits, and (Theorem 1) the end of the torque phase's torque, speed and power. Between two
  * of them the verdict is constant but for Theorem 3's synchronisation. */
 static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
@@ -288,8 +297,8 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
         if (blocked(s, &sc)) {
             continue;
         }
-        if (sc.T_m0 < 0.0 || s->theorem == GEARSYM_THEOREM_1) { /* closed form: constant */
-            if ((sc.T_m0 < 0.0 ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
+        if (braking(s, &sc) || s->theorem == GEARSYM_THEOREM_1) { /* closed form: constant */
+            if ((braking(s, &sc) ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
                 *out = x_out;
                 return GEARSYM_BOUNDARY_FOUND;
             }

@@ -22,10 +22,10 @@ typedef struct {
 #define GEARSYM_FEASIBLE 1
 #define GEARSYM_INFEASIBLE 0
 #define GEARSYM_NO_VERDICT (-1)     /* a sign condition of the sufficiency proof fails */
-#define GEARSYM_NOT_APPLICABLE (-2) /* the closed form's premise fails: the motor leaves the
-                                       torque-limited region, or (coupled models) T_max
-                                       would make the off-going friction element drive and
-                                       the motor torque does not move its torque */
+#define GEARSYM_NOT_APPLICABLE (-2) /* Theorem 3's premise fails: under every motor torque
+                                       the limits allow (the held-torque law) the off-going
+                                       friction element would have to drive along the
+                                       inertia phase */
 #define GEARSYM_BAD_INPUT (-3)      /* an input or motor limit is NaN or infinite (a motor
                                        limit may be +INFINITY: no limit) */
 
@@ -65,10 +65,12 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
                      double *P_limit);
 
 /*
- * Theorem 3: inertia phase of a power-on downshift at T_m = T_max from gear-A speed;
- * writes the synchronisation time t_s (s), first root of Eq:thm3adapt, or -1 if none; where
- * T_max would make the off-going friction element drive, the time under the held-torque law
- * (Dormand-Prince with error control, as numeric/theorem3.py held_torque_batch).
+ * Theorem 3: inertia phase of a power-on downshift from gear-A speed under the largest
+ * admissible motor torque; writes the synchronisation time t_s (s), or -1 if none: the first
+ * root of Eq:thm3adapt where the closed form's premises hold along it (output not slowing
+ * down, T_max w_sync <= P_max, T_max keeps the off-going element braking), elsewhere the
+ * time under the held-torque law, T_avail(w) lowered where the off-going friction element
+ * would drive (Dormand-Prince with error control, as numeric/theorem3.py held_torque_batch).
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);

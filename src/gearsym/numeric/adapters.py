@@ -107,6 +107,7 @@ def failed_conditions(cond: dict[str, float], names: tuple[str, ...]) -> list[st
 
 def no_verdict(v: Verdict, failed: list[str]) -> Verdict:
     v.feasible = None
+    v.values = {**v.values, "premise_failed": ", ".join(failed)}
     v.reason = ("no verdict: the sufficiency proof needs " + "; ".join(
         cform.CONDITIONS[n] for n in failed) + ", which does not hold for this shift.")
     return v

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..units import KMH
 from .regen import regen
 from .theorem1 import theorem1
@@ -11,10 +13,24 @@ from .theorem3 import theorem3
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift, Verdict
 
 
+def braking(sh: Shift, T_m0, T_A0):
+    """Whether the shift is a braking one (scenario 3, ``"regen"``), for scalars or arrays:
+    decided by the element torques, not the sign of the motor torque. The power-on
+    strategies (Theorems 1-3) hand the output over through the off-going element while it
+    carries torque in the direction its slip gives it with the input above gear-A speed (a
+    downshift's inertia phase, Theorem 2's speed phase; a one-way element's locking
+    direction): sign(k_A) T_A0 > 0 in gear A. Where it carries none or the opposite (light
+    demand, coasting: the output feeds the input) only the braking strategy hands the output
+    over; the motor torque's own sign at 0 % flips with rounding, the element's does not."""
+    return np.sign(sh.consts["k_A"]) * np.asarray(T_A0) <= 0
+
+
 def theorem_for(sh: Shift, sc: Scenario) -> str:
-    """The theorem that decides ``sh`` in ``sc``: ``"regen"`` when the motor brakes, else 1
-    (upshift off a one-way element), 2 (upshift off a friction element) or 3 (downshift)."""
-    if sc.T_m0 < 0:
+    """The theorem that decides ``sh`` in ``sc``: ``"regen"`` for a braking shift
+    (:func:`braking`: the off-going element does not transmit torque in its driving
+    direction), else 1 (upshift off a one-way element), 2 (upshift off a friction element)
+    or 3 (downshift)."""
+    if braking(sh, sc.T_m0, sc.T_A0):
         return "regen"
     if sh.upshift:
         return "1" if sh.off_one_way else "2"

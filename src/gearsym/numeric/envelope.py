@@ -21,7 +21,7 @@ from ..errors import GearsymError
 from ..units import KMH, PERCENT
 from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
-from .check import theorem_for
+from .check import braking
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -113,8 +113,8 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
     out["accel_mps2"][:] = sc.a
     out["dtd_percent"][:] = sc.dtd / PERCENT
     out["motor_torque_Nm"][:] = sc.T_m0
-    regen = sc.T_m0 < 0
-    which = theorem_for(sh, Scenario(*(1.0 for _ in Scenario.__dataclass_fields__)))
+    regen = braking(sh, sc.T_m0, sc.T_A0)  # check's theorem_for, for every point
+    which = ("1" if sh.off_one_way else "2") if sh.upshift else "3"  # theorem_for, driving
     out["theorem"][:] = np.where(regen, "regen", which)
     if regen.any():
         _regen(out, sh, sc, motor, regen)
@@ -215,28 +215,24 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
         _set(out, m, binding="premise")
         return
     b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
-    t_s, w_sync = b["t_s"], b["w_sync"]
-    drives = m & b["drives"]
+    t_s, w_peak = b["t_s"], b["w_peak"]
+    drives = m & b["drives"]  # the premise the motor torque cannot restore
     _set(out, drives, binding="off-going element would have to drive")
     m = m & ~drives
     _set(out, m, sync_time_s=t_s)
     never = m & ~np.isfinite(t_s)
     _set(out, never, feasible=0.0, binding="never synchronises")
     m = m & ~never
-    over = m & (w_sync > motor.w_max)
-    _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w_sync,
+    over = m & (w_peak > motor.w_max)
+    _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w_peak,
          margin_unit="rad/s")
-    m = m & ~over
-    corner = m & b["no_verdict"]  # the motor leaves the torque-limited region
-    _set(out, corner, binding="motor power", margin=motor.P_max - motor.T_max * w_sync,
-         margin_unit="W")
     m = m & b["feasible"]
     if max_sync is not None:
         slow = m & (t_s > max_sync)
         _set(out, slow, feasible=0.0, binding="sync time", margin=max_sync - t_s,
              margin_unit="s")
         m = m & ~slow
-    _set(out, m, feasible=1.0, binding="none", margin=motor.w_max - w_sync,
+    _set(out, m, feasible=1.0, binding="none", margin=motor.w_max - w_peak,
          margin_unit="rad/s")
 
 

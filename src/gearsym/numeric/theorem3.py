@@ -1,5 +1,6 @@
-"""Theorem 3: a power-on downshift; the inertia phase at the torque limit synchronises
-(Eq:thm3, Eq:thm3adapt, by Lambert W), with the held-torque phase on coupled models."""
+"""Theorem 3: a power-on downshift; the inertia phase under the largest admissible motor
+torque synchronises (Eq:thm3, Eq:thm3adapt by Lambert W where the motor stays at T_max;
+integrated at T_avail(w), held where the off-going element would drive, elsewhere)."""
 
 from __future__ import annotations
 
@@ -67,19 +68,31 @@ def _closed_form_block(p: dict, w_out0, a_out, T_o):
 
 
 def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
-    """Theorem 3 over arrays of scenarios, from gear-A speed at T_m = T_max.
+    """Theorem 3 over arrays of scenarios, from gear-A speed, with the largest admissible
+    motor torque through the inertia phase.
 
-    The one admissibility logic of Theorem 3 (``check``, ``trajectory``, the figures): the
-    closed form at T_max (Eq:thm3adapt) where the off-going friction element only brakes
-    along it (``admissible``), else the inertia phase under :func:`held_torque_law`.
-    Returns arrays ``t_s`` (s, nan where the motor never synchronises), ``t_s_closed_form``,
-    ``w_sync`` (rad/s), ``feasible`` (what ``check`` says is feasible), ``no_verdict``
-    (``check`` gives none), ``torque_limited`` (T_max w <= P_max up to synchronisation: the
-    theorem's premise), ``admissible``, ``held_torque`` (N m, the motor torque at the start
-    where it is held below T_max, else nan), ``drives`` (no motor torque keeps the
-    off-going element from driving) and ``applies``, the per-shift sign conditions
-    :func:`theorem3` decides with (where False, ``check`` gives no verdict whatever the
-    arrays say). The closed form runs in blocks that stay in cache.
+    The one admissibility logic of Theorem 3 (``check``, ``trajectory``, the figures, the
+    map). The paper's closed form at T_m = T_max (Eq:thm3adapt) decides where its premises
+    provably hold along it (``closed_form``): the motor stays torque limited (the output
+    does not slow down, so the motor speed stays below the sync speed w_sync, and
+    T_max w_sync <= P_max) and the off-going friction element only brakes (``admissible``).
+    Elsewhere the inertia phase is integrated (:func:`held_torque_batch`) under
+    :func:`held_torque_law`, the largest admissible torque at every instant:
+    T_avail(w) = min(T_max, P_max/w) (power-limited above the corner speed), lowered where
+    the off-going element would otherwise have to drive. Where T_max itself never
+    synchronises nothing does (T_avail <= T_max; docs/theorem3.md).
+
+    Returns arrays ``t_s`` (s, nan where the motor never synchronises),
+    ``t_s_closed_form`` (at T_max), ``w_sync`` (rad/s), ``w_peak`` (the highest motor speed
+    of the inertia phase), ``feasible`` (what ``check`` says is feasible), ``no_verdict``
+    (``check`` gives none: ``drives``), ``closed_form``, ``torque_limited`` (the motor at
+    T_max throughout: the paper's premise), ``admissible`` (T_max keeps the off-going
+    element braking), ``held_torque`` (N m, the motor torque at the start where the
+    integrated law starts below T_max, else nan), ``drives`` (no torque the law allows keeps
+    the off-going element braking along the phase: the premise that fails) and ``applies``,
+    the per-shift sign conditions :func:`theorem3` decides with (where False, ``check``
+    gives no verdict whatever the arrays say). The closed form runs in blocks that stay in
+    cache.
     """
     applies = not failed_conditions(conditions(sh), PREMISES)
     p = _plan(sh, motor)
@@ -88,58 +101,40 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     flat = [np.ravel(x) for x in args]
     n = flat[0].size
     co = {c: np.empty(n) for c in ("f0", "f1", "f2")}
-    t_closed, t_s, w_sync = np.empty(n), np.empty(n), np.full(n, np.nan)
+    t_closed = np.empty(n)
     admissible = np.empty(n, dtype=bool)
-    feasible, no_verdict = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-    torque_limited = np.ones(n, dtype=bool)  # the verdict where it never synchronises
-    drives = np.zeros(n, dtype=bool)  # no motor torque keeps the element braking
     r_B = sh.consts["r_B"]
-
-    def decide(j, t):  # the verdict where t_s = t (nan: never synchronises)
-        t_s[j] = t
-        k = np.flatnonzero(np.isfinite(t) & ~drives[j])  # synchronised: the motor's limits
-        if len(k):
-            jk, tk = (j.start + k if isinstance(j, slice) else j[k]), t[k]
-            w_sync[jk] = w = r_B * (flat[0][jk] + flat[1][jk] * tk)
-            torque_limited[jk] = tl = motor.T_max * w <= motor.P_max
-            within_speed = w <= motor.w_max
-            feasible[jk] = within_speed & tl
-            no_verdict[jk] = within_speed & ~tl
-
     with np.errstate(all="ignore"):
         for i in range(0, n, _BLOCK):
             j = slice(i, i + _BLOCK)
             f, t_closed[j], admissible[j] = _closed_form_block(p, *(x[j] for x in flat))
             co["f0"][j], co["f1"][j], co["f2"][j] = f
-            decide(j, t_closed[j])
-    held = np.full(n, np.nan)
-    inadmissible = np.flatnonzero(~admissible)
-    # Where T_max would make the off-going friction element drive, the one admissible law
-    # (held_torque_law) decides, integrated for those points together.
-    t_held = np.full(len(inadmissible), np.nan)
-    if len(inadmissible):
-        out = held_torque_batch(sh, motor, *(x[inadmissible] for x in flat))
-        if out is None:  # the motor torque never moves the off-going torque: no law
-            drives[inadmissible] = True
-        else:
-            t_held, held[inadmissible] = out
-    if len(inadmissible):
-        w_sync[inadmissible] = np.nan  # decided again, from the defaults
-        torque_limited[inadmissible], feasible[inadmissible] = True, False
-        no_verdict[inadmissible] = drives[inadmissible]
-        with np.errstate(invalid="ignore"):
-            decide(inadmissible, t_held)
+        synced = np.isfinite(t_closed)
+        w_closed = r_B * (flat[0] + flat[1] * t_closed)
+        torque_limited = ~synced | ((flat[1] >= 0) & (motor.T_max * w_closed <= motor.P_max))
+    closed = ~synced | (admissible & torque_limited)
+    t_s, w_peak = t_closed.copy(), w_closed.copy()
+    held, drives = np.full(n, np.nan), np.zeros(n, dtype=bool)
+    rest = np.flatnonzero(~closed)
+    if len(rest):  # the largest admissible torque, integrated for those points together
+        out = held_torque_batch(sh, motor, *(x[rest] for x in flat), full=True)
+        t_s[rest], w_peak[rest], drives[rest] = out["t_s"], out["w_peak"], ~out["brakes"]
+        held[rest] = np.where(out["T_start"] < motor.T_max, out["T_start"], np.nan)
+    with np.errstate(invalid="ignore"):
+        w_sync = np.where(np.isfinite(t_s), r_B * (flat[0] + flat[1] * t_s), np.nan)
+        w_peak = np.where(np.isfinite(t_s), np.maximum(w_peak, w_sync), np.nan)
+        feasible = np.isfinite(t_s) & ~drives & (w_peak <= motor.w_max)
 
-    def out(x):
+    def out_(x):
         x = x.reshape(shape)
         return x if x.shape else x[()]
-    co = {c: out(v) for c, v in co.items()}
+    co = {c: out_(v) for c, v in co.items()}
     co["k"] = p["k"] + 0 * co["f0"]
-    return {"t_s": out(t_s), "t_s_closed_form": out(t_closed), "w_sync": out(w_sync),
-            "feasible": out(feasible), "no_verdict": out(no_verdict),
-            "torque_limited": out(torque_limited), "admissible": out(admissible),
-            "held_torque": out(held), "drives": out(drives), "applies": applies,
-            "coefficients": co}
+    return {"t_s": out_(t_s), "t_s_closed_form": out_(t_closed), "w_sync": out_(w_sync),
+            "w_peak": out_(w_peak), "feasible": out_(feasible), "no_verdict": out_(drives),
+            "closed_form": out_(closed), "torque_limited": out_(torque_limited),
+            "admissible": out_(admissible), "held_torque": out_(held),
+            "drives": out_(drives), "applies": applies, "coefficients": co}
 
 
 def _brakes_along(p: dict, f0, f1, f2, w_out0, a_out, T_o, t_s):
@@ -175,9 +170,15 @@ def _brakes_along(p: dict, f0, f1, f2, w_out0, a_out, T_o, t_s):
     return lowest >= -1e-9 * (1 + np.abs(alpha))
 
 
+#: The premise of the strategy that the motor torque cannot restore (``premise_failed``).
+BRAKES = "off_going_element_brakes"
+
+
 def theorem3(sh: Shift, sc: Scenario, motor: Motor,
              max_sync_time: float | None = None) -> Verdict:
-    """Theorem 3: the inertia phase at T_max synchronises (Eq:thm3adapt, Lambert W)."""
+    """Theorem 3: the inertia phase under the largest admissible motor torque synchronises
+    with gear B within the motor's speed limit (Eq:thm3adapt, Lambert W, where the motor
+    stays at T_max; integrated at T_avail(w) elsewhere: :func:`theorem3_batch`)."""
     v = Verdict(sh.arch, sh.name, None, "3", "")
     cond = conditions(sh)
     v.conditions = cond
@@ -189,16 +190,22 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     closed = float(b["t_s_closed_form"])
     t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
     adapted = not bool(b["admissible"])
-    v.values = {"sync_time_s": t_s}
+    by_closed_form = bool(b["closed_form"])
+    v.values = {"sync_time_s": t_s,
+                "inertia_phase": ("closed form at T_max (Eq:thm3adapt)" if by_closed_form else
+                                  "integrated at the largest admissible motor torque")}
     if bool(b["drives"]):
-        v.reason = ("no verdict: at T_max the off-going friction element would have to drive "
-                    "the input, and the motor torque does not change its torque, so Theorem "
+        v.values["premise_failed"] = BRAKES
+        v.reason = ("no verdict: the premise that the slipping off-going friction element "
+                    "only brakes (off_going_element_brakes, sign(k_A) T_A >= 0) fails along "
+                    "the inertia phase under every motor torque the limits allow, so Theorem "
                     "3's strategy does not apply.")
         return v
+    if not by_closed_form:
+        v.values["sync_time_closed_form_s"] = closed if np.isfinite(closed) else None
     if adapted:
-        v.values.update({"sync_time_closed_form_s": closed if np.isfinite(closed) else None,
-                         "motor_torque_limited_to_Nm": float(b["held_torque"])})
-    elif t_s is not None:
+        v.values["motor_torque_limited_to_Nm"] = float(b["held_torque"])
+    if by_closed_form and t_s is not None:
         def f(t: float) -> float:
             return float(sync_residual(co["f0"], co["f1"], co["f2"], co["k"], t)[0])
 
@@ -216,51 +223,65 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
             v.reason = ("at T_max the off-going element would have to drive the input, which "
                         "a friction element cannot; with the motor torque held where it only "
                         "brakes, the motor never synchronises: no no-jerk downshift.")
+        elif not by_closed_form:
+            v.reason = ("with the largest torque its limits allow (T_max, P_max/w above the "
+                        "corner speed) the motor never reaches gear-B speed while the output "
+                        "follows the no-jerk trajectory: no no-jerk downshift.")
         return v
-    w_sync = float(b["w_sync"])
+    w_sync, w_peak = float(b["w_sync"]), float(b["w_peak"])
     v.values["sync_speed_rad_s"] = w_sync
-    if w_sync > motor.w_max:
+    if w_peak > w_sync:
+        v.values["peak_motor_speed_rad_s"] = w_peak
+    gear_b = sh.name.split(":")[1]
+    if w_peak > motor.w_max:
         v.feasible = False
         v.reason = (f"the motor would synchronise only above its speed limit "
-                    f"({w_sync:.1f} > {motor.w_max:.1f} rad/s).")
-    elif motor.T_max * w_sync > motor.P_max:
-        v.reason = (f"no verdict: the motor leaves the torque-limited region before "
-                    f"synchronising (T_max w = {motor.T_max * w_sync / 1e3:.1f} kW > P_max), "
-                    "so Theorem 3's closed form does not apply.")
+                    f"({w_peak:.1f} > {motor.w_max:.1f} rad/s).")
     elif max_sync_time is not None and t_s > max_sync_time:
         v.feasible = False
         v.reason = f"the motor synchronises after {t_s:.3f} s, longer than {max_sync_time} s."
     else:
         v.feasible = True
-        v.reason = (f"at the torque limit the motor synchronises with gear "
-                    f"{sh.name.split(':')[1]} after t_s = {t_s:.3f} s.")
+        v.reason = (f"at the torque limit the motor synchronises with gear {gear_b} after "
+                    f"t_s = {t_s:.3f} s.")
         if adapted:
-            v.reason = (f"the motor synchronises with gear {sh.name.split(':')[1]} after "
+            v.reason = (f"the motor synchronises with gear {gear_b} after "
                         f"t_s = {t_s:.3f} s, with its torque held below T_max where the "
                         "off-going friction element would otherwise have to drive the input "
                         "(coupled model, beyond the paper's closed form).")
+        elif not by_closed_form:
+            v.reason = (f"with the largest torque its limits allow (T_max, P_max/w above the "
+                        f"corner speed) the motor synchronises with gear {gear_b} after "
+                        f"t_s = {t_s:.3f} s (inertia phase integrated: beyond the "
+                        "torque-limited region of the paper's closed form).")
     return v
 
 
 def held_torque(T_A, w, gain: float, sign: float, motor: Motor):
     """The law of :func:`held_torque_law` itself, for scalars or arrays: T_max where the
     off-going torque at T_max, ``T_A``, has the sign of the slip (``sign``), else the torque
-    that zeroes it, T_max - T_A / ``gain`` (gain = dT_A/dT_m); never above T_avail(w)."""
-    held = np.where(sign * T_A < 0, motor.T_max - T_A / gain, motor.T_max)
-    return np.minimum(held, motor.T_avail(w))
+    that zeroes it, T_max - T_A / ``gain`` (gain = dT_A/dT_m; where it is 0 the motor torque
+    does not move T_A and nothing is held); never above T_avail(w) = min(T_max, P_max/w),
+    so power-limited above the corner speed."""
+    if gain == 0:
+        held = np.full(np.shape(T_A), motor.T_max)
+    else:
+        held = np.where(sign * T_A < 0, motor.T_max - T_A / gain, motor.T_max)
+    out = np.minimum(held, motor.T_avail(w))
+    return out if np.ndim(out) else float(out)
 
 
 def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: float):
     """Theorem 3's inertia-phase motor torque law (the one ``check``, ``trajectory`` and the
-    batch use): T_max, lowered where T_max would make the off-going friction element carry
-    torque against its slip (drive instead of brake; the torque then is the one that zeroes
-    it), and never above the motor limit T_avail(w). Returns (T_m(t, w_in), w_in'(t, w_in)),
-    or None where the motor torque does not move the off-going torque."""
+    batch use): the largest admissible motor torque, T_avail(w) = min(T_max, P_max/w),
+    lowered where it would make the off-going friction element carry torque against its slip
+    (drive instead of brake; the torque then is the one that zeroes it). Returns
+    (T_m(t, w_in), w_in'(t, w_in)). Where the motor torque does not move the off-going torque
+    (gain 0, the dct) the law is T_avail(w) and whether the element only brakes is a
+    property of the trajectory (``held_torque_batch``'s ``brakes``)."""
     fixed = {"dw_out": a_out, "T_o": T_o}
     c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
     d0, h = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
-    if g[2] == 0:
-        return None
     sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
 
     def T_m_of(t: float, w: float) -> float:
@@ -278,11 +299,8 @@ def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: 
     """The inertia phase under :func:`held_torque_law` for one scenario, integrated by SciPy
     (``solve_ivp``) from gear-A speed until gear-B speed: the independent reference that
     :func:`held_torque_batch` (what the checks run) and the C are tested against. Returns
-    None where the law does not exist, else (t_s or None, the motor torque at the start)."""
-    law = held_torque_law(sh, motor, w_out0, a_out, T_o)
-    if law is None:
-        return None
-    T_m_of, dw_in = law
+    (t_s or None, the motor torque at the start)."""
+    T_m_of, dw_in = held_torque_law(sh, motor, w_out0, a_out, T_o)
     r_A, r_B = sh.consts["r_A"], sh.consts["r_B"]
 
     def sync(t, y):
@@ -301,18 +319,21 @@ HELD_HORIZON = 60.0  # s, beyond which the input never synchronises (held_torque
 
 
 def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
-                      horizon: float = HELD_HORIZON):
+                      horizon: float = HELD_HORIZON, full: bool = False):
     """:func:`held_torque_sync` for arrays of scenarios at once: the inertia phase under
-    :func:`held_torque_law` from gear-A speed until gear-B speed, integrated for every point
-    together (Dormand-Prince with a step per point, the crossing located on the step's
-    Hermite interpolant). Returns (t_s, nan where it does not synchronise within the
-    horizon; the motor torque at the start), or None where the motor torque does not move
-    the off-going torque (no law, for every scenario of the shift)."""
+    :func:`held_torque_law` (the largest admissible motor torque) from gear-A speed until
+    gear-B speed, integrated for every point together (Dormand-Prince with a step per point,
+    the crossing located on the step's Hermite interpolant).
+
+    Returns (t_s, nan where it does not synchronise within the horizon; the motor torque at
+    the start). With ``full`` a dict of those (``t_s``, ``T_start``) and, along the phase
+    (at the start, every accepted step and the synchronisation), ``brakes`` (the off-going
+    friction element's torque keeps the sign of its slip: Theorem 3's admissibility; false
+    where no motor torque the law allows keeps it so) and ``w_peak`` (the highest motor
+    speed, rad/s)."""
     names = ("w_in", "w_out", "T_m", "dw_out", "T_o")
     a0, ga = affine(cform.open_B, sh.consts, "T_A", names)
     d0, gd = affine(cform.open_B, sh.consts, "dw_in", names)
-    if ga[2] == 0:
-        return None
     w_out0, a_out, T_o = (np.ravel(np.asarray(x, dtype=float)) for x in
                           np.broadcast_arrays(w_out0, a_out, T_o))
     sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
@@ -320,17 +341,27 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     cA = a0 + ga[3] * a_out + ga[4] * T_o + ga[2] * T_max  # T_A at T_max, but for w_in, w_out
     cD = d0 + gd[3] * a_out + gd[4] * T_o
 
-    def torque(j, t, w):
+    def off_going(j, t, w):  # (T_A at T_max, the law's motor torque)
         T_A = cA[j] + ga[0] * w + ga[1] * (w_out0[j] + a_out[j] * t)
-        return held_torque(T_A, w, ga[2], sign, motor)
+        return T_A, held_torque(T_A, w, ga[2], sign, motor)
+
+    def torque(j, t, w):
+        return off_going(j, t, w)[1]
 
     def rhs(j, t, w):
         return cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t) + gd[2] * torque(j, t, w)
+
+    def brake(j, t, w):  # sign * T_A under the law, and its scale
+        T_A, T = off_going(j, t, w)
+        T_A = T_A + ga[2] * (T - T_max)
+        return sign * T_A, np.abs(T_A) + np.abs(ga[2] * T)
 
     n = len(w_out0)
     everyone = np.arange(n)
     w = r_A * w_out0
     T_start = torque(everyone, np.zeros(n), w)
+    low, scale = brake(everyone, np.zeros(n), w)
+    w_peak = w.copy()
     t = np.zeros(n)
     d = rhs(everyone, t, w)
     h = np.full(n, 1e-3)
@@ -352,10 +383,20 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
             gap0 = ww - r_B * (w_out0[live] + a_out[live] * tt)
             gap1 = w_new - r_B * (w_out0[live] + a_out[live] * t_new)
             synced = (gap0 < 0) & (gap1 >= 0)
+            t_end, w_end = t_new.copy(), w_new.copy()  # where the step's state is checked
             if synced.any():
                 s = cross(gap0[synced], dd[synced] - ra[synced], gap1[synced],
                           d_new[synced] - ra[synced], hh[synced], 0.0)
-                t_s[live[synced]] = tt[synced] + s * hh[synced]
+                t_s[live[synced]] = t_end[synced] = tt[synced] + s * hh[synced]
+                w_end[synced] = r_B * (w_out0[live[synced]] + a_out[live[synced]]
+                                       * t_end[synced])
+            b, sc = brake(live, t_end, w_end)
+            low[live] = np.minimum(low[live], b)
+            scale[live] = np.maximum(scale[live], sc)
+            w_peak[live] = np.maximum(w_peak[live], w_end)
             t[live], w[live], d[live] = t_new, w_new, d_new
             active[live[synced | (t_new >= horizon - 1e-12)]] = False
-    return t_s, T_start
+    if not full:
+        return t_s, T_start
+    return {"t_s": t_s, "T_start": T_start, "brakes": low >= -1e-9 * (1 + scale),
+            "w_peak": w_peak}

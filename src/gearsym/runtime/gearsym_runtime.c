@@ -397,10 +397,23 @@ static double held_torque(const held_law *L, double t, double w)
     const double T_A = L->a0 + L->aw * w + L->ao * (L->w_out0 + L->a_out * t) + L->aT * L->m->T_max;
     const double avail = gearsym_torque_available(L->m, w);
     double T = L->m->T_max;
-    if (L->sign * T_A < 0.0) {
+    if (L->aT != 0.0 && L->sign * T_A < 0.0) {
         T -= T_A / L->aT;
     }
     return T < avail ? T : avail;
+}
+
+/* sign * T_A under the law at (t, w), and its scale |T_A| + |aT T_m| (held_torque_batch's
+ * brake). */
+static double held_brake(const held_law *L, double t, double w, double *scale)
+{
+    const double T = held_torque(L, t, w);
+    const double T_A = L->a0 + L->aw * w + L->ao * (L->w_out0 + L->a_out * t) + L->aT * T;
+    const double sc = fabs(T_A) + fabs(L->aT * T);
+    if (sc > *scale) {
+        *scale = sc;
+    }
+    return L->sign * T_A;
 }
 
 static double held_rhs(const held_law *L, double t, double w)
@@ -410,11 +423,13 @@ static double held_rhs(const held_law *L, double t, double w)
 
 /* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
  * tolerances and step rule of numeric/theorem3.py held_torque_batch), the crossing located
- * on the accepted step by Newton on its cubic Hermite interpolant. Returns 1 and the sync
- * time in *t_s, 0 if the input does not synchronise within the horizon, -1 where the motor
- * torque does not move the off-going torque (no law). */
+ * on the accepted step by Newton on its cubic Hermite interpolant. The off-going torque's
+ * sign and the motor speed are checked at the start, at every accepted step and at the
+ * synchronisation (held_torque_batch's brakes and w_peak). Returns 1 and the sync time in
+ * *t_s, the highest motor speed in *w_peak; 0 if the input does not synchronise within the
+ * horizon; -1 where, under the law, the off-going element would have to drive. */
 static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                            double a_out, double T_o, double *t_s)
+                            double a_out, double T_o, double *t_s, double *w_peak)
 {
     static const double C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
     static const double A[6][5] = {
@@ -429,7 +444,8 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     static const double E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
                                 -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
     held_law L;
-    double g[12], t = 0.0, w, d, h = 1e-3;
+    double g[12], t = 0.0, w, d, h = 1e-3, low, scale = 0.0;
+    int synced = 0;
     gearsym_cform_open_B_affine(c, g);
     L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
     L.ao = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
@@ -445,10 +461,9 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     L.w_out0 = w_out0;
     L.a_out = a_out;
     L.m = m;
-    if (L.aT == 0.0) {
-        return -1;
-    }
     w = c->r_A * w_out0;
+    *w_peak = w;
+    low = held_brake(&L, t, w, &scale);
     d = held_rhs(&L, t, w);
     while (t < GEARSYM_HELD_HORIZON - 1e-12) {
         double k[7], w1, d1, err, scale, gap0, gap1, hh = h;
@@ -510,13 +525,28 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
                 s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
             }
             *t_s = t + s * hh;
-            return 1;
+            synced = 1;
+            {
+                const double w_s = c->r_B * (w_out0 + a_out * *t_s);
+                const double b = held_brake(&L, *t_s, w_s, &scale);
+                low = b < low ? b : low;
+                *w_peak = w_s > *w_peak ? w_s : *w_peak;
+            }
+            break;
+        }
+        {
+            const double b = held_brake(&L, t + hh, w1, &scale);
+            low = b < low ? b : low;
+            *w_peak = w1 > *w_peak ? w1 : *w_peak;
         }
         t += hh;
         w = w1;
         d = d1;
     }
-    return 0;
+    if (!(low >= -1e-9 * (1.0 + scale))) {
+        return -1;
+    }
+    return synced;
 }
 
 int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
@@ -565,7 +595,7 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
 int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
                              double T_o, double *t_s)
 {
-    double f[4], best, w_sync;
+    double f[4], best, w_sync, w_peak;
     int j;
     *t_s = -1.0;
     if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o)) {
@@ -582,23 +612,30 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
     if (best <= 0.0) {
         return GEARSYM_INFEASIBLE;
     }
-    if (!brakes_along(p, f, w_out0, a_out, T_o, best)) {
-        /* T_max would make the off-going friction element drive: the held-torque law */
-        const int held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, &best);
+    w_sync = p->c->r_B * (w_out0 + a_out * best);
+    w_peak = w_sync;
+    /* The closed form decides where its premises hold along it (theorem3_batch's
+     * closed_form): the output does not slow down (so the motor stays below w_sync), the
+     * motor stays torque limited, and T_max keeps the off-going element braking. Elsewhere
+     * the largest admissible torque (the held-torque law, T_avail(w)) is integrated. */
+    if (!(a_out >= 0.0 && p->m.T_max * w_sync <= p->m.P_max &&
+          brakes_along(p, f, w_out0, a_out, T_o, best))) {
+        int held;
+        best = -1.0; /* written only where the input synchronises */
+        held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, &best, &w_peak);
         if (held < 0) {
+            *t_s = best; /* the time under the law, though the premise fails */
             return GEARSYM_NOT_APPLICABLE;
         }
         if (held == 0) {
             return GEARSYM_INFEASIBLE;
         }
+        w_sync = p->c->r_B * (w_out0 + a_out * best);
+        w_peak = w_sync > w_peak ? w_sync : w_peak;
     }
     *t_s = best;
-    w_sync = p->c->r_B * (w_out0 + a_out * best);
-    if (w_sync > p->m.w_max) {
+    if (w_peak > p->m.w_max) {
         return GEARSYM_INFEASIBLE;
-    }
-    if (p->m.T_max * w_sync > p->m.P_max) {
-        return GEARSYM_NOT_APPLICABLE;
     }
     return GEARSYM_FEASIBLE;
 }
