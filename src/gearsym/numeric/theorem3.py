@@ -254,6 +254,9 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
                         f"corner speed) the motor synchronises with gear {gear_b} after "
                         f"t_s = {t_s:.3f} s (inertia phase integrated: beyond the "
                         "torque-limited region of the paper's closed form).")
+        if not by_closed_form and w_peak >= motor.w_max * (1 - 2 * HOLD_MARGIN):
+            v.reason += (" The motor is held at its speed limit until the slowing output "
+                         "brings gear-B speed down to it.")
     return v
 
 
@@ -275,18 +278,26 @@ def held_torque_law(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: f
     """Theorem 3's inertia-phase motor torque law (the one ``check``, ``trajectory`` and the
     batch use): the largest admissible motor torque, T_avail(w) = min(T_max, P_max/w),
     lowered where it would make the off-going friction element carry torque against its slip
-    (drive instead of brake; the torque then is the one that zeroes it). Returns
-    (T_m(t, w_in), w_in'(t, w_in)). Where the motor torque does not move the off-going torque
-    (gain 0, the dct) the law is T_avail(w) and whether the element only brakes is a
-    property of the trajectory (``held_torque_batch``'s ``brakes``)."""
+    (drive instead of brake; the torque then is the one that zeroes it), and, where the
+    output slows down, the torque that holds the input at n_max once it gets there (the
+    gear-B speed then comes down to it). Returns (T_m(t, w_in), w_in'(t, w_in)). Where the
+    motor torque does not move the off-going torque (gain 0, the dct) the law is T_avail(w)
+    and whether the element only brakes is a property of the trajectory
+    (``held_torque_batch``'s ``brakes``)."""
     fixed = {"dw_out": a_out, "T_o": T_o}
     c0, g = affine(cform.open_B, sh.consts, "T_A", ("w_in", "w_out", "T_m"), fixed)
     d0, h = affine(cform.open_B, sh.consts, "dw_in", ("w_in", "w_out", "T_m"), fixed)
     sign = np.sign(sh.consts["k_A"])  # slip_A = k_A (w_in - r_A w_out), w_in above gear A
 
+    w_cap = motor.w_max * (1 - HOLD_MARGIN)
+
     def T_m_of(t: float, w: float) -> float:
         T_A = c0 + g[0] * w + g[1] * (w_out0 + a_out * t) + g[2] * motor.T_max
-        return float(held_torque(T_A, w, g[2], sign, motor))
+        T = float(held_torque(T_A, w, g[2], sign, motor))
+        if a_out < 0 and w >= w_cap and h[2] != 0:  # hold the input below n_max
+            T_hold = -(d0 + h[0] * w + h[1] * (w_out0 + a_out * t)) / h[2]
+            T = max(min(T, T_hold), -motor.T_avail(w))
+        return T
 
     def dw_in(t: float, w: float) -> float:
         return d0 + h[0] * w + h[1] * (w_out0 + a_out * t) + h[2] * T_m_of(t, w)
@@ -314,7 +325,10 @@ def held_torque_sync(sh: Shift, motor: Motor, w_out0: float, a_out: float, T_o: 
 
 
 HELD_RTOL, HELD_ATOL = 1e-10, 1e-9  # the scalar held_torque_sync's
-HELD_MAX_STEP = 0.05  # s
+#: Where the output slows down, the law holds the input at n_max (1 - HOLD_MARGIN) until the
+#: gear-B speed comes down to it (docs/theorem3.md, "the speed limit").
+HOLD_MARGIN = 1e-6
+HELD_MAX_STEP = 0.01  # s (the corner speed kinks P_max/w: longer steps lose 1e-6 there)
 HELD_HORIZON = 60.0  # s, beyond which the input never synchronises (held_torque_sync's too)
 
 
@@ -341,9 +355,16 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     cA = a0 + ga[3] * a_out + ga[4] * T_o + ga[2] * T_max  # T_A at T_max, but for w_in, w_out
     cD = d0 + gd[3] * a_out + gd[4] * T_o
 
+    w_cap = motor.w_max * (1 - HOLD_MARGIN)
+
     def off_going(j, t, w):  # (T_A at T_max, the law's motor torque)
         T_A = cA[j] + ga[0] * w + ga[1] * (w_out0[j] + a_out[j] * t)
-        return T_A, held_torque(T_A, w, ga[2], sign, motor)
+        T = held_torque(T_A, w, ga[2], sign, motor)
+        at = (a_out[j] < 0) & (w >= w_cap)  # slowing output: hold the input below n_max
+        if at.any() and gd[2] != 0:
+            T_hold = -(cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t)) / gd[2]
+            T = np.where(at, np.maximum(np.minimum(T, T_hold), -motor.T_avail(w)), T)
+        return T_A, T
 
     def torque(j, t, w):
         return off_going(j, t, w)[1]

@@ -7,10 +7,11 @@
 #define GEARSYM_NEAR 1e3 /* |a/b| beyond which the root near the c1 = 0 one is guessed */
 #define GEARSYM_SMALL 1e-2 /* |x| below which phi1, phi2 are Taylor polynomials; k t below
                               which sync_time takes the second-order expansion */
-#define GEARSYM_HELD_MAX_STEP 0.05 /* s, largest step of the held-torque inertia phase */
+#define GEARSYM_HELD_MAX_STEP 0.01 /* s, largest step of the held-torque inertia phase */
 #define GEARSYM_HELD_RTOL 1e-10 /* its tolerances (numeric/theorem3.py HELD_RTOL, _ATOL) */
 #define GEARSYM_HELD_ATOL 1e-9
 #define GEARSYM_HELD_HORIZON 60.0 /* s, beyond which the input never synchronises */
+#define GEARSYM_HOLD_MARGIN 1e-6  /* slowing output: the input held at n_max (1 - this) */
 
 double gearsym_torque_available(const gearsym_motor *m, double w)
 {
@@ -388,7 +389,7 @@ static int brakes_along(const gearsym_theorem3_plan *p, const double f[4], doubl
 typedef struct {
     double a0, aw, ao, aT; /* T_A = a0 + aw w_in + ao w_out + aT T_m */
     double d0, dw, dO, dT; /* w_in' = d0 + dw w_in + dO w_out + dT T_m */
-    double sign, w_out0, a_out;
+    double sign, w_out0, a_out, w_cap;
     const gearsym_motor *m;
 } held_law;
 
@@ -400,7 +401,15 @@ static double held_torque(const held_law *L, double t, double w)
     if (L->aT != 0.0 && L->sign * T_A < 0.0) {
         T -= T_A / L->aT;
     }
-    return T < avail ? T : avail;
+    T = T < avail ? T : avail;
+    if (L->a_out < 0.0 && w >= L->w_cap && L->dT != 0.0) {
+        /* the output slows down: hold the input below n_max until gear-B speed comes down */
+        const double w_out = L->w_out0 + L->a_out * t;
+        const double T_hold = -(L->d0 + L->dw * w + L->dO * w_out) / L->dT;
+        T = T < T_hold ? T : T_hold;
+        T = T > -avail ? T : -avail;
+    }
+    return T;
 }
 
 /* sign * T_A under the law at (t, w), and its scale |T_A| + |aT T_m| (held_torque_batch's
@@ -460,6 +469,7 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     L.sign = sign_of(c->k_A);
     L.w_out0 = w_out0;
     L.a_out = a_out;
+    L.w_cap = m->w_max * (1.0 - GEARSYM_HOLD_MARGIN);
     L.m = m;
     w = c->r_A * w_out0;
     *w_peak = w;
