@@ -135,7 +135,7 @@ def test_dct_check_past_the_corner_speed(kmh, a):
     if t_s is not None:
         assert d["sync_time_s"] == pytest.approx(t_s, rel=1e-6)
         assert d["sync_time_s"] > d["sync_time_closed_form_s"]  # P_max/w < T_max
-    assert d["inertia_phase"].startswith("integrated")
+    assert d["inertia_phase"].endswith("integrated")
     assert "premise_failed" not in d
 
 

@@ -192,8 +192,9 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     adapted = not bool(b["admissible"])
     by_closed_form = bool(b["closed_form"])
     v.values = {"sync_time_s": t_s,
-                "inertia_phase": ("closed form at T_max (Eq:thm3adapt)" if by_closed_form else
-                                  "integrated at the largest admissible motor torque")}
+                "inertia_phase": ("torque limit T_max throughout: closed form (Eq:thm3adapt)"
+                                  if by_closed_form else "torque limit T_avail(w) (the largest "
+                                  "admissible motor torque), integrated")}
     if bool(b["drives"]):
         v.values["premise_failed"] = BRAKES
         v.reason = ("no verdict: the premise that the slipping off-going friction element "
