@@ -193,7 +193,7 @@ def best_of(fn, repeats: int) -> float:
 
 def theorem3_verdict(b: dict, motor: types.Motor) -> np.ndarray:
     """theorem3.theorem3's verdict from the batch: True, False or None (the batch's own
-    ``no_verdict``: not torque limited, or no admissible motor torque law)."""
+    ``no_verdict``: the off-going element would have to drive under every admissible law)."""
     return np.where(b["feasible"], True, np.where(b["no_verdict"], None, False))
 
 
@@ -269,7 +269,7 @@ def bench_c(args, batch: dict) -> dict | None:
     # The C verdicts on the first n scenarios must match the vectorised ones.
     b1, b3 = batch["1"]["batch"], batch["3"]["batch"]
     want1 = int(np.sum(b1["feasible"][:n]))
-    want3 = int(np.sum((b3["feasible"] & b3["torque_limited"])[:n]))
+    want3 = int(np.sum(b3["feasible"][:n]))
     assert (int(f1), int(f3)) == (want1, want3), ((f1, f3), (want1, want3))
     version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
     return {"1": float(ns1), "3": float(ns3), "constants": float(nsk), "planned": float(nsp),
