@@ -36,9 +36,9 @@ from ..generated import cform
 from ..generated import vehicle as vehicle_load
 from ..units import KMH, PERCENT
 from .adapters import call, scenario
-from .check import theorem_for
+from .check import braking, driving_theorem
 from .regen import forward_downshift
-from .types import Motor, Scenario, Shift
+from .types import Motor, Shift
 from .vehicle import Vehicle
 
 SCAN = 64  # samples per interval where Theorem 2 or 3 decides (GEARSYM_SCAN in the C)
@@ -229,7 +229,7 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
     blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
     # the braking downshift is integrated (regen.forward_downshift): scanned, as in the C
     regen_closed = "regen" in CLOSED_FORM and not forward_downshift(c.sh)
-    closed = np.where(sc.T_m0 < 0, regen_closed, c.theorem in CLOSED_FORM)
+    closed = np.where(braking(c.sh, sc.T_m0, sc.T_A0), regen_closed, c.theorem in CLOSED_FORM)
     feasible = np.zeros(rows.size, bool)
     ask = ~blocked & closed
     feasible[ask] = verdict(rows[ask], mid[ask])
@@ -354,8 +354,7 @@ def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
     ok = np.asarray(feasible) == 1.0
     S = speed_kmh.size
     v = speed_kmh * KMH
-    c = Along(sh, veh, motor, v, t_tr, theorem_for(sh, Scenario(*(
-        1.0 for _ in Scenario.__dataclass_fields__))))
+    c = Along(sh, veh, motor, v, t_tr, driving_theorem(sh))
     demand = axis != "accel_mps2"
     if demand:
         vv, dd = np.repeat(v, values.size), np.tile(values * PERCENT, S)
