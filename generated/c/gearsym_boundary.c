@@ -382,7 +382,15 @@ static int regen(const gearsym_shift_case *s, const scenario *sc)
     return GEARSYM_FEASIBLE;
 }
 
-<<<<<<< HEAD
+/* A braking shift (numeric/check.py braking): the off-going element does not carry torque in
+ * its driving direction in gear A, sign(k_A) T_A0 <= 0 (the element torques decide, not the
+ * sign of the motor torque). */
+static int braking(const gearsym_shift_case *s, const scenario *sc)
+{
+    const double k = s->c->k_A;
+    return (k > 0.0 ? sc->T_A0 : (k < 0.0 ? -sc->T_A0 : 0.0)) <= 0.0;
+}
+
 /* Gear B carries the demand at the end t_end of the construction (numeric/gear_b.py
  * gear_B_batch): the motor torque gear B stuck needs at w_out(t_end) within its torque and
  * power limits, its speed within n_max. */
@@ -416,18 +424,6 @@ static int gear_B_never_carries(const gearsym_shift_case *s, const scenario *sc)
 /* The verdict of the theorem (motor driving in gear A) with gear B's test at the end of its
  * construction: Theorem 1 after the torque phase (t_tr), Theorem 3 after the torque phase
  * that follows synchronisation (t_s + t_tr); numeric/check.py shift_end. */
-=======
-/* A braking shift (numeric/check.py braking): the off-going element does not carry torque in
- * its driving direction in gear A, sign(k_A) T_A0 <= 0 (the element torques decide, not the
- * sign of the motor torque). */
-static int braking(const gearsym_shift_case *s, const scenario *sc)
-{
-    const double k = s->c->k_A;
-    return (k > 0.0 ? sc->T_A0 : (k < 0.0 ? -sc->T_A0 : 0.0)) <= 0.0;
-}
-
-/* The verdict of the theorem alone (motor driving in gear A). */
->>>>>>> wt-t3
 static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
 {
     double x, y, t_end;
@@ -574,14 +570,9 @@ static void along(const double *g, int i, int iw, int id, int iT, double w0, dou
 }
 
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
-<<<<<<< HEAD
- * sign: the motor braking (regen), the demand at +-100 %, the braking shift's torques and
+ * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
  * limits, and (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
  * at that end. Between two
-=======
- * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
- * limits, and (Theorem 1) the end of the torque phase's torque, speed and power. Between two
->>>>>>> wt-t3
  * of them the verdict is constant but for Theorem 3's synchronisation. */
 static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
 {
@@ -699,14 +690,9 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
         if (blocked(s, &sc)) {
             continue;
         }
-<<<<<<< HEAD
-        if ((sc.T_m0 < 0.0 && !forward_downshift(s->c)) ||
-            (sc.T_m0 >= 0.0 && s->theorem == GEARSYM_THEOREM_1)) { /* closed form: constant */
-            if ((sc.T_m0 < 0.0 ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
-=======
-        if (braking(s, &sc) || s->theorem == GEARSYM_THEOREM_1) { /* closed form: constant */
+        if ((braking(s, &sc) && !forward_downshift(s->c)) ||
+            (!braking(s, &sc) && s->theorem == GEARSYM_THEOREM_1)) { /* closed form: constant */
             if ((braking(s, &sc) ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
->>>>>>> wt-t3
                 *out = x_out;
                 return GEARSYM_BOUNDARY_FOUND;
             }
