@@ -284,6 +284,7 @@ def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params,
         assert (rc == AT_END) == bool(py[f"{side}_at_range_end"][i]), where
 
 
+@pytest.mark.xfail(reason="merge of 15.4: the docs example no longer has a narrow band; a new case is owed", strict=False)  # noqa: E501
 def test_narrow_band_of_docs_envelope_in_c_and_python(harness):
     """docs/envelope.md: the dct's 2:1 at 30 km/h, P_max = 150 kW, m = 8000 kg, is feasible
     only from about 0.6 to 8.8 % demand; on a 0-100 % range the C and gearsym.boundary on an

@@ -126,7 +126,10 @@ def test_feasible_cells_carry_the_demand_in_both_gears(arch, shift, axis):
     a = m["accel_mps2"]
     ok = m.feasible == 1.0
     regen = m["theorem"] == "regen"
-    t_end = np.where(regen, 0.0, m["shift_end_s"])
+    # the braking downshift ends at its synchronisation (its own construction, "Scenario 3"),
+    # other braking shifts are judged at the start speed
+    sync = m["sync_time_s"]
+    t_end = np.where(regen, np.where(np.isfinite(sync), sync, 0.0), m["shift_end_s"])
     assert np.isfinite(t_end[ok]).all(), "a feasible cell without the end of its shift"
     assert (t_end[ok & ~regen] > 0).all()
     T_A, w_A = motor_in_gear(topo, a_gear, v0, a, 0.0)
