@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean venv generate check-generated
+.PHONY: demo test test-full lint bench clean venv generate check-generated
 
 # pip's and setuptools' chatter goes to $(VENV)/install.log, shown only if the install fails.
 $(STAMP): pyproject.toml
@@ -37,7 +37,12 @@ demo: $(if $(wildcard $(STAMP)),$(STAMP),$(DEMO_STAMP))
 
 test: $(STAMP)
 	$(BIN)/ruff check src derive tests bench
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 -m "not full"
+
+# The long checks whole (every cell of the oracle comparisons, every certified cell...): make
+# test runs a fixed-seed sample of each.
+test-full: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 -m full
 
 lint: $(STAMP)
 	$(BIN)/ruff check src derive tests bench
