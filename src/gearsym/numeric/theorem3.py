@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 from ..generated import cform
 from ..runtime import sync_residual, sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
-from .ode import cross, dopri, next_step
+from .ode import cross, dopri, hermite, next_step
 from .types import Motor, Scenario, Shift, Verdict
 
 #: Theorem 3's sign conditions (section 4.2.3; gearsym.generated.cform.CONDITIONS).
@@ -329,7 +329,16 @@ HELD_RTOL, HELD_ATOL = 1e-10, 1e-9  # the scalar held_torque_sync's
 #: Where the output slows down, the law holds the input at n_max (1 - HOLD_MARGIN) until the
 #: gear-B speed comes down to it (docs/theorem3.md, "the speed limit").
 HOLD_MARGIN = 1e-6
-HELD_MAX_STEP = 0.01  # s (the corner speed kinks P_max/w: longer steps lose 1e-6 there)
+#: Largest step of the held-torque phase. The law's kinks (the corner speed, the off-going
+#: torque reaching zero, the hold at n_max) are located by halving the step that crosses one
+#: (down to HELD_KINK_STEP), so the step is limited only to sample the off-going torque's
+#: sign (``brakes``) finely enough, at its ends and its midpoint; not at all where that
+#: torque is affine in time (independent of w_in and T_m, as on the dct).
+HELD_MAX_STEP = 0.5  # s
+HELD_SYNC_STEP = 0.01  # s, longest step the synchronisation is located in
+HELD_KINK_STEP = 1e-7  # s, the shortest step halving stops at (its error is below atol)
+HELD_MAX_KINKS = 64  # kinks located per point; past them (a chattering law) steps of:
+HELD_CHATTER_STEP = 0.01  # s
 HELD_HORIZON = 60.0  # s, beyond which the input never synchronises (held_torque_sync's too)
 
 
@@ -367,6 +376,28 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
             T = np.where(at, np.maximum(np.minimum(T, T_hold), -motor.T_avail(w)), T)
         return T_A, T
 
+    def branch(j, t, w):  # which expression the law's torque is: changes only at its kinks
+        T_A = cA[j] + ga[0] * w + ga[1] * (w_out0[j] + a_out[j] * t)
+        code = np.zeros(len(j), dtype=np.int8)  # T_max
+        held = np.full(len(j), T_max)
+        if ga[2] != 0:
+            zeroes = sign * T_A < 0
+            held = np.where(zeroes, T_max - T_A / ga[2], T_max)
+            code[zeroes] = 1  # the torque that zeroes T_A
+        power = motor.P_max < T_max * w
+        avail = np.where(power, motor.P_max / np.where(power, w, 1.0), T_max)
+        code[(avail < held) & power] = 2  # P_max / w
+        code[(avail < held) & ~power] = 0
+        T = np.minimum(held, avail)
+        at = (a_out[j] < 0) & (w >= w_cap)
+        if at.any() and gd[2] != 0:
+            T_hold = -(cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t)) / gd[2]
+            code[at & (T_hold < T)] = 3  # holding n_max
+            low = np.minimum(T, T_hold)
+            code[at & (-avail > low) & power] = 4
+            code[at & (-avail > low) & ~power] = 5
+        return code
+
     def torque(j, t, w):
         return off_going(j, t, w)[1]
 
@@ -378,6 +409,14 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
         T_A = T_A + ga[2] * (T - T_max)
         return sign * T_A, np.abs(T_A) + np.abs(ga[2] * T)
 
+    # Where w_in' = F(t, w_in) under the law is nonincreasing in t and in w_in (every branch
+    # of the law: T_max, P_max / w; the off-going torque independent of w_in and T_m, as on
+    # the dct; the output not slowing down), F stays below max(F now, 0) once it is below
+    # r_B w_out' (it can rise only while negative, and only up to 0): a motor behind gear-B
+    # speed and slower than it then never synchronises, and the integration stops there.
+    mono = ga[0] == 0 and ga[2] == 0 and gd[0] <= 0 and gd[2] >= 0
+    hopeless = mono & (a_out >= 0) & (gd[1] * a_out <= 0)
+    longest = horizon if ga[0] == 0 and ga[2] == 0 else HELD_MAX_STEP
     n = len(w_out0)
     everyone = np.arange(n)
     w = r_A * w_out0
@@ -390,14 +429,36 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     t_s = np.full(n, np.nan)
     active = np.ones(n, dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
+        code = branch(everyone, t, w)
+        kinks = np.zeros(n, dtype=np.int32)
         while active.any():
             live = np.flatnonzero(active)
             tt, ww, dd = t[live], w[live], d[live]
-            hh = np.minimum(np.minimum(h[live], HELD_MAX_STEP), horizon - tt)
+            cap = np.where(kinks[live] < HELD_MAX_KINKS, longest, HELD_CHATTER_STEP)
+            hh = np.minimum(np.minimum(h[live], cap), horizon - tt)
             w_new, d_new, err = dopri(lambda ts, ws, j=live: rhs(j, ts, ws), tt, ww, dd, hh,
                                       HELD_RTOL, HELD_ATOL)
             h[live] = next_step(hh, err)
             acc = err <= 1.0
+            # A step across a kink of the law is halved until it is short (its error, of the
+            # order of the step squared times the jump in w'', is then far below atol).
+            code_new = branch(live, tt + hh, w_new)
+            across = acc & (code_new != code[live])
+            halve = across & (hh > HELD_KINK_STEP) & (kinks[live] < HELD_MAX_KINKS)
+            h[live[halve]] = hh[halve] / 2
+            kinks[live[across & ~halve]] += 1
+            acc &= ~halve
+            # The crossing is located on the step's cubic interpolant: a long step across it
+            # is cut to end just past it, so the interpolant is as accurate as at short steps.
+            gap0 = ww - r_B * (w_out0[live] + a_out[live] * tt)
+            gap1 = w_new - r_B * (w_out0[live] + a_out[live] * (tt + hh))
+            long_ = acc & (gap0 < 0) & (gap1 >= 0) & (hh > HELD_SYNC_STEP)
+            if long_.any():
+                s = cross(gap0[long_], dd[long_] - r_B * a_out[live[long_]], gap1[long_],
+                          d_new[long_] - r_B * a_out[live[long_]], hh[long_], 0.0)
+                h[live[long_]] = np.minimum(hh[long_] / 2, s * hh[long_] + HELD_SYNC_STEP / 2)
+                acc &= ~long_
+            code[live[acc]] = code_new[acc]
             live, tt, ww, dd, hh = live[acc], tt[acc], ww[acc], dd[acc], hh[acc]
             w_new, d_new = w_new[acc], d_new[acc]
             t_new = tt + hh
@@ -415,9 +476,21 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
             b, sc = brake(live, t_end, w_end)
             low[live] = np.minimum(low[live], b)
             scale[live] = np.maximum(scale[live], sc)
+            half = (t_end - tt) / hh / 2  # the step's midpoint (to the sync where it syncs)
+            b, sc = brake(live, tt + half * hh, hermite(ww, dd, w_new, d_new, hh, half))
+            low[live] = np.minimum(low[live], b)
+            scale[live] = np.maximum(scale[live], sc)
             w_peak[live] = np.maximum(w_peak[live], w_end)
             t[live], w[live], d[live] = t_new, w_new, d_new
-            active[live[synced | (t_new >= horizon - 1e-12)]] = False
+            # Behind and falling further behind for good (see ``hopeless``): the rest of the
+            # phase only adds the off-going torque at the horizon, affine in t there.
+            lost = hopeless[live] & ~synced & (gap1 < 0) & (
+                d_new < ra - 1e-9 * (1 + np.abs(ra)))
+            if lost.any():
+                b, sc = brake(live[lost], np.full(lost.sum(), horizon), w_new[lost])
+                low[live[lost]] = np.minimum(low[live[lost]], b)
+                scale[live[lost]] = np.maximum(scale[live[lost]], sc)
+            active[live[synced | lost | (t_new >= horizon - 1e-12)]] = False
     if not full:
         return t_s, T_start
     return {"t_s": t_s, "T_start": T_start, "brakes": low >= -1e-9 * (1 + scale),
