@@ -30,6 +30,34 @@ def _betas(text: str | None, n: int) -> tuple[float, ...] | None:
     return values
 
 
+def _range(text: str | None, option: str) -> tuple[float, float] | None:
+    """``LO:HI``, two positive finite numbers with LO < HI."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    try:
+        lo, hi = (float(x) for x in parts)
+    except ValueError:
+        raise GearsymError(f"{option} {text!r}: expected LO:HI, two numbers.") from None
+    if not (0 < lo < hi < 1e6):
+        raise GearsymError(f"{option} {text!r}: expected 0 < LO < HI, finite.")
+    return lo, hi
+
+
+def _targets(args: argparse.Namespace):
+    from .synth.fit import Targets
+
+    ring_sun = _range(args.ring_sun, "--ring-sun") or (1.5, 4.5)
+    if ring_sun[0] <= 1.0:
+        raise GearsymError(f"--ring-sun {args.ring_sun!r}: a ring has more teeth than its "
+                           "sun, so LO must exceed 1.")
+    if args.reverse_ratio is not None and not args.reverse:
+        raise GearsymError("--reverse-ratio needs --reverse (a reverse gear to fit).")
+    return Targets(first=_range(args.first, "--first"), spread=_range(args.spread, "--spread"),
+                   reverse=_range(args.reverse_ratio, "--reverse-ratio"),
+                   progressive=args.progressive, ring_sun=ring_sun)
+
+
 def cmd_synth(args: argparse.Namespace) -> None:
     from .synth.run import run
     from .synth.space import DOUBLE, SIMPLE, Space
@@ -51,6 +79,7 @@ def cmd_synth(args: argparse.Namespace) -> None:
     space = Space(types, args.elements, args.forward, args.reverse,
                   free_input=not args.no_free_input, housing=not args.no_housing)
     betas = _betas(args.beta, args.sets)
+    targets = _targets(args)
     output_folder(args.out, create=False)       # fail before the search, not after
     verify = None
     if args.verify_structure:
@@ -76,6 +105,11 @@ def cmd_synth(args: argparse.Namespace) -> None:
 
     start = time.monotonic()
     result = run(space, betas, progress, verify)
+    rejected = []
+    if targets.active:
+        from .synth.run import apply_targets
+
+        rejected = apply_targets(result, targets)
     seconds = time.monotonic() - start
     out = output_folder(args.out)
     survivors = []
@@ -92,9 +126,17 @@ def cmd_synth(args: argparse.Namespace) -> None:
 
     discarded = [{"reason": k, "structures": v, "why": WHY[k]}
                  for k, v in result.discarded.items()]
+    if targets.active:
+        from .synth.fit import WHY as FIT_WHY
+
+        options["targets"] = targets.to_dict()
+        discarded += [{"reason": k, "candidates": v, "why": FIT_WHY[k]}
+                      for k, v in result.discarded_by_targets.items()]
     report = {"options": options, "counts": result.counts, "discarded": discarded,
               "seconds": seconds,
               "survivors": survivors}
+    if targets.active:
+        report["rejected_by_targets"] = rejected
     (out / "synth.json").write_text(json.dumps(jsonable(report), indent=2) + "\n",
                                     encoding="utf-8")
     with open(out / "survivors.csv", "w", newline="", encoding="utf-8") as f:
@@ -112,11 +154,18 @@ def cmd_synth(args: argparse.Namespace) -> None:
           f"{args.elements} elements, {args.forward} forward gear(s)"
           f"{' and a reverse' if args.reverse else ''}")
     for key in ("layouts", "raw", "valid", "valid_structures", "structurally_unique",
-                "structurally_unique_structures", "kinematically_unique"):
-        print(f"  {key.replace('_', ' ')}: {c[key]}")
+                "structurally_unique_structures", "kinematically_unique", "meeting_targets"):
+        if key in c:
+            print(f"  {key.replace('_', ' ')}: {c[key]}")
     print("raw structures discarded:")
     for d in discarded:
-        print(f"  {d['structures']}: {d['why']}")
+        if "structures" in d:
+            print(f"  {d['structures']}: {d['why']}")
+    if targets.active:
+        print("survivors discarded by the ratio targets:")
+        for d in discarded:
+            if "candidates" in d and d["candidates"]:
+                print(f"  {d['candidates']}: {d['why']}")
     print(f"wrote {len(survivors)} topology files, synth.json and survivors.csv to {out}/ "
           f"({seconds:.1f} s)")
 
@@ -143,6 +192,18 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--beta", metavar="B1,B2",
                    help="nominal ring/sun ratios of the sets, at which gear order and sign "
                         "are decided (default 2.13,2.87)")
+    p.add_argument("--first", metavar="LO:HI",
+                   help="ratio target: the first gear's ratio in LO..HI (the set ratios are "
+                        "fitted per candidate; those that cannot meet a target are dropped)")
+    p.add_argument("--spread", metavar="LO:HI",
+                   help="ratio target: the spread, first over last forward ratio, in LO..HI")
+    p.add_argument("--reverse-ratio", metavar="LO:HI",
+                   help="ratio target: the reverse ratio's magnitude in LO..HI")
+    p.add_argument("--progressive", action="store_true",
+                   help="ratio target: each step r_i/r_(i+1) no larger than the one before")
+    p.add_argument("--ring-sun", metavar="LO:HI",
+                   help="the ring/sun ratios the fit may use (default 1.5:4.5, what real "
+                        "teeth make)")
     p.add_argument("--no-free-input", action="store_true",
                    help="the input must be a set member's shaft (no clutch-only input shaft)")
     p.add_argument("--no-housing", action="store_true",
@@ -155,3 +216,47 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="output format (default: text); JSON goes to stdout alone")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_synth)
+    add_same(sub)
+
+
+def cmd_same(args: argparse.Namespace) -> None:
+    from .same import same
+
+    result = same(args.a, args.b)
+    if args.format == "json":
+        json.dump(jsonable(result), sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+        return
+    print(f"same gearbox dynamically: {'yes' if result['same'] else 'no'}")
+    print(f"same structure: {'yes' if result['structure'] else 'no'}")
+    if not result["same"]:
+        print(f"why not: {result['why']}")
+    m = result["mapping"]
+    if m:
+        print("mapping (A -> B):")
+        for key in ("shafts", "sets", "elements", "gears", "parameters"):
+            pairs = ", ".join(f"{x} -> {y}" for x, y in m[key].items())
+            print(f"  {key}: {pairs or '-'}")
+        if m["reversed"]:
+            print(f"  clutches with sides a and b swapped: {', '.join(m['reversed'])}")
+        for side in ("a", "b"):
+            if m["fused"][side]:
+                print(f"  engaged in every gear of {side.upper()}, fused away: "
+                      f"{', '.join(m['fused'][side])}")
+
+
+def add_same(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "same", help="whether two topology files are the same gearbox",
+        description="Whether two topology files (or built-in names) describe the same "
+                    "gearbox: structurally (an isomorphism of their typed graphs of sets, "
+                    "members, shafts, elements and gears) and dynamically (equal gear ratios, "
+                    "reduced equations and C1..C8 of every shift under a mapping of gears, "
+                    "elements and parameters, checked in SymPy; an element engaged in every "
+                    "gear may be fused away). The mapping is printed (docs/synthesis.md).",
+        epilog="Example: gearsym same docs/topologies/simpson.toml synth/synth-0003.toml")
+    p.add_argument("a", metavar="A", help="a topology file or built-in name")
+    p.add_argument("b", metavar="B", help="a topology file or built-in name")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text); JSON goes to stdout alone")
+    p.set_defaults(func=cmd_same)
