@@ -53,6 +53,7 @@ class Result:
     counts: dict[str, int] = field(default_factory=dict)
     discarded: dict[str, int] = field(default_factory=dict)   # raw structures, by reason
     survivors: list[Candidate] = field(default_factory=list)
+    discarded_by_targets: dict[str, int] = field(default_factory=dict)  # by fit.WHY key
 
 
 def _popcount(x: int) -> int:
@@ -227,3 +228,32 @@ def run(space: Space, betas: Sequence[float] | None = None,
     result.discarded = discarded
     result.survivors = [kinematic[k] for k in sorted(kinematic, key=lambda k: kinematic[k].skey)]
     return result
+
+
+def apply_targets(result: Result, targets) -> list[dict]:
+    """Fit every survivor's set ratios to ``targets`` (a :class:`gearsym.synth.fit.Targets`;
+    docs/synthesis.md, "Ratio targets"): those that meet them stay, with the fitted set
+    ratios and their ratios there; the others go, each with its reason. Adds the count
+    ``meeting_targets`` and the reasons' counts ``discarded_by_targets``; returns the
+    rejected (per candidate: its gears' engaged elements, the reason, the violations and
+    the ratios at its best fit)."""
+    from .fit import WHY as FIT_WHY
+    from .fit import fit
+
+    kept, rejected = [], []
+    reasons = dict.fromkeys(FIT_WHY, 0)
+    for c in result.survivors:
+        f = fit(c.layout, c.elements, c.gears, result.space.forward, result.space.reverse,
+                targets)
+        if f.met:
+            c.betas, c.ratios = f.betas, f.ratios
+            kept.append(c)
+        else:
+            reasons[f.reason] += 1
+            rejected.append({**c.to_dict(), "reason": f.reason, "why": FIT_WHY[f.reason],
+                             "violation": f.violation, "best_set_ratios": list(f.betas),
+                             "best_ratios": list(f.ratios)})
+    result.survivors = kept
+    result.counts["meeting_targets"] = len(kept)
+    result.discarded_by_targets = reasons
+    return rejected
