@@ -130,3 +130,48 @@ def test_cli_json_and_bad_input(tmp_path):
     bad = subprocess.run([*exe, str(HERE / "two_speed.toml"), str(tmp_path / "nope.toml")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and bad.stderr.strip()
+
+
+def _candidate_file(tmp_path, layout, elements, gears, space, betas, name):
+    from gearsym.synth.canonical import structural_key
+    from gearsym.synth.run import screen_layout
+    from gearsym.synth.toml_out import to_toml
+
+    key = structural_key(layout, elements, gears)
+    (c,) = [c for c in screen_layout(layout, space, betas)
+            if structural_key(c.layout, c.elements, c.gears) == key]
+    p = tmp_path / f"{name}.toml"
+    p.write_text(to_toml(c, name))
+    return p
+
+
+def test_search_rediscovers_simpson_up_to_same(tmp_path):
+    """The synthesis' candidate of the Simpson's layout, written as a file at its teeth
+    (72/30 on both sets), is docs/topologies/simpson.toml structurally and dynamically."""
+    from test_synth import _simpson
+
+    from gearsym.synth.space import SIMPLE, Space
+
+    layout, elements, gears = _simpson()
+    p = _candidate_file(tmp_path, layout, elements, gears,
+                        Space((SIMPLE, SIMPLE), 4, 3, reverse=True), (2.4, 2.4), "simpson")
+    r = same(str(SIMPSON), str(p))
+    assert r["same"] is True and r["structure"] is True
+    assert r["mapping"]["gears"] == {"1": "1", "2": "2", "3": "3", "R": "R"}
+    assert r["mapping"]["parameters_b"] == {"beta1": "12/5", "beta2": "12/5"}
+
+
+def test_search_rediscovers_dbt_up_to_same(tmp_path):
+    """The synthesis' candidate of the dbt's layout is the built-in dbt (its set ratios as
+    parameters beta1, beta2 mapped onto the built-in's)."""
+    from test_synth import _dbt
+
+    from gearsym.synth.space import SIMPLE, Space
+
+    layout, elements, gears = _dbt()
+    p = _candidate_file(tmp_path, layout, elements, gears,
+                        Space((SIMPLE, SIMPLE), 2, 2, free_input=False, housing=False),
+                        (2.0, 4.0), "dbt")
+    r = same("dbt", str(p))
+    assert r["same"] is True and r["structure"] is True
+    assert r["mapping"]["parameters"]["I_F"] == "i_fd"

@@ -154,12 +154,13 @@ class Mapping:
     gears: dict[str, str]
     reversed: list[str]                  # A's clutches whose a and b sides are B's b and a
     fused: dict[str, list[str]]          # elements engaged in every gear, fused away
-    parameters: dict[str, str] = field(default_factory=dict)
+    parameters: dict[str, str] = field(default_factory=dict)    # A's -> B's (or a number)
+    parameters_b: dict[str, str] = field(default_factory=dict)  # B's set to A's numbers
 
     def to_dict(self) -> dict:
         return {"shafts": self.shafts, "sets": self.sets, "elements": self.elements,
                 "gears": self.gears, "reversed": self.reversed, "fused": self.fused,
-                "parameters": self.parameters}
+                "parameters": self.parameters, "parameters_b": self.parameters_b}
 
 
 def _label(view: _View, node: tuple) -> str:
@@ -188,11 +189,14 @@ def _mapping(va: _View, vb: _View, iso: dict) -> Mapping:
                    {"a": list(va.fused), "b": list(vb.fused)})
 
 
-def _parameter_map(va: _View, vb: _View, iso: dict, m: Mapping) -> dict[sp.Symbol, sp.Symbol]:
-    """Parameters of A onto those of B: each pair of corresponding bare-symbol expressions
-    (set ratios, shaft inertias and dampings of unfused shafts, mesh ratios, the final drive)
-    maps one symbol onto the other; the rest map by name. Conflicting pairs leave the
-    first; the dynamic check then fails on the expressions themselves."""
+def _parameter_map(va: _View, vb: _View, iso: dict, m: Mapping
+                   ) -> tuple[dict[sp.Symbol, sp.Expr], dict[sp.Symbol, sp.Expr]]:
+    """Parameters of A onto those of B, and B's parameters set to numbers. Each pair of
+    corresponding expressions (set ratios, shaft inertias and dampings of unfused shafts, mesh
+    ratios, the final drive) that are two bare symbols maps A's onto B's; a bare symbol facing
+    a number (a set given by its teeth, a massless shaft) is set to that number. The rest map
+    by name. Conflicting pairs keep the first; the dynamic check then fails on the
+    expressions themselves."""
     ta, tb = va.top, vb.top
     pairs = [(ta.final_drive, tb.final_drive)]
     for p in ta.planetary:
@@ -209,31 +213,45 @@ def _parameter_map(va: _View, vb: _View, iso: dict, m: Mapping) -> dict[sp.Symbo
     for mesh in ta.meshes:
         other = iso[("mesh", mesh.index)][1]
         pairs.append((mesh.ratio, next(x for x in tb.meshes if x.index == other).ratio))
-    out: dict = {}
+    sa: dict = {}
+    sb: dict = {}
     used = set()
     for x, y in pairs:
-        if isinstance(x, sp.Symbol) and isinstance(y, sp.Symbol) and x not in out \
-                and y not in used:
-            out[x] = y
+        x_sym, y_sym = isinstance(x, sp.Symbol), isinstance(y, sp.Symbol)
+        if x_sym and y_sym and x not in sa and y not in used:
+            sa[x] = y
+            used.add(y)
+        elif x_sym and y.is_number and x not in sa:
+            sa[x] = y
+        elif y_sym and x.is_number and y not in sb and y not in used:
+            sb[y] = x
             used.add(y)
     for name, sym in ta.symbols.items():
-        if sym not in out and name in tb.symbols and tb.symbols[name] not in used:
-            out[sym] = tb.symbols[name]
+        if sym not in sa and name in tb.symbols and tb.symbols[name] not in used:
+            sa[sym] = tb.symbols[name]
             used.add(tb.symbols[name])
-    return out
+    return sa, sb
 
 
-def _zero(e: sp.Expr) -> bool:
-    return sp.cancel(sp.together(e)) == 0
+def _is_zero(e: sp.Expr) -> bool:
+    """Whether a rational expression is identically zero: the numerator of its sum over one
+    denominator, expanded (polynomial products only, no gcd), is the zero polynomial."""
+    numer, _ = sp.fraction(sp.together(e))
+    return sp.expand(numer) == 0
 
 
-def _dynamic(aa: Analysis, ab: Analysis, m: Mapping, subs: dict) -> str | None:
-    """None when A's ratios and reduced equations equal B's under ``m`` and ``subs``, else
-    the first difference, in words."""
+def _dynamic(aa: Analysis, ab: Analysis, m: Mapping, subs: dict, subs_b: dict
+             ) -> str | None:
+    """None when A's ratios and reduced equations equal B's under ``m``, ``subs`` (on A's
+    parameters) and ``subs_b`` (B's parameters set to numbers), else the first difference,
+    in words."""
     ta, tb = aa.topology, ab.topology
 
     def s(e: sp.Expr) -> sp.Expr:
         return sp.sympify(e).xreplace(subs)
+
+    def _zero(e: sp.Expr) -> bool:
+        return _is_zero(sp.sympify(e).xreplace(subs_b))
 
     if not _zero(s(ta.final_drive) - tb.final_drive):
         return "the final drives differ"
@@ -301,9 +319,10 @@ def same(arch_a: str, arch_b: str) -> dict:
             if not reduce:
                 structure = True
                 structural_mapping = structural_mapping or m
-            subs = _parameter_map(va, vb, iso, m)
+            subs, subs_b = _parameter_map(va, vb, iso, m)
             m.parameters = {str(k): str(v) for k, v in subs.items()}
-            reason = _dynamic(*derived(), m, subs)
+            m.parameters_b = {str(k): str(v) for k, v in subs_b.items()}
+            reason = _dynamic(*derived(), m, subs, subs_b)
             if reason is None:
                 return {"same": True, "structure": structure, "mapping": m.to_dict()}
             why = reason

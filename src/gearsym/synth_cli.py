@@ -237,6 +237,9 @@ def cmd_same(args: argparse.Namespace) -> None:
         for key in ("shafts", "sets", "elements", "gears", "parameters"):
             pairs = ", ".join(f"{x} -> {y}" for x, y in m[key].items())
             print(f"  {key}: {pairs or '-'}")
+        if m["parameters_b"]:
+            pairs = ", ".join(f"{x} = {y}" for x, y in m["parameters_b"].items())
+            print(f"  B's parameters set to A's values: {pairs}")
         if m["reversed"]:
             print(f"  clutches with sides a and b swapped: {', '.join(m['reversed'])}")
         for side in ("a", "b"):
