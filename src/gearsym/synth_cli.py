@@ -58,6 +58,59 @@ def _targets(args: argparse.Namespace):
                    progressive=args.progressive, ring_sun=ring_sun)
 
 
+RANK_COLUMNS = ("rank", "name", "pareto", "coverage", "spread", "step_unevenness",
+                "elements", "max_slip_per_input", "ratios", "set_ratios", "coverage_by_shift",
+                "file")
+
+
+def _rank(args: argparse.Namespace, result, survivors: list[dict], out: Path) -> dict:
+    """Item 5: the map stage on Dask, the ranked table (CSV, JSON) and the figure."""
+    from .api import _Progress
+    from .synth.rank import figure, rank
+
+    speeds, values = args.rank_speeds, args.rank_accels
+    params = {"i_fd": args.final_drive}
+    bar = _Progress("synth rank", not args.quiet)
+    start = time.monotonic()
+    try:
+        table = rank(result.survivors, [s["name"] for s in survivors],
+                     [s["file"] for s in survivors], result.space.forward, speeds, values,
+                     params, args.transfer_time, args.scheduler, args.workers, bar)
+    except BaseException:
+        bar.end()
+        raise
+    seconds = time.monotonic() - start
+    run_on = (args.scheduler if args.scheduler else
+              f"a local cluster of {args.workers} worker process(es)" if args.workers
+              else "a local cluster of one thread")
+    ranking = {"speed_kmh": speeds, "accel_mps2": values, "final_drive": args.final_drive,
+               "transfer_time_s": args.transfer_time, "seconds": seconds, "run_on": run_on,
+               "table": table}
+    (out / "ranked.json").write_text(json.dumps(jsonable(ranking), indent=2) + "\n",
+                                     encoding="utf-8")
+    with open(out / "ranked.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(RANK_COLUMNS)
+        for r in table:
+            w.writerow([" ".join(f"{x:.9g}" for x in r[k]) if k in ("ratios", "set_ratios")
+                        else " ".join(f"{a}={b:.6g}" for a, b in r[k].items())
+                        if k == "coverage_by_shift" else
+                        f"{r[k]:.9g}" if isinstance(r[k], float) else r[k]
+                        for k in RANK_COLUMNS])
+    try:
+        figure(table, out / "ranking")
+    except ImportError:
+        print("synth: matplotlib is not installed, no ranking figure (pip install "
+              "'gearsym[plots]')", file=sys.stderr)
+    return ranking
+
+
+def _grid_axis(text: str, option: str, bounds):
+    from .api import _values
+
+    return _values(text, option, bounds)
+
+
 def cmd_synth(args: argparse.Namespace) -> None:
     from .synth.run import run
     from .synth.space import DOUBLE, SIMPLE, Space
@@ -80,6 +133,25 @@ def cmd_synth(args: argparse.Namespace) -> None:
                   free_input=not args.no_free_input, housing=not args.no_housing)
     betas = _betas(args.beta, args.sets)
     targets = _targets(args)
+    if args.rank:
+        from .validate import ACCEL_MPS2, SPEED_KMH
+
+        if args.scheduler is not None:
+            from .dask_client import scheduler_address
+
+            scheduler_address(args.scheduler)
+        if args.workers is not None and not 1 <= args.workers <= 256:
+            raise GearsymError(f"--workers {args.workers}: from 1 to 256.")
+        if not (0 < args.final_drive < 100):
+            raise GearsymError(f"--final-drive {args.final_drive}: between 0 and 100.")
+        if not (0 < args.transfer_time <= 10):
+            raise GearsymError(f"--transfer-time {args.transfer_time}: seconds, between 0 "
+                               "and 10.")
+        args.rank_speeds = _grid_axis(args.speed, "--speed", SPEED_KMH)
+        args.rank_accels = _grid_axis(args.accel, "--accel", ACCEL_MPS2)
+    elif args.scheduler is not None or args.workers is not None:
+        raise GearsymError("--scheduler and --workers run the ranking's map stage: give "
+                           "--rank too.")
     output_folder(args.out, create=False)       # fail before the search, not after
     verify = None
     if args.verify_structure:
@@ -137,6 +209,9 @@ def cmd_synth(args: argparse.Namespace) -> None:
               "survivors": survivors}
     if targets.active:
         report["rejected_by_targets"] = rejected
+    if args.rank:
+        report["ranking"] = _rank(args, result, survivors, out)
+        result.counts["ranked"] = len(report["ranking"]["table"])
     (out / "synth.json").write_text(json.dumps(jsonable(report), indent=2) + "\n",
                                     encoding="utf-8")
     with open(out / "survivors.csv", "w", newline="", encoding="utf-8") as f:
@@ -154,7 +229,8 @@ def cmd_synth(args: argparse.Namespace) -> None:
           f"{args.elements} elements, {args.forward} forward gear(s)"
           f"{' and a reverse' if args.reverse else ''}")
     for key in ("layouts", "raw", "valid", "valid_structures", "structurally_unique",
-                "structurally_unique_structures", "kinematically_unique", "meeting_targets"):
+                "structurally_unique_structures", "kinematically_unique", "meeting_targets",
+                "ranked"):
         if key in c:
             print(f"  {key.replace('_', ' ')}: {c[key]}")
     print("raw structures discarded:")
@@ -168,6 +244,14 @@ def cmd_synth(args: argparse.Namespace) -> None:
                 print(f"  {d['candidates']}: {d['why']}")
     print(f"wrote {len(survivors)} topology files, synth.json and survivors.csv to {out}/ "
           f"({seconds:.1f} s)")
+    if args.rank:
+        rk = report["ranking"]
+        print(f"ranked by no-jerk coverage ({rk['seconds']:.1f} s on {rk['run_on']}): "
+              "ranked.csv, ranked.json, ranking.png, ranking.svg")
+        for r in rk["table"][:10]:
+            print(f"  {r['rank']:3d}. {r['name']}  coverage {100 * r['coverage']:5.1f} %  "
+                  f"spread {r['spread']:.3g}  elements {r['elements']}"
+                  f"{'  (Pareto)' if r['pareto'] else ''}")
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -204,6 +288,24 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ring-sun", metavar="LO:HI",
                    help="the ring/sun ratios the fit may use (default 1.5:4.5, what real "
                         "teeth make)")
+    p.add_argument("--rank", action="store_true",
+                   help="rank the survivors by no-jerk coverage on Dask: ranked.csv, "
+                        "ranked.json and ranking.png/.svg (coverage against spread, the "
+                        "Pareto front marked)")
+    p.add_argument("--speed", default="10:120:6", metavar="LO:HI:N",
+                   help="with --rank: the grid's vehicle speeds, km/h (default 10:120:6)")
+    p.add_argument("--accel", default="0.5:3:6", metavar="LO:HI:N",
+                   help="with --rank: the grid's accelerations, m/s^2 (default 0.5:3:6)")
+    p.add_argument("--final-drive", type=float, default=4.0, metavar="I",
+                   help="with --rank: the survivors' final drive i_fd (default 4)")
+    p.add_argument("--transfer-time", type=float, default=0.2, metavar="S",
+                   help="with --rank: the torque transfer time, s (default 0.2)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="with --rank: a local Dask cluster of N worker processes (default: "
+                        "one worker thread in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="with --rank: run the map stage on this Dask scheduler, "
+                        "tcp://HOST:PORT")
     p.add_argument("--no-free-input", action="store_true",
                    help="the input must be a set member's shaft (no clutch-only input shaft)")
     p.add_argument("--no-housing", action="store_true",

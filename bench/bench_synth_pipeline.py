@@ -1,0 +1,137 @@
+"""Benchmark: the synthesis pipeline (docs/synthesis.md), screen against a naive baseline and
+the whole pipeline on 1 and 2 Dask workers.
+
+1. **Screen.** Gear subsets screened per second by the batched screen
+   (``gearsym.synth.screen.gear_table``: one batched SVD per layout) against a naive baseline
+   that builds and solves each subset's speed constraints one at a time
+   (``numpy.linalg.matrix_rank`` and ``lstsq`` per subset), on the same layouts of two simple
+   sets, and the same verdicts (ratios) from both.
+2. **Pipeline.** Two simple sets, four elements, three forward gears: enumeration, screen,
+   duplicates, ratio targets (first 2.5..4.5, spread 3..6, progressive), then the ranking
+   (SymPy derivation of each survivor, map on a speed x accel grid) of the first ``--top``
+   survivors on a local Dask cluster of 1 and of 2 worker processes, each with an empty
+   derivation cache, so each run derives every survivor again.
+
+    python bench/bench_synth_pipeline.py [--top 4] [--layouts 300]
+
+Run on one core for the one-worker figures: taskset -c 0 python bench/bench_synth_pipeline.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+
+from gearsym.synth.fit import Targets
+from gearsym.synth.run import DEFAULT_BETAS, apply_targets, run
+from gearsym.synth.screen import element_rows, free_dof, gear_table, set_rows
+from gearsym.synth.space import SIMPLE, Space, layouts, possible_elements
+
+
+def naive_ratios(layout, elements, size, betas) -> np.ndarray:
+    """The baseline: one subset at a time, rank and solve (w_output = 1) with NumPy."""
+    S = set_rows(layout, betas)
+    E = element_rows(layout, elements)
+    n = len(layout.shafts)
+    out = []
+    for sub in combinations(range(len(elements)), size):
+        A = np.vstack([S, E[list(sub)]])
+        if np.linalg.matrix_rank(A) != n - 1:
+            out.append(np.nan)
+            continue
+        row = np.zeros(n)
+        row[layout.output] = 1.0
+        w = np.linalg.lstsq(np.vstack([A, row]), np.r_[np.zeros(len(A)), 1.0], rcond=None)[0]
+        if abs(w[layout.input]) < 1e-9 or not np.allclose(A @ w, 0, atol=1e-9):
+            out.append(np.nan)
+        else:
+            out.append(w[layout.input])
+    return np.array(out)
+
+
+def bench_screen(space: Space, count: int) -> dict:
+    betas = DEFAULT_BETAS[:space.sets]
+    work = []
+    for lay in layouts(space):
+        size = free_dof(lay, betas) - 1
+        if 1 <= size < space.elements:
+            work.append((lay, possible_elements(lay), size))
+        if len(work) == count:
+            break
+    subsets = 0
+    t = time.process_time()      # CPU time: the machine may be shared
+    fast = [gear_table(lay, el, size, betas)[1] for lay, el, size in work]
+    t_fast = time.process_time() - t
+    t = time.process_time()
+    slow = [naive_ratios(lay, el, size, betas) for lay, el, size in work]
+    t_slow = time.process_time() - t
+    agree = True
+    for a, b in zip(fast, slow):
+        subsets += len(a)
+        ok = np.isfinite(a) & np.isfinite(b)
+        agree &= bool((np.isfinite(a) == np.isfinite(b)).all() and
+                      np.allclose(a[ok], b[ok], rtol=1e-9))
+    return {"layouts": len(work), "gear_subsets": subsets,
+            "batched_per_cpu_second": round(subsets / t_fast),
+            "naive_per_cpu_second": round(subsets / t_slow),
+            "speedup": round(t_slow / t_fast, 1), "same_ratios": agree}
+
+
+def bench_pipeline(top: int, workers: int, speed: str, accel: str) -> dict:
+    from gearsym.synth.rank import rank
+    from gearsym.synth.toml_out import to_toml
+
+    space = Space((SIMPLE, SIMPLE), 4, 3)
+    with tempfile.TemporaryDirectory() as d:
+        os.environ["GEARSYM_CACHE_DIR"] = str(Path(d) / "cache")   # derive every survivor
+        t0 = time.perf_counter()
+        result = run(space)
+        t1 = time.perf_counter()
+        apply_targets(result, Targets(first=(2.5, 4.5), spread=(3.0, 6.0), progressive=True))
+        t2 = time.perf_counter()
+        chosen = result.survivors[:top]
+        names = [f"synth-{i:04d}" for i in range(1, len(chosen) + 1)]
+        files = []
+        for c, n in zip(chosen, names):
+            p = Path(d) / f"{n}.toml"
+            p.write_text(to_toml(c, n))
+            files.append(str(p))
+        from gearsym.api import _values
+
+        table = rank(chosen, names, files, space.forward, _values(speed, "--speed"),
+                     _values(accel, "--accel"), {"i_fd": 4.0}, workers=workers)
+        t3 = time.perf_counter()
+    return {"workers": workers, "counts": result.counts, "ranked": len(table),
+            "enumerate_screen_dedup_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2),
+            "rank_s": round(t3 - t2, 2), "rank_s_per_survivor": round((t3 - t2) / len(table), 2),
+            "total_s": round(t3 - t0, 2),
+            "ranking": [(r["name"], round(r["coverage"], 4)) for r in table]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--top", type=int, default=4, help="survivors ranked (default 4)")
+    ap.add_argument("--layouts", type=int, default=300,
+                    help="layouts in the screen comparison (default 300)")
+    ap.add_argument("--speed", default="10:120:6")
+    ap.add_argument("--accel", default="0.5:3:6")
+    ap.add_argument("--skip-pipeline", action="store_true")
+    args = ap.parse_args()
+    print(json.dumps({"screen": bench_screen(Space((SIMPLE, SIMPLE), 3, 3), args.layouts)}))
+    if not args.skip_pipeline:
+        runs = [bench_pipeline(args.top, w, args.speed, args.accel) for w in (1, 2)]
+        for r in runs:
+            print(json.dumps({"pipeline": r}))
+        print(json.dumps({"same_ranking_1_and_2_workers":
+                          runs[0]["ranking"] == runs[1]["ranking"]}))
+
+
+if __name__ == "__main__":
+    main()
