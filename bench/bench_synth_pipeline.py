@@ -10,7 +10,8 @@ the whole pipeline on 1 and 2 Dask workers.
    duplicates, ratio targets (first 2.5..4.5, spread 3..6, progressive), then the ranking
    (SymPy derivation of each survivor, map on a speed x accel grid) of the first ``--top``
    survivors on a local Dask cluster of 1 and of 2 worker processes, each with an empty
-   derivation cache, so each run derives every survivor again.
+   derivation cache, so each run derives every survivor again (the stages before the
+   ranking run once, in this process; wall-clock times).
 
     python bench/bench_synth_pipeline.py [--top 4] [--layouts 300]
 
@@ -84,35 +85,42 @@ def bench_screen(space: Space, count: int) -> dict:
             "speedup": round(t_slow / t_fast, 1), "same_ratios": agree}
 
 
-def bench_pipeline(top: int, workers: int, speed: str, accel: str) -> dict:
+def bench_pipeline(top: int, speed: str, accel: str) -> list[dict]:
+    """Enumeration, screen, duplicates and the ratio fit once (one process), then the
+    ranking of the first ``top`` survivors on 1 and on 2 worker processes, each with an
+    empty derivation cache."""
+    from gearsym.api import _values
     from gearsym.synth.rank import rank
     from gearsym.synth.toml_out import to_toml
 
     space = Space((SIMPLE, SIMPLE), 4, 3)
-    with tempfile.TemporaryDirectory() as d:
-        os.environ["GEARSYM_CACHE_DIR"] = str(Path(d) / "cache")   # derive every survivor
-        t0 = time.perf_counter()
-        result = run(space)
-        t1 = time.perf_counter()
-        apply_targets(result, Targets(first=(2.5, 4.5), spread=(3.0, 6.0), progressive=True))
-        t2 = time.perf_counter()
-        chosen = result.survivors[:top]
-        names = [f"synth-{i:04d}" for i in range(1, len(chosen) + 1)]
-        files = []
-        for c, n in zip(chosen, names):
-            p = Path(d) / f"{n}.toml"
-            p.write_text(to_toml(c, n))
-            files.append(str(p))
-        from gearsym.api import _values
-
-        table = rank(chosen, names, files, space.forward, _values(speed, "--speed"),
-                     _values(accel, "--accel"), {"i_fd": 4.0}, workers=workers)
-        t3 = time.perf_counter()
-    return {"workers": workers, "counts": result.counts, "ranked": len(table),
-            "enumerate_screen_dedup_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2),
-            "rank_s": round(t3 - t2, 2), "rank_s_per_survivor": round((t3 - t2) / len(table), 2),
-            "total_s": round(t3 - t0, 2),
-            "ranking": [(r["name"], round(r["coverage"], 4)) for r in table]}
+    t0 = time.perf_counter()
+    result = run(space)
+    t1 = time.perf_counter()
+    apply_targets(result, Targets(first=(2.5, 4.5), spread=(3.0, 6.0), progressive=True))
+    t2 = time.perf_counter()
+    chosen = result.survivors[:top]
+    names = [f"synth-{i:04d}" for i in range(1, len(chosen) + 1)]
+    out = []
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            os.environ["GEARSYM_CACHE_DIR"] = str(Path(d) / "cache")   # derive every one
+            files = []
+            for c, n in zip(chosen, names):
+                p = Path(d) / f"{n}.toml"
+                p.write_text(to_toml(c, n))
+                files.append(str(p))
+            t = time.perf_counter()
+            table = rank(chosen, names, files, space.forward, _values(speed, "--speed"),
+                         _values(accel, "--accel"), {"i_fd": 4.0}, workers=workers)
+            t3 = time.perf_counter()
+        out.append({"workers": workers, "counts": result.counts, "ranked": len(table),
+                    "enumerate_screen_dedup_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2),
+                    "rank_s": round(t3 - t, 2),
+                    "rank_s_per_survivor": round((t3 - t) / len(table), 2),
+                    "total_s": round(t2 - t0 + t3 - t, 2),
+                    "ranking": [(r["name"], round(r["coverage"], 4)) for r in table]})
+    return out
 
 
 def main() -> None:
@@ -126,7 +134,7 @@ def main() -> None:
     args = ap.parse_args()
     print(json.dumps({"screen": bench_screen(Space((SIMPLE, SIMPLE), 3, 3), args.layouts)}))
     if not args.skip_pipeline:
-        runs = [bench_pipeline(args.top, w, args.speed, args.accel) for w in (1, 2)]
+        runs = bench_pipeline(args.top, args.speed, args.accel)
         for r in runs:
             print(json.dumps({"pipeline": r}))
         print(json.dumps({"same_ranking_1_and_2_workers":

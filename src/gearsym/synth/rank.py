@@ -163,7 +163,9 @@ def run_tasks(files: Sequence[str], speeds: np.ndarray, values: np.ndarray, para
                 raise
             return client.gather(futures)
         finally:
-            with quiet_logs("distributed", "tornado", enabled=quiet):
+            # a worker slow to stop at close is killed by its nanny: not news either
+            with quiet_logs("distributed", "tornado", enabled=quiet), \
+                    quiet_logs("distributed.nanny"):
                 client.close()
                 if cluster is not None:
                     cluster.close()
