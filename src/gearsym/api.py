@@ -8,7 +8,6 @@ The same answers as ``gearsym check``, ``gearsym map`` and ``gearsym sweep`` (th
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import os
 import sys
@@ -577,25 +576,6 @@ def _run_here(designs, progress, args: Callable) -> list[dict]:
     return results
 
 
-@contextlib.contextmanager
-def _no_phantom_main():
-    """Dask starts its workers with multiprocessing's spawn, which re-imports the main
-    module from ``__main__.__file__``; a program read from stdin has ``"<stdin>"`` there, a
-    file that does not exist, and every worker fails to start. The workers run
-    :func:`_design`, never the main module, so such a ``__file__`` is hidden while they
-    start (a real script keeps it: it needs the ``__main__`` guard, README shows it)."""
-    main = sys.modules.get("__main__")
-    path = getattr(main, "__file__", None)
-    hide = isinstance(path, str) and not os.path.exists(path)
-    if hide:
-        del main.__file__
-    try:
-        yield
-    finally:
-        if hide:
-            main.__file__ = path
-
-
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
         from distributed import Client, LocalCluster, wait
@@ -603,7 +583,13 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
-    from .dask_client import DeferredInterrupt, local_cluster, probe_scheduler, quiet_logs
+    from .dask_client import (
+        DeferredInterrupt,
+        local_cluster,
+        no_phantom_main,
+        probe_scheduler,
+        quiet_logs,
+    )
 
     cluster = None
     if scheduler is not None:
@@ -616,7 +602,7 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
                                        processes=False, dashboard_address=None)
                 client = Client(cluster)
             elif scheduler is None:
-                with _no_phantom_main():
+                with no_phantom_main():
                     cluster = local_cluster(LocalCluster, workers)
                 client = Client(cluster)
             else:

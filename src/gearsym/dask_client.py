@@ -5,7 +5,9 @@ group), and the client takes Ctrl-C at a point of its own, never inside a Dask c
 
 from __future__ import annotations
 
+import os
 import re
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -139,3 +141,23 @@ def _recv(sock, n: int) -> bytes:
             break
         data += chunk
     return data
+
+
+@contextmanager
+def no_phantom_main() -> Iterator[None]:
+    """Dask starts its workers with multiprocessing's spawn, which re-imports the main
+    module from ``__main__.__file__``; a program read from stdin has ``"<stdin>"`` there, a
+    file that does not exist, and every worker fails to start. The workers run
+    gearsym's own functions, never the main module, so such a ``__file__`` is hidden
+    while they start (a real script keeps it: it needs the ``__main__`` guard, README shows
+    it)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hide = isinstance(path, str) and not os.path.exists(path)
+    if hide:
+        del main.__file__
+    try:
+        yield
+    finally:
+        if hide:
+            main.__file__ = path

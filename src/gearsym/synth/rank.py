@@ -117,8 +117,13 @@ def run_tasks(files: Sequence[str], speeds: np.ndarray, values: np.ndarray, para
 
         raise GearsymError("ranking runs the map stage on Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
-    from ..api import _no_phantom_main
-    from ..dask_client import DeferredInterrupt, local_cluster, probe_scheduler, quiet_logs
+    from ..dask_client import (
+        DeferredInterrupt,
+        local_cluster,
+        no_phantom_main,
+        probe_scheduler,
+        quiet_logs,
+    )
     from ..errors import GearsymError
 
     cluster = None
@@ -131,7 +136,7 @@ def run_tasks(files: Sequence[str], speeds: np.ndarray, values: np.ndarray, para
                                        dashboard_address=None)
                 client = Client(cluster)
             elif scheduler is None:
-                with _no_phantom_main():
+                with no_phantom_main():
                     cluster = local_cluster(LocalCluster, workers)
                 client = Client(cluster)
             else:
