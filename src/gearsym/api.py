@@ -251,6 +251,10 @@ class ShiftMap:
                   "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s"):
             if np.isfinite(f[k]).any():
                 out[k] = f[k]
+        for k in ("least_jerk_mps3", "least_jerk_cpu_s", "jerk_budget_met"):
+            if k in f:  # map --least-jerk / --jerk-budget (issue 16.3)
+                out[k] = (f[k] if k != "jerk_budget_met" else np.where(
+                    np.isnan(f[k]), None, f[k] == 1.0).tolist())
         if self.boundary is not None:
             out["boundary"] = self.boundary
         if self.parameters is not None:
@@ -271,6 +275,7 @@ class ShiftMap:
                 "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
                 "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s", "transfer_start_s",
                 "transfer_duration_s", "shift_end_s")
+        keys += tuple(k for k in ("least_jerk_mps3", "jerk_budget_met") if k in f)
         rows = []
         for i, v in enumerate(self.speed_kmh):
             for j in range(len(self.values)):
@@ -333,12 +338,16 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         params: Mapping[str, float] | None = None, max_sync_time: float | None = None,
         boundary: bool = True, progress: bool = False,
         figures: bool = True,
-        transfer_profile: str = "rate-limited") -> ShiftMap | dict[str, ShiftMap]:
+        transfer_profile: str = "rate-limited", least_jerk: bool = False,
+        jerk_budget: float | None = None) -> ShiftMap | dict[str, ShiftMap]:
     """``check`` on every point of the grid ``speed_kmh`` x ``accel`` (m/s^2) or ``dtd``
     (percent), each ``"LO:HI:N"``, ``(LO, HI, N)`` or a list of values. ``shift="all"`` maps
     every single-transition shift and returns ``{shift: ShiftMap}``. With ``boundary`` each
     map carries :func:`boundary`'s curves; without ``figures`` Theorem 2's smallest
-    sufficient Delta_M is not refined (same verdicts, faster: what a sweep needs)."""
+    sufficient Delta_M is not refined (same verdicts, faster: what a sweep needs).
+    ``least_jerk`` adds the field ``least_jerk_mps3`` (0 where feasible, the oracle's local
+    optimum elsewhere, nan where it found none; :mod:`gearsym.numeric.least_jerk`, the
+    ``gearsym[ocp]`` extra) and ``jerk_budget`` (m/s^3, implies it) ``jerk_budget_met``."""
     from .numeric.envelope import grid_verdicts
     from .numeric.loader import load_module
     from .validate import ACCEL_MPS2, DTD_PERCENT, SPEED_KMH
@@ -355,6 +364,10 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
     _setup_checks(transfer_time)
     _profile_check(transfer_profile)
     max_sync_time = _max_sync(max_sync_time)
+    if jerk_budget is not None:
+        from .numeric.least_jerk import check_budget
+
+        jerk_budget = check_budget(jerk_budget)
     names = _shifts(load_module(arch), shift, params)
     maps = {}
     for name in names:
@@ -366,6 +379,9 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         except BaseException:  # Ctrl-C, or an error: its message starts on a line of its own
             bar.end()
             raise
+        if least_jerk or jerk_budget is not None:
+            f.update(_least_jerk_fields(s, speeds, values, axis, f, transfer_time,
+                                        max_sync_time, progress, jerk_budget))
         b = (_boundary(s, speeds, values, axis, f, transfer_time, max_sync_time,
                        profile=transfer_profile) if boundary else None)
         maps[s.shift.name] = ShiftMap(architecture_name(arch, s.shift.arch), s.shift.name,
@@ -374,6 +390,23 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
                                       and not _vehicle_params(params), b, s.shift.upshift,
                                       s.parameters())
     return maps if shift == "all" else next(iter(maps.values()))
+
+
+def _least_jerk_fields(s, speeds, values, axis, f, t_tr, max_sync, progress,
+                       budget) -> dict:
+    """The least jerk on a map's grid (issue 16.3), with its own progress bar."""
+    from .numeric.least_jerk import grid_least_jerk
+    from .numeric.ocp import casadi
+
+    if not (f["feasible"] == 1.0).all():
+        casadi()  # a clear message when the extra is not installed
+    bar = _Progress(f"least jerk {s.shift.name}", progress)
+    try:
+        return grid_least_jerk(s.shift, s.vehicle, s.motor, speeds, values, axis,
+                               f["feasible"], t_tr, max_sync, bar, budget)
+    except BaseException:
+        bar.end()
+        raise
 
 
 def _vehicle_params(params) -> bool:

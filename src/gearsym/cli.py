@@ -272,11 +272,18 @@ def cmd_check(args: argparse.Namespace) -> None:
 
         v = decide(s.shift, s.scenario, s.motor, v, args.method, args.transfer_time,
                    s.vehicle.dTdt_max, args.max_sync_time)
+    if args.least_jerk or args.jerk_budget is not None:
+        from .numeric.least_jerk import attach
+
+        attach(v, s, args.transfer_time, args.max_sync_time, args.jerk_budget)
     v.parameters = s.parameters()
     if args.format == "json":
         _emit_json(v.to_dict())
         return
+    from dataclasses import replace
+
     from .numeric.check import value_lines
+    from .numeric.least_jerk import JERK_KEYS
 
     verdict = {True: "feasible", False: "NOT feasible", None: "no verdict"}[v.feasible]
     scn = v.values["scenario"]
@@ -292,11 +299,28 @@ def cmd_check(args: argparse.Namespace) -> None:
         print(f"  {v.reason}")
         for line in text_lines(v):
             print(f"  {line}")
-        return
-    print(f"no-jerk gearshift: {verdict} ({label})")
-    print(f"  {v.reason}")
-    for line in value_lines(v):
+    else:
+        print(f"no-jerk gearshift: {verdict} ({label})")
+        print(f"  {v.reason}")
+        for line in value_lines(replace(v, values={k: x for k, x in v.values.items()
+                                                   if k not in JERK_KEYS})):
+            print(f"  {line}")
+    from .numeric.least_jerk import text as jerk_text
+
+    for line in jerk_text(v):
         print(f"  {line}")
+
+
+def add_jerk_options(p: argparse.ArgumentParser) -> None:
+    """``--least-jerk`` and ``--jerk-budget`` (check and map; issue 16.3)."""
+    p.add_argument("--least-jerk", action="store_true",
+                   help="also the least peak vehicle jerk, m/s^3, where no no-jerk shift "
+                        "exists (0 where one does): the optimal-control oracle with the "
+                        "no-jerk condition relaxed to |jerk| <= J, J minimised (gearsym[ocp]; "
+                        "a local optimum, docs/certify.md)")
+    p.add_argument("--jerk-budget", type=float, default=None, metavar="J",
+                   help="whether a shift with a peak vehicle jerk of at most J m/s^3 exists "
+                        "(implies --least-jerk)")
 
 
 # ---------------------------------------------------------------- parser
@@ -448,6 +472,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "oracle (ocp: direct collocation with CasADi/IPOPT, the gearsym[ocp] "
                         "extra; the theorem's verdict is shown beside it), or auto (the "
                         "oracle only where no theorem gives a verdict)")
+    add_jerk_options(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",

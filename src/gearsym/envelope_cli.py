@@ -52,6 +52,11 @@ def add_commands(sub) -> None:
     _map_options(p)
     p.add_argument("--boundary", action="store_true",
                    help="print the feasibility boundary per speed instead of the grid")
+    from .cli import add_jerk_options
+
+    add_jerk_options(p)
+    p.add_argument("--jerk-levels", default=None, metavar="J1,J2,...",
+                   help="contour levels of --least-jerk's shading, m/s^3 (default 2,5,10)")
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser(
@@ -136,9 +141,15 @@ def _file_name(shift: str) -> str:
 
 def cmd_map(args: argparse.Namespace) -> None:
     from . import api
+    from .numeric.least_jerk import DEFAULT_LEVELS, check_budget, parse_levels
 
+    levels = DEFAULT_LEVELS if args.jerk_levels is None else parse_levels(args.jerk_levels)
+    if args.jerk_budget is not None:
+        check_budget(args.jerk_budget)
+    jerk = args.least_jerk or args.jerk_budget is not None or args.jerk_levels is not None
     _out_dir(args.out)
-    maps = api.map(args.arch, args.shift, progress=_progress(), **_kw(args))
+    maps = api.map(args.arch, args.shift, progress=_progress(), least_jerk=jerk,
+                   jerk_budget=args.jerk_budget, **_kw(args))
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     drawn = False
     if args.out is not None:
@@ -165,6 +176,11 @@ def cmd_map(args: argparse.Namespace) -> None:
                 from .paper import map_figure
 
                 map_figure.save(map_figure.map_figure(m), args.out, base)
+                if jerk:
+                    from .paper.jerk_figure import least_jerk_figure
+
+                    map_figure.save(least_jerk_figure(m, levels), args.out,
+                                    f"{base}_least_jerk")
             outputs.write_text(args.out / f"{base}_boundary.json",
                                json.dumps(jsonable(m.boundary), indent=1) + "\n")
     if args.boundary:
@@ -180,6 +196,11 @@ def cmd_map(args: argparse.Namespace) -> None:
         return
     for m in maps.values():
         _print_map(m)
+        if jerk:
+            from .numeric.least_jerk import map_lines
+
+            for line in map_lines(m, levels, args.jerk_budget):
+                print(line)
     if args.out is not None:
         print(f"wrote CSV, JSON{' and figures' if drawn else ''} to {args.out}/")
 

@@ -58,6 +58,8 @@ from .vehicle import Vehicle
 NV = 6  # unknowns a node: w_in, w_out, T_m, T_A, T_B, a (scaled)
 J_SCALE = 10.0  # m/s^3, the scale of the jerk bound
 REG = 1e-5  # weight of the regularisation relative to J / J_SCALE
+#: The JSON keys the least jerk adds to a verdict (``check --least-jerk``).
+JERK_KEYS = ("least_jerk_mps3", "least_jerk", "jerk_budget_mps3", "jerk_budget_met")
 #: Default contour levels of ``gearsym map --least-jerk``, m/s^3.
 DEFAULT_LEVELS = (2.0, 5.0, 10.0)
 
@@ -320,26 +322,41 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
               else [])
     starts += [_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
     starts = starts[:2]
-    elapsed, iterations, best = 0.0, 0, None
-    for start in starts:
-        t = time.process_time()
-        sol = prob.solver(x0=start, p=pv, lbx=lbx, ubx=ubx, lbg=prob.lbg, ubg=prob.ubg)
-        elapsed += time.process_time() - t
-        stats = prob.solver.stats()
-        iterations += int(stats.get("iter_count", 0))
-        status = str(stats.get("return_status", "unknown"))
-        x = np.array(sol["x"]).ravel()
-        gv = np.array(prob.g_fun(x, pv)).ravel()
-        viol = np.maximum(prob.lbg - gv, gv - prob.ubg)
-        viol = np.where(np.isfinite(viol), viol, 0.0)
-        box = np.maximum(np.maximum(lbx - x, x - ubx), 0.0)
-        max_rel = float(max(viol.max(initial=0.0), box.max(initial=0.0)))
-        ok = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and max_rel <= TOL
-        J = float(x[-1] * J_SCALE)
-        key = (not ok, J if ok else max_rel)
-        if best is None or key < best[0]:
-            best = (key, ok, status, x, max_rel, viol)
-    _, ok, status, x, max_rel, viol = best
+    elapsed, iterations = 0.0, 0
+
+    def run(lbg: np.ndarray):
+        nonlocal elapsed, iterations
+        best = None
+        for start in starts:
+            t = time.process_time()
+            sol = prob.solver(x0=start, p=pv, lbx=lbx, ubx=ubx, lbg=lbg, ubg=prob.ubg)
+            elapsed += time.process_time() - t
+            stats = prob.solver.stats()
+            iterations += int(stats.get("iter_count", 0))
+            status = str(stats.get("return_status", "unknown"))
+            x = np.array(sol["x"]).ravel()
+            gv = np.array(prob.g_fun(x, pv)).ravel()
+            viol = np.maximum(lbg - gv, gv - prob.ubg)
+            viol = np.where(np.isfinite(viol), viol, 0.0)
+            box = np.maximum(np.maximum(lbx - x, x - ubx), 0.0)
+            max_rel = float(max(viol.max(initial=0.0), box.max(initial=0.0)))
+            ok = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and max_rel <= TOL
+            if best is None or (ok, -max_rel) > (best[0], -best[3]):
+                best = (ok, status, x, max_rel, viol)
+            if ok:
+                break
+        return best
+
+    # the demand given back at the end (a = a_r); where gear B cannot carry it, the shift
+    # ends at whatever acceleration gear B gives (a <= a_r)
+    ok, status, x, max_rel, viol = run(prob.lbg)
+    restored = ok
+    if not ok:
+        lbg = prob.lbg.copy()
+        lbg[-1] = -np.inf
+        ok2, status2, x2, max_rel2, viol2 = run(lbg)
+        if ok2:
+            ok, status, x, max_rel, viol = ok2, status2, x2, max_rel2, viol2
     if not ok:
         i = int(np.argmax(viol))
         name, _unit, _key, phase, _k = prob.labels[i]
@@ -347,14 +364,19 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                   f"within the limits at any jerk; the most violated constraint at its last "
                   f"point is '{name}' in the {phase} (relative {max_rel:.2g}). IPOPT is "
                   "local: evidence, not proof, that none exists.")
-        return JerkResult(None, status, iterations, elapsed, max_rel, None, reason, x)
+        return JerkResult(None, status, iterations, elapsed, max_rel, None, reason, None)
     wit = _witness(prob, x, sh, sc, par)
+    wit["demand_restored"] = restored
     J_nodes = wit["peak_jerk_mps3"]
+    back = ("the acceleration is back at the demand in gear B" if restored else
+            f"gear B cannot give the demanded {sc.a:.3g} m/s^2 back, so the shift ends at "
+            f"{wit['end_accel_mps2']:.3g} m/s^2")
     reason = (f"the smallest peak vehicle jerk IPOPT found is {J_nodes:.4g} m/s^3 (status "
-              f"{status}, {iterations} iterations): a local optimum, so a shift with this "
-              "peak jerk exists (the witness) but a smaller one may.")
+              f"{status}, {iterations} iterations; {back}): a local optimum, so a shift with "
+              "this peak jerk exists (the witness) but a smaller one may.")
     # the witness's own peak (the largest slope of a between nodes), within J to TOL
-    return JerkResult(J_nodes, status, iterations, elapsed, max_rel, wit, reason, x)
+    return JerkResult(J_nodes, status, iterations, elapsed, max_rel, wit, reason,
+                      x if restored else None)
 
 
 def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -> dict:
@@ -390,6 +412,7 @@ def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) 
     return {"source": "least-jerk", "elements": {"A": sh.off, "B": sh.on}, "phases": phases,
             "samples": rows, "peak_jerk_mps3": peak,
             "lowest_accel_mps2": min(rows["accel_mps2"]),
+            "end_accel_mps2": rows["accel_mps2"][-1],
             "peak_motor_power_W": max(power),
             "peak_motor_speed_rad_s": max(abs(w) for w in rows["motor_speed_rad_s"]),
             "shift_end_s": phases[-1]["start_s"]}
@@ -447,23 +470,23 @@ def parse_levels(text: str, option: str = "--jerk-levels") -> tuple[float, ...]:
     return levels
 
 
-def jerk_lines(r: JerkResult, budget: float | None = None,
-               feasible: bool | None = None) -> list[str]:
-    """The least jerk's figures for ``gearsym check`` (text)."""
-    if r.least_jerk_mps3 is None:
-        out = [f"least peak vehicle jerk: none found ({r.reason})"]
-    elif r.least_jerk_mps3 == 0.0 and r.witness is None:
-        out = ["least peak vehicle jerk: 0 m/s^3 (a no-jerk shift exists)"]
+def jerk_lines(d: dict, budget: float | None = None, met: bool | None = None) -> list[str]:
+    """The least jerk's text lines for ``gearsym check`` from :meth:`JerkResult.to_dict`."""
+    least, w = d["least_jerk_mps3"], d.get("witness") or {}
+    if least is None:
+        out = [f"least peak vehicle jerk: none found ({d['reason']})"]
+    elif not w:
+        out = ["least peak vehicle jerk: 0 m/s^3 (a no-jerk shift exists; zero by "
+               "construction)"]
     else:
-        w = r.witness or {}
-        out = [f"least peak vehicle jerk: {r.least_jerk_mps3:.4g} m/s^3 (local optimum, "
-               f"IPOPT {r.status}, {r.solve_time_s:.2f} s CPU; evidence, not proof, of the "
-               "least)",
-               f"  the acceleration dips to {w.get('lowest_accel_mps2', float('nan')):.3f} "
-               f"m/s^2; shift ends at {w.get('shift_end_s', float('nan')):.3f} s"]
+        out = [f"least peak vehicle jerk: {least:.4g} m/s^3 (a local optimum: IPOPT "
+               f"{d['status']}, {d['iterations']} iterations, {d['solve_time_s']:.2f} s CPU; "
+               "a shift with this peak exists, a smaller one may)",
+               f"  its acceleration dips to {w['lowest_accel_mps2']:.3f} m/s^2 and is back at "
+               f"the demand in gear B at {w['phases'][-1]['end_s']:.3f} s; peak motor power "
+               f"{w['peak_motor_power_W'] / 1e3:.4g} kW"]
     if budget is not None:
-        met = budget_met(feasible, r.least_jerk_mps3, budget)
-        said = {True: "yes", False: "no", None: "no answer"}[met]
+        said = {True: "yes", False: "no", None: "no answer (none found)"}[met]
         out.append(f"a shift with peak jerk at most {budget:g} m/s^3: {said}")
     return out
 
@@ -516,4 +539,69 @@ def grid_least_jerk(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
         met = np.where(feasible == 1.0, 1.0, np.where(np.isnan(least), np.nan,
                                                        (least <= budget * (1 + 1e-9)) * 1.0))
         out["jerk_budget_met"] = met
+    return out
+
+
+def attach(v, s, t_tr: float = DEFAULT_TRANSFER_TIME, max_sync_time: float | None = None,
+           budget: float | None = None) -> None:
+    """Add the least jerk to a verdict ``v`` of :func:`gearsym.numeric.check.check` (or of
+    the oracle) at the setup ``s``: JSON ``least_jerk_mps3`` (0 where feasible, by
+    construction; null where no shift within the limits was found at any jerk),
+    ``least_jerk`` (IPOPT's status, iterations, CPU time, ``local_optimum``, ``reason`` and
+    the witness) and, with a ``budget`` (m/s^3), ``jerk_budget_mps3`` and
+    ``jerk_budget_met`` (null: no answer)."""
+    if budget is not None:
+        budget = check_budget(budget)
+    r = least_jerk(s.shift, s.scenario, s.motor, s.vehicle, v.feasible, t_tr,
+                   s.vehicle.dTdt_max, max_sync_time)
+    v.values["least_jerk_mps3"] = r.least_jerk_mps3
+    v.values["least_jerk"] = r.to_dict()
+    if budget is not None:
+        v.values["jerk_budget_mps3"] = budget
+        v.values["jerk_budget_met"] = budget_met(v.feasible, r.least_jerk_mps3, budget)
+
+
+def text(v) -> list[str]:
+    """The text lines of ``check --least-jerk`` / ``--jerk-budget`` for a verdict that
+    :func:`attach` completed."""
+    d = v.values.get("least_jerk")
+    if d is None:
+        return []
+    return jerk_lines(d, v.values.get("jerk_budget_mps3"), v.values.get("jerk_budget_met"))
+
+
+def map_lines(m, levels=DEFAULT_LEVELS, budget: float | None = None) -> list[str]:
+    """The least-jerk grid of ``gearsym map --least-jerk`` (text): one character a cell,
+    ``#`` feasible (0), ``1``.. the first level it is within, ``+`` above the last, ``?``
+    none found; then the range and the oracle's CPU time."""
+    least = m.fields["least_jerk_mps3"]
+    cpu = m.fields["least_jerk_cpu_s"]
+    bands = " ".join(f"'{k + 1}' <= {v:g}" for k, v in enumerate(levels))
+    unit = "m/s^2" if m.axis == "accel_mps2" else "%"
+    out = [f"{m.architecture}, shift {m.shift}: least peak vehicle jerk, m/s^3 ('#' 0: "
+           f"no-jerk shift; {bands}; '+' above {levels[-1]:g}; '?' none found); rows: "
+           f"{m.axis.split('_')[0]} ({unit}) high to low"]
+    step = max(1, len(m.speed_kmh) // 100)
+    for j in range(len(m.values) - 1, -1, -1):
+        line = ""
+        for x in least[::step, j]:
+            if x != x:
+                line += "?"
+            elif x == 0.0:
+                line += "#"
+            else:
+                k = next((k for k, v in enumerate(levels) if x <= v), None)
+                line += "+" if k is None else str(k + 1)[-1]
+        out.append(f"{m.values[j]:9.3f} {line}")
+    solved = least[(least > 0) | np.isnan(least)]
+    pos = least[least > 0]
+    rng = (f"{pos.min():.3g} to {pos.max():.3g} m/s^3 where no no-jerk shift exists"
+           if pos.size else "no positive value")
+    out.append(f"least jerk: {rng}; oracle on {solved.size} cells, {cpu.sum():.1f} s CPU "
+               f"({cpu.sum() / max(solved.size, 1):.2f} s a cell); a local optimum each")
+    if budget is not None:
+        met = m.fields["jerk_budget_met"]
+        out.append(f"a shift with peak jerk at most {budget:g} m/s^3 exists on "
+                   f"{int(np.sum(met == 1.0))} of {met.size} cells ({int(np.sum(np.isnan(met)))}"
+                   " without an answer)")
     return out
