@@ -152,7 +152,8 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
           dtd: float | None = None, transfer_time: float = 0.2, vehicle=None,
           params: Mapping[str, float] | None = None,
           max_sync_time: float | None = None, transfer_profile: str = "rate-limited",
-          method: str = "theorem"):
+          method: str = "theorem", least_jerk: bool = False,
+          jerk_budget: float | None = None):
     """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
     check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
 
@@ -168,6 +169,9 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     ``theorem``, ``reason``, ``values``; ``to_dict()`` is the JSON of ``check``.
     ``transfer_profile``: Theorem 2's torque transfer inside ``transfer_time``, the best
     admissible one (``"rate-limited"``) or the paper's linear ramp (``"linear"``).
+    ``least_jerk``: also ``least_jerk_mps3`` (0 where feasible, by construction; elsewhere
+    the least peak vehicle jerk the oracle finds, a local optimum; ``gearsym[ocp]``);
+    ``jerk_budget`` (m/s^3, implies it): ``jerk_budget_met``.
     """
     from .numeric.check import check as run
 
@@ -182,6 +186,10 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
 
         v = decide(s.shift, s.scenario, s.motor, v, method, transfer_time,
                    s.vehicle.dTdt_max, max_sync_time)
+    if least_jerk or jerk_budget is not None:
+        from .numeric.least_jerk import attach
+
+        attach(v, s, float(transfer_time), max_sync_time, jerk_budget)
     v.parameters = s.parameters()
     return v
 
