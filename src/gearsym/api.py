@@ -259,9 +259,10 @@ class ShiftMap:
                   "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s"):
             if np.isfinite(f[k]).any():
                 out[k] = f[k]
-        for k in ("least_jerk_mps3", "least_jerk_cpu_s", "jerk_budget_met"):
+        for k in ("least_jerk_mps3", "least_jerk_cpu_s", "least_jerk_demand_restored",
+                  "jerk_budget_met"):
             if k in f:  # map --least-jerk / --jerk-budget (issue 16.3)
-                out[k] = (f[k] if k != "jerk_budget_met" else np.where(
+                out[k] = (f[k] if k in ("least_jerk_mps3", "least_jerk_cpu_s") else np.where(
                     np.isnan(f[k]), None, f[k] == 1.0).tolist())
         if self.boundary is not None:
             out["boundary"] = self.boundary

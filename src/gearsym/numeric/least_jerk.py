@@ -482,9 +482,12 @@ def jerk_lines(d: dict, budget: float | None = None, met: bool | None = None) ->
         out = [f"least peak vehicle jerk: {least:.4g} m/s^3 (a local optimum: IPOPT "
                f"{d['status']}, {d['iterations']} iterations, {d['solve_time_s']:.2f} s CPU; "
                "a shift with this peak exists, a smaller one may)",
-               f"  its acceleration dips to {w['lowest_accel_mps2']:.3f} m/s^2 and is back at "
-               f"the demand in gear B at {w['phases'][-1]['end_s']:.3f} s; peak motor power "
-               f"{w['peak_motor_power_W'] / 1e3:.4g} kW"]
+               f"  its acceleration dips to {w['lowest_accel_mps2']:.3f} m/s^2 and "
+               + (f"is back at the demand in gear B at {w['phases'][-1]['end_s']:.3f} s"
+                  if w["demand_restored"] else
+                  f"ends at {w['end_accel_mps2']:.3f} m/s^2 at {w['phases'][-1]['end_s']:.3f} "
+                  "s (gear B cannot carry the demand)")
+               + f"; peak motor power {w['peak_motor_power_W'] / 1e3:.4g} kW"]
     if budget is not None:
         said = {True: "yes", False: "no", None: "no answer (none found)"}[met]
         out.append(f"a shift with peak jerk at most {budget:g} m/s^3: {said}")
@@ -499,13 +502,16 @@ def grid_least_jerk(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
     (by construction), the oracle on the others (nan where it found no shift at any jerk),
     row by row (one speed, the acceleration or demand rising), each cell warm-started from
     the previous one of its row; ``jerk_budget_met`` (1, 0, nan) with a ``budget``. Also
-    ``least_jerk_cpu_s``, the oracle's CPU time per cell."""
+    ``least_jerk_cpu_s``, the oracle's CPU time per cell, and ``least_jerk_demand_restored``
+    (1: the acceleration is back at the demand in gear B; 0: gear B cannot carry it and the
+    shift ends below it; nan: none found)."""
     from ..units import KMH, PERCENT
     from .adapters import scenario
 
     shape = (len(speed_kmh), len(values))
     least = np.full(shape, np.nan)
     cpu = np.zeros(shape)
+    restored = np.where(feasible == 1.0, 1.0, np.nan)
     todo = [(i, j) for i in range(shape[0]) for j in range(shape[1])
             if not feasible[i, j] == 1.0]
     least[feasible == 1.0] = 0.0
@@ -528,13 +534,15 @@ def grid_least_jerk(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
                 cpu[i, j] = r.solve_time_s
                 if r.least_jerk_mps3 is not None:
                     least[i, j] = r.least_jerk_mps3
+                    restored[i, j] = float(r.witness["demand_restored"])
                     x0 = r.x
                 else:
                     x0 = None
             done += 1
             if progress is not None:
                 progress(done, len(todo))
-    out = {"least_jerk_mps3": least, "least_jerk_cpu_s": cpu}
+    out = {"least_jerk_mps3": least, "least_jerk_cpu_s": cpu,
+           "least_jerk_demand_restored": restored}
     if budget is not None:
         met = np.where(feasible == 1.0, 1.0, np.where(np.isnan(least), np.nan,
                                                        (least <= budget * (1 + 1e-9)) * 1.0))
@@ -599,6 +607,10 @@ def map_lines(m, levels=DEFAULT_LEVELS, budget: float | None = None) -> list[str
            if pos.size else "no positive value")
     out.append(f"least jerk: {rng}; oracle on {solved.size} cells, {cpu.sum():.1f} s CPU "
                f"({cpu.sum() / max(solved.size, 1):.2f} s a cell); a local optimum each")
+    below = int(np.sum(m.fields["least_jerk_demand_restored"] == 0.0))
+    if below:
+        out.append(f"on {below} of them gear B cannot carry the demand: the shift ends below "
+                   "the demanded acceleration (the least jerk of the fall to what gear B gives)")
     if budget is not None:
         met = m.fields["jerk_budget_met"]
         out.append(f"a shift with peak jerk at most {budget:g} m/s^3 exists on "
