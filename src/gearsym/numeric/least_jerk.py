@@ -33,8 +33,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -52,8 +54,12 @@ from .ocp import (
     parameters,
     phases_of,
 )
-from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
+from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift, Verdict
 from .vehicle import Vehicle
+
+if TYPE_CHECKING:
+    from ..api import ShiftMap
+    from .setup import Setup
 
 NV = 6  # unknowns a node: w_in, w_out, T_m, T_A, T_B, a (scaled)
 J_SCALE = 10.0  # m/s^3, the scale of the jerk bound
@@ -497,7 +503,8 @@ def jerk_lines(d: dict, budget: float | None = None, met: bool | None = None) ->
 def grid_least_jerk(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
                     values: np.ndarray, axis: str, feasible: np.ndarray,
                     t_tr: float = DEFAULT_TRANSFER_TIME, max_sync_time: float | None = None,
-                    progress=None, budget: float | None = None) -> dict[str, np.ndarray]:
+                    progress: Callable[[int, int], None] | None = None,
+                    budget: float | None = None) -> dict[str, np.ndarray]:
     """``least_jerk_mps3`` on a map's grid (shape (speeds, values)): 0 on the feasible cells
     (by construction), the oracle on the others (nan where it found no shift at any jerk),
     row by row (one speed, the acceleration or demand rising), each cell warm-started from
@@ -550,8 +557,8 @@ def grid_least_jerk(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray
     return out
 
 
-def attach(v, s, t_tr: float = DEFAULT_TRANSFER_TIME, max_sync_time: float | None = None,
-           budget: float | None = None) -> None:
+def attach(v: Verdict, s: Setup, t_tr: float = DEFAULT_TRANSFER_TIME,
+           max_sync_time: float | None = None, budget: float | None = None) -> None:
     """Add the least jerk to a verdict ``v`` of :func:`gearsym.numeric.check.check` (or of
     the oracle) at the setup ``s``: JSON ``least_jerk_mps3`` (0 where feasible, by
     construction; null where no shift within the limits was found at any jerk),
@@ -569,7 +576,7 @@ def attach(v, s, t_tr: float = DEFAULT_TRANSFER_TIME, max_sync_time: float | Non
         v.values["jerk_budget_met"] = budget_met(v.feasible, r.least_jerk_mps3, budget)
 
 
-def text(v) -> list[str]:
+def text(v: Verdict) -> list[str]:
     """The text lines of ``check --least-jerk`` / ``--jerk-budget`` for a verdict that
     :func:`attach` completed."""
     d = v.values.get("least_jerk")
@@ -578,7 +585,8 @@ def text(v) -> list[str]:
     return jerk_lines(d, v.values.get("jerk_budget_mps3"), v.values.get("jerk_budget_met"))
 
 
-def map_lines(m, levels=DEFAULT_LEVELS, budget: float | None = None) -> list[str]:
+def map_lines(m: ShiftMap, levels: tuple[float, ...] = DEFAULT_LEVELS,
+              budget: float | None = None) -> list[str]:
     """The least-jerk grid of ``gearsym map --least-jerk`` (text): one character a cell,
     ``#`` feasible (0), ``1``.. the first level it is within, ``+`` above the last, ``?``
     none found; then the range and the oracle's CPU time."""

@@ -8,7 +8,8 @@ import numpy as np
 from .map_figure import _edges, _pyplot
 
 
-def least_jerk_figure(m, levels=(2.0, 5.0, 10.0), title: str | None = None):
+def least_jerk_figure(m, levels: tuple[float, ...] = (2.0, 5.0, 10.0),
+                      title: str | None = None):
     """The least jerk (m/s^3) of a map that carries it (``least_jerk_mps3``): feasible cells
     (0) green, the others shaded by their least jerk on a colour bar, cells without an
     answer hatched grey, contour lines at ``levels``."""
