@@ -284,7 +284,8 @@ class ShiftMap:
                 "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
                 "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s", "transfer_start_s",
                 "transfer_duration_s", "shift_end_s")
-        keys += tuple(k for k in ("least_jerk_mps3", "jerk_budget_met") if k in f)
+        keys += tuple(k for k in ("least_jerk_mps3", "least_jerk_demand_restored",
+                                  "jerk_budget_met") if k in f)
         rows = []
         for i, v in enumerate(self.speed_kmh):
             for j in range(len(self.values)):

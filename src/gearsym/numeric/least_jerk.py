@@ -63,6 +63,7 @@ if TYPE_CHECKING:
 
 NV = 6  # unknowns a node: w_in, w_out, T_m, T_A, T_B, a (scaled)
 J_SCALE = 10.0  # m/s^3, the scale of the jerk bound
+MIN_STEP = 1e-4  # s: shorter node steps are left out of the witness's peak jerk
 REG = 1e-5  # weight of the regularisation relative to J / J_SCALE
 #: The JSON keys the least jerk adds to a verdict (``check --least-jerk``).
 JERK_KEYS = ("least_jerk_mps3", "least_jerk", "jerk_budget_mps3", "jerk_budget_met")
@@ -313,7 +314,8 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
     """The least peak vehicle jerk of a shift of ``sh`` in ``sc`` under the motor's and
     elements' limits (the module's docstring; IPOPT, a local optimum); ``x0`` warm-starts it
     (a neighbour's ``JerkResult.x`` of the same phase structure) and ``J_max`` bounds the
-    jerk (m/s^3) from above. Two local searches at most, the better kept."""
+    jerk (m/s^3) from above. Up to three local searches (the warm start, if any, and cold
+    ones with a 0.3 s and a 1.5 s inertia phase), the smallest least jerk kept."""
     casadi()
     w_in0 = sh.consts["r_A"] * sc.w_out0
     if abs(w_in0) > motor.w_max or abs(sc.T_m0) > motor.T_avail(abs(w_in0)) * (1 + 1e-9):
@@ -327,7 +329,6 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
     starts = ([np.clip(x0, lbx, ubx)] if x0 is not None and x0.shape == (prob.n_x,)
               else [])
     starts += [_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
-    starts = starts[:2]
     elapsed, iterations = 0.0, 0
 
     def run(lbg: np.ndarray):
@@ -347,11 +348,13 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
             box = np.maximum(np.maximum(lbx - x, x - ubx), 0.0)
             max_rel = float(max(viol.max(initial=0.0), box.max(initial=0.0)))
             ok = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and max_rel <= TOL
-            if best is None or (ok, -max_rel) > (best[0], -best[3]):
-                best = (ok, status, x, max_rel, viol)
-            if ok:
-                break
-        return best
+            # both local searches run (a warm start alone can end in a worse local optimum
+            # than a cold one): the smallest J among those that met every constraint, else
+            # the least violation
+            key = (not ok, float(x[-1]) if ok else max_rel)
+            if best is None or key < best[0]:
+                best = (key, ok, status, x, max_rel, viol)
+        return best[1:]
 
     # the demand given back at the end (a = a_r); where gear B cannot carry it, the shift
     # ends at whatever acceleration gear B gives (a <= a_r)
@@ -373,14 +376,13 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
         return JerkResult(None, status, iterations, elapsed, max_rel, None, reason, None)
     wit = _witness(prob, x, sh, sc, par)
     wit["demand_restored"] = restored
-    J_nodes = wit["peak_jerk_mps3"]
+    J_nodes = float(x[-1] * J_SCALE)  # the NLP's bound, which every step meets to TOL
     back = ("the acceleration is back at the demand in gear B" if restored else
             f"gear B cannot give the demanded {sc.a:.3g} m/s^2 back, so the shift ends at "
             f"{wit['end_accel_mps2']:.3g} m/s^2")
     reason = (f"the smallest peak vehicle jerk IPOPT found is {J_nodes:.4g} m/s^3 (status "
               f"{status}, {iterations} iterations; {back}): a local optimum, so a shift with "
               "this peak jerk exists (the witness) but a smaller one may.")
-    # the witness's own peak (the largest slope of a between nodes), within J to TOL
     return JerkResult(J_nodes, status, iterations, elapsed, max_rel, wit, reason,
                       x if restored else None)
 
@@ -402,7 +404,9 @@ def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) 
             t = t0 + tau * k / (ph.nodes - 1)
             i = off + 1 + NV * k
             w, w_out, Tm, TA, TB, a = x[i:i + NV] * (ws, wos, Ts, Ts, Ts, As)
-            if prev_a is not None and tau > 0:
+            # the slope of a on each step; a phase of (nearly) zero length, such as an
+            # unused hold in gear A, has no slope to speak of (its a is continuous to TOL)
+            if prev_a is not None and tau / (ph.nodes - 1) > MIN_STEP:
                 peak = max(peak, abs(a - prev_a) / (tau / (ph.nodes - 1)))
             prev_a = a
             for key, value in (("t_s", t), ("motor_torque_Nm", Tm), ("motor_speed_rad_s", w),
