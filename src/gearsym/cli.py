@@ -507,6 +507,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output format (default: text); JSON goes to stdout alone")
     p.set_defaults(func=cmd_cache)
 
+    p = sub.add_parser("fmu", help="export the driveline as an FMI source FMU",
+                       description="Write a source FMU (FMI 3.0, or 2.0 with --fmi 2) of the "
+                                   "hybrid stick/slip driveline: the reduced model of every "
+                                   "shift from the generated C, lock and unlock as state "
+                                   "events, model exchange and co-simulation (docs/fmu.md).",
+                       epilog="Example: gearsym fmu dct --out dct.fmu")
+    p.add_argument("arch", metavar="ARCH", help=ARCH_HELP)
+    p.add_argument("--out", type=Path, required=True, metavar="NAME.fmu",
+                   help="the FMU to write (a zip; replaced if it exists)")
+    p.add_argument("--fmi", choices=("3", "2"), default="3",
+                   help="FMI version (default 3)")
+    p.set_defaults(func=cmd_fmu)
+
     from .envelope_cli import add_commands  # map and sweep (the operating envelope)
 
     add_commands(sub)
@@ -514,6 +527,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_synth(sub)
     return parser
+
+
+def cmd_fmu(args: argparse.Namespace) -> None:
+    from .codegen.fmu import build
+
+    print(build(args.arch, args.out, args.fmi))
 
 
 def cmd_cache(args: argparse.Namespace) -> None:

@@ -1,0 +1,219 @@
+"""``gearsym fmu``: the source FMU validates (fmpy), compiles, is byte-identical for the same
+input, and its model exchange reproduces the forward hybrid simulation
+(:mod:`gearsym.numeric.simulate`) driven by the commands of the paper's trajectories
+(:func:`gearsym.numeric.forward.commands`) to 1e-6; the locked reactions, two elements locked
+included, agree with the gearset's equations written here by hand.
+
+``make test`` builds and compiles one FMU per session (dct, FMI 3.0), validates the built-ins
+and runs T02; the docs/topologies files, FMI 2.0 for every file, T07 and T03 and the 8-speed
+lock/unlock sequence are ``full``.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+from _fmu_driver import CC, Instance, compile_fmu, drive_me  # noqa: E402
+
+from gearsym.builtins import BUILTINS  # noqa: E402
+from gearsym.codegen import fmu  # noqa: E402
+from gearsym.numeric import forward, simulate, trajectory  # noqa: E402
+from gearsym.numeric.loader import load_module  # noqa: E402
+from gearsym.paper.scenarios import paper_setup  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+DOC_TOPOLOGIES = sorted((ROOT / "docs" / "topologies").glob("*.toml"))
+needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
+
+
+def _validate(path: Path) -> list[str]:
+    from fmpy.validation import validate_fmu
+
+    return validate_fmu(str(path))
+
+
+@pytest.fixture(scope="session")
+def dct_fmu(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("fmu") / "dct.fmu"
+    fmu.build("dct", out, "3")
+    return out
+
+
+@pytest.fixture(scope="session")
+def dct_dir(dct_fmu, tmp_path_factory) -> Path:
+    if CC is None:
+        pytest.skip("no C compiler")
+    return compile_fmu(dct_fmu, tmp_path_factory.mktemp("fmu-build"))
+
+
+@pytest.mark.parametrize("arch", ["dct", "dct-owc"])
+def test_builtin_validates(arch, tmp_path):
+    out = tmp_path / f"{arch}.fmu"
+    fmu.build(arch, out, "3")
+    assert _validate(out) == []
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("fmi", ["3", "2"])
+@pytest.mark.parametrize("arch", [*sorted(BUILTINS), *(str(p) for p in DOC_TOPOLOGIES)],
+                         ids=lambda a: Path(a).stem)
+def test_every_file_validates_and_compiles(arch, fmi, tmp_path):
+    out = tmp_path / f"{Path(arch).stem}.fmu"
+    fmu.build(arch, out, fmi)
+    assert _validate(out) == []
+    if CC is not None:
+        d = compile_fmu(out, tmp_path)
+        assert any((d / "binaries" / "x86_64-linux").glob("*.so"))
+
+
+def test_archive_is_deterministic_and_complete(dct_fmu, tmp_path):
+    again = tmp_path / "again.fmu"
+    fmu.build("dct", again, "3")
+    assert again.read_bytes() == dct_fmu.read_bytes()
+    with zipfile.ZipFile(dct_fmu) as z:
+        names = z.namelist()
+        assert {i.date_time for i in z.infolist()} == {fmu.ZIP_TIME}
+        md = z.read("modelDescription.xml").decode()
+    assert names[0] == "modelDescription.xml" and names[1:] == sorted(names[1:])
+    assert "sources/buildDescription.xml" in names
+    assert {"sources/dct.c", "sources/gearsym_vehicle.c", "sources/gearsym_fmu_model.c",
+            "sources/gearsym_fmu_fmi3.c"} <= set(names)
+    from fmpy import read_model_description
+
+    variables = {v.name: v for v in read_model_description(str(dct_fmu)).modelVariables}
+    for v in variables.values():
+        assert v.description, v.name
+    # the topology file's names, every parameter tunable with its unit and default
+    assert variables["I_m"].causality == "parameter" and variables["I_m"].variability == \
+        "tunable" and variables["I_m"].unit == "kg.m2" and float(variables["I_m"].start) == 0.3
+    assert variables["vehicle.m"].unit == "kg" and variables["driveline.k"].unit == "N.m/rad"
+    for name in ("motor.T_command", "C1.capacity", "C2.capacity", "road.alpha", "shift"):
+        assert variables[name].causality == "input", name
+    for name in ("C1.T", "C2.slip", "C1.locked", "vehicle.v", "vehicle.a", "vehicle.jerk",
+                 "g1.w"):
+        assert variables[name].causality == "output", name
+    assert 'fmiVersion="3.0"' in md
+
+
+def test_cli_writes_and_refuses(tmp_path, capsys):
+    from gearsym.cli import main
+
+    out = tmp_path / "x.fmu"
+    assert main(["fmu", "dct", "--out", str(out), "--fmi", "2"]) == 0
+    assert out.is_file() and _validate(out) == []
+    bad = (ROOT / "src" / "gearsym" / "builtin" / "dct.toml").read_text().replace(
+        "C2 = {", "motor = {").replace('2 = ["C2"]', '2 = ["motor"]')
+    (tmp_path / "bad.toml").write_text(bad)
+    capsys.readouterr()
+    assert main(["fmu", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "bad.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot represent" in err and "motor.T" in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err and not (tmp_path / "bad.fmu").exists()
+
+
+# ---------------------------------------------------------------- the equations, by hand
+@needs_cc
+def test_locked_reactions_match_the_gearset_by_hand(dct_dir):
+    """dct (docs: input shaft I_m, c_m; output shaft I_out, c_o; C1 to the output through
+    i1, C2 through i2; torque T of an element acts -T on the input, +i T on the output):
+
+        I_m w_in' = T_m - c_m w_in - T_1 - T_2,   I_out w_out' = i1 T_1 + i2 T_2 - c_o w_out - T_s
+
+    In gear 1 (C1 locked, w_in = i1 w_out, C2 slipping with T_2 = +cap):
+        (I_out + I_m i1^2) w_out' = i1 T_m - (c_m i1^2 + c_o) w_out + (i2 - i1) T_2 - T_s.
+    At standstill with both locked (w_in = w_out = 0, no acceleration):
+        T_1 + T_2 = T_m,  i1 T_1 + i2 T_2 = T_s.
+    """
+    I_m, I_out, c_m, c_o, i1, i2 = 0.3, 0.05, 0.02, 0.04, 12.0, 6.0
+    k, d = 8.0e3, 40.0
+    inst = Instance(dct_dir)
+    w_out, twist, w_v, T_m, cap2 = 30.0, 0.02, 29.9, 120.0, 35.0
+    inst.set({"driveline.k": k, "driveline.d": d, "input.w": i1 * w_out, "output.w": w_out,
+              "driveline.twist": twist, "wheel.w": w_v, "motor.T_command": T_m,
+              "C1.capacity": 5000.0, "C2.capacity": cap2})
+    inst.start(0.0)
+    assert inst.locked(["C1", "C2"]) == [True, False]
+    T_s = k * twist + d * (w_out - w_v)
+    dw_out = (i1 * T_m - (c_m * i1 ** 2 + c_o) * w_out + (i2 - i1) * cap2 - T_s) / (
+        I_out + I_m * i1 ** 2)
+    dx = inst.derivatives()
+    assert dx[1] == pytest.approx(dw_out, rel=1e-12)
+    assert dx[0] == pytest.approx(i1 * dw_out, rel=1e-12)
+    T1 = T_m - c_m * i1 * w_out - cap2 - I_m * i1 * dw_out
+    assert inst.get(["C1.T", "C2.T"]) == pytest.approx([T1, cap2], rel=1e-12)
+
+    tie = Instance(dct_dir)
+    T_m, twist = 60.0, 0.05
+    tie.set({"driveline.k": k, "driveline.d": d, "input.w": 0.0, "output.w": 0.0,
+             "driveline.twist": twist, "wheel.w": 0.0, "motor.T_command": T_m,
+             "C1.capacity": 5000.0, "C2.capacity": 5000.0})
+    tie.start(0.0)
+    assert tie.locked(["C1", "C2"]) == [True, True]
+    T_s = k * twist
+    T2 = (T_s - i1 * T_m) / (i2 - i1)
+    assert tie.get(["C1.T", "C2.T"]) == pytest.approx([T_m - T2, T2], rel=1e-12)
+    assert tie.derivatives()[:2] == pytest.approx([0.0, 0.0], abs=0)
+
+
+# ---------------------------------------------------------------- against the simulation
+TRAJECTORIES = {
+    "T02": (1, lambda s: trajectory.friction_upshift(s.shift, s.scenario, s.motor,
+                                                     dTdt_max=s.vehicle.dTdt_max)),
+    "T07": (2, lambda s: trajectory.power_on_downshift(s.shift, s.scenario, s.motor,
+                                                       dTdt_max=s.vehicle.dTdt_max)),
+    "T03": (3, lambda s: trajectory.braking_downshift(s.shift, s.scenario, s.motor)),
+}
+COMPARED = {"input.w": "w_in", "output.w": "w_out", "wheel.w": "w_v", "vehicle.v": "v",
+            "vehicle.a": "accel", "vehicle.jerk": "jerk", "motor.T": "T_m",
+            "driveline.T": "T_s"}
+
+
+def _compare(dct_dir, key):
+    number, make = TRAJECTORIES[key]
+    s = paper_setup(number, "dct")
+    tr = make(s)
+    res, _ = forward.run(s, tr)
+    T_m, cap_A, cap_B, breaks = forward.commands(tr)
+    a, b = s.shift.off, s.shift.on
+    y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle,
+                                        replace(s.scenario, w_out0=float(tr.w_out[0])))
+    shift_no = list(load_module("dct").SHIFTS).index(s.shift.name) + 1
+    names = [*COMPARED, f"{a}.T", f"{b}.T", f"{a}.slip", f"{b}.slip"]
+    veh = s.vehicle
+    params = {"vehicle.m": veh.m, "vehicle.r_w": veh.r_w, "driveline.k": veh.k,
+              "driveline.d": veh.d, "motor.T_max": veh.T_max, "motor.P_max": veh.P_max}
+    inst_inputs = {"motor.T_command": T_m, f"{a}.capacity": cap_A, f"{b}.capacity": cap_B}
+    rows, switches = drive_me(dct_dir, s.shift, veh, inst_inputs, (0.0, float(tr.t[-1])), y0,
+                              (a, b), names, breaks=breaks, params=params, shift=shift_no)
+    # the simulation's samples at the same grid times (it samples each twice at a switch)
+    idx = np.searchsorted(res.t, rows[:, 0])
+    assert np.all(res.t[idx] == rows[:, 0])
+    ref = {**{n: getattr(res, k) for n, k in COMPARED.items()}, f"{a}.T": res.T_A,
+           f"{b}.T": res.T_B, f"{a}.slip": res.slip_A, f"{b}.slip": res.slip_B}
+    for j, n in enumerate(names):
+        r = ref[n][idx]
+        scale = max(1.0, float(np.max(np.abs(ref[n]))))
+        err = np.max(np.abs(rows[:, j + 1] - r)) / scale
+        assert err < 1e-6, (key, n, err)
+    # the same mode switches, at the same times
+    assert len(switches) == len(res.switches)
+    assert np.allclose(switches, [sw.t for sw in res.switches], rtol=0, atol=1e-7)
+
+
+@needs_cc
+def test_model_exchange_reproduces_the_simulation_T02(dct_dir):
+    _compare(dct_dir, "T02")
+
+
+@needs_cc
+@pytest.mark.full
+@pytest.mark.parametrize("key", ["T07", "T03"])
+def test_model_exchange_reproduces_the_simulation(dct_dir, key):
+    _compare(dct_dir, key)
