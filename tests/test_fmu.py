@@ -217,3 +217,24 @@ def test_model_exchange_reproduces_the_simulation_T02(dct_dir):
 @pytest.mark.parametrize("key", ["T07", "T03"])
 def test_model_exchange_reproduces_the_simulation(dct_dir, key):
     _compare(dct_dir, key)
+
+
+# ---------------------------------------------------------------- docs/fmu.md
+@needs_cc
+def test_docs_example_runs_and_upshifts(dct_dir, capsys):
+    """The Python example of docs/fmu.md, on the compiled FMU: it ends in gear 2, where the
+    input turns i2 = 6 times the output (the dct's gear-2 mesh, docs: C2 to the output
+    through i2) with C2 locked and C1 open."""
+    text = (ROOT / "docs" / "fmu.md").read_text(encoding="utf-8")
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    line = 'fmu = "dct.fmu"'
+    assert line in code
+    namespace: dict = {}
+    exec(compile(code.replace(line, f"fmu = {str(dct_dir)!r}"), "docs/fmu.md", "exec"),
+         namespace)
+    out = capsys.readouterr().out
+    result = namespace["result"]
+    assert bool(result["C2.locked"][-1]) and not bool(result["C1.locked"][-1])
+    assert result["input.w"][-1] / result["output.w"][-1] == pytest.approx(6.0, rel=1e-9)
+    assert "in gear 2 the input turns 6.000 times the output" in out
+    assert 0.3 < namespace["lock"] < 1.5
