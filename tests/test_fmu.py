@@ -238,3 +238,73 @@ def test_docs_example_runs_and_upshifts(dct_dir, capsys):
     assert result["input.w"][-1] / result["output.w"][-1] == pytest.approx(6.0, rel=1e-9)
     assert "in gear 2 the input turns 6.000 times the output" in out
     assert 0.3 < namespace["lock"] < 1.5
+
+
+# ---------------------------------------------------------------- through the gears
+@needs_cc
+@pytest.mark.full
+@pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
+def test_eight_speed_locks_and_unlocks_through_every_gear(tmp_path, fmi_type):
+    """zf8hp, 1 to 8 under 150 N m: in each shift the on-coming element's capacity ramps up
+    while the off-going one's ramps down; `shift` steps to the next shift once the on-coming
+    element is locked. fmpy's importer (CVode for model exchange) runs it without a solver
+    failure, and each gear ends locked at its ratio."""
+    from fmpy import simulate_fmu
+
+    path = str(ROOT / "docs" / "topologies" / "zf8hp.toml")
+    out = tmp_path / "zf8hp.fmu"
+    fmu.build(path, out, "3")
+    d = compile_fmu(out, tmp_path)
+    m = load_module(path)
+    gears = [str(g) for g in range(1, 9)]
+    names = list(m.SHIFTS)
+    def call(fn):
+        import inspect
+
+        return fn(**{n: m.PARAMETERS[n] for n in inspect.signature(fn).parameters})
+
+    ratio = {g: float(r) for g, r in call(m.ratios).items()}
+    F = float(call(m.final_drive)["F"])
+    hi, T = 3000.0, 1.0
+    elements = sorted({e for g in gears for e in m.GEARS[g]})
+
+    def capacity(e, t):
+        k = min(int(t // T), 6)
+        a, b = gears[k], gears[k + 1]
+        off = (set(m.GEARS[a]) - set(m.GEARS[b])).pop()
+        on = (set(m.GEARS[b]) - set(m.GEARS[a])).pop()
+        s = float(np.clip((t - k * T - 0.1) / 0.3, 0.0, 1.0))
+        if e == off:
+            return hi * (1 - s)
+        if e == on:
+            return hi * s
+        return hi if e in m.GEARS[a] else 0.0
+
+    rows = []
+    for k in range(7):
+        for dt in (0.0, 0.1, 0.4):
+            t = k * T + dt
+            rows.append((t, 150.0, *(capacity(e, t) for e in elements),
+                         names.index(f"{gears[k]}:{gears[k + 1]}") + 1))
+        if k < 6:  # the step of `shift` at the end of the shift, in gear
+            t = (k + 1) * T
+            rows.append((t, 150.0, *(capacity(e, t - 1e-9) for e in elements),
+                         names.index(f"{gears[k]}:{gears[k + 1]}") + 1))
+    rows.append((7 * T, 150.0, *(capacity(e, 7 * T - 1e-9) for e in elements), rows[-1][-1]))
+    signal = np.array(rows, dtype=[("time", float), ("motor.T_command", float),
+                                   *((f"{e}.capacity", float) for e in elements),
+                                   ("shift", np.int32)])
+    v0 = 3.0
+    w_out = F * v0 / 0.3
+    start = {"input.w": ratio["1"] * w_out, "output.w": w_out, "wheel.w": v0 / 0.3,
+             "shift": names.index("1:2") + 1}
+    result = simulate_fmu(str(d), fmi_type=fmi_type, start_values=start, input=signal,
+                          stop_time=7 * T, output_interval=1e-3, relative_tolerance=1e-6,
+                          output=["input.w", "output.w", *(f"{e}.locked" for e in elements)])
+    assert result["time"][-1] == pytest.approx(7 * T)
+    for k in range(7):
+        i = np.searchsorted(result["time"], (k + 1) * T - 0.02)
+        b = gears[k + 1]
+        for e in elements:
+            assert bool(result[f"{e}.locked"][i]) == (e in m.GEARS[b]), (b, e)
+        assert result["input.w"][i] / result["output.w"][i] == pytest.approx(ratio[b], rel=1e-6)
