@@ -195,3 +195,41 @@ def drive_me(d: Path, sh, vehicle, inputs: dict, t_span, y0, elements, names, br
             load(tt, dense(tt))
             rows.append([tt, *inst.get(names)])
     return np.array(rows), switches
+
+
+def drive_cs(d: Path, inputs: dict, t_span, y0, names, breaks=(), h: float = 1e-4,
+             params: dict | None = None, shift: int = 1, tolerance: float = 1e-9):
+    """Co-simulate the FMU in ``d`` (FMI 3.0) on communication points of step ``h`` plus the
+    input ``breaks``, each input held over a step at its value at mid-step (and set to its
+    value at the step's end before the outputs are read). Returns rows of time and ``names``
+    at the communication points."""
+    from fmpy import read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU3Slave(guid=md.guid, unzipDirectory=str(d),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="cs")
+    s.instantiate()
+
+    def put(values):
+        s.setFloat64([vr[n] for n in values], [float(v) for v in values.values()])
+
+    put(params or {})
+    s.setInt32([vr["shift"]], [shift])
+    put(dict(zip(("input.w", "output.w", "driveline.twist", "wheel.w"), y0)))
+    t0, t_end = map(float, t_span)
+    put({n: f(t0) for n, f in inputs.items()})
+    s.enterInitializationMode(tolerance=tolerance, startTime=t0)
+    s.exitInitializationMode()
+    points = np.unique(np.concatenate([np.arange(t0, t_end, h), [t_end],
+                                       [b for b in breaks if t0 < b < t_end]]))
+    rows = [[t0, *s.getFloat64([vr[n] for n in names])]]
+    for ta, tb in zip(points[:-1], points[1:]):
+        put({n: f(0.5 * (ta + tb)) for n, f in inputs.items()})
+        s.doStep(currentCommunicationPoint=ta, communicationStepSize=tb - ta)
+        put({n: f(tb) for n, f in inputs.items()})  # the outputs at tb see the inputs at tb
+        rows.append([tb, *s.getFloat64([vr[n] for n in names])])
+    s.terminate()
+    s.freeInstance()
+    return np.array(rows)

@@ -11,6 +11,7 @@ lock/unlock sequence are ``full``.
 
 from __future__ import annotations
 
+import functools
 import zipfile
 from dataclasses import replace
 from pathlib import Path
@@ -20,7 +21,7 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from _fmu_driver import CC, Instance, compile_fmu, drive_me  # noqa: E402
+from _fmu_driver import CC, Instance, compile_fmu, drive_cs, drive_me  # noqa: E402
 
 from gearsym.builtins import BUILTINS  # noqa: E402
 from gearsym.codegen import fmu  # noqa: E402
@@ -175,11 +176,17 @@ COMPARED = {"input.w": "w_in", "output.w": "w_out", "wheel.w": "w_v", "vehicle.v
             "driveline.T": "T_s"}
 
 
-def _compare(dct_dir, key):
+@functools.cache
+def _reference(key):
+    """The setup, trajectory and forward simulation of a paper trajectory (once a session)."""
     number, make = TRAJECTORIES[key]
     s = paper_setup(number, "dct")
     tr = make(s)
-    res, _ = forward.run(s, tr)
+    return s, tr, forward.run(s, tr)[0]
+
+
+def _compare(dct_dir, key):
+    s, tr, res = _reference(key)
     T_m, cap_A, cap_B, breaks = forward.commands(tr)
     a, b = s.shift.off, s.shift.on
     y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle,
@@ -217,6 +224,39 @@ def test_model_exchange_reproduces_the_simulation_T02(dct_dir):
 @pytest.mark.parametrize("key", ["T07", "T03"])
 def test_model_exchange_reproduces_the_simulation(dct_dir, key):
     _compare(dct_dir, key)
+
+
+
+#: Co-simulation against the simulation: the FMU integrates with its own adaptive
+#: Dormand-Prince 5(4) (tolerance 1e-9) and locates its events, but its inputs are held over
+#: each communication step (h = 1e-4 s, at the mid-step value) where the simulation's are
+#: piecewise linear. That is second order in h for the states (measured 2e-7 of the largest
+#: speed on T02) and moves an event by a fraction of h where a held input sets its time; the
+#: jerk, which jumps at every event, is the most sensitive output (3e-5 of its largest value
+#: on T02). Hence 1e-4, relative to each output's largest value.
+CS_TOLERANCE = 1e-4
+
+
+@needs_cc
+def test_co_simulation_reproduces_the_simulation_T02(dct_dir):
+    s, tr, res = _reference("T02")
+    T_m, cap_A, cap_B, breaks = forward.commands(tr)
+    y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle,
+                                        replace(s.scenario, w_out0=float(tr.w_out[0])))
+    names = [*COMPARED, "C1.T", "C2.T"]
+    rows = drive_cs(dct_dir, {"motor.T_command": T_m, "C1.capacity": cap_A,
+                              "C2.capacity": cap_B}, (0.0, float(tr.t[-1])), y0, names,
+                    breaks=breaks, h=1e-4)
+    grid = res.t[np.r_[True, np.diff(res.t) > 0]]  # one sample per time
+    grid = grid[np.isclose(grid / 1e-3, np.round(grid / 1e-3), rtol=0, atol=1e-6)]
+    ref = {**{n: getattr(res, k) for n, k in COMPARED.items()}, "C1.T": res.T_A,
+           "C2.T": res.T_B}
+    idx = np.searchsorted(res.t, grid)
+    for j, n in enumerate(names):
+        got = np.interp(grid, rows[:, 0], rows[:, j + 1])
+        scale = max(1.0, float(np.max(np.abs(ref[n]))))
+        err = np.max(np.abs(got - ref[n][idx])) / scale
+        assert err < CS_TOLERANCE, (n, err)
 
 
 # ---------------------------------------------------------------- docs/fmu.md
