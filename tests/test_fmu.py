@@ -165,6 +165,7 @@ def test_locked_reactions_match_the_gearset_by_hand(dct_dir):
 
 # ---------------------------------------------------------------- against the simulation
 TRAJECTORIES = {
+    "T01": (1, lambda s: trajectory.one_way_upshift(s.shift, s.scenario, s.motor)),
     "T02": (1, lambda s: trajectory.friction_upshift(s.shift, s.scenario, s.motor,
                                                      dTdt_max=s.vehicle.dTdt_max)),
     "T07": (2, lambda s: trajectory.power_on_downshift(s.shift, s.scenario, s.motor,
@@ -176,11 +177,20 @@ COMPARED = {"input.w": "w_in", "output.w": "w_out", "wheel.w": "w_v", "vehicle.v
             "driveline.T": "T_s"}
 
 
+ARCH_OF = {"T01": "dct-owc"}  # the others are on dct
+#: The agreement asked of each trajectory, relative to each output's largest value: 1e-6;
+#: on T01 1e-4, because the on-coming element's slip reaches zero almost tangentially there,
+#: so the lock time is an integration's error over a small slip rate: the simulation against
+#: itself (rtol 1e-9 against 1e-11) moves its lock by 1e-7 s and its jerk by 1.1e-5 of the
+#: largest, and the FMU's (measured 2.5e-5) lies within that spread.
+TOLERANCE = {"T01": 1e-4}
+
+
 @functools.cache
 def _reference(key):
     """The setup, trajectory and forward simulation of a paper trajectory (once a session)."""
     number, make = TRAJECTORIES[key]
-    s = paper_setup(number, "dct")
+    s = paper_setup(number, ARCH_OF.get(key, "dct"))
     tr = make(s)
     return s, tr, forward.run(s, tr)[0]
 
@@ -191,7 +201,7 @@ def _compare(dct_dir, key):
     a, b = s.shift.off, s.shift.on
     y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle,
                                         replace(s.scenario, w_out0=float(tr.w_out[0])))
-    shift_no = list(load_module("dct").SHIFTS).index(s.shift.name) + 1
+    shift_no = list(load_module(ARCH_OF.get(key, "dct")).SHIFTS).index(s.shift.name) + 1
     names = [*COMPARED, f"{a}.T", f"{b}.T", f"{a}.slip", f"{b}.slip"]
     veh = s.vehicle
     params = {"vehicle.m": veh.m, "vehicle.r_w": veh.r_w, "driveline.k": veh.k,
@@ -208,7 +218,7 @@ def _compare(dct_dir, key):
         r = ref[n][idx]
         scale = max(1.0, float(np.max(np.abs(ref[n]))))
         err = np.max(np.abs(rows[:, j + 1] - r)) / scale
-        assert err < 1e-6, (key, n, err)
+        assert err < TOLERANCE.get(key, 1e-6), (key, n, err)
     # the same mode switches, at the same times
     assert len(switches) == len(res.switches)
     assert np.allclose(switches, [sw.t for sw in res.switches], rtol=0, atol=1e-7)
@@ -224,6 +234,16 @@ def test_model_exchange_reproduces_the_simulation_T02(dct_dir):
 @pytest.mark.parametrize("key", ["T07", "T03"])
 def test_model_exchange_reproduces_the_simulation(dct_dir, key):
     _compare(dct_dir, key)
+
+
+@needs_cc
+@pytest.mark.full
+def test_model_exchange_reproduces_the_simulation_one_way_T01(tmp_path):
+    """T01 on dct-owc: the off-going element is one-way (it freewheels when its reaction
+    would reverse)."""
+    out = tmp_path / "dct_owc.fmu"
+    fmu.build("dct-owc", out, "3")
+    _compare(compile_fmu(out, tmp_path), "T01")
 
 
 
