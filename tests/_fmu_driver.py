@@ -33,7 +33,8 @@ def fmi_headers() -> Path:
 
 
 def compile_fmu(fmu: Path, where: Path) -> Path:
-    """Extract ``fmu`` under ``where`` and compile its sources into binaries/x86_64-linux."""
+    """Extract ``fmu`` under ``where`` and compile its sources into its binaries folder
+    (x86_64-linux for FMI 3.0, linux64 for FMI 2.0)."""
     from fmpy import read_model_description
 
     d = where / fmu.stem
@@ -43,7 +44,7 @@ def compile_fmu(fmu: Path, where: Path) -> Path:
         z.extractall(d)
     md = read_model_description(d)
     ident = (md.modelExchange or md.coSimulation).modelIdentifier
-    out = d / "binaries" / "x86_64-linux"
+    out = d / "binaries" / ("linux64" if md.fmiVersion == "2.0" else "x86_64-linux")
     out.mkdir(parents=True)
     sources = sorted(str(p) for p in (d / "sources").glob("*.c"))
     subprocess.run([CC, *CFLAGS, f"-I{fmi_headers()}", f"-I{d / 'sources'}", *sources, "-o",

@@ -71,7 +71,7 @@ def test_every_file_validates_and_compiles(arch, fmi, tmp_path):
     assert _validate(out) == []
     if CC is not None:
         d = compile_fmu(out, tmp_path)
-        assert any((d / "binaries" / "x86_64-linux").glob("*.so"))
+        assert any((d / "binaries").glob("*/*.so"))
 
 
 def test_archive_is_deterministic_and_complete(dct_fmu, tmp_path):
@@ -117,6 +117,23 @@ def test_cli_writes_and_refuses(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "cannot represent" in err and "motor.T" in err and len(err.strip().splitlines()) == 1
     assert "Traceback" not in err and not (tmp_path / "bad.fmu").exists()
+
+
+
+def test_hostile_title_stays_valid_xml(tmp_path):
+    """A title (the one free text of a topology file) with a control character, markup and a
+    bidirectional override: escaped, and the modelDescription still validates."""
+    text = (ROOT / "src" / "gearsym" / "builtin" / "dct.toml").read_text()
+    text = text.replace('title = "Two-speed parallel-shaft dual-clutch transmission"',
+                        'title = "a \\u0001 <b>&amp;\\\" ]]> \\u202e"')
+    (tmp_path / "hostile.toml").write_text(text)
+    out = tmp_path / "hostile.fmu"
+    fmu.build(str(tmp_path / "hostile.toml"), out, "3")
+    assert _validate(out) == []
+    with zipfile.ZipFile(out) as z:
+        md = z.read("modelDescription.xml").decode()
+    assert "\\x01" in md and "&lt;b&gt;&amp;amp;" in md and "\\u202e" in md
+    assert "\x01" not in md and "\u202e" not in md
 
 
 # ---------------------------------------------------------------- the equations, by hand
@@ -277,6 +294,34 @@ def test_co_simulation_reproduces_the_simulation_T02(dct_dir):
         scale = max(1.0, float(np.max(np.abs(ref[n]))))
         err = np.max(np.abs(got - ref[n][idx])) / scale
         assert err < CS_TOLERANCE, (n, err)
+
+
+
+@needs_cc
+@pytest.mark.full
+@pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
+def test_fmi2_upshifts_like_fmi3(tmp_path, dct_dir, fmi_type):
+    """The FMI 2.0 FMU, simulated by fmpy, gives the FMI 3.0 FMU's results on the upshift of
+    docs/fmu.md: the same C model behind both glues."""
+    from fmpy import simulate_fmu
+
+    out = tmp_path / "dct.fmu"
+    fmu.build("dct", out, "2")
+    d2 = compile_fmu(out, tmp_path)
+    w = 10.0 / 0.3
+    start = {"input.w": 12 * w, "output.w": w, "wheel.w": w}
+    commands = np.array(
+        [(0.0, 50.0, 2000.0, 0.0), (0.3, 50.0, 2000.0, 0.0), (0.6, 50.0, 0.0, 1500.0),
+         (1.5, 50.0, 0.0, 1500.0)],
+        dtype=[("time", float), ("motor.T_command", float), ("C1.capacity", float),
+               ("C2.capacity", float)])
+    names = ["input.w", "output.w", "C1.locked", "C2.locked", "vehicle.a", "C2.T"]
+    results = [simulate_fmu(str(d), fmi_type=fmi_type, start_values=start, input=commands,
+                            stop_time=1.5, output_interval=1e-3, relative_tolerance=1e-6,
+                            output=names) for d in (dct_dir, d2)]
+    for n in names:
+        assert np.array_equal(results[0][n], results[1][n]), n
+    assert bool(results[1]["C2.locked"][-1])
 
 
 # ---------------------------------------------------------------- docs/fmu.md

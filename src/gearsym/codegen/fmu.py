@@ -25,7 +25,7 @@ from xml.sax.saxutils import escape, quoteattr
 import sympy as sp
 
 from .. import __version__
-from ..errors import GearsymError
+from ..errors import GearsymError, printable
 from ..numeric.vehicle import load_vehicle
 from ..symbolic.model import analyze
 from ..symbolic.topology import HOUSING, Topology
@@ -97,7 +97,7 @@ class Variable:
 
     @property
     def description_attr(self) -> str:
-        return quoteattr(self.description)
+        return quoteattr(printable(self.description))
 
 
 def _unit_of(top: Topology, name: str) -> str:
@@ -297,7 +297,8 @@ def _use(top: Topology, name: str) -> str:
 
 def _xml_env():
     env = _environment()
-    env.filters["xml"] = lambda s: escape(str(s), {'"': "&quot;"})
+    # text from a topology file: no character XML 1.0 cannot hold (printable escapes them)
+    env.filters["xml"] = lambda s: escape(printable(s), {'"': "&quot;"})
     return env
 
 
