@@ -10,6 +10,7 @@ of each kind.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 import subprocess
@@ -40,17 +41,22 @@ from gearsym.numeric.vehicle import load_vehicle
 from gearsym.symbolic import theorems as symbolic_theorems
 
 
-def _lambert(coefficients: dict) -> dict:
-    """Eq:thm3adapt's c0, c1, c2 (and k) from the generated regular coefficients f0, f1, f2,
-    k, by the derivation's own relations (theorems.Sync.lambert, lambdified here)."""
+@functools.cache
+def _lambert_functions() -> dict:
+    """theorems.Sync.lambert's c0, c1, c2 lambdified once (a second each)."""
     sync = symbolic_theorems.theorems().sync
     args = (symbolic_theorems.F0, symbolic_theorems.F1, symbolic_theorems.F2,
             symbolic_theorems.K)
+    return {n: sp.lambdify(args, sync.lambert[n], "numpy") for n in ("c0", "c1", "c2")}
+
+
+def _lambert(coefficients: dict) -> dict:
+    """Eq:thm3adapt's c0, c1, c2 (and k) from the generated regular coefficients f0, f1, f2,
+    k, by the derivation's own relations (theorems.Sync.lambert, lambdified here)."""
     co = {key: np.asarray(coefficients[key], dtype=float) for key in ("f0", "f1", "f2", "k")}
     with np.errstate(all="ignore"):
-        out = {n: sp.lambdify(args, sync.lambert[n], "numpy")(co["f0"], co["f1"], co["f2"],
-                                                               co["k"])
-               for n in ("c0", "c1", "c2")}
+        out = {n: f(co["f0"], co["f1"], co["f2"], co["k"])
+               for n, f in _lambert_functions().items()}
     return {**out, "k": co["k"]}
 
 RTOL = 1e-9

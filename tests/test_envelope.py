@@ -234,3 +234,23 @@ def test_map_result_table_and_arrays():
     assert m["binding"].shape == (3, 2) and m.feasible.dtype == float
     # the coverage is the fraction of feasible cells
     assert m.coverage == pytest.approx(np.mean(m.feasible == 1.0))
+
+
+def test_map_dtd_refines_its_boundary_in_batches(monkeypatch):
+    """`map --dtd` is batched as `--accel` is (issue 20 item 6: the demand axis once refined
+    its boundary one point at a time, 33,802 integrations on a 40 x 41 map): Theorem 3's
+    held-torque phase is integrated in a handful of calls (the grid, then one per round of
+    the boundary's refinement), each for many points at once."""
+    from gearsym.numeric import theorem3
+
+    calls = []
+    real = theorem3.held_torque_batch
+
+    def spy(sh, motor, w_out0, *rest, **kw):
+        calls.append(np.size(w_out0))
+        return real(sh, motor, w_out0, *rest, **kw)
+
+    monkeypatch.setattr(theorem3, "held_torque_batch", spy)
+    m = gearsym.map("dbt", "2:1", speed_kmh="5:120:4", dtd="0:100:5")
+    assert np.isfinite(m.to_dict()["boundary"]["dtd_max_percent"]).any()  # refined
+    assert len(calls) <= 12 and sum(calls) > 20 * len(calls), calls
