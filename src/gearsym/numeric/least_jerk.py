@@ -49,8 +49,8 @@ from .ocp import (
     SPEED_PHASE_MAX,
     TOL,
     Phase,
-    _mode,
     casadi,
+    element_mode,
     parameters,
     phases_of,
 )
@@ -74,7 +74,7 @@ _EXTRA = ("T_o0", "T_o1", "a_r", "dw_per_a", "wo_scale", "a_scale")
 
 
 @dataclass
-class _Problem:
+class Problem:
     solver: object
     g_fun: object
     lbg: np.ndarray
@@ -86,13 +86,13 @@ class _Problem:
 
 
 def _param_names() -> tuple[str, ...]:
-    from .ocp import _PARAMS
+    from .ocp import PARAMS
 
-    return (*_PARAMS, *_EXTRA)
+    return (*PARAMS, *_EXTRA)
 
 
 @cache
-def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Problem:
+def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> Problem:
     """The least-jerk NLP of one phase structure (see the module's docstring); the last
     unknown is ``J / J_SCALE``."""
     ca = casadi()
@@ -119,8 +119,8 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
         xs.append(tau)
         nodes = [ca.SX.sym(f"x{ip}_{k}", NV) for k in range(ph.nodes)]
         xs.extend(nodes)
-        mA = _mode(ph.A, "A", one_way_A)
-        mB = _mode(ph.B, "B", one_way_B)
+        mA = element_mode(ph.A, "A", one_way_A)
+        mB = element_mode(ph.B, "B", one_way_B)
         h = tau / (ph.nodes - 1)
         dws, dwos = [], []
         for k, v in enumerate(nodes):
@@ -223,7 +223,7 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
     solver = ca.nlpsol("gearsym_least_jerk", "ipopt", nlp, opts)
     g_fun = ca.Function("g", [x, P], [gv])
     assert offsets_J == int(x.numel()) - 1
-    return _Problem(solver, g_fun, np.array(lbg, float), np.array(ubg, float), labels, phases,
+    return Problem(solver, g_fun, np.array(lbg, float), np.array(ubg, float), labels, phases,
                     offsets, int(x.numel()))
 
 
@@ -261,7 +261,7 @@ def _params(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle, dTdt_max: float
     return par
 
 
-def _bounds(prob: _Problem, par: dict, t_tr: float, inertia_max: float,
+def _bounds(prob: Problem, par: dict, t_tr: float, inertia_max: float,
             J_max: float | None):
     ws, Ts = par["w_scale"], par["T_scale"]
     lbx, ubx = np.full(prob.n_x, -np.inf), np.full(prob.n_x, np.inf)
@@ -281,13 +281,13 @@ def _bounds(prob: _Problem, par: dict, t_tr: float, inertia_max: float,
     return lbx, ubx
 
 
-def _guess(prob: _Problem, sh: Shift, sc: Scenario, par: dict, t_tr: float,
+def initial_guess(prob: Problem, sh: Shift, sc: Scenario, par: dict, t_tr: float,
            inertia: float) -> np.ndarray:
-    """The no-jerk start of :func:`gearsym.numeric.ocp._guess` with the output speed and the
+    """The no-jerk start of :func:`gearsym.numeric.ocp.initial_guess` with the output speed and the
     acceleration of Definition 1 and a jerk bound of 1 m/s^3."""
     from .ocp import NV as NV_OCP
-    from .ocp import _guess as ocp_guess
-    from .ocp import _problem as ocp_problem
+    from .ocp import build_problem as ocp_problem
+    from .ocp import initial_guess as ocp_guess
 
     op = ocp_problem(prob.phases, sh.off_one_way, sh.on_one_way)
     xo = ocp_guess(op, sh, sc, par, t_tr, inertia)
@@ -322,13 +322,13 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
         return JerkResult(None, "not started", 0, 0.0, math.inf, None,
                           "the scenario is beyond the motor's limits before the shift")
     phases = phases_of(sh, sc)
-    prob = _problem(phases, sh.off_one_way, sh.on_one_way)
+    prob = build_problem(phases, sh.off_one_way, sh.on_one_way)
     par = _params(sh, sc, motor, veh, dTdt_max)
     pv = np.array([par[k] for k in _param_names()])
     lbx, ubx = _bounds(prob, par, t_tr, max_sync_time or INERTIA_PHASE_MAX, J_max)
     starts = ([np.clip(x0, lbx, ubx)] if x0 is not None and x0.shape == (prob.n_x,)
               else [])
-    starts += [_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
+    starts += [initial_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
     elapsed, iterations = 0.0, 0
 
     def run(lbg: np.ndarray):
@@ -387,7 +387,7 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                       x if restored else None)
 
 
-def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -> dict:
+def _witness(prob: Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -> dict:
     """The shift IPOPT found, SI: phases and at every node the time, motor torque and speed,
     element torques and slips, output speed, vehicle acceleration and wheel load."""
     ws, Ts, wos, As = par["w_scale"], par["T_scale"], par["wo_scale"], par["a_scale"]

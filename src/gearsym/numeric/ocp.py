@@ -107,7 +107,7 @@ DOWNSHIFT = (Phase("hold in gear A", "stuck", "slip", 5),
 _GAINS = ("input/w_in", "input/dw_in", "input/w_out", "input/T_m", "input/T_o", "input/T_A",
           "input/T_B", "output/w_in", "output/w_out", "output/dw_out", "output/T_m",
           "output/T_o", "output/T_A", "output/T_B")
-_PARAMS = (*_GAINS, "r_A", "r_B", "k_A", "k_B", "w_out0", "a_out", "T_o", "T_A0", "P_max",
+PARAMS = (*_GAINS, "r_A", "r_B", "k_A", "k_B", "w_out0", "a_out", "T_o", "T_A0", "P_max",
            "T_max", "w_max", "dTdt_max", "sigma_A", "sigma_B", "w_scale", "T_scale")
 
 
@@ -138,7 +138,7 @@ def phases_of(sh: Shift, sc: Scenario, refine: int = 1) -> tuple[Phase, ...]:
     return tuple(Phase(p.name, p.A, p.B, (p.nodes - 1) * refine + 1, p.end) for p in phases)
 
 
-def _mode(mode: str, element: str, one_way: bool) -> str:
+def element_mode(mode: str, element: str, one_way: bool) -> str:
     """A one-way element cannot slip while carrying torque: where the phase lets an element
     slip, the off-going one-way element stays stuck and the on-coming one freewheels."""
     if one_way and mode == "slip":
@@ -147,7 +147,7 @@ def _mode(mode: str, element: str, one_way: bool) -> str:
 
 
 @dataclass
-class _Problem:
+class Problem:
     """The NLP of one phase structure: the CasADi solver, its constraint bounds and labels,
     and the layout of the unknowns."""
 
@@ -163,13 +163,13 @@ class _Problem:
 
 
 @cache
-def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Problem:
+def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> Problem:
     """Build (once per phase structure and element kinds) the collocation NLP: trapezoidal
     collocation of the input equation, the output equation at every node, the limits and the
     element laws, all in scaled unknowns (speeds / w_scale, torques / T_scale)."""
     ca = casadi()
-    P = ca.SX.sym("p", len(_PARAMS))
-    p = dict(zip(_PARAMS, ca.vertsplit(P)))
+    P = ca.SX.sym("p", len(PARAMS))
+    p = dict(zip(PARAMS, ca.vertsplit(P)))
     ws, Ts = p["w_scale"], p["T_scale"]
     xs, g, lbg, ubg, labels = [], [], [], [], []
     objective = 0
@@ -192,8 +192,8 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
             v = ca.SX.sym(f"x{ip}_{k}", NV)
             xs.append(v)
             nodes.append(v)
-        mA = _mode(ph.A, "A", one_way_A)
-        mB = _mode(ph.B, "B", one_way_B)
+        mA = element_mode(ph.A, "A", one_way_A)
+        mB = element_mode(ph.B, "B", one_way_B)
         h = tau / (ph.nodes - 1)
         dws = []
         for k, v in enumerate(nodes):
@@ -295,7 +295,7 @@ def _problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> _Pr
     g_fun = ca.Function("g", [x, P], [gv, ca.vertcat(*outs)])
     out_rows = np.array([i for i, lab in enumerate(labels)
                          if lab[0] == "no-jerk output equation"])
-    return _Problem(solver, g_fun, np.array(lbg, float), np.array(ubg, float), labels, phases,
+    return Problem(solver, g_fun, np.array(lbg, float), np.array(ubg, float), labels, phases,
                     offsets, int(x.numel()), out_rows)
 
 
@@ -339,7 +339,7 @@ def parameters(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> dict[s
     return {k: float(v) for k, v in values.items()}
 
 
-def _bounds(prob: _Problem, par: dict, t_tr: float, inertia_max: float):
+def _bounds(prob: Problem, par: dict, t_tr: float, inertia_max: float):
     """Bounds of the unknowns: each phase's duration, the motor speed and torque limits."""
     ws, Ts = par["w_scale"], par["T_scale"]
     lbx, ubx = np.full(prob.n_x, -np.inf), np.full(prob.n_x, np.inf)
@@ -357,7 +357,7 @@ def _bounds(prob: _Problem, par: dict, t_tr: float, inertia_max: float):
     return lbx, ubx
 
 
-def _guess(prob: _Problem, sh: Shift, sc: Scenario, par: dict, t_tr: float,
+def initial_guess(prob: Problem, sh: Shift, sc: Scenario, par: dict, t_tr: float,
            inertia: float = 0.3) -> np.ndarray:
     """A start for IPOPT: the motor speed from gear A's to gear B's over the inertia phase,
     the off-going torque handed over linearly in the transfer, the gear-B values (stuck_B)
@@ -410,14 +410,14 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
                          {"constraint": f"motor {what} limit before the shift", "phase": "",
                           "time_s": 0.0, "by": None, "unit": ""}, None)
     phases = phases_of(sh, sc, refine)
-    prob = _problem(phases, sh.off_one_way, sh.on_one_way)
+    prob = build_problem(phases, sh.off_one_way, sh.on_one_way)
     par = parameters(sh, sc, motor, dTdt_max)
-    pv = np.array([par[k] for k in _PARAMS])
+    pv = np.array([par[k] for k in PARAMS])
     lbx, ubx = _bounds(prob, par, t_tr, max_sync_time or INERTIA_PHASE_MAX)
     # a warm start, then a cold one; without a warm start, cold ones with a short and a long
     # inertia phase (two local searches at most)
     starts = [np.clip(x0, lbx, ubx)] if x0 is not None else []
-    starts += [_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
+    starts += [initial_guess(prob, sh, sc, par, t_tr, inertia) for inertia in (0.3, 1.5)]
     starts = starts[:2]
     elapsed, iterations, best = 0.0, 0, None
     for start in starts:
@@ -445,7 +445,7 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     return OcpResult(ok, status, iterations, elapsed, max_rel, worst, witness, x)
 
 
-def _time_of(prob: _Problem, x: np.ndarray, phase: str, k: int) -> float:
+def _time_of(prob: Problem, x: np.ndarray, phase: str, k: int) -> float:
     t0 = 0.0
     for ph, off in zip(prob.phases, prob.offsets):
         if ph.name == phase:
@@ -454,7 +454,7 @@ def _time_of(prob: _Problem, x: np.ndarray, phase: str, k: int) -> float:
     return float("nan")
 
 
-def _explain(prob: _Problem, x: np.ndarray, i: int, by: float, par: dict) -> dict:
+def _explain(prob: Problem, x: np.ndarray, i: int, by: float, par: dict) -> dict:
     """The most violated constraint at IPOPT's last point, in words and SI."""
     name, unit, key, phase, k = prob.labels[i]
     scale = {"T": par["T_scale"], "w": par["w_scale"], "P": par["P_max"]}[key]
@@ -462,7 +462,7 @@ def _explain(prob: _Problem, x: np.ndarray, i: int, by: float, par: dict) -> dic
             "by": by * scale, "unit": unit}
 
 
-def _witness(prob: _Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -> dict:
+def _witness(prob: Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -> dict:
     """The oracle's actuation, SI: each phase's start and end, and at every node the time,
     motor torque and speed, both element torques and slips and the output speed."""
     ws, Ts = par["w_scale"], par["T_scale"]
