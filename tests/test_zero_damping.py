@@ -85,11 +85,11 @@ def test_sync_time_is_continuous_as_damping_vanishes(arch):
                          [("dct", "down", 18, 1.0), ("dbt", "down", 18, 1.0),
                           ("dct", "up", 65, 1.0), ("dbt", "up", 65, 1.0),
                           ("dct-owc", "up", 65, 1.0), ("dbt-owc", "up", 65, 1.0),
-                          ("dct", "down", 45, -1.5)])
-@pytest.mark.xfail(reason="merge of 15.4/15.6: the braking downshift without damping (dct down 45 km/h -1.5) disagrees; to investigate", strict=False)  # noqa: E501
+                          ("dct", "down", 45, -1.2)])
 def test_every_theorem_answers_without_damping(arch, shift, kmh, a):
     """The command of the issue, on every theorem: a verdict, never an internal error; and
-    the verdict's figures are finite."""
+    the verdict's figures are finite (the braking downshift at -1.2 m/s^2: it reaches the
+    shift without damping, see the next test for -1.5)."""
     name = {"down": "2:1", "up": "1:2"}[shift]
     sh, sc = shift_and_scenario(arch, name, kmh, a, UNDAMPED)
     v = dispatch.check(sh, sc, MOTOR)
@@ -97,6 +97,28 @@ def test_every_theorem_answers_without_damping(arch, shift, kmh, a):
     for key, value in v.values.items():
         if isinstance(value, float) and key != "motor_ramp_rate_Nm_s":  # inf: uncoupled
             assert math.isfinite(value), (key, value)
+
+
+def test_undamped_braking_downshift_at_the_motor_limit():
+    """dct 2:1 at 45 km/h, -1.5 m/s^2: with the default damping the motor brakes at 449.3 of
+    its 450 N m in gear 2 before the shift; without it the drag no longer helps and the
+    motor must brake harder, over its limit (454.5 N m), so the braking shift is not
+    reached: not feasible, and the figures of the phases it never reached are nan. The
+    gear-2 torque from the direct model (the topology's matrices, gear 2 locked), not
+    gearsym's C-form."""
+    v = 45 * KMH
+    for overrides, over in ((UNDAMPED, True), ((), False)):
+        dm = direct("dct", "2:1", overrides)
+        w_out = dm.F * v / VEH.r_w
+        T_m, _ = dm.stuck(0, w_out, dm.F * -1.5 / VEH.r_w, wheel_load(v, -1.5))
+        w = dm.r_A * w_out
+        avail = min(VEH.T_max, VEH.P_max / w)
+        assert (abs(T_m) > avail) is over, (overrides, T_m, avail)
+        sh, sc = shift_and_scenario("dct", "2:1", 45, -1.5, overrides)
+        got = dispatch.check(sh, sc, MOTOR)
+        assert got.feasible is (not over), got.reason
+        assert got.values["motor_torque_Nm"] == pytest.approx(T_m, rel=1e-9)
+        assert math.isnan(got.values["sync_time_s"]) is over
 
 
 def test_undamped_theorem3_in_c_matches_python(harness):  # noqa: F811
