@@ -240,20 +240,31 @@ def test_unknown_names_get_a_did_you_mean(capsys):
     assert "P_mx=0.0" not in err  # no value the user never wrote
 
 
-@pytest.mark.xfail(reason="merge of 19.3: the cache counts only gearsym's own entries; the test's entry is not one", strict=False)  # noqa: E501
 def test_cache_takes_format_json(capsys, tmp_path, monkeypatch):
-    monkeypatch.setenv("GEARSYM_CACHE_DIR", str(tmp_path / "cache"))
+    """`gearsym cache --format json` counts the entries gearsym writes: an empty folder is 0
+    entries of 0 bytes; after `gearsym check FILE` (its own process, the cache folder in the
+    environment) it is the one derived module, named topology-<sha256>.py, and its size in
+    bytes (the folder's CACHEDIR.TAG is not an entry); `cache clear` removes it."""
+    import re
+
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("GEARSYM_CACHE_DIR", str(folder))
     assert main(["cache", "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert d == {"folder": str(tmp_path / "cache"), "entries": 0, "size_bytes": 0}
-    assert main(["ratios", str(ZF8)]) == 0  # derives zf8hp into the cache
-    capsys.readouterr()
-    assert main(["check", str(ZF8), "--shift", "1:2", "--speed", "30", "--accel", "1"]) == 0
-    capsys.readouterr()
+    assert d == {"folder": str(folder), "entries": 0, "size_bytes": 0}
+    simpson = ROOT / "docs" / "topologies" / "simpson.toml"
+    subprocess.run([sys.executable, "-m", "gearsym", "check", str(simpson), "--shift", "1:2",
+                    "--speed", "30", "--accel", "1"], check=True, capture_output=True)
+    entries = [p for p in folder.iterdir()
+               if p.is_file() and re.fullmatch(r"topology-[0-9a-f]{64}\.py", p.name)]
+    assert len(entries) == 1
     assert main(["cache", "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    files = [p for p in (tmp_path / "cache").rglob("*") if p.is_file()]
-    assert d["entries"] >= 1 and d["size_bytes"] == sum(p.stat().st_size for p in files)
+    assert d == {"folder": str(folder), "entries": 1,
+                 "size_bytes": entries[0].stat().st_size}
+    assert main(["cache", "clear", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["removed"] == 1
+    assert not entries[0].exists()
 
 
 def test_trajectory_says_when_the_shift_starts(capsys):
