@@ -57,7 +57,7 @@ def test_the_notebooks_verdict_is_the_command_lines(executed, tmp_path, capsys):
     toml = src.split('TOPOLOGY = """', 1)[1].split('"""', 1)[0]
     path = tmp_path / "my_dbt.toml"
     path.write_text(toml)
-    assert main(["check", str(path), "--shift", "1:2", "--speed", "65", "--accel", "1.0",
+    assert main(["check", str(path), "--shift", "1:2", "--speed", "65", "--accel", "1.1",
                  "--format", "json"]) == 0
     cli = json.loads(capsys.readouterr().out)
     out = next(_text(c) for c in executed.cells if "feasible:" in _text(c))
@@ -92,12 +92,14 @@ def test_the_notebook_uses_the_public_api_only(executed):
         assert name in code, name
 
 
-@pytest.mark.xfail(reason="merge of 15.3: the notebook's NOT-feasible example became feasible with the best transfer", strict=False)  # noqa: E501
 def test_the_notebook_explains_the_verdict_and_what_makes_it_feasible(executed, tmp_path):
     """After 'NOT feasible' the notebook says why (Theorem 2: Delta_S reverses in the
     transfer) and shows two changes that make the shift feasible: the largest feasible
     acceleration (check on either side of it, recomputed here) and a stronger motor; the
-    trajectory with that motor never saturates, with the paper's 200 kW it does."""
+    trajectory with that motor never saturates, with the paper's 200 kW it does. The
+    example is 65 km/h and 1.1 m/s^2 (1 m/s^2 became feasible with Theorem 2's best
+    transfer, issue 15.3): check's Delta_S ends negative at 200 kW and positive
+    at 250 kW."""
     import gearsym
 
     text = "\n".join(c.source for c in executed.cells if c.cell_type == "markdown")
@@ -110,8 +112,12 @@ def test_the_notebook_explains_the_verdict_and_what_makes_it_feasible(executed, 
     a_max = float(re.search(r"at 65 km/h: ([\d.]+) m/s\^2", out).group(1))
     assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max - 0.01).feasible is True
     assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max + 0.01).feasible is False
-    assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.0).feasible is False
-    assert "250 kW motor instead of 200 kW: feasible = True" in out
+    weak = gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.1)
+    strong = gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.1, params={"P_max": 250e3})
+    assert weak.feasible is False and weak.theorem == "2" and a_max < 1.1
+    assert weak.values["delta_s_rad_s"] < 0 < strong.values["delta_s_rad_s"]
+    assert strong.feasible is True
+    assert "1.1 m/s^2 with a 250 kW motor instead of 200 kW: feasible = True" in out
     sat = next(_text(c) for c in executed.cells if "saturated for" in _text(c))
     got = dict(re.findall(r"(\d+) kW: motor saturated for ([\d.]+) s", sat))
     assert float(got["200"]) > 0 and float(got["250"]) == 0.0

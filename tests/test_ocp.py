@@ -166,15 +166,24 @@ def hand_downshift(v_kmh: float, dtd: float, horizon: float = 5.0) -> bool | Non
     return bool(T_m <= min(T_max, P_max / (i1 * w_out)) and i1 * w_out <= w_max)
 
 
-@pytest.mark.xfail(reason="merge of 15.4: Theorem 3 now decides the cell that had no theorem", strict=False)  # noqa: E501
 def test_a_downshift_without_a_theorem_is_decided_by_the_oracle():
-    assert hand_downshift(40.0, 0.8) is True  # the construction above makes it
-    th = gearsym.check("dct", "down", speed_kmh=40.0, dtd=80.0)
-    assert th.feasible is None  # no theorem applies (beyond the torque-limited region)
-    v = gearsym.check("dct", "down", speed_kmh=40.0, dtd=80.0, method="auto")
+    """dct 2:1 at 105 km/h and -0.4 m/s^2, the one cell of the dct 2:1 accel map
+    (5:120:24 km/h, -2:3:26 m/s^2) where no theorem gives a verdict (Theorem 3's premise,
+    the off-going clutch only braking, fails): ``method="auto"`` hands it to the oracle,
+    which finds no shift. By hand: gear 1 turns the motor at i_1 w_out > w_max, and w_out
+    falls at a/r_w, so gear 1 is within the speed limit only after (v - w_max r_w/i_1)/|a|
+    = 20.5 s, past the oracle's longest downshift (0.5 s before the transfer, 0.2 s of
+    transfer, 5 s of inertia phase, 0.05 s of hold: under 10 s): it cannot end in gear 1."""
+    v_kmh, a = 105.0, -0.4
+    w0, a_o = v_kmh / 3.6 / r_w, a / r_w
+    assert i1 * (w0 + a_o * 10.0) > w_max and i2 * w0 < w_max
+    th = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a)
+    assert th.feasible is None and th.theorem == "3", th.reason
+    v = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a, method="auto")
     assert v.values["method"] == "ocp"
-    assert v.feasible is True, v.reason
-    replay(v.values["witness"], 40.0, v.values["scenario"]["accel_mps2"], i2, i1)
+    assert v.feasible is False, v.reason
+    assert v.values["ocp"]["max_violation"] > 1e-3
+    assert v.values["witness"] is None
 
 
 def test_auto_keeps_the_theorem_where_it_decides():
