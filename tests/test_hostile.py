@@ -1012,23 +1012,50 @@ def test_set_names_are_not_folded(capsys, argv):
     refused(argv, capsys, "unknown", "\uff42eta2", "did you mean 'beta2'")
 
 
-@pytest.mark.xfail(reason="merge: sweep's default is now a Dask cluster of threads; the test was written for processes", strict=False)  # noqa: E501
-def test_ctrl_c_to_the_process_group_of_a_sweep(tmp_path):
-    """Ctrl-C in a terminal reaches the whole process group, Dask's worker processes too:
-    only gearsym answers (exit 130, one line last), and no worker prints a traceback."""
-    import signal
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
+
+@pytest.mark.parametrize("workers", [
+    pytest.param([], id="threads"),  # the default: a local cluster of threads
+    pytest.param(["--workers", "2"], id="processes", marks=pytest.mark.full),
+])
+def test_ctrl_c_to_the_process_group_of_a_sweep(tmp_path, workers):
+    """Ctrl-C in a terminal reaches the whole process group (Dask's worker processes too,
+    with --workers): only gearsym answers, exit 130 and one line after the progress (no
+    traceback, no worker's log), --out is not left half-written (nothing there), and no
+    process of the group is left behind."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-c", MAIN, "sweep", "dct", "--shift", "1:2",
                              "--speed", "10:100:50", "--accel", "0:2:50", "--vary",
-                             "P_max=150e3:250e3:40"], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                             "P_max=150e3:250e3:40", "--out", str(out), *workers], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env=os.environ | {"GEARSYM_PROGRESS": "1"})
     seen = ""
-    while "sweep [" not in seen:
-        ch = proc.stderr.read(1)
-        assert ch, (seen, proc.wait())
-        seen += ch
-    os.killpg(proc.pid, signal.SIGINT)
-    rest = proc.stderr.read()
-    assert proc.wait(timeout=120) == 130, seen + rest
-    assert rest.rstrip("\n").split("\n")[-1].startswith("gearsym: interrupted"), rest
-    assert "Traceback" not in rest and "WARNING" not in rest and "ERROR" not in rest, rest
+    try:
+        while "sweep [" not in seen:
+            ch = proc.stderr.read(1)
+            assert ch, (seen, proc.wait())
+            seen += ch
+        os.killpg(proc.pid, signal.SIGINT)
+        rest = proc.stderr.read()
+        assert proc.wait(timeout=120) == 130, seen + rest
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    lines = [x for x in (seen + rest).replace("\r", "\n").split("\n")
+             if x.strip() and "sweep [" not in x]
+    assert len(lines) == 1 and lines[0].startswith("gearsym: interrupted"), rest
+    assert not out.exists() or not any(out.iterdir()), list(out.iterdir())
+    for _ in range(100):  # the workers go with the nanny: a bound, not a timing
+        if not _group_alive(proc.pid):
+            break
+        time.sleep(0.1)
+    assert not _group_alive(proc.pid)
