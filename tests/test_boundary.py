@@ -151,46 +151,49 @@ def test_theorem1_boundary_is_the_eq_pttr_root_on_a_coarse_grid():
 
 
 # ------------------------------------------------------------------ the narrow band
-def _band_by_check(arch, shift, kmh, params, lo, hi, n):
-    """The feasible demands of a fine scan of check, each end refined by bisection on check."""
-    def ok(d):
-        return gearsym.check(arch, shift, speed_kmh=kmh, dtd=float(d), params=params
-                             ).feasible is True
-
-    xs = np.linspace(lo, hi, n)
-    f = np.array([ok(x) for x in xs])
-    assert f.any()
-    j0, j1 = int(np.argmax(f)), int(len(f) - 1 - np.argmax(f[::-1]))
-    assert f[j0:j1 + 1].all()  # one band
-
-    def edge(good, bad):
-        while abs(good - bad) > 1e-6:
-            mid = 0.5 * (good + bad)
-            good, bad = (mid, bad) if ok(mid) else (good, mid)
-        return good
-
-    return edge(xs[j0], xs[j0 - 1]), edge(xs[j1], xs[j1 + 1])
+#: docs/envelope.md's narrow band: dct-owc 1:2 at 74 km/h with P_max = 100 kW (gear 1 at
+#: 823 of 838 rad/s at the end of the transfer) is feasible only between the acceleration
+#: at which the one-way clutch of gear 1 carries no torque and the Eq:Pttr root at 100 kW,
+#: about 0.32 m/s^2 wide: a -2.5:3 m/s^2 grid of 11 values (step 0.55) has no feasible cell.
+BAND = ("dct-owc", "1:2", 74.0, {"P_max": 100e3})
 
 
-@pytest.mark.xfail(reason="merge of 15.4: the example's column is decided everywhere now (light demand is a braking shift, Theorem 3 integrated past the corner); a new narrow-band case is owed", strict=False)  # noqa: E501
+def band_edges(kmh: float = 74.0, P_max: float = 100e3) -> tuple[float, float]:
+    """The band's ends from the paper's equations (brentq): the lower where Eq:dct2's clutch
+    torque in gear 1 (locked) is 0, below which the one-way clutch would carry negative
+    torque; the upper where Eq:Pttr needs exactly w_in min(T_max, P_max / w_in)."""
+    p = dict(load_module("dct-owc").PARAMETERS)
+    v = kmh * KMH
+    lo = brentq(lambda a: locked(p, 1, v, a)[1], -2.5, 3.0, xtol=1e-14, rtol=1e-14)
+
+    def slack(a):
+        w_in = p["i1"] * (v + a * T_TR) / VEH.r_w
+        return w_in * t_avail(w_in, P_max=P_max) - eq_pttr(p, v, a)
+
+    return lo, brentq(slack, lo, 3.0, xtol=1e-14, rtol=1e-14)
+
+
 def test_band_narrower_than_the_grid_step_is_found():
-    """docs/envelope.md: the dct's 2:1 at 30 km/h with P_max = 150 kW and m = 8000 kg is
-    feasible only in a band between 0 % (the off-going clutch would have to drive) and about
-    9 % (the motor leaves its torque-limited region): a 0-100 % grid of 11 values has no
-    feasible cell, yet the boundary finds both edges of the band, as check's own bisection
-    does, and the same on a grid 100 times finer."""
-    params = {"P_max": 150e3, "m": 8000.0}
-    coarse = gearsym.map("dct", "2:1", speed_kmh=[30.0], dtd=(0.0, 100.0, 11), params=params)
+    """docs/envelope.md: the band above (:data:`BAND`, edges by hand) is narrower than the
+    step of an 11-value grid, which has no feasible cell; the boundary finds both edges on
+    that grid and on one 100 times finer, check is feasible just inside and not outside."""
+    arch, shift, kmh, params = BAND
+    lo, hi = band_edges()
+    assert 0.25 < hi - lo < 0.55 / 1.5
+    coarse = gearsym.map(arch, shift, speed_kmh=[kmh], accel=(-2.5, 3.0, 11), params=params)
     assert not (coarse.feasible == 1.0).any()
-    lo, hi = _band_by_check("dct", "2:1", 30.0, params, 0.0, 12.0, 49)
-    assert 0.3 < lo < 1.0 and 8.0 < hi < 9.5
     for n in (11, 1001):
-        b = gearsym.boundary("dct", "2:1", speed_kmh=[30.0], dtd=(0.0, 100.0, n),
+        b = gearsym.boundary(arch, shift, speed_kmh=[kmh], accel=(-2.5, 3.0, n),
                              params=params, tol=1e-4)
-        assert b["dtd_max_percent"][0] == pytest.approx(hi, abs=2e-4), n
-        assert b["dtd_min_percent"][0] == pytest.approx(lo, abs=2e-4), n
+        assert b["accel_max_mps2"][0] == pytest.approx(hi, abs=1e-4), n
+        assert b["accel_min_mps2"][0] == pytest.approx(lo, abs=1e-4), n
         assert not b["max_at_range_end"][0] and not b["min_at_range_end"][0]
-    assert coarse.boundary["dtd_max_percent"][0] == pytest.approx(hi, abs=2e-3)
+    assert coarse.boundary["accel_max_mps2"][0] == pytest.approx(hi, abs=1e-3)
+    assert coarse.boundary["accel_min_mps2"][0] == pytest.approx(lo, abs=1e-3)
+    for a, want in ((lo + 1e-3, True), (hi - 1e-3, True), (lo - 1e-3, False),
+                    (hi + 1e-3, False)):
+        assert (gearsym.check(arch, shift, speed_kmh=kmh, accel=a, params=params).feasible
+                is True) == want, a
 
 
 # ------------------------------------------------------------------ every shift, against check

@@ -284,26 +284,29 @@ def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params,
         assert (rc == AT_END) == bool(py[f"{side}_at_range_end"][i]), where
 
 
-@pytest.mark.xfail(reason="merge of 15.4: the docs example no longer has a narrow band; a new case is owed", strict=False)  # noqa: E501
 def test_narrow_band_of_docs_envelope_in_c_and_python(harness):
-    """docs/envelope.md: the dct's 2:1 at 30 km/h, P_max = 150 kW, m = 8000 kg, is feasible
-    only from about 0.6 to 8.8 % demand; on a 0-100 % range the C and gearsym.boundary on an
-    11-value grid (no feasible cell) give the same two edges, and check agrees."""
-    params = {"P_max": 150e3, "m": 8000.0}
-    case = Case("dct", "2:1", params)
-    py = gearsym.boundary("dct", "2:1", speed_kmh=[30.0], dtd=(0.0, 100.0, 11),
-                          params=params, tol=PY_TOL)
-    got = run_harness(harness, [case.request(op, 30 * KMH, 0.0, 1.0, C_TOL)
-                                for op in ("D", "E")])
-    for (rc, x), side in zip(got, ("max", "min")):
+    """docs/envelope.md: dct-owc 1:2 at 74 km/h with P_max = 100 kW is feasible only from
+    about -0.234 to 0.086 m/s^2 (the edges by hand in test_boundary.band_edges: the one-way
+    clutch's zero torque, the Eq:Pttr root); on the -2.5:3 m/s^2 range the C and
+    gearsym.boundary on an 11-value grid (no feasible cell) give the same two edges, the
+    hand ones, and check agrees on either side."""
+    from test_boundary import BAND, band_edges
+
+    arch, shift, kmh, params = BAND
+    case = Case(arch, shift, params)
+    want = band_edges(kmh, params["P_max"])
+    py = gearsym.boundary(arch, shift, speed_kmh=[kmh], accel=(-2.5, 3.0, 11), params=params,
+                          tol=PY_TOL)
+    got = run_harness(harness, [case.request(op, kmh * KMH, -2.5, 3.0, C_TOL)
+                                for op in ("N", "M")])
+    for (rc, x), side, edge in zip(got, ("min", "max"), want):
         assert rc == FOUND, side
-        assert x / PERCENT == pytest.approx(py[f"dtd_{side}_percent"][0],
-                                            abs=PY_TOL + C_TOL / PERCENT), side
-    (_, hi), (_, lo) = got
-    assert 0.003 < lo < 0.01 < 0.08 < hi < 0.095
-    for d, want in ((lo / PERCENT + 0.01, True), (hi / PERCENT - 0.01, True),
-                    (lo / PERCENT - 0.01, False), (hi / PERCENT + 0.01, False)):
-        assert (case.check(30.0, dtd=d) is True) == want, d
+        assert x == pytest.approx(py[f"accel_{side}_mps2"][0], abs=PY_TOL + C_TOL), side
+        assert x == pytest.approx(edge, abs=C_TOL), side
+    (_, lo), (_, hi) = got
+    assert hi - lo < 0.55  # the 11-value grid's step
+    for a, ok in ((lo + 0.01, True), (hi - 0.01, True), (lo - 0.01, False), (hi + 0.01, False)):
+        assert (case.check(kmh, accel=a) is True) == ok, a
 
 
 def test_theorem1_boundary_is_the_closed_form_root(harness):
