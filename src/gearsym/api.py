@@ -152,7 +152,7 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
           dtd: float | None = None, transfer_time: float = 0.2, vehicle=None,
           params: Mapping[str, float] | None = None,
           max_sync_time: float | None = None, transfer_profile: str = "rate-limited",
-          method: str = "theorem"):
+          method: str = "theorem", certify: bool = False):
     """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
     check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
 
@@ -168,6 +168,8 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     ``theorem``, ``reason``, ``values``; ``to_dict()`` is the JSON of ``check``.
     ``transfer_profile``: Theorem 2's torque transfer inside ``transfer_time``, the best
     admissible one (``"rate-limited"``) or the paper's linear ramp (``"linear"``).
+    ``certify``: replay the verdict's witness (``Verdict.witness``) with the forward hybrid
+    simulation and add ``certified`` and ``certification`` to its values (docs/certify.md).
     """
     from .numeric.check import check as run
 
@@ -182,6 +184,10 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
 
         v = decide(s.shift, s.scenario, s.motor, v, method, transfer_time,
                    s.vehicle.dTdt_max, max_sync_time)
+    if certify:
+        from .numeric.certify import attach
+
+        attach(v, s)
     v.parameters = s.parameters()
     return v
 

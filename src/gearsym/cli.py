@@ -273,7 +273,12 @@ def cmd_check(args: argparse.Namespace) -> None:
         v = decide(s.shift, s.scenario, s.motor, v, args.method, args.transfer_time,
                    s.vehicle.dTdt_max, args.max_sync_time)
     v.parameters = s.parameters()
+    if args.certify:
+        from .numeric.certify import attach
+
+        attach(v, s)
     if args.format == "json":
+        v.witness  # noqa: B018 (built for the JSON: the actuation behind "feasible")
         _emit_json(v.to_dict())
         return
     from .numeric.check import value_lines
@@ -292,11 +297,21 @@ def cmd_check(args: argparse.Namespace) -> None:
         print(f"  {v.reason}")
         for line in text_lines(v):
             print(f"  {line}")
+        _certify_lines(v)
         return
     print(f"no-jerk gearshift: {verdict} ({label})")
     print(f"  {v.reason}")
     for line in value_lines(v):
         print(f"  {line}")
+    _certify_lines(v)
+
+
+def _certify_lines(v) -> None:
+    if "certification" in v.values:
+        from .numeric.certify import text_lines
+
+        for line in text_lines(v.values["certification"]):
+            print(f"  {line}")
 
 
 # ---------------------------------------------------------------- parser
@@ -448,6 +463,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "oracle (ocp: direct collocation with CasADi/IPOPT, the gearsym[ocp] "
                         "extra; the theorem's verdict is shown beside it), or auto (the "
                         "oracle only where no theorem gives a verdict)")
+    p.add_argument("--certify", action="store_true",
+                   help="replay the verdict's witness with the forward hybrid simulation "
+                        "(stick/slip, one-way elements) and report whether it certifies the "
+                        "verdict, with the replay's deviations and the use of every limit "
+                        "(docs/certify.md)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
@@ -494,6 +514,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("theorem", "ocp"), default="theorem",
                    help="the theorems' construction (default) or the optimal-control "
                         "oracle's witness (gearsym[ocp]; docs/certify.md)")
+    p.add_argument("--witness", action="store_true",
+                   help="write and draw the construction as `check` samples its witness "
+                        "(a few hundred samples, each phase boundary twice; the JSON key "
+                        "witness of check) instead of every millisecond")
     p.set_defaults(func=cmd_trajectory)
 
     p = sub.add_parser("cache", help="the folder of derived topology modules",
@@ -583,6 +607,11 @@ def cmd_trajectory(args: argparse.Namespace) -> None:
     else:
         tr = trajectory.for_setup(s.shift, s.scenario, s.motor, args.transfer_time,
                                   s.vehicle.dTdt_max, transfer_profile=args.transfer_profile)
+        if args.witness:  # the same construction, as check's witness samples it
+            from .numeric import certify
+
+            tr = certify.to_trajectory(s.shift, s.scenario, s.motor, certify.from_trajectory(
+                s.shift, s.scenario, tr), offset=trajectory.PRE)
     name = tr.name
     if args.out is not None:
         from .paper import plots

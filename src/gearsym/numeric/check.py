@@ -64,6 +64,8 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         "speed_kmh": sc.v0 / KMH, "accel_mps2": sc.a, "dtd_percent": 100 * sc.dtd,
         "wheel_load_Nm": sc.T_o, "road_load_Nm": sc.T_v, "motor_speed_rad_s": w_in0,
         "motor_torque_Nm": sc.T_m0, "motor_torque_available_Nm": motor.T_avail(w_in0)}}
+    if v.feasible:  # the witness, built only when asked for (map never is)
+        v.witness_builder = _witness_builder(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     reached = "the braking shift (scenario 3)" if which == "regen" else f"Theorem {which}"
     if w_in0 > motor.w_max:
         v.feasible = False
@@ -79,6 +81,15 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
                     f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts, so "
                     f"{reached} is not reached.")
     return v
+
+
+def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,
+                     transfer_profile: str):
+    def build() -> dict:
+        from .certify import witness
+
+        return witness(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
+    return build
 
 
 def shift_end(which: str, values: dict, t_tr: float) -> float | None:
@@ -191,8 +202,8 @@ def value_lines(v: Verdict) -> list[str]:
     fields.setdefault("delta_m_max_rad_s", float("nan"))
     out = []
     for key, value in v.values.items():
-        if key == "scenario":
-            continue
+        if key in ("scenario", "witness", "certified", "certification"):
+            continue  # the witness and its replay have lines of their own (certify.py)
         if key == "motor_limits":  # regen: required and available, gear by gear
             out.extend(_limit_lines(value))
             continue

@@ -22,13 +22,22 @@ HOLD_MARGIN = 1.5  # capacity / planned reaction while an element is meant to st
 HOLD_OFFSET = 20.0  # N m added to that capacity
 
 
-def commands(tr: Trajectory) -> tuple:
-    """(motor torque, capacity A, capacity B) as functions of time, and the phase breaks."""
-    slip_tol = 1e-6 * (1 + np.abs(tr.w_in))
-    stuck_A = np.abs(tr.w_in - tr.r_A * tr.w_out) < slip_tol
-    stuck_B = np.abs(tr.w_in - tr.r_B * tr.w_out) < slip_tol
-    cap_A = np.where(stuck_A, HOLD_MARGIN * np.abs(tr.T_A) + HOLD_OFFSET, np.abs(tr.T_A))
-    cap_B = np.where(stuck_B, HOLD_MARGIN * np.abs(tr.T_B) + HOLD_OFFSET, np.abs(tr.T_B))
+def commands(tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
+    """(motor torque, capacity A, capacity B) as functions of time, and the phase breaks.
+    ``stuck``: where each element is meant to stay stuck (per sample, bool, or a hold fraction
+    in [0, 1] that ramps the holding margin in; default: where the trajectory's slip is
+    zero)."""
+    if stuck is None:
+        slip_tol = 1e-6 * (1 + np.abs(tr.w_in))
+        stuck_A = np.abs(tr.w_in - tr.r_A * tr.w_out) < slip_tol
+        stuck_B = np.abs(tr.w_in - tr.r_B * tr.w_out) < slip_tol
+    else:
+        stuck_A, stuck_B = stuck
+    # a hold fraction f in [0, 1] (True = 1) blends the planned torque into the holding
+    # capacity: |T| + f ((HOLD_MARGIN - 1) |T| + HOLD_OFFSET)
+    cap_A, cap_B = (np.abs(T) + np.asarray(f, float) * ((HOLD_MARGIN - 1) * np.abs(T)
+                                                        + HOLD_OFFSET)
+                    for T, f in ((tr.T_A, stuck_A), (tr.T_B, stuck_B)))
 
     def interp(y):
         return lambda t: float(np.interp(t, tr.t, y))
@@ -37,16 +46,23 @@ def commands(tr: Trajectory) -> tuple:
     return interp(tr.T_m), interp(cap_A), interp(cap_B), breaks
 
 
-def run(s: Setup, tr: Trajectory) -> tuple[simulate.SimResult, dict]:
+def run(s: Setup, tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None,
+        dt: float = 1e-3, every_sample: bool = False) -> tuple[simulate.SimResult, dict]:
     """Simulate the shift of ``tr`` forward; returns the result and its metrics, with how far
-    the simulation strays from the trajectory."""
-    T_m, cap_A, cap_B, breaks = commands(tr)
+    the simulation strays from the trajectory. ``stuck`` as for :func:`commands`; ``dt`` the
+    output sampling (s); ``every_sample``: restart the integration at every sample of the
+    (piecewise-linear) commands, where the stuck elements are checked again, not only at the
+    phase breaks (a stuck element whose reaction leaves its capacity from equality at a
+    phase's start is released at the next sample at the latest)."""
+    T_m, cap_A, cap_B, breaks = commands(tr, stuck)
+    if every_sample:
+        breaks = sorted(set(breaks) | {float(x) for x in tr.t[1:-1]})
     # The trajectory's shift starts at the scenario's state after its gear-A lead-in, so the
     # simulation starts where the trajectory does.
     start = replace(s.scenario, w_out0=float(tr.w_out[0]))
     y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle, start)
     res = simulate.simulate(s.shift, s.vehicle, T_m, cap_A, cap_B, (0.0, float(tr.t[-1])), y0,
-                            stuck=("A",), breaks=breaks, dt=1e-3)
+                            stuck=("A",), breaks=breaks, dt=dt)
     m = simulate.metrics(res, s.scenario.a)
     w_plan = np.interp(res.t, tr.t, tr.w_in)
     m["max_motor_speed_error_rad_s"] = float(np.max(np.abs(res.w_in - w_plan)))

@@ -32,6 +32,11 @@ from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shi
 DT = 1e-3  # s, sampling of the trajectories
 PRE = 0.05  # s in gear A before the shift starts (the paper's figures)
 POST = 0.05  # s in gear B after it ends
+#: Theorem 2's witness: the transfer starts this share of the way from the smallest
+#: sufficient Delta_M to the largest reachable one
+VERDICT_MARGIN = 0.1
+#: s, the longest inertia phase of a downshift (Theorem 3 and the braking shift look 60 s)
+SYNC_HORIZON = 60.0
 
 
 @dataclass
@@ -171,7 +176,19 @@ class _Builder:
         r = self.sh.consts["r_A" if gear == "A" else "r_B"]
         last = self.parts[-1]
         t0, w0 = last["t"][-1], last["w_in"][-1]
-        dw0 = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2])
+        if len(last["t"]) >= 2:
+            dw0 = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2])
+        else:  # a phase of one sample (a transfer shorter than DT): across the phases
+            before = self.parts[-2]
+            dw0 = (w0 - before["w_in"][-1]) / (t0 - before["t"][-1])
+        free = "T_B" if released == "A" else "T_A"
+        if abs(last[f"T_{released}"][-1]) <= 1e-9 * (1 + abs(last["T_m"][-1])):
+            # the slope the last motor torque gives with the released element at 0 (exact;
+            # a difference of the last two samples is not, after a transfer of a few ms),
+            # so that the motor torque is continuous at the phase's start
+            dw0 = float(solve_phase(self.sh, self.sc, {
+                "w_in": w0, "w_out": self.w_out(t0), "T_m": last["T_m"][-1],
+                f"T_{released}": 0.0}, ("dw_in", free))["dw_in"])
         x = (t - t0) / duration
         # cubic Hermite: w(0) = w0, w'(0) = dw0, w(1) = target, w'(1) = target slope
         w1, dw1 = r * self.w_out(t0 + duration), r * self.sc.a_out
@@ -181,7 +198,6 @@ class _Builder:
             3 * x**2 - 2 * x
         w = h00 * w0 + h10 * duration * dw0 + h01 * w1 + h11 * duration * dw1
         dw = (d00 * w0 + d01 * w1) / duration + d10 * dw0 + d11 * dw1
-        free = "T_B" if released == "A" else "T_A"
         sol = solve_phase(self.sh, self.sc, {"w_in": w, "dw_in": dw, "w_out": self.w_out(t),
                                              f"T_{released}": 0.0}, ("T_m", free))
         zero = np.zeros_like(t)
@@ -257,13 +273,17 @@ class _Builder:
 
 # ------------------------------------------------------------------ strategies
 def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-                    t_end: float = 0.50, name: str = "T01", caption: str = "") -> Trajectory:
+                    t_end: float = 0.50, name: str = "T01", caption: str = "",
+                    within_limits: bool = False) -> Trajectory:
     """Theorem 1's only trajectory (Fig. T01): torque phase at gear-A speed with the on-coming
     torque rising smoothly to its gear-B value, then the inertia phase to gear-B speed."""
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
     b.torque_phase_at("A", t_tr, ramp="B")
-    b.inertia_to("B", t_end - PRE - t_tr, released="A")  # the paper's timeline: ends at 0.5 s
+    if within_limits:  # check's witness: the inertia phase as long as the motor needs
+        b.inertia_within_limits("B", "A", t_end - PRE - t_tr)
+    else:
+        b.inertia_to("B", t_end - PRE - t_tr, released="A")  # the paper's timeline: 0.5 s
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
                                    "transfer_time_s": t_tr})
@@ -272,16 +292,23 @@ def one_way_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT
 def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                      dTdt_max: float = DEFAULT_DTDT_MAX, delta_m: float | None = None,
                      inertia: float = 0.2, name: str = "T02", caption: str = "",
-                     profile: str = "linear") -> Trajectory:
+                     profile: str = "linear", start: str = "midway") -> Trajectory:
     """Theorem 2's strategy (Figs. T02, Trajectory): speed phase at the motor limit to
     Delta_M, torque transfer with T_A falling to 0, inertia phase to gear B. ``profile``
     ``"linear"`` (the paper's figures): T_A ramped linearly over t_tr; ``"rate-limited"``
     (``check``'s default): over the duration of the rate-limited transfer from that start
-    (:func:`.theorem2.rate_limited`; its average rate, exact where the rate is constant)."""
+    (:func:`.theorem2.rate_limited`; its average rate, exact where the rate is constant).
+    ``start``: where the transfer starts without ``delta_m``: ``"midway"`` (the paper's
+    figures) between the smallest sufficient Delta_M and the largest reachable, or
+    ``"verdict"`` (``check``'s witness) just past the smallest sufficient one, the verdict's
+    own transfer (with a margin of :data:`VERDICT_MARGIN` of that range, so that the
+    off-going element does not end its transfer exactly at lock, Delta_S = 0), or
+    ``"smallest"``, at it."""
     m = theorem2_model(sh, sc, motor, dTdt_max)
     dm_max, required, _, _, _ = theorem2_search(m, t_tr, profile=profile)
     if delta_m is None:
-        delta_m = dm_max if required is None else 0.5 * (required + dm_max)
+        share = {"midway": 0.5, "verdict": VERDICT_MARGIN, "smallest": 0.0}[start]
+        delta_m = dm_max if required is None else required + share * (dm_max - required)
         if required is not None and delta_s(m, delta_m, t_tr, profile)[1] < 0:  # not monotone
             delta_m = required
     delta_m = min(delta_m, dm_max)
@@ -300,8 +327,18 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
         d_tr = rate_limited(m, t1 - t_s0, b.parts[-1]["w_in"][-1], t_tr)[2]
         if not 1e-9 < d_tr <= t_tr:  # no admissible transfer fits (or degenerate): the window
             d_tr = t_tr
+    def ramp(t):
+        return T_A1 * max(0.0, 1 - (t - t1) / d_tr)
+    if profile == "rate-limited" and 1e-9 < d_tr <= t_tr:
+        # the transfer's own T_A(t), each element at most at dTdt_max (a straight line over
+        # its duration is its average rate only, and exceeds the limit where the rate varies)
+        tk, uk = rate_limited_path(m, t1 - t_s0, b.parts[-1]["w_in"][-1])
+        d_tr = float(tk[-1] - tk[0])
+
+        def ramp(t):  # noqa: F811 (the rate-limited path replaces the straight line)
+            return float(np.interp(t - t_s0, tk, uk))
     b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
-                lambda t, w: {"T_A": T_A1 * max(0.0, 1 - (t - t1) / d_tr)}, "T_B")
+                lambda t, w: {"T_A": ramp(t)}, "T_B")
     b.inertia_within_limits("B", "A", inertia)
     b.in_gear("gear B", "B", POST)
     torque = next(p for p in b.parts if p["phase"][0] == "torque")
@@ -312,6 +349,36 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
                                    "speed_phase_s": t1 - t_s0, "transfer_time_s": t_tr,
                                    "transfer_profile": profile, "transfer_duration_s": d_tr,
                                    "motor_ramp_rate_Nm_s": m.ramp_rate})
+
+
+def rate_limited_path(m, t1: float, w1: float, steps: int = 200):
+    """The rate-limited torque transfer of Theorem 2 from (t1, w1) as a path: times and
+    off-going torques (T_A falling to 0 at the largest rate every element's dTdt_max
+    allows), by the RK4 steps in T_A of :func:`.theorem2_batch.rate_limited_transfer`."""
+    b = m.batch.take(np.zeros(1, dtype=np.int64))
+    y = np.array([[t1], [w1]], dtype=float)
+    u = b.T_A(None, y[0], y[1])
+    sign = np.where(u < 0, -1.0, 1.0)
+    du = -u / steps
+    cap = np.maximum(y[1], b.motor.w_max)
+
+    def f(uu, yy):
+        r, dw = b.fall(None, yy[0], yy[1], uu, sign)
+        dt = -1.0 / (sign * r)
+        return np.stack([dt, dw * dt])
+
+    ts, us = [float(y[0][0])], [float(u[0])]
+    for _ in range(steps):
+        k1 = f(u, y)
+        k2 = f(u + du / 2, y + du / 2 * k1)
+        k3 = f(u + du / 2, y + du / 2 * k2)
+        k4 = f(u + du, y + du * k3)
+        y = y + du / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y[1] = np.minimum(y[1], cap)
+        u = u + du
+        ts.append(float(y[0][0]))
+        us.append(float(u[0]))
+    return np.array(ts), np.array(us)
 
 
 def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
@@ -332,8 +399,8 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
         return y[0] - r_B * b.w_out(t)
     sync.direction = 1
 
-    b.integrate("inertia", 10.0, lambda t, w: T_law(t - t_s0, w), lambda t, w: {"T_B": 0.0},
-                "T_A", stop=sync)
+    b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
+                lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
@@ -355,6 +422,23 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
                                    "transfer_time_s": t_tr})
 
 
+def braking_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
+                    inertia: float = 0.25, name: str = "", caption: str = "") -> Trajectory:
+    """A braking upshift (the motor braking, |r_B| < |r_A|), in the order braking allows: the
+    off-going element slips the way the input falls (from gear-A to gear-B speed) and so
+    carries the braking torque through the inertia phase (Eq:T1), the on-coming one open;
+    then the torque phase at gear-B speed hands it over (T_A falling to 0). The on-coming
+    element slips, before it locks, the way that would need a driving torque, so it cannot
+    take a braking one first (docs/certify.md, the oracle's braking order)."""
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    b.inertia_within_limits("B", "B", inertia)
+    b.torque_phase_at("B", t_tr, ramp="A")
+    b.in_gear("gear B", "B", POST)
+    return b.build(name, caption, {"strategy": "inertia phase, then torque phase",
+                                   "transfer_time_s": t_tr})
+
+
 def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
               dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "", caption: str = "",
               transfer_profile: str = "rate-limited") -> Trajectory:
@@ -362,11 +446,21 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
     (:func:`gearsym.numeric.check.theorem_for`); ``transfer_profile`` as for ``check``."""
     which = theorem_for(sh, sc)
     name = name or f"{sh.arch}_{sh.name.replace(':', '_')}"
+    if which == "regen" and sh.upshift:
+        return braking_upshift(sh, sc, motor, t_tr, name=name, caption=caption)
     if which == "regen":
         return braking_downshift(sh, sc, motor, t_tr, name=name, caption=caption)
     if which == "1":
-        return one_way_upshift(sh, sc, motor, t_tr, name=name, caption=caption)
+        return one_way_upshift(sh, sc, motor, t_tr, name=name, caption=caption,
+                               within_limits=True)
     if which == "2":
-        return friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
-                                profile=transfer_profile)
+        # just past the smallest sufficient Delta_M; at it exactly where a longer speed phase
+        # would break a limit or the off-going element's law (its torque, which follows the
+        # motor's in a planetary, can cross zero while it slips: docs/certify.md)
+        tr = friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
+                              profile=transfer_profile, start="verdict")
+        if tr.saturated.any():
+            tr = friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
+                                  profile=transfer_profile, start="smallest")
+        return tr
     return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)

@@ -3,6 +3,7 @@ and the verdict of a check."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..jsonable import jsonable
@@ -91,11 +92,31 @@ class Verdict:
     values: dict = field(default_factory=dict)
     conditions: dict = field(default_factory=dict)
     parameters: dict | None = None  # what the check used (Setup.parameters), set by callers
+    #: builds the witness of a feasible verdict on first use (``witness``); map never does
+    witness_builder: Callable[[], dict | None] | None = field(default=None, repr=False,
+                                                              compare=False)
+    _witness: dict | None = field(default=None, init=False, repr=False, compare=False)
+
+    @property
+    def witness(self) -> dict | None:
+        """The actuation behind a feasible verdict (docs/certify.md): the construction of the
+        deciding theorem's proof (or the oracle's), from the scenario's state to a short hold
+        in gear B, as phases and samples; None for a verdict that is not feasible. Built on
+        first use (``gearsym.numeric.certify.witness``)."""
+        if "witness" in self.values:  # the oracle's
+            return self.values["witness"]
+        if not self.feasible:
+            return None
+        if self._witness is None and self.witness_builder is not None:
+            self._witness = self.witness_builder()
+        return self._witness
 
     def as_json(self) -> dict:
         out = {"architecture": self.architecture, "shift": self.shift,
                "feasible": self.feasible, "theorem": self.theorem, "reason": self.reason,
                **self.values, "conditions": self.conditions}
+        if "witness" not in out and self._witness is not None and self.feasible:
+            out["witness"] = self._witness  # once built (check's JSON builds it)
         if self.parameters is not None:
             out["parameters"] = self.parameters
         return out

@@ -1,0 +1,207 @@
+"""Certified verdicts (issue 16, item 1): every feasible verdict's witness, replayed open loop
+by the forward hybrid simulation (stick/slip, one-way elements, events), makes the shift
+without jerk within every limit.
+
+Independent of the summary the package computes (``certify.figures``): this file reads the
+simulation's raw samples (``certify.replay``) and judges them itself,
+
+- the no-jerk output torque by hand, ``T_o = m r_w a + r_w (m g C_r + rho C_d A_f v0^2 / 2)``
+  (Definition 1, Eq:forces on a level road), and the wheel torque ``k twist + d twist'`` of
+  the simulation against it;
+- the acceleration against the prescribed one, beyond the road load's own drift (computed
+  here from the simulated speed);
+- the jerk a driver feels, the change of the acceleration over 10 ms;
+- the motor's torque, power and speed against the vehicle file's ``T_max``, ``P_max`` and
+  ``n_max`` (read here with tomllib), each friction element's planned torque rate against
+  its ``dTdt_max``, each element's law (Eq:T1, Eq:torqueOWC) on the plan;
+- and that the replay ends locked in gear B, the off-going element released.
+
+The tolerances are docs/certify.md's. ``make test`` runs a fixed-seed sample of cells; the
+whole run (every feasible cell of a coarse map of every built-in shift, every
+docs/topologies shift and random topologies of tests/topogen.py) is marked ``full``.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomllib
+
+import gearsym
+from gearsym.numeric import certify
+from gearsym.numeric.check import check
+from gearsym.numeric.setup import setup
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = sorted(str(p) for p in (ROOT / "docs" / "topologies").glob("*.toml"))
+BUILTIN = ("dct", "dct-owc", "dbt", "dbt-owc")
+VEH = tomllib.loads((resources.files("gearsym") / "vehicles" / "paper.toml").read_text())
+W_MAX = VEH["n_max"] * 2 * math.pi / 60
+SPEEDS = "10:110:6"
+AXES = {"accel": "0.25:3:5", "dtd": "-80:100:7"}
+# docs/certify.md, "The tolerances"
+TORQUE_REL, ACCEL, JERK, LIMIT, LAW = 0.02, 0.02, 0.5, 1e-4, 1e-6
+
+
+def wheel_load(a: float, v: float) -> float:
+    """Definition 1's T_o at the wheel, by hand (Eq:forces, level road)."""
+    road = VEH["m"] * VEH["g"] * VEH["C_r"] + 0.5 * VEH["rho"] * VEH["C_d"] * VEH["A_f"] * v**2
+    return VEH["m"] * VEH["r_w"] * a + VEH["r_w"] * road
+
+
+def felt_jerk(t: np.ndarray, a: np.ndarray, window: float = 0.01) -> float:
+    grid = np.arange(t[0], t[-1], 1e-4)
+    ag = np.interp(grid, t, a)
+    k = int(round(window / 1e-4))
+    return float(np.max(np.abs(ag[k:] - ag[:-k]))) / window
+
+
+def judge(arch: str, shift: str, kmh: float, axis: str, x: float) -> list[str]:
+    """What is wrong with the replay of this feasible cell's witness (empty: certified)."""
+    s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
+    v = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
+    assert v.feasible, (arch, shift, kmh, axis, x, v.reason)
+    w = v.witness
+    res = certify.replay(s, w)
+    sh, sc = s.shift, s.scenario
+    bad = []
+    T_o = wheel_load(sc.a, kmh / 3.6)
+    assert T_o == pytest.approx(sc.T_o, rel=1e-9)  # the scenario's no-jerk value
+    T_s = VEH["k"] * res.twist + VEH["d"] * (res.w_out / sh.consts["F"] - res.w_v)
+    scale = max(abs(T_o), 0.05 * abs(sh.consts["r_A"] * sh.consts["F"]) * VEH["T_max"])
+    if np.max(np.abs(T_s - T_o)) > TORQUE_REL * scale:
+        bad.append(f"output torque off by {np.max(np.abs(T_s - T_o)):.3g} N m")
+    road = [wheel_load(0.0, v) for v in res.v]
+    drift = (max(road) - min(road)) / (VEH["m"] * VEH["r_w"])
+    if np.max(np.abs(res.accel - sc.a)) > ACCEL + drift:
+        bad.append(f"acceleration off by {np.max(np.abs(res.accel - sc.a)):.3g} m/s^2")
+    if felt_jerk(res.t, res.accel) > JERK:
+        bad.append(f"jerk {felt_jerk(res.t, res.accel):.3g} m/s^3 over 10 ms")
+    T_cmd = res.T_m_command
+    if np.max(np.abs(T_cmd)) > VEH["T_max"] * (1 + LIMIT):
+        bad.append(f"motor torque {np.max(np.abs(T_cmd)):.1f} N m")
+    if np.max(np.abs(T_cmd * res.w_in)) > VEH["P_max"] * (1 + LIMIT):
+        bad.append(f"motor power {np.max(np.abs(T_cmd * res.w_in)):.0f} W")
+    if np.max(np.abs(res.w_in)) > W_MAX * (1 + LIMIT):
+        bad.append(f"motor speed {np.max(np.abs(res.w_in)):.1f} rad/s")
+    smp = {k: np.array(val) for k, val in w["samples"].items()}
+    dt = np.diff(smp["t_s"])
+    for e, kind in (("A", sh.off_kind), ("B", sh.on_kind)):
+        T, slip = smp[f"T_{e}_Nm"], smp[f"slip_{e}_rad_s"]
+        tol = LAW * max(VEH["T_max"], np.max(np.abs(T)))
+        slipping = np.abs(slip) > 1e-6 * (1 + np.abs(smp["motor_speed_rad_s"]))
+        if kind.startswith("one-way"):
+            if np.any(T < -tol) or np.any(slipping & (np.abs(T) > tol)):
+                bad.append(f"one-way element {e} carries torque it cannot")
+        else:
+            rate = np.abs(np.diff(T)[dt > 1e-9] / dt[dt > 1e-9])
+            if rate.size and rate.max() > VEH["dTdt_max"] * (1 + LIMIT):
+                bad.append(f"element {e} torque rate {rate.max():.0f} N m/s")
+            if np.any(slipping & (T * np.sign(slip) < -tol)):
+                bad.append(f"element {e} carries torque against its slip")
+    if res.modes[-1][1] != "stuck" or res.modes[-1][0] == "stuck":
+        bad.append(f"the replay ends in modes {tuple(res.modes[-1])}, not in gear B")
+    if abs(res.T_A[-1]) > 1e-6 * VEH["T_max"]:
+        bad.append(f"the off-going element still carries {res.T_A[-1]:.3g} N m")
+    return bad
+
+
+def feasible_cells(arch: str, shift: str, axis: str):
+    maps = gearsym.map(arch, shift, speed_kmh=SPEEDS, boundary=False, figures=False,
+                       **{axis: AXES[axis]})
+    maps = maps if isinstance(maps, dict) else {maps.shift: maps}
+    return [(name, float(v), float(x)) for name, m in maps.items()
+            if "R" not in name.split(":")
+            for i, v in enumerate(m.speed_kmh) for j, x in enumerate(m.values)
+            if m.feasible[i, j] == 1.0]
+
+
+def _sample() -> list[tuple]:
+    """The fixed-seed sample of ``make test``: one feasible cell of each built-in shift
+    (accel or demand map alternately, braking cells included) and one docs shift."""
+    rng = random.Random(16)
+    out = []
+    for k, (arch, shift) in enumerate([(a, s) for a in BUILTIN for s in ("1:2", "2:1")]):
+        axis = "dtd" if k % 2 else "accel"
+        out.append((arch, shift, axis))
+    out.append((DOCS[k % len(DOCS)] if DOCS else "dct", "1:2", "accel"))
+    return [(arch, shift, axis, rng.random()) for arch, shift, axis in out]
+
+
+@pytest.mark.parametrize("arch,shift,axis,u", _sample(),
+                         ids=[f"{Path(a).stem}-{s}-{x}" for a, s, x, _ in _sample()])
+def test_a_feasible_cell_certifies(arch, shift, axis, u):
+    cells = feasible_cells(arch, shift, axis)
+    assert cells, (arch, shift, axis)
+    name, kmh, x = cells[int(u * len(cells))]
+    assert judge(arch, name, kmh, axis, x) == [], (arch, name, kmh, axis, x)
+
+
+def test_the_summary_agrees_with_the_raw_replay():
+    """``check --certify``'s figures are the raw replay's (one cell, the README's)."""
+    v = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, certify=True)
+    c = v.values["certification"]
+    assert v.values["certified"] is True and c["failed"] == []
+    s = setup("dct", "up", 65, accel=1.0)
+    res = certify.replay(s, v.witness)
+    assert c["figures"]["max_accel_deviation_mps2"] == pytest.approx(
+        np.max(np.abs(res.accel - 1.0)), rel=1e-6)
+    assert c["figures"]["max_jerk_10ms_mps3"] == pytest.approx(
+        felt_jerk(res.t, res.accel), rel=0.05, abs=1e-3)
+    assert len(v.witness["samples"]["t_s"]) <= certify.MAX_SAMPLES + 2
+    d = v.to_dict()
+    assert d["witness"]["phases"][0]["start_s"] == 0.0 and d["certified"] is True
+
+
+def test_an_infeasible_verdict_has_no_witness():
+    v = gearsym.check("dct-owc", "up", speed_kmh=65, accel=1.0, certify=True)
+    assert v.feasible is False and v.witness is None
+    assert v.values["certified"] is False and "witness" not in v.to_dict()
+
+
+def test_a_broken_witness_does_not_certify():
+    """The replay catches a wrong witness: the dct upshift's off-going clutch torque 10 %
+    short in the speed phase (its capacity: the output torque then sags)."""
+    s = setup("dct", "up", 65, accel=1.0)
+    v = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
+    w = v.witness
+    smp = w["samples"]
+    short = {**w, "samples": {**smp, "T_A_Nm": [0.9 * T if p == "speed" else T for T, p in
+                                                zip(smp["T_A_Nm"], smp["phase"])]}}
+    c = certify.certify(s, short)
+    assert not c["certified"] and "output_torque" in c["failed"]
+
+
+def _topogen_files(tmp: Path, n: int) -> list[str]:
+    from topogen import generate
+
+    out = []
+    for seed in range(n):
+        p = tmp / f"random{seed}.toml"
+        p.write_text(generate(seed).text)
+        out.append(str(p))
+    return out
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("arch", [*BUILTIN, *DOCS, "topogen"])
+@pytest.mark.parametrize("axis", list(AXES))
+def test_every_feasible_cell_certifies(arch, axis, tmp_path):
+    """Every feasible cell of the coarse map of every shift: 0 failures."""
+    archs = _topogen_files(tmp_path, 4) if arch == "topogen" else [arch]
+    failures, n = [], 0
+    for a in archs:
+        shifts = ("1:2", "2:1") if a in BUILTIN else ("all",)
+        for shift in shifts:
+            for name, kmh, x in feasible_cells(a, shift, axis):
+                n += 1
+                bad = judge(a, name, kmh, axis, x)
+                if bad:
+                    failures.append((Path(a).stem, name, kmh, x, bad))
+    assert n > 0
+    assert failures == [], f"{len(failures)} of {n} cells fail: {failures[:5]}"
