@@ -383,7 +383,7 @@ def rate_limited_path(m, t1: float, w1: float, steps: int = 200):
 
 def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                        dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "T07",
-                       caption: str = "") -> Trajectory:
+                       caption: str = "", smooth_end: bool = False) -> Trajectory:
     """Theorem 3's strategy (Fig. T07): inertia phase under Theorem 3's motor torque law
     (:func:`gearsym.numeric.theorem3.held_torque_law`: the torque limit, held where the
     off-going friction element would otherwise drive) until the input synchronises with
@@ -395,12 +395,23 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     t_s0 = b.t
     r_B = sh.consts["r_B"]
 
+    w0 = sh.consts["r_A"] * sc.w_out0
+    # a coupled model (the motor reaches the output, C5 != 0) locks without a step of the
+    # on-coming element's reaction only where the input meets gear B's speed tangentially:
+    # the law up to a little below it, then a smooth approach (check's witness)
+    gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0)) if smooth_end else 0.0
+
     def sync(t, y):
-        return y[0] - r_B * b.w_out(t)
+        return y[0] - r_B * b.w_out(t) + gap
     sync.direction = 1
 
     b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
                 lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
+    if smooth_end:
+        last = b.parts[-1]
+        rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
+            - r_B * sc.a_out
+        b.inertia_within_limits("B", "B", max(0.02, 2 * gap / max(rel, 1e-9)), longest=5.0)
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
@@ -463,4 +474,5 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
             tr = friction_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
                                   profile=transfer_profile, start="smallest")
         return tr
-    return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
+    return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
+                              smooth_end=abs(sh.consts["C5"]) > 1e-12)
