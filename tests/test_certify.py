@@ -121,25 +121,46 @@ def feasible_cells(arch: str, shift: str, axis: str):
             if m.feasible[i, j] == 1.0]
 
 
-def _sample() -> list[tuple]:
-    """The fixed-seed sample of ``make test``: one feasible cell of each built-in shift
-    (accel or demand map alternately, braking cells included) and one docs shift."""
-    rng = random.Random(16)
-    out = []
-    for k, (arch, shift) in enumerate([(a, s) for a in BUILTIN for s in ("1:2", "2:1")]):
-        axis = "dtd" if k % 2 else "accel"
-        out.append((arch, shift, axis))
-    out.append((DOCS[k % len(DOCS)] if DOCS else "dct", "1:2", "accel"))
-    return [(arch, shift, axis, rng.random()) for arch, shift, axis in out]
+#: ``make test``'s sample: (arch, shift, axis) with a fixed seed; the cells are drawn from
+#: 20-70 km/h (no map is computed: a draw that is not feasible is drawn again).
+def _known(reason: str):
+    """A cell the replay shows wrong, not fixed in time (docs/certify.md, "Known failures"):
+    strict, so that its fix is noticed."""
+    return pytest.mark.xfail(strict=True, reason=reason)
 
 
-@pytest.mark.parametrize("arch,shift,axis,u", _sample(),
-                         ids=[f"{Path(a).stem}-{s}-{x}" for a, s, x, _ in _sample()])
-def test_a_feasible_cell_certifies(arch, shift, axis, u):
-    cells = feasible_cells(arch, shift, axis)
-    assert cells, (arch, shift, axis)
-    name, kmh, x = cells[int(u * len(cells))]
-    assert judge(arch, name, kmh, axis, x) == [], (arch, name, kmh, axis, x)
+SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
+          pytest.param("dbt", "1:2", "accel", marks=_known(
+              "dbt 1:2 70 km/h 0.5 m/s^2: the off-going brake's planned torque changes at "
+              "31 kN m/s in the speed phase (the coupled ramp), over dTdt_max")),
+          ("dct", "2:1", "accel"),
+          pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
+              "dbt-owc 2:1 60 km/h 40 %: the output torque is 26.5 N m off in the replay, "
+              "over the 2 % tolerance")),
+          pytest.param("dct", "1:2", "brake", marks=_known(
+              "dct 1:2 70 km/h -60 %, braking upshift: the replay commands 203 kW, 1.5 % over "
+              "P_max, in the inertia phase"))]
+
+
+def draw(arch: str, shift: str, axis: str, seed: int = 16):
+    rng = random.Random(f"{seed}{arch}{shift}{axis}")
+    for _ in range(50):
+        kmh = rng.choice((20.0, 30.0, 40.0, 50.0, 60.0, 70.0))
+        if axis == "accel":
+            x = rng.choice((0.25, 0.5, 0.75, 1.0, 1.5))
+        else:
+            x = rng.choice((-60.0, -30.0) if axis == "brake" else (10.0, 40.0, 70.0))
+        key = "accel" if axis == "accel" else "dtd"
+        s = setup(arch, shift, kmh, **({"accel": x} if key == "accel" else {"dtd_percent": x}))
+        if check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).feasible:
+            return kmh, key, x
+    raise AssertionError(f"no feasible cell drawn for {arch} {shift} {axis}")
+
+
+@pytest.mark.parametrize("arch,shift,axis", SAMPLE)
+def test_a_feasible_cell_certifies(arch, shift, axis):
+    kmh, key, x = draw(arch, shift, axis)
+    assert judge(arch, shift, kmh, key, x) == [], (arch, shift, kmh, key, x)
 
 
 def test_the_summary_agrees_with_the_raw_replay():

@@ -239,7 +239,7 @@ class _Builder:
                         events=events or None, dense_output=True, rtol=1e-9, atol=1e-9,
                         max_step=5e-3)
         t_end = float(sol.t[-1])
-        n = max(2, int(round((t_end - t0) / DT)) + 1)
+        n = max(9, int(round((t_end - t0) / DT)) + 1)  # a phase of a few ms: 8 steps
         t = np.linspace(t0, t_end, n)[1:]
         w = sol.sol(t)[0]
         T_m = np.array([T_m_of(ti, wi) for ti, wi in zip(t, w)])
