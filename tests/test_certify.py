@@ -226,3 +226,27 @@ def test_every_feasible_cell_certifies(arch, axis, tmp_path):
                     failures.append((Path(a).stem, name, kmh, x, bad))
     assert n > 0
     assert failures == [], f"{len(failures)} of {n} cells fail: {failures[:5]}"
+
+
+def test_the_trajectory_draws_the_witness(capsys):
+    """``trajectory --witness`` is the witness of ``check`` (same samples), and every witness
+    sample lies on the millisecond trajectory of ``trajectory`` (the same construction)."""
+    import json
+
+    from gearsym.cli import main
+
+    args = ["dct", "--shift", "up", "--speed", "65", "--accel", "1"]
+    assert main(["trajectory", *args, "--witness", "--format", "json"]) == 0
+    cols = json.loads(capsys.readouterr().out)["columns"]
+    assert main(["trajectory", *args, "--format", "json"]) == 0
+    full = json.loads(capsys.readouterr().out)["columns"]
+    w = gearsym.check("dct", "up", speed_kmh=65, accel=1.0).witness
+    assert np.allclose(cols["t_shift_s"], w["samples"]["t_s"])
+    assert np.allclose(cols["T_m_Nm"], w["samples"]["motor_torque_Nm"])
+    t, tf = np.array(w["samples"]["t_s"]), np.array(full["t_shift_s"])
+    inner = np.isin(np.round(t, 12), np.round(tf, 12))  # the samples taken, not the
+    assert inner.sum() > 0.9 * len(t)                   # extrapolated phase starts
+    for key, col in (("motor_speed_rad_s", "w_in_rad_s"), ("T_B_Nm", "T_B_Nm")):
+        ref = {round(a, 12): b for a, b in zip(tf, full[col])}
+        got = np.array(w["samples"][key])[inner]
+        assert np.allclose(got, [ref[round(x, 12)] for x in t[inner]], rtol=1e-9, atol=1e-9)
