@@ -152,7 +152,7 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
           params: Mapping[str, float] | None = None,
           max_sync_time: float | None = None, transfer_profile: str = "rate-limited",
           method: str = "theorem", least_jerk: bool = False,
-          jerk_budget: float | None = None):
+          jerk_budget: float | None = None, certify: bool = False):
     """Whether a no-jerk gearshift is possible, and which theorem decides it (``gearsym
     check``; Theorems 1-3 of the paper, Eq:Pttr, Eq:Th2E1-Eq:Th2T2, Eq:thm3adapt).
 
@@ -171,6 +171,8 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
     ``least_jerk``: also ``least_jerk_mps3`` (0 where feasible, by construction; elsewhere
     the least peak vehicle jerk the oracle finds, a local optimum; ``gearsym[ocp]``);
     ``jerk_budget`` (m/s^3, implies it): ``jerk_budget_met``.
+    ``certify``: replay the verdict's witness (``Verdict.witness``) with the forward hybrid
+    simulation and add ``certified`` and ``certification`` to its values (docs/certify.md).
     """
     from .numeric.check import check as run
 
@@ -189,6 +191,10 @@ def check(arch: str, shift: str, *, speed_kmh: float, accel: float | None = None
         from .numeric.least_jerk import attach
 
         attach(v, s, float(transfer_time), max_sync_time, jerk_budget)
+    if certify:
+        from .numeric.certify import attach as certify_attach
+
+        certify_attach(v, s)
     v.parameters = s.parameters()
     return v
 
