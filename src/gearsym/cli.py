@@ -282,7 +282,8 @@ def cmd_check(args: argparse.Namespace) -> None:
 
         certify_attach(v, s)
     if args.format == "json":
-        v.witness  # noqa: B018 (built for the JSON: the actuation behind "feasible")
+        if args.witness:
+            v.witness  # noqa: B018 (built for the JSON: the actuation behind "feasible")
         _emit_json(v.to_dict())
         return
     from dataclasses import replace
@@ -492,6 +493,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "(stick/slip, one-way elements) and report whether it certifies the "
                         "verdict, with the replay's deviations and the use of every limit "
                         "(docs/certify.md)")
+    p.add_argument("--witness", action="store_true",
+                   help="with --format json: add the feasible verdict's witness (the "
+                        "actuation its theorem constructs, phase by phase; about a second to "
+                        "build, so only on request; --certify includes it)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("reproduce", help="recompute every figure and table of the paper",
