@@ -73,8 +73,7 @@ def test_trajectory_agrees_with_check(arch):
             seen.add(v.feasible)
             if v.feasible:
                 assert tr.summary()["feasible"], (kmh, v.reason)
-                assert tr.info["sync_time_s"] == pytest.approx(v.values["sync_time_s"],
-                                                               rel=1e-6)
+                _same_law(s, tr, v.values["sync_time_s"])
             else:
                 assert not tr.summary()["feasible"] or v.values["sync_time_s"] is None
     assert seen == {True, False}  # the sample crosses the boundary
@@ -93,7 +92,18 @@ def test_the_issue_numbers(arch="dbt"):
         assert fig[i] == pytest.approx(v.values["sync_time_s"], rel=1e-9)
     tr = trajectory.for_setup(s.shift, s.scenario, s.motor)
     assert tr.summary()["feasible"]
-    assert tr.info["sync_time_s"] == pytest.approx(v.values["sync_time_s"], rel=1e-6)
+    _same_law(s, tr, v.values["sync_time_s"])
+
+
+def _same_law(s, tr, t_s: float) -> None:
+    """The trajectory's inertia phase under the held-torque law synchronises when check
+    says (1e-6); check's witness (``for_setup``), which on a coupled model leaves the law a
+    little below gear-B speed for a smooth approach (the on-coming element then locks
+    without a step of its reaction), synchronises no earlier (the law is the fastest) and
+    at most 20 % later."""
+    law = trajectory.power_on_downshift(s.shift, s.scenario, s.motor)
+    assert law.info["sync_time_s"] == pytest.approx(t_s, rel=1e-6)
+    assert t_s * (1 - 1e-6) <= tr.info["sync_time_s"] <= 1.2 * t_s
 
 
 @pytest.mark.parametrize("arch", ["dct-owc", "dbt-owc"])

@@ -335,7 +335,7 @@ HOLD_MARGIN = 1e-6
 #: sign (``brakes``) finely enough, at its ends and its midpoint; not at all where that
 #: torque is affine in time (independent of w_in and T_m, as on the dct).
 HELD_MAX_STEP = 0.5  # s
-HELD_SYNC_STEP = 0.01  # s, longest step the synchronisation is located in
+HELD_SYNC_STEP = 1e-3  # s, longest step the synchronisation is located in (its cubic: 1e-13)
 HELD_KINK_STEP = 1e-7  # s, the shortest step halving stops at (its error is below atol)
 HELD_MAX_KINKS = 64  # kinks located per point; past them (a chattering law) steps of:
 HELD_CHATTER_STEP = 0.01  # s

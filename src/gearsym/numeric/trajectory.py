@@ -407,11 +407,13 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
 
     b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
                 lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
-    if smooth_end:
-        last = b.parts[-1]
+    last = b.parts[-1]
+    reached = last["w_in"][-1] >= r_B * b.w_out(last["t"][-1]) - gap * (1 + 1e-6) - 1e-9
+    if smooth_end and reached:  # (where the law never gets there, nothing to approach)
         rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
             - r_B * sc.a_out
-        b.inertia_within_limits("B", "B", max(0.02, 2 * gap / max(rel, 1e-9)), longest=5.0)
+        b.inertia_within_limits("B", "B", min(5.0, max(0.02, 2 * gap / max(rel, 1e-9))),
+                                longest=5.0)
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
