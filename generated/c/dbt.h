@@ -38,7 +38,9 @@ typedef enum {
 
 void gearsym_dbt_default_params(gearsym_dbt_params *p);
 
-/* Fill c with the constants of shift s; returns 0, or -1 for an unknown shift. */
+/* Fill c with the constants of shift s; returns 0, -1 for an unknown shift, or
+ * GEARSYM_BAD_INPUT for a NULL pointer, a parameter that is NaN or infinite, or constants
+ * that break the file's rules (gearsym_constants_valid). No iteration. */
 int gearsym_dbt_constants_of(gearsym_dbt_shift s,
                              const gearsym_dbt_params *p,
                              gearsym_dbt_constants *c);

@@ -35,7 +35,9 @@ typedef enum {
 
 void gearsym_dct_default_params(gearsym_dct_params *p);
 
-/* Fill c with the constants of shift s; returns 0, or -1 for an unknown shift. */
+/* Fill c with the constants of shift s; returns 0, -1 for an unknown shift, or
+ * GEARSYM_BAD_INPUT for a NULL pointer, a parameter that is NaN or infinite, or constants
+ * that break the file's rules (gearsym_constants_valid). No iteration. */
 int gearsym_dct_constants_of(gearsym_dct_shift s,
                              const gearsym_dct_params *p,
                              gearsym_dct_constants *c);

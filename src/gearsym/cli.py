@@ -623,7 +623,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     stdout = sys.stdout
     sys.stdout = PrintableStream(stdout)
     try:
-        args.func(args)
+        if args.command in ("ratios", "coeffs", "equations", "derive"):
+            from .budget import symbolic_budget
+
+            with symbolic_budget(f"{args.command} {getattr(args, 'arch', '')}".strip()):
+                args.func(args)
+        else:
+            args.func(args)
     except GearsymError as exc:
         print(f"gearsym: error: {printable(exc)}", file=sys.stderr)
         return 2

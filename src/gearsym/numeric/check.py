@@ -157,6 +157,7 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "inertia_phase": ("inertia phase", "", 1.0),
     "peak_motor_speed_rad_s": ("highest motor speed of the inertia phase", "rad/s", 1.0),
     "premise_failed": ("premise that fails", "", 1.0),
+    "not_decided_after_steps": ("integration steps spent without a verdict", "", 1.0),
     "off_going_torque_Nm": ("off-going element torque at the start", "N m", 1.0),
     "on_coming_torque_Nm": ("on-coming element torque at the end", "N m", 1.0),
     "motor_torque_Nm": ("motor torque at the start", "N m", 1.0),

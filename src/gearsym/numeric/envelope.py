@@ -53,6 +53,8 @@ BINDINGS = {
     "on-coming element would have to drive": "regen: the slipping on-coming friction element "
                                              "would have to drive instead of brake",
     "clutch torque rate": "regen: the torque phase over the clutch torque-rate limit dTdt_max",
+    "not decided": "Theorem 3 or the regen downshift: the inertia phase's integration spent "
+                   "its step budget (a stiff phase) without reaching an end (no verdict)",
 }
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
@@ -183,7 +185,7 @@ _REGEN_BINDING = {"one-way": "one-way element would carry negative torque",
                   "inertia drives": "on-coming element would have to drive",
                   "hold drives": "on-coming element would have to drive",
                   "clutch rate": "clutch torque rate", "never": "never synchronises",
-                  "sync time": "sync time", "": "none"}
+                  "sync time": "sync time", "not decided": "not decided", "": "none"}
 _REGEN_MOTOR = {"gear A torque": "A", "transfer torque": "A", "hold torque": "max",
                 "gear B torque": "B"}
 
@@ -289,6 +291,9 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
     drives = m & b["drives"]  # the premise the motor torque cannot restore
     _set(out, drives, binding="off-going element would have to drive")
     m = m & ~drives
+    undecided = m & b["undecided"]  # the integration's step budget spent: no verdict
+    _set(out, undecided, binding="not decided")
+    m = m & ~undecided
     _set(out, m, sync_time_s=t_s)
     never = m & ~np.isfinite(t_s)
     _set(out, never, feasible=0.0, binding="never synchronises")

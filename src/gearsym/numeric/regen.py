@@ -19,6 +19,10 @@ from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shi
 RTOL, ATOL = 1e-10, 1e-9  # the inertia phase's tolerances (theorem3.HELD_RTOL, HELD_ATOL)
 MAX_STEP = 0.05  # s
 HORIZON = 60.0  # s after the start, beyond which the input never synchronises (a wait too)
+#: Dormand-Prince steps (accepted or rejected) of one point's inertia phase: the horizon at
+#: MAX_STEP needs 1,200; past this many the point is not decided (cause "not decided"), never
+#: a hang (issue 19 item 5; theorem3.HELD_MAX_STEPS, the C's GEARSYM_MAX_STEPS).
+MAX_STEPS = 20_000
 SLACK = 1e-9  # relative slack of the torque limits (check's 100 % demand has the same)
 
 #: Why a braking downshift is decided as it is (``regen_batch``'s ``cause``), in check's
@@ -40,6 +44,7 @@ CAUSES = {
     "hold drives": "the slipping on-coming element would drive while the motor waits",
     "gear B torque": "gear B over the motor torque/power limit at the shift's end",
     "sync time": "synchronisation slower than --max-sync-time",
+    "not decided": "the inertia phase's integration spent its step budget (no verdict)",
 }
 
 
@@ -174,7 +179,7 @@ def _downshift(sh, motor, w_out0, a_out, T_o, T_m0, T_A0, t_tr, dTdt_max, max_sy
                                                  for x in (w_out0, a_out, T_o, w1)))
         t_s.ravel()[live[why == "sync"]] = t_end[why == "sync"]
         t_wait.ravel()[live[why == "cap"]] = t_end[why == "cap"]
-        for name in ("never", "inertia drives"):
+        for name in ("never", "inertia drives", "not decided"):
             bad = np.zeros(shape, dtype=bool)
             bad.ravel()[live[why == name]] = True
             fail(bad, name)
@@ -230,7 +235,8 @@ def _downshift(sh, motor, w_out0, a_out, T_o, T_m0, T_A0, t_tr, dTdt_max, max_sy
     unit = np.where(ok, "N m", unit)
     B = {"w": w_s, "T_m": endB["T_m"], "avail": avail_B, "over_speed": w_s > w_max * (1 + SLACK),
          "over_torque": over_B}
-    return {"B": B, "feasible": ok, "no_verdict": cause == "premise", "cause": cause,
+    return {"B": B, "feasible": ok, "no_verdict": (cause == "premise") | (cause == "not decided"),
+            "cause": cause,
             "t_s": t_s, "w_sync": w_s, "T_m_transfer": T_m1, "T_B_transfer": T_B1,
             "clutch_rate": rate, "t_wait": t_wait, "T_m_hold": T_hold, "w_hold": w_hold,
             "margin": margin, "margin_unit": unit}
@@ -291,8 +297,9 @@ def _inertia(sh: Shift, motor: Motor, t_tr: float, w_out0, a_out, T_o, w1):
     Prince with a step per point (numeric/ode.py; the tolerances and step rule of the
     held-torque phase, theorem3.held_torque_batch), under :func:`inertia_torque`. Returns
     (t, why): why is "sync" (w_in reached r_B w_out(t) at t), "cap" (the motor reached its
-    speed limit at t first), "never" (the vehicle stopped or the horizon passed first) or
-    "inertia drives" (no admissible torque)."""
+    speed limit at t first), "never" (the vehicle stopped or the horizon passed first),
+    "inertia drives" (no admissible torque) or "not decided" (:data:`MAX_STEPS` steps spent
+    first)."""
     (d0, dw, do, dT), (b0, bw, bo, bT) = _gains(sh, a_out, T_o)
     s_B, r_B, w_max = np.sign(sh.consts["k_B"]), sh.consts["r_B"], motor.w_max
     n = len(w_out0)
@@ -317,8 +324,13 @@ def _inertia(sh: Shift, motor: Motor, t_tr: float, w_out0, a_out, T_o, w1):
     d = rhs(everyone, t, w)
     h = np.full(n, 1e-3)
     active = why == ""
+    steps = 0  # every active point takes one step attempt a round
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         while active.any():
+            if steps >= MAX_STEPS:
+                why[active] = "not decided"
+                break
+            steps += 1
             live = np.flatnonzero(active)
             tt, ww, dd = t[live], w[live], d[live]
             hh = np.minimum(np.minimum(h[live], MAX_STEP), horizon[live] - tt)
@@ -437,7 +449,7 @@ def _downshift_reason(v: Verdict, sh: Shift, sc: Scenario, motor: Motor, b: dict
     cause = str(b["cause"])
     a, g_b = gears
     t_s, w_s = float(b["t_s"]), float(b["w_sync"])
-    v.feasible = None if cause == "premise" else cause == ""
+    v.feasible = None if cause in ("premise", "not decided") else cause == ""
     if cause == "one-way":
         bad = [(sh.off, sc.T_A0) if sh.off_one_way and sc.T_A0 < 0 else None,
                (sh.on, float(b["T_B"])) if sh.on_one_way and b["T_B"] < 0 else None]
@@ -469,6 +481,12 @@ def _downshift_reason(v: Verdict, sh: Shift, sc: Scenario, motor: Motor, b: dict
         v.reason = (f"handing the braking torque over in t_tr = {t_tr:g} s needs "
                     f"{float(b['clutch_rate']) / 1e3:.1f} kN m/s, over the clutch torque-rate "
                     f"limit of {dTdt_max / 1e3:.1f} kN m/s.")
+    elif cause == "not decided":
+        v.values["not_decided_after_steps"] = MAX_STEPS
+        v.reason = (f"not decided: the inertia phase took {MAX_STEPS} integration steps "
+                    f"without reaching gear-{g_b} speed, the speed limit or the {HORIZON:g} s "
+                    "horizon (a stiff phase), so gearsym gives no verdict rather than "
+                    "integrate without bound.")
     elif cause == "never":
         v.reason = (f"the motor never reaches gear-{g_b} speed before the vehicle stops or "
                     f"within {HORIZON:g} s: no no-jerk downshift.")

@@ -85,7 +85,8 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     Returns arrays ``t_s`` (s, nan where the motor never synchronises),
     ``t_s_closed_form`` (at T_max), ``w_sync`` (rad/s), ``w_peak`` (the highest motor speed
     of the inertia phase), ``feasible`` (what ``check`` says is feasible), ``no_verdict``
-    (``check`` gives none: ``drives``), ``closed_form``, ``torque_limited`` (the motor at
+    (``check`` gives none: ``drives`` or ``undecided``, the held-torque integration spent
+    its :data:`HELD_MAX_STEPS` steps), ``closed_form``, ``torque_limited`` (the motor at
     T_max throughout: the paper's premise), ``admissible`` (T_max keeps the off-going
     element braking), ``held_torque`` (N m, the motor torque at the start where the
     integrated law starts below T_max, else nan), ``drives`` (no torque the law allows keeps
@@ -115,10 +116,13 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     closed = ~synced | (admissible & torque_limited)
     t_s, w_peak = t_closed.copy(), w_closed.copy()
     held, drives = np.full(n, np.nan), np.zeros(n, dtype=bool)
+    undecided = np.zeros(n, dtype=bool)
     rest = np.flatnonzero(~closed)
     if len(rest):  # the largest admissible torque, integrated for those points together
         out = held_torque_batch(sh, motor, *(x[rest] for x in flat), full=True)
         t_s[rest], w_peak[rest], drives[rest] = out["t_s"], out["w_peak"], ~out["brakes"]
+        undecided[rest] = out["undecided"]
+        drives[rest] &= ~out["undecided"]
         held[rest] = np.where(out["T_start"] < motor.T_max, out["T_start"], np.nan)
     with np.errstate(invalid="ignore"):
         w_sync = np.where(np.isfinite(t_s), r_B * (flat[0] + flat[1] * t_s), np.nan)
@@ -131,7 +135,8 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     co = {c: out_(v) for c, v in co.items()}
     co["k"] = p["k"] + 0 * co["f0"]
     return {"t_s": out_(t_s), "t_s_closed_form": out_(t_closed), "w_sync": out_(w_sync),
-            "w_peak": out_(w_peak), "feasible": out_(feasible), "no_verdict": out_(drives),
+            "w_peak": out_(w_peak), "feasible": out_(feasible),
+            "no_verdict": out_(drives | undecided), "undecided": out_(undecided),
             "closed_form": out_(closed), "torque_limited": out_(torque_limited),
             "admissible": out_(admissible), "held_torque": out_(held),
             "drives": out_(drives), "applies": applies, "coefficients": co}
@@ -195,6 +200,14 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
                 "inertia_phase": ("torque limit T_max throughout: closed form (Eq:thm3adapt)"
                                   if by_closed_form else "torque limit T_avail(w) (the largest "
                                   "admissible motor torque), integrated")}
+    if bool(b["undecided"]):
+        v.values["not_decided_after_steps"] = HELD_MAX_STEPS
+        v.reason = (f"not decided: the inertia phase under the largest admissible motor torque "
+                    f"took {HELD_MAX_STEPS} integration steps without reaching gear-B speed or "
+                    f"the {HELD_HORIZON:g} s horizon (a stiff or switching phase: steps far "
+                    "below a millisecond), so gearsym gives no verdict rather than integrate "
+                    "without bound.")
+        return v
     if bool(b["drives"]):
         v.values["premise_failed"] = BRAKES
         v.reason = ("no verdict: the premise that the slipping off-going friction element "
@@ -331,10 +344,16 @@ HELD_RTOL, HELD_ATOL = 1e-10, 1e-9  # the scalar held_torque_sync's
 HOLD_MARGIN = 1e-6
 HELD_MAX_STEP = 0.01  # s (the corner speed kinks P_max/w: longer steps lose 1e-6 there)
 HELD_HORIZON = 60.0  # s, beyond which the input never synchronises (held_torque_sync's too)
+#: Dormand-Prince steps (accepted or rejected) one point's inertia phase may take: the horizon
+#: at HELD_MAX_STEP needs 6,000; a point still integrating after this many (a stiff phase,
+#: steps of nanoseconds) is not decided (``undecided``), never a hang (issue 19 item 5). The
+#: C runtime's GEARSYM_MAX_STEPS is the same.
+HELD_MAX_STEPS = 20_000
 
 
 def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
-                      horizon: float = HELD_HORIZON, full: bool = False):
+                      horizon: float = HELD_HORIZON, full: bool = False,
+                      max_steps: int | None = None):
     """:func:`held_torque_sync` for arrays of scenarios at once: the inertia phase under
     :func:`held_torque_law` (the largest admissible motor torque) from gear-A speed until
     gear-B speed, integrated for every point together (Dormand-Prince with a step per point,
@@ -344,8 +363,10 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     the start). With ``full`` a dict of those (``t_s``, ``T_start``) and, along the phase
     (at the start, every accepted step and the synchronisation), ``brakes`` (the off-going
     friction element's torque keeps the sign of its slip: Theorem 3's admissibility; false
-    where no motor torque the law allows keeps it so) and ``w_peak`` (the highest motor
-    speed, rad/s)."""
+    where no motor torque the law allows keeps it so), ``w_peak`` (the highest motor
+    speed, rad/s) and ``undecided`` (the point spent ``max_steps`` Dormand-Prince steps,
+    accepted or rejected, before it synchronised or reached the horizon: t_s nan, not
+    decided)."""
     names = ("w_in", "w_out", "T_m", "dw_out", "T_o")
     a0, ga = affine(cform.open_B, sh.consts, "T_A", names)
     d0, gd = affine(cform.open_B, sh.consts, "dw_in", names)
@@ -389,14 +410,22 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     h = np.full(n, 1e-3)
     t_s = np.full(n, np.nan)
     active = np.ones(n, dtype=bool)
+    max_steps = HELD_MAX_STEPS if max_steps is None else max_steps
+    steps = 0  # every active point takes one step attempt a round
+    undecided = np.zeros(n, dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
         while active.any():
+            if steps >= max_steps:  # the budget spent: not decided
+                undecided[active] = True
+                break
+            steps += 1
             live = np.flatnonzero(active)
             tt, ww, dd = t[live], w[live], d[live]
             hh = np.minimum(np.minimum(h[live], HELD_MAX_STEP), horizon - tt)
             w_new, d_new, err = dopri(lambda ts, ws, j=live: rhs(j, ts, ws), tt, ww, dd, hh,
                                       HELD_RTOL, HELD_ATOL)
             h[live] = next_step(hh, err)
+            active[live[~np.isfinite(err)]] = False  # the C's: it never synchronises
             acc = err <= 1.0
             live, tt, ww, dd, hh = live[acc], tt[acc], ww[acc], dd[acc], hh[acc]
             w_new, d_new = w_new[acc], d_new[acc]
@@ -421,4 +450,4 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     if not full:
         return t_s, T_start
     return {"t_s": t_s, "T_start": T_start, "brakes": low >= -1e-9 * (1 + scale),
-            "w_peak": w_peak}
+            "w_peak": w_peak, "undecided": undecided}

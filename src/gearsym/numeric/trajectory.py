@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import GearsymError
 from ..generated import cform
 from .adapters import call
 from .check import theorem_for
@@ -171,7 +172,11 @@ class _Builder:
         r = self.sh.consts["r_A" if gear == "A" else "r_B"]
         last = self.parts[-1]
         t0, w0 = last["t"][-1], last["w_in"][-1]
-        dw0 = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2])
+        # the slope at the end of what came before (a phase of one sample, a transfer shorter
+        # than the grid step, takes its neighbour's)
+        ts = np.concatenate([p["t"] for p in self.parts[-2:]])
+        ws = np.concatenate([p["w_in"] for p in self.parts[-2:]])
+        dw0 = (ws[-1] - ws[-2]) / (ts[-1] - ts[-2]) if ts[-1] > ts[-2] else 0.0
         x = (t - t0) / duration
         # cubic Hermite: w(0) = w0, w'(0) = dw0, w(1) = target, w'(1) = target slope
         w1, dw1 = r * self.w_out(t0 + duration), r * self.sc.a_out
@@ -321,6 +326,12 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     (:func:`gearsym.numeric.theorem3.held_torque_law`: the torque limit, held where the
     off-going friction element would otherwise drive) until the input synchronises with
     gear B, then the torque phase at gear-B speed."""
+    if sc.w_out0 == 0 and sc.a_out == 0:  # standstill: gear-A speed is gear-B speed, 0
+        raise GearsymError(
+            f"{sh.arch} {sh.name} at standstill (speed 0, acceleration 0): the input is "
+            "already at gear-B speed and stays there, so Theorem 3's strategy has no inertia "
+            "phase to end (the motor never synchronises after the start: check says the "
+            "downshift is not feasible); give a speed or an acceleration to draw one.")
     law = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     T_law = law[0] if law is not None else (lambda t, w: motor.T_max)
     b = _Builder(sh, sc, motor)

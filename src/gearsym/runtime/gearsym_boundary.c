@@ -4,8 +4,6 @@
 #include "gearsym_boundary.h"
 
 #define GEARSYM_DEMAND_SLACK 1e-9 /* check: a demand over 1 + 1e-9 is over 100 % */
-#define GEARSYM_SCAN 64           /* Theorem 3: samples per interval of the scan */
-#define GEARSYM_MAX_BREAKS 32
 #define GEARSYM_EDGE 1e-12        /* see add_break */
 
 /* The scenario of gearsym check (numeric/adapters.py scenario) at speed v, acceleration a. */
@@ -76,51 +74,28 @@ static double regen_rhs(const regen_law *L, double t, double w)
            + L->dT * inertia_torque(L, t, w, &ok);
 }
 
-/* Where the cubic Hermite interpolant of an increasing y (y0 < 0 <= y1, slopes d0, d1 over a
- * step h) reaches 0, as a fraction of the step (numeric/ode.py cross). */
-static double hermite_zero(double y0, double d0, double y1, double d1, double h)
+static double regen_rhs_of(const void *law, double t, double w)
 {
-    double s = y1 > y0 ? -y0 / (y1 - y0) : 0.0;
-    int i;
-    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    for (i = 0; i < 4; ++i) {
-        const double s2 = s * s, s3 = s2 * s;
-        const double v = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0
-                         + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * d1;
-        const double dv = (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
-                          + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1;
-        if (fabs(dv) > 0.0) {
-            s -= v / dv;
-        }
-        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    }
-    return s;
+    return regen_rhs((const regen_law *)law, t, w);
 }
 
 #define GEARSYM_REGEN_SYNC 1   /* w_in reached r_B w_out(t) */
 #define GEARSYM_REGEN_CAP 2    /* the motor reached its speed limit first */
 #define GEARSYM_REGEN_NEVER 0  /* the vehicle stopped or the horizon passed first */
 #define GEARSYM_REGEN_DRIVES 3 /* no admissible motor torque */
+#define GEARSYM_REGEN_SPENT 4  /* the step budget ran out first */
 
 /* The inertia phase from w_in = w1 at t = t_tr (numeric/regen.py _inertia, the same method,
- * tolerances, step rule and events), the time of its end in *t_end. */
-static int regen_inertia(const regen_law *L, double r_B, double t_tr, double w1, double *t_end)
+ * tolerances, step rule and events: gearsym_dopri_step, gearsym_next_step,
+ * gearsym_hermite_zero of gearsym_runtime.h), the time of its end in *t_end; at most
+ * min(GEARSYM_MAX_STEPS, *steps_left) step attempts, subtracted from *steps_left. */
+static int regen_inertia(const regen_law *L, double r_B, double t_tr, double w1,
+                         long *steps_left, double *t_end)
 {
-    static const double C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
-    static const double A[6][5] = {
-        {0, 0, 0, 0, 0},
-        {1.0 / 5, 0, 0, 0, 0},
-        {3.0 / 40, 9.0 / 40, 0, 0, 0},
-        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0},
-        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0},
-        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
-    static const double B[6] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
-                                11.0 / 84};
-    static const double E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
-                                -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
     const double w_max = L->m->w_max;
     double horizon = GEARSYM_REGEN_HORIZON, t = t_tr, w = w1, d, h = 1e-3;
-    int ok;
+    long budget = *steps_left < GEARSYM_MAX_STEPS ? *steps_left : GEARSYM_MAX_STEPS, taken = 0;
+    int ok, how;
     if (L->a_out < 0.0 && -L->w_out0 / L->a_out < horizon) {
         horizon = -L->w_out0 / L->a_out; /* the vehicle stops */
     }
@@ -133,44 +108,24 @@ static int regen_inertia(const regen_law *L, double r_B, double t_tr, double w1,
     }
     d = regen_rhs(L, t, w);
     for (;;) {
-        double k[7], w_new, d_new, err, scale, gap0, gap1, s_sync, s_cap, hh = h;
-        int i, j;
+        double w_new, d_new, err, gap0, gap1, s_sync, s_cap, hh = h;
+        if (taken >= budget) {
+            how = GEARSYM_REGEN_SPENT;
+            break;
+        }
+        ++taken;
         if (hh > GEARSYM_REGEN_MAX_STEP) {
             hh = GEARSYM_REGEN_MAX_STEP;
         }
         if (hh > horizon - t) {
             hh = horizon - t;
         }
-        k[0] = d;
-        for (i = 1; i < 6; ++i) {
-            double sum = 0.0;
-            for (j = 0; j < i; ++j) {
-                sum += A[i][j] * k[j];
-            }
-            k[i] = regen_rhs(L, t + C[i] * hh, w + hh * sum);
-        }
-        {
-            double sum = 0.0;
-            for (j = 0; j < 6; ++j) {
-                sum += B[j] * k[j];
-            }
-            w_new = w + hh * sum;
-        }
-        d_new = regen_rhs(L, t + hh, w_new);
-        k[6] = d_new;
-        err = 0.0;
-        for (j = 0; j < 7; ++j) {
-            err += E[j] * k[j];
-        }
-        scale = GEARSYM_REGEN_ATOL
-                + GEARSYM_REGEN_RTOL * (fabs(w) > fabs(w_new) ? fabs(w) : fabs(w_new));
-        err = fabs(hh * err) / scale;
-        {   /* the step rule of numeric/ode.py next_step */
-            double f = 0.9 * pow(err > 1e-10 ? err : 1e-10, -0.2);
-            h = hh * (f < 0.2 ? 0.2 : (f > 5.0 ? 5.0 : f));
-        }
+        err = gearsym_dopri_step(regen_rhs_of, L, t, w, d, hh, GEARSYM_REGEN_RTOL,
+                                 GEARSYM_REGEN_ATOL, &w_new, &d_new);
+        h = gearsym_next_step(hh, err);
         if (!isfinite(err)) {
-            return GEARSYM_REGEN_NEVER;
+            how = GEARSYM_REGEN_NEVER;
+            break;
         }
         if (!(err <= 1.0)) {
             continue;
@@ -178,30 +133,37 @@ static int regen_inertia(const regen_law *L, double r_B, double t_tr, double w1,
         gap0 = w - r_B * (L->w_out0 + L->a_out * t);
         gap1 = w_new - r_B * (L->w_out0 + L->a_out * (t + hh));
         s_sync = (gap0 < 0.0 && gap1 >= 0.0)
-                     ? hermite_zero(gap0, d - r_B * L->a_out, gap1, d_new - r_B * L->a_out, hh)
+                     ? gearsym_hermite_zero(gap0, d - r_B * L->a_out, gap1,
+                                            d_new - r_B * L->a_out, hh)
                      : INFINITY;
         s_cap = (w < w_max && w_new >= w_max)
-                    ? hermite_zero(w - w_max, d, w_new - w_max, d_new, hh)
+                    ? gearsym_hermite_zero(w - w_max, d, w_new - w_max, d_new, hh)
                     : INFINITY;
         if (isfinite(s_sync) && s_sync <= s_cap) {
             *t_end = t + s_sync * hh;
-            return GEARSYM_REGEN_SYNC;
+            how = GEARSYM_REGEN_SYNC;
+            break;
         }
         if (isfinite(s_cap)) {
             *t_end = t + s_cap * hh;
-            return GEARSYM_REGEN_CAP;
+            how = GEARSYM_REGEN_CAP;
+            break;
         }
         t += hh;
         w = w_new;
         d = d_new;
         inertia_torque(L, t, w, &ok);
         if (!ok) {
-            return GEARSYM_REGEN_DRIVES;
+            how = GEARSYM_REGEN_DRIVES;
+            break;
         }
         if (t >= horizon - 1e-12) {
-            return GEARSYM_REGEN_NEVER;
+            how = GEARSYM_REGEN_NEVER;
+            break;
         }
     }
+    *steps_left -= taken;
+    return how;
 }
 
 static int over_limit(const gearsym_motor *m, double w, double T_m)
@@ -233,6 +195,7 @@ static int later_end(const gearsym_shift_case *s, const scenario *sc, const rege
     }
     for (i = 0; i < GEARSYM_REGEN_BISECTIONS; ++i) {
         const double mid = 0.5 * (good + bad);
+        GEARSYM_COUNT();
         if (!gear_B_over(s, sc, mid)) {
             good = mid;
         } else {
@@ -261,7 +224,7 @@ static int later_end(const gearsym_shift_case *s, const scenario *sc, const rege
  * inertia phase at the largest admissible motor torque, a wait at the motor speed limit where
  * it gets there first, gear B at the shift's end (or a later one), max_sync_time. No clutch torque-rate limit:
  * gearsym_shift_case carries none (the Python checks it against the vehicle's dTdt_max). */
-static int regen_downshift(const gearsym_shift_case *s, const scenario *sc)
+static int regen_downshift(const gearsym_shift_case *s, const scenario *sc, long *steps)
 {
     const gearsym_constants *c = s->c;
     const gearsym_motor *m = s->motor;
@@ -307,7 +270,10 @@ static int regen_downshift(const gearsym_shift_case *s, const scenario *sc)
         return GEARSYM_INFEASIBLE;
     }
     /* (2) the inertia phase */
-    how = regen_inertia(&L, c->r_B, t_tr, w1, &t_end);
+    how = regen_inertia(&L, c->r_B, t_tr, w1, steps, &t_end);
+    if (how == GEARSYM_REGEN_SPENT) {
+        return GEARSYM_NOT_DECIDED; /* numeric/regen.py's cause "not decided" */
+    }
     if (how == GEARSYM_REGEN_NEVER || how == GEARSYM_REGEN_DRIVES) {
         return GEARSYM_INFEASIBLE;
     }
@@ -358,7 +324,7 @@ static int forward_downshift(const gearsym_constants *c)
 /* The braking shift of scenario 3 (numeric/regen.py regen_batch): no one-way element with
  * negative torque; a forward downshift along its construction (regen_downshift), any other
  * shift with the motor within its limits in gear A and in gear B at the start speed. */
-static int regen(const gearsym_shift_case *s, const scenario *sc)
+static int regen(const gearsym_shift_case *s, const scenario *sc, long *steps)
 {
     const gearsym_constants *c = s->c;
     const gearsym_motor *m = s->motor;
@@ -369,7 +335,7 @@ static int regen(const gearsym_shift_case *s, const scenario *sc)
         return GEARSYM_INFEASIBLE;
     }
     if (forward_downshift(c)) {
-        return regen_downshift(s, sc);
+        return regen_downshift(s, sc, steps);
     }
     w_B = c->r_B * sc->w_out0;
     if (sc->w_in0 > m->w_max || w_B > m->w_max ||
@@ -423,7 +389,7 @@ static int gear_B_never_carries(const gearsym_shift_case *s, const scenario *sc)
 /* The verdict of the theorem (motor driving in gear A) with gear B's test at the end of its
  * construction: Theorem 1 after the torque phase (t_tr), Theorem 3 after the torque phase
  * that follows synchronisation (t_s + t_tr); numeric/check.py shift_end. */
-static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
+static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc, long *steps)
 {
     double x, y, t_end;
     int rc;
@@ -431,7 +397,8 @@ static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
         rc = gearsym_theorem1(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, s->t_tr, &x, &y);
         t_end = s->t_tr;
     } else {
-        rc = gearsym_theorem3(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, &x);
+        rc = gearsym_theorem3_within(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, steps,
+                                     &x);
         if (rc == GEARSYM_FEASIBLE && x > s->max_sync_time) {
             return GEARSYM_INFEASIBLE;
         }
@@ -440,7 +407,7 @@ static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc)
     if (rc == GEARSYM_FEASIBLE && !gear_B_carries(s, sc, t_end)) {
         return GEARSYM_INFEASIBLE;
     }
-    if ((rc == GEARSYM_NO_VERDICT || rc == GEARSYM_NOT_APPLICABLE) &&
+    if ((rc == GEARSYM_NO_VERDICT || rc == GEARSYM_NOT_APPLICABLE || rc == GEARSYM_NOT_DECIDED) &&
         gear_B_never_carries(s, sc)) {
         return GEARSYM_INFEASIBLE;
     }
@@ -453,29 +420,54 @@ static int blocked(const gearsym_shift_case *s, const scenario *sc)
     return sc->w_in0 > s->motor->w_max || fabs(sc->dtd) > 1.0 + GEARSYM_DEMAND_SLACK;
 }
 
-static int valid_case(const gearsym_shift_case *s)
+static int in_range(double x, double lo, double hi)
 {
-    return s != NULL && s->c != NULL && s->motor != NULL && s->veh != NULL &&
-           (s->theorem == GEARSYM_THEOREM_1 || s->theorem == GEARSYM_THEOREM_3) &&
-           !isnan(s->max_sync_time) && isfinite(s->t_tr) && s->t_tr > 0.0;
+    return x >= lo && x <= hi; /* false for NAN */
 }
 
-int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r)
+/* The vehicle's ranges (docs/input-limits.md, the vehicle file's). */
+static int valid_vehicle(const gearsym_vehicle *veh)
+{
+    return veh != NULL && in_range(veh->m, 1.0, 1e6) && in_range(veh->r_w, 0.01, 5.0) &&
+           in_range(veh->A_f, 0.0, 100.0) && in_range(veh->C_d, 0.0, 5.0) &&
+           in_range(veh->C_r, 0.0, 1.0) && in_range(veh->rho, 0.0, 10.0) &&
+           in_range(veh->g, 0.0, 100.0) && in_range(veh->alpha, -1.5, 1.5);
+}
+
+static int valid_case(const gearsym_shift_case *s)
+{
+    return s != NULL && gearsym_constants_valid(s->c) && gearsym_motor_valid(s->motor) &&
+           valid_vehicle(s->veh) &&
+           (s->theorem == GEARSYM_THEOREM_1 || s->theorem == GEARSYM_THEOREM_3) &&
+           s->one_way >= 0 && s->one_way <= (GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY) &&
+           in_range(s->t_tr, 1e-4, 60.0) &&
+           (in_range(s->max_sync_time, 1e-4, 3600.0) || s->max_sync_time == INFINITY);
+}
+
+/* gearsym_shift_verdict on a valid case at a valid point, its integrations within *steps. */
+static int verdict(const gearsym_shift_case *s, double v, double a_r, long *steps)
 {
     scenario sc;
     int rc;
-    if (!valid_case(s) || !isfinite(v) || !isfinite(a_r)) {
-        return GEARSYM_BAD_INPUT;
-    }
     scenario_of(s, v, a_r, &sc);
-    if (!isfinite(sc.T_m0) || !isfinite(sc.T_o)) {
+    if (!isfinite(sc.T_m0) || !isfinite(sc.T_o) || !isfinite(sc.T_A0) || !isfinite(sc.dtd)) {
         return GEARSYM_BAD_INPUT;
     }
-    rc = braking(s, &sc) ? regen(s, &sc) : theorem_verdict(s, &sc);
+    rc = braking(s, &sc) ? regen(s, &sc, steps) : theorem_verdict(s, &sc, steps);
     if (rc != GEARSYM_BAD_INPUT && blocked(s, &sc)) {
         return GEARSYM_INFEASIBLE;
     }
     return rc;
+}
+
+int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r)
+{
+    long steps = GEARSYM_MAX_STEPS;
+    if (!valid_case(s) || !in_range(v, 0.0, GEARSYM_MAX_SPEED) ||
+        !in_range(a_r, -GEARSYM_MAX_ACCEL, GEARSYM_MAX_ACCEL)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    return verdict(s, v, a_r, &steps);
 }
 
 double gearsym_demand_of_accel(const gearsym_constants *c, const gearsym_motor *m,
@@ -483,6 +475,11 @@ double gearsym_demand_of_accel(const gearsym_constants *c, const gearsym_motor *
 {
     gearsym_shift_case s;
     scenario sc;
+    if (!gearsym_constants_valid(c) || !gearsym_motor_valid(m) || !valid_vehicle(veh) ||
+        !in_range(v, 0.0, GEARSYM_MAX_SPEED) ||
+        !in_range(a_r, -GEARSYM_MAX_ACCEL, GEARSYM_MAX_ACCEL)) {
+        return NAN;
+    }
     s.c = c;
     s.motor = m;
     s.veh = veh;
@@ -508,8 +505,12 @@ static void demand_line(const gearsym_constants *c, const gearsym_vehicle *veh, 
 double gearsym_accel_of_demand(const gearsym_constants *c, const gearsym_motor *m,
                                const gearsym_vehicle *veh, double v, double dtd)
 {
-    double s0, s1;
-    const double avail = gearsym_torque_available(m, c->r_A * c->F * v / veh->r_w);
+    double s0, s1, avail;
+    if (!gearsym_constants_valid(c) || !gearsym_motor_valid(m) || !valid_vehicle(veh) ||
+        !in_range(v, 0.0, GEARSYM_MAX_SPEED) || !in_range(dtd, -GEARSYM_MAX_DTD, GEARSYM_MAX_DTD)) {
+        return NAN;
+    }
+    avail = gearsym_torque_available(m, c->r_A * c->F * v / veh->r_w);
     demand_line(c, veh, v, &s0, &s1);
     return s1 != 0.0 ? (dtd * avail - s0) / s1 : NAN;
 }
@@ -640,28 +641,38 @@ static void sort(double *x, int n)
     }
 }
 
-/* check's verdict at a scanned point: Theorem 3's or the braking downshift's inside the
- * interval (the closed-form criteria constant there), the whole verdict at its ends, which
- * are roots of those criteria (the motor braking by rounding at the end of a range, a demand
- * of exactly 100 %). */
-static int feasible_at(const gearsym_shift_case *s, double v, double a)
+/* check's verdict at a scanned point is feasible (1) or not (0), within the search's steps;
+ * -1 where those ran out (the search is not decided). */
+static int feasible_at(const gearsym_shift_case *s, double v, double a, long *steps)
 {
-    return gearsym_shift_verdict(s, v, a) == GEARSYM_FEASIBLE;
+    const int rc = verdict(s, v, a, steps);
+    GEARSYM_COUNT();
+    if (rc == GEARSYM_NOT_DECIDED && *steps <= 0) {
+        return -1;
+    }
+    return rc == GEARSYM_FEASIBLE;
 }
 
-/* The extreme feasible acceleration in [lo, hi] towards dir (+1 largest, -1 smallest). */
+/* The extreme feasible acceleration in [lo, hi] towards dir (+1 largest, -1 smallest), every
+ * integration within GEARSYM_SEARCH_MAX_STEPS steps in all. */
 static int search(const gearsym_shift_case *s, double v, double lo, double hi, double tol,
                   int dir, double *out)
 {
     breaks b;
-    int i;
+    int i, f;
+    long steps = GEARSYM_SEARCH_MAX_STEPS;
     const double end = dir > 0 ? hi : lo;
-    *out = NAN;
-    if (!valid_case(s) || !isfinite(v) || !isfinite(lo) || !isfinite(hi) || lo > hi ||
-        !(tol > 0.0)) {
+    if (out == NULL) {
         return GEARSYM_BAD_INPUT;
     }
-    i = gearsym_shift_verdict(s, v, end);
+    *out = NAN;
+    if (!valid_case(s) || !in_range(v, 0.0, GEARSYM_MAX_SPEED) ||
+        !in_range(lo, -GEARSYM_MAX_ACCEL, GEARSYM_MAX_ACCEL) ||
+        !in_range(hi, -GEARSYM_MAX_ACCEL, GEARSYM_MAX_ACCEL) || lo > hi || !(tol > 0.0) ||
+        !isfinite(tol)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    i = verdict(s, v, end, &steps);
     if (i == GEARSYM_BAD_INPUT) {
         return GEARSYM_BAD_INPUT;
     }
@@ -691,14 +702,20 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
         }
         if ((braking(s, &sc) && !forward_downshift(s->c)) ||
             (!braking(s, &sc) && s->theorem == GEARSYM_THEOREM_1)) { /* closed form: constant */
-            if ((braking(s, &sc) ? regen(s, &sc) : theorem_verdict(s, &sc)) == GEARSYM_FEASIBLE) {
+            GEARSYM_COUNT();
+            if ((braking(s, &sc) ? regen(s, &sc, &steps) : theorem_verdict(s, &sc, &steps)) ==
+                GEARSYM_FEASIBLE) {
                 *out = x_out;
                 return GEARSYM_BOUNDARY_FOUND;
             }
             continue;
         }
         /* Theorem 3: scan from x_out inwards, bisect the first transition (bracketed) */
-        if (feasible_at(s, v, x_out)) {
+        f = feasible_at(s, v, x_out, &steps);
+        if (f < 0) {
+            return GEARSYM_NOT_DECIDED;
+        }
+        if (f) {
             *out = x_out;
             return GEARSYM_BOUNDARY_FOUND;
         } else {
@@ -707,14 +724,23 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
             for (j = 1; j <= GEARSYM_SCAN; ++j) {
                 const double x = j == GEARSYM_SCAN ? x_in
                                                    : x_out + (x_in - x_out) * j / GEARSYM_SCAN;
-                if (feasible_at(s, v, x)) {
+                f = feasible_at(s, v, x, &steps);
+                if (f < 0) {
+                    return GEARSYM_NOT_DECIDED;
+                }
+                if (f) {
                     double good = x;
-                    while (fabs(bad - good) > tol) {
+                    int n;
+                    for (n = 0; n < GEARSYM_BISECTIONS && fabs(bad - good) > tol; ++n) {
                         const double m = 0.5 * (bad + good);
                         if (m == bad || m == good) {
                             break;
                         }
-                        if (feasible_at(s, v, m)) {
+                        f = feasible_at(s, v, m, &steps);
+                        if (f < 0) {
+                            return GEARSYM_NOT_DECIDED;
+                        }
+                        if (f) {
                             good = m;
                         } else {
                             bad = m;
@@ -749,9 +775,14 @@ static int demand_search(const gearsym_shift_case *s, double v, double d_lo, dou
 {
     double s0, s1, avail, slope, a_lo, a_hi, a;
     int rc;
+    if (out == NULL) {
+        return GEARSYM_BAD_INPUT;
+    }
     *out = NAN;
-    if (!valid_case(s) || !isfinite(v) || !isfinite(d_lo) || !isfinite(d_hi) || d_lo > d_hi ||
-        !(tol > 0.0)) {
+    if (!valid_case(s) || !in_range(v, 0.0, GEARSYM_MAX_SPEED) ||
+        !in_range(d_lo, -GEARSYM_MAX_DTD, GEARSYM_MAX_DTD) ||
+        !in_range(d_hi, -GEARSYM_MAX_DTD, GEARSYM_MAX_DTD) || d_lo > d_hi || !(tol > 0.0) ||
+        !isfinite(tol)) {
         return GEARSYM_BAD_INPUT;
     }
     demand_line(s->c, s->veh, v, &s0, &s1);
@@ -769,7 +800,13 @@ static int demand_search(const gearsym_shift_case *s, double v, double d_lo, dou
     if (rc == GEARSYM_BOUNDARY_AT_END) {
         *out = dir > 0 ? d_hi : d_lo;
     } else if (rc == GEARSYM_BOUNDARY_FOUND) {
-        *out = gearsym_demand_of_accel(s->c, s->motor, s->veh, v, a);
+        /* the demand at the acceleration found, kept inside [d_lo, d_hi] where rounding of the
+         * range's ends (or of a one-point range) would put it just outside */
+        const double d = gearsym_demand_of_accel(s->c, s->motor, s->veh, v, a);
+        if (!isfinite(d)) {
+            return GEARSYM_BAD_INPUT;
+        }
+        *out = d < d_lo ? d_lo : (d > d_hi ? d_hi : d);
     }
     return rc;
 }

@@ -21,6 +21,21 @@
  * affine) but the motor power at the end of the torque phase (Eq:Pttr), which is quadratic;
  * the boundary is one of their roots. Theorem 3's synchronisation (Eq:thm3adapt) has none in
  * a_r: the range is scanned with gearsym_theorem3() and the transition bisected to tol.
+ *
+ * Inputs: besides gearsym_runtime.h's rules for the constants and the motor, a case needs a
+ * vehicle within the vehicle file's ranges (m 1 to 1e6 kg, r_w 0.01 to 5 m, A_f 0 to 100 m^2,
+ * C_d 0 to 5, C_r 0 to 1, rho 0 to 10 kg/m^3, g 0 to 100 m/s^2, alpha -1.5 to 1.5 rad),
+ * theorem GEARSYM_THEOREM_1 or _3, one_way 0 to 3, t_tr 1e-4 to 60 s, max_sync_time 1e-4 to
+ * 3600 s or +INFINITY; a speed v is 0 to GEARSYM_MAX_SPEED, an acceleration within
+ * +-GEARSYM_MAX_ACCEL, a demand within +-GEARSYM_MAX_DTD (a demand range whose
+ * accelerations leave that one too), tol > 0 and finite. Anything else: GEARSYM_BAD_INPUT.
+ *
+ * Work: a verdict takes at most GEARSYM_SHIFT_VERDICT_MAX_ITERATIONS iterations (one inertia
+ * phase of at most GEARSYM_MAX_STEPS steps, the rest fixed); a search at most
+ * GEARSYM_SEARCH_MAX_VERDICTS verdicts (scan samples and bisections, bounded below whatever
+ * tol is) whose integrations share GEARSYM_SEARCH_MAX_STEPS steps: a search that spends
+ * them answers GEARSYM_NOT_DECIDED (*a = NAN). In all at most
+ * GEARSYM_SEARCH_MAX_ITERATIONS iterations (gearsym_runtime.h counts them).
  */
 #ifndef GEARSYM_BOUNDARY_H
 #define GEARSYM_BOUNDARY_H
@@ -51,14 +66,27 @@ typedef struct {
                                      +INFINITY for none */
 } gearsym_shift_case;
 
-/* Result codes of the boundary searches (or GEARSYM_BAD_INPUT). */
+#define GEARSYM_MAX_SPEED (500.0 / 3.6) /* m/s, gearsym check's --speed limit */
+#define GEARSYM_MAX_ACCEL 1000.0        /* m/s^2 */
+#define GEARSYM_MAX_DTD 10.0            /* a demand fraction: +-1000 %, check's --dtd limit */
+#define GEARSYM_SCAN 64                 /* Theorem 3: samples per interval of the scan */
+#define GEARSYM_MAX_BREAKS 32           /* interval ends of a search, the range's included */
+#define GEARSYM_BISECTIONS 64           /* of a search's transition, at most */
+#define GEARSYM_SEARCH_MAX_STEPS 4000000L /* integration steps of one search, in all */
+#define GEARSYM_SHIFT_VERDICT_MAX_ITERATIONS (GEARSYM_MAX_STEPS + 80)
+#define GEARSYM_SEARCH_MAX_VERDICTS                                                            \
+    (1 + (GEARSYM_MAX_BREAKS - 1) * (1 + GEARSYM_SCAN + GEARSYM_BISECTIONS))
+#define GEARSYM_SEARCH_MAX_ITERATIONS                                                          \
+    (GEARSYM_SEARCH_MAX_STEPS + 81L * GEARSYM_SEARCH_MAX_VERDICTS)
+
+/* Result codes of the boundary searches (or GEARSYM_BAD_INPUT, GEARSYM_NOT_DECIDED). */
 #define GEARSYM_BOUNDARY_FOUND 1  /* the limit lies inside the range */
 #define GEARSYM_BOUNDARY_NONE 0   /* nothing in the range is feasible; NAN written */
 #define GEARSYM_BOUNDARY_AT_END 2 /* the range's end is feasible: the limit lies beyond it */
 
 /* Driver torque demand (fraction) at speed v (m/s) and acceleration a_r (m/s^2): the motor
  * torque in gear A (gearsym_cform_stuck_A with Definition 1's wheel load) over
- * gearsym_torque_available at the gear-A input speed. */
+ * gearsym_torque_available at the gear-A input speed; NAN for an invalid input. */
 double gearsym_demand_of_accel(const gearsym_constants *c, const gearsym_motor *m,
                                const gearsym_vehicle *veh, double v, double a_r);
 
@@ -69,7 +97,8 @@ double gearsym_accel_of_demand(const gearsym_constants *c, const gearsym_motor *
                                const gearsym_vehicle *veh, double v, double dtd);
 
 /* gearsym check's verdict at speed v (m/s) and acceleration a_r (m/s^2): GEARSYM_FEASIBLE,
- * GEARSYM_INFEASIBLE, GEARSYM_NO_VERDICT, GEARSYM_NOT_APPLICABLE or GEARSYM_BAD_INPUT. */
+ * GEARSYM_INFEASIBLE, GEARSYM_NO_VERDICT, GEARSYM_NOT_APPLICABLE, GEARSYM_NOT_DECIDED (an
+ * inertia phase spent GEARSYM_MAX_STEPS steps) or GEARSYM_BAD_INPUT. */
 int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
 
 /*
@@ -78,8 +107,10 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
  * (m/s), written to *a. Theorem 1 and the braking shift but a forward downshift: exact (a
  * root of the closed form); Theorem 3 and the braking downshift: within tol (m/s^2) inside
  * the feasible side. Returns GEARSYM_BOUNDARY_FOUND,
- * GEARSYM_BOUNDARY_AT_END (*a is the range's end), GEARSYM_BOUNDARY_NONE (*a = NAN) or
- * GEARSYM_BAD_INPUT (NaN or infinite input, a_lo > a_hi, tol <= 0, an unknown theorem).
+ * GEARSYM_BOUNDARY_AT_END (*a is the range's end), GEARSYM_BOUNDARY_NONE (*a = NAN),
+ * GEARSYM_NOT_DECIDED (GEARSYM_SEARCH_MAX_STEPS spent; *a = NAN) or GEARSYM_BAD_INPUT (an
+ * input outside the rules above, a_lo > a_hi, tol <= 0). At most
+ * GEARSYM_SEARCH_MAX_ITERATIONS iterations.
  */
 int gearsym_max_accel(const gearsym_shift_case *s, double v, double a_lo, double a_hi,
                       double tol, double *a);
@@ -87,7 +118,8 @@ int gearsym_min_accel(const gearsym_shift_case *s, double v, double a_lo, double
                       double tol, double *a);
 
 /* The same on the demand axis: the largest / smallest feasible demand (fraction) in
- * [d_lo, d_hi], tol a fraction too (max_dtd(speed) of the TCU). */
+ * [d_lo, d_hi], tol a fraction too (max_dtd(speed) of the TCU); a value FOUND lies in
+ * [d_lo, d_hi]. */
 int gearsym_max_dtd(const gearsym_shift_case *s, double v, double d_lo, double d_hi,
                     double tol, double *dtd);
 int gearsym_min_dtd(const gearsym_shift_case *s, double v, double d_lo, double d_hi,

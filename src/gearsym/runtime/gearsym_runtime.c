@@ -13,10 +13,67 @@
 #define GEARSYM_HELD_HORIZON 60.0 /* s, beyond which the input never synchronises */
 #define GEARSYM_HOLD_MARGIN 1e-6  /* slowing output: the input held at n_max (1 - this) */
 
+#ifdef GEARSYM_COUNT_ITERATIONS
+unsigned long gearsym_iterations = 0;
+#endif
+
+static int in_range(double x, double lo, double hi)
+{
+    return x >= lo && x <= hi; /* false for NAN */
+}
+
+static int constants_bounded(const gearsym_constants *c)
+{
+    const double x[19] = {c->C1, c->C2, c->C3, c->C4, c->C5, c->C6, c->C7, c->C8, c->I_in,
+                          c->I_out, c->d11, c->d12, c->d21, c->d22, c->F, c->r_A, c->r_B,
+                          c->k_A, c->k_B};
+    int i;
+    for (i = 0; i < 19; ++i) {
+        if (!in_range(x[i], -GEARSYM_MAX_CONSTANT, GEARSYM_MAX_CONSTANT)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int gearsym_constants_valid(const gearsym_constants *c)
+{
+    double a, b, d;
+    if (c == NULL || !constants_bounded(c)) {
+        return 0;
+    }
+    if (!(c->I_in > 0.0 && c->I_out > 0.0)) {
+        return 0;
+    }
+    a = c->C1 / c->I_in;
+    b = c->C2 / c->I_in;
+    d = c->C6 / c->I_out;
+    if (!(a > 0.0 && a * d - b * b > 0.0)) {
+        return 0;
+    }
+    if (!(c->d11 >= 0.0 && c->d22 >= 0.0 &&
+          c->d11 * c->d22 - c->d12 * c->d12 >= -1e-12 * (c->d11 * c->d22 + c->d12 * c->d12))) {
+        return 0;
+    }
+    return c->F > 0.0 && c->r_A != 0.0 && c->r_B != 0.0;
+}
+
+int gearsym_motor_valid(const gearsym_motor *m)
+{
+    return m != NULL && (in_range(m->P_max, 1.0, 1e8) || m->P_max == INFINITY) &&
+           in_range(m->T_max, 0.01, 1e6) && (in_range(m->w_max, 0.1, 1.1e5) || m->w_max == INFINITY);
+}
+
+/* The scenario's ranges (gearsym_runtime.h). */
+static int scenario_valid(double w_out0, double a_out, double T_o)
+{
+    return in_range(w_out0, -1e7, 1e7) && in_range(a_out, -1e7, 1e7) && in_range(T_o, -1e10, 1e10);
+}
+
 double gearsym_torque_available(const gearsym_motor *m, double w)
 {
     double by_power;
-    if (isnan(w)) {
+    if (isnan(w) || !gearsym_motor_valid(m)) {
         return NAN;
     }
     by_power = w > 0.0 ? m->P_max / w : m->T_max;
@@ -61,6 +118,7 @@ static double halley(double x, double alpha, double beta, double cst, int steps)
     int i;
     for (i = 0; i < steps; ++i) {
         const double v = alpha + beta * x;
+        GEARSYM_COUNT();
         const double r = beta / v;
         const double g = x + log(fabs(v)) - cst;
         const double d1 = 1.0 + r;
@@ -129,7 +187,8 @@ double gearsym_lambert_time(double c0, double c1, double c2, double k)
     } else {
         s = halley(w_guess(L, negative, lower), 0.0, 1.0, L, 2) - q;
     }
-    return s > 0.0 ? s / k : -1.0;
+    /* a root too late for a double (absurd coefficients) is none */
+    return s > 0.0 && isfinite(s / k) ? s / k : -1.0;
 }
 
 /* phi2 by its Taylor polynomial or one expm1; phi1 = 1 + x phi2 (gearsym.runtime._phis). */
@@ -162,6 +221,12 @@ static double sync_derivatives(const double f[4], double t, double *df, double *
 
 double gearsym_sync_residual(const double f[4], double t, double *df)
 {
+    if (f == NULL) {
+        if (df) {
+            *df = NAN;
+        }
+        return NAN;
+    }
     return sync_derivatives(f, t, df, NULL);
 }
 
@@ -201,6 +266,7 @@ static double halley_first_root(const double f[4], double x, int concave)
     int i;
     for (i = 0; i < 5; ++i) {
         double fv, df, d2f, step, r, err;
+        GEARSYM_COUNT();
         if (exponential) {
             const double e = c2 * exp(-k * x);
             fv = c0 + c1 * x + e;
@@ -240,7 +306,15 @@ static double sync_time_closed(double f0, double f1, double f2, double k)
     return gearsym_lambert_time(f0 - c2, c1, c2, k);
 }
 
+static double sync_time(double f0, double f1, double f2, double k);
+
 double gearsym_sync_time(double f0, double f1, double f2, double k)
+{
+    const double t = sync_time(f0, f1, f2, k);
+    return t > 0.0 && isfinite(t) ? t : -1.0; /* a root too late for a double is none */
+}
+
+static double sync_time(double f0, double f1, double f2, double k)
 {
     /* See gearsym.runtime.sync_time and sync_exists: with s = -sign(f0), h = s f starts
      * below zero and h'' = s u exp(-k t), u = f2 - k f1, has one sign, so whether a root
@@ -309,9 +383,87 @@ double gearsym_sync_time(double f0, double f1, double f2, double k)
     return sync_time_closed(f0, f1, f2, k);
 }
 
-static int finite_motor(const gearsym_motor *m)
+/* ------------------------------------------------ the one Dormand-Prince stepper */
+static const double DP_C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
+static const double DP_A[6][5] = {
+    {0, 0, 0, 0, 0},
+    {1.0 / 5, 0, 0, 0, 0},
+    {3.0 / 40, 9.0 / 40, 0, 0, 0},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
+static const double DP_B[6] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
+                               11.0 / 84};
+static const double DP_E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
+                               -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+
+double gearsym_dopri_step(gearsym_rhs f, const void *law, double t, double w, double d,
+                          double h, double rtol, double atol, double *w1, double *d1)
 {
-    return !isnan(m->P_max) && !isnan(m->T_max) && !isnan(m->w_max) && isfinite(m->T_max);
+    double k[7], err, scale, s;
+    int i, j;
+    if (f == NULL || w1 == NULL || d1 == NULL || !isfinite(t) || !isfinite(w) ||
+        !isfinite(d) || !isfinite(h) || !isfinite(rtol) || !isfinite(atol)) {
+        if (w1) {
+            *w1 = NAN;
+        }
+        if (d1) {
+            *d1 = NAN;
+        }
+        return NAN;
+    }
+    GEARSYM_COUNT();
+    k[0] = d;
+    for (i = 1; i < 6; ++i) {
+        s = 0.0;
+        for (j = 0; j < i; ++j) {
+            s += DP_A[i][j] * k[j];
+        }
+        k[i] = f(law, t + DP_C[i] * h, w + h * s);
+    }
+    s = 0.0;
+    for (j = 0; j < 6; ++j) {
+        s += DP_B[j] * k[j];
+    }
+    *w1 = w + h * s;
+    *d1 = f(law, t + h, *w1);
+    k[6] = *d1;
+    err = 0.0;
+    for (j = 0; j < 7; ++j) {
+        err += DP_E[j] * k[j];
+    }
+    scale = atol + rtol * (fabs(w) > fabs(*w1) ? fabs(w) : fabs(*w1));
+    return fabs(h * err) / scale;
+}
+
+double gearsym_next_step(double h, double err)
+{
+    const double f = 0.9 * pow(err > 1e-10 ? err : 1e-10, -0.2);
+    return h * (f < 0.2 ? 0.2 : (f > 5.0 ? 5.0 : f));
+}
+
+double gearsym_hermite_zero(double y0, double d0, double y1, double d1, double h)
+{
+    double s;
+    int i;
+    if (!isfinite(y0) || !isfinite(d0) || !isfinite(y1) || !isfinite(d1) || !isfinite(h)) {
+        return NAN;
+    }
+    s = y1 > y0 ? -y0 / (y1 - y0) : 0.0;
+    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    for (i = 0; i < 4; ++i) {
+        const double s2 = s * s, s3 = s2 * s;
+        const double v = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0
+                         + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * d1;
+        const double dv = (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * h * d0
+                          + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1;
+        GEARSYM_COUNT();
+        if (fabs(dv) > 0.0) {
+            s -= v / dv;
+        }
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    }
+    return s;
 }
 
 int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
@@ -319,16 +471,23 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
                      double *P_limit)
 {
     double end[3], cond[GEARSYM_N_CONDITIONS], w_out, w_in, avail;
+    if (P_required == NULL || P_limit == NULL) {
+        return GEARSYM_BAD_INPUT;
+    }
     *P_required = NAN;
     *P_limit = NAN;
-    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o) || !isfinite(t_tr) ||
-        !finite_motor(m)) {
+    if (!scenario_valid(w_out0, a_out, T_o) || !in_range(t_tr, 1e-4, 60.0) ||
+        !gearsym_motor_valid(m) || !gearsym_constants_valid(c)) {
         return GEARSYM_BAD_INPUT;
     }
     w_out = w_out0 + a_out * t_tr;
     w_in = c->r_A * w_out;
     gearsym_cform_theorem1(c, w_out, a_out, T_o, end);
     avail = gearsym_torque_available(m, w_in);
+    if (!isfinite(end[GEARSYM_THEOREM1_P_M]) || !isfinite(end[GEARSYM_THEOREM1_T_M]) ||
+        !isfinite(w_in)) {
+        return GEARSYM_BAD_INPUT; /* finite but absurd inputs: no verdict from an overflow */
+    }
     *P_required = end[GEARSYM_THEOREM1_P_M];
     *P_limit = w_in * avail;
     gearsym_cform_conditions(c, cond);
@@ -430,30 +589,29 @@ static double held_rhs(const held_law *L, double t, double w)
     return L->d0 + L->dw * w + L->dO * (L->w_out0 + L->a_out * t) + L->dT * held_torque(L, t, w);
 }
 
-/* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
- * tolerances and step rule of numeric/theorem3.py held_torque_batch), the crossing located
- * on the accepted step by Newton on its cubic Hermite interpolant. The off-going torque's
- * sign and the motor speed are checked at the start, at every accepted step and at the
- * synchronisation (held_torque_batch's brakes and w_peak). Returns 1 and the sync time in
- * *t_s, the highest motor speed in *w_peak; 0 if the input does not synchronise within the
- * horizon; -1 where, under the law, the off-going element would have to drive. */
-static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                            double a_out, double T_o, double *t_s, double *w_peak)
+static double held_rhs_of(const void *law, double t, double w)
 {
-    static const double C[6] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0};
-    static const double A[6][5] = {
-        {0, 0, 0, 0, 0},
-        {1.0 / 5, 0, 0, 0, 0},
-        {3.0 / 40, 9.0 / 40, 0, 0, 0},
-        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0},
-        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0},
-        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656}};
-    static const double B[6] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
-                                11.0 / 84};
-    static const double E[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920,
-                                -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+    return held_rhs((const held_law *)law, t, w);
+}
+
+#define GEARSYM_HELD_SPENT (-2) /* held_torque_sync: the step budget spent */
+
+/* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
+ * tolerances and step rule of numeric/theorem3.py held_torque_batch: gearsym_dopri_step,
+ * gearsym_next_step), the crossing located on the accepted step by Newton on its cubic
+ * Hermite interpolant. The off-going torque's sign and the motor speed are checked at the
+ * start, at every accepted step and at the synchronisation (held_torque_batch's brakes and
+ * w_peak). At most min(GEARSYM_MAX_STEPS, *steps_left) step attempts, subtracted from
+ * *steps_left. Returns 1 and the sync time in *t_s, the highest motor speed in *w_peak; 0 if
+ * the input does not synchronise within the horizon; -1 where, under the law, the off-going
+ * element would have to drive; GEARSYM_HELD_SPENT where the steps ran out first. */
+static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                            double a_out, double T_o, long *steps_left, double *t_s,
+                            double *w_peak)
+{
     held_law L;
     double g[12], t = 0.0, w, d, h = 1e-3, low, scale = 0.0;
+    long budget = *steps_left < GEARSYM_MAX_STEPS ? *steps_left : GEARSYM_MAX_STEPS, taken = 0;
     int synced = 0;
     gearsym_cform_open_B_affine(c, g);
     L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
@@ -476,44 +634,24 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     low = held_brake(&L, t, w, &scale);
     d = held_rhs(&L, t, w);
     while (t < GEARSYM_HELD_HORIZON - 1e-12) {
-        double k[7], w1, d1, err, scale, gap0, gap1, hh = h;
-        int i, j;
+        double w1, d1, err, gap0, gap1, hh = h;
+        if (taken >= budget) {
+            *steps_left -= taken;
+            return GEARSYM_HELD_SPENT;
+        }
+        ++taken;
         if (hh > GEARSYM_HELD_MAX_STEP) {
             hh = GEARSYM_HELD_MAX_STEP;
         }
         if (hh > GEARSYM_HELD_HORIZON - t) {
             hh = GEARSYM_HELD_HORIZON - t;
         }
-        k[0] = d;
-        for (i = 1; i < 6; ++i) {
-            double s = 0.0;
-            for (j = 0; j < i; ++j) {
-                s += A[i][j] * k[j];
-            }
-            k[i] = held_rhs(&L, t + C[i] * hh, w + hh * s);
-        }
-        {
-            double s = 0.0;
-            for (j = 0; j < 6; ++j) {
-                s += B[j] * k[j];
-            }
-            w1 = w + hh * s;
-        }
-        d1 = held_rhs(&L, t + hh, w1);
-        k[6] = d1;
-        err = 0.0;
-        for (j = 0; j < 7; ++j) {
-            err += E[j] * k[j];
-        }
-        scale = GEARSYM_HELD_ATOL
-                + GEARSYM_HELD_RTOL * (fabs(w) > fabs(w1) ? fabs(w) : fabs(w1));
-        err = fabs(hh * err) / scale;
-        {   /* the step rule of numeric/ode.py next_step */
-            double f = 0.9 * pow(err > 1e-10 ? err : 1e-10, -0.2);
-            h = hh * (f < 0.2 ? 0.2 : (f > 5.0 ? 5.0 : f));
-        }
+        err = gearsym_dopri_step(held_rhs_of, &L, t, w, d, hh, GEARSYM_HELD_RTOL,
+                                 GEARSYM_HELD_ATOL, &w1, &d1);
+        h = gearsym_next_step(hh, err);
         if (!(err <= 1.0)) {
             if (!isfinite(err)) {
+                *steps_left -= taken;
                 return 0;
             }
             continue;
@@ -521,19 +659,8 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         gap0 = w - c->r_B * (w_out0 + a_out * t);
         gap1 = w1 - c->r_B * (w_out0 + a_out * (t + hh));
         if (gap0 < 0.0 && gap1 >= 0.0) { /* Newton on the Hermite cubic of the gap */
-            const double g0 = d - c->r_B * a_out, g1 = d1 - c->r_B * a_out;
-            double s = gap1 > gap0 ? -gap0 / (gap1 - gap0) : 0.0;
-            for (i = 0; i < 4; ++i) {
-                const double s2 = s * s, s3 = s2 * s;
-                const double v = (2 * s3 - 3 * s2 + 1) * gap0 + (s3 - 2 * s2 + s) * hh * g0
-                                 + (-2 * s3 + 3 * s2) * gap1 + (s3 - s2) * hh * g1;
-                const double dv = (6 * s2 - 6 * s) * gap0 + (3 * s2 - 4 * s + 1) * hh * g0
-                                  + (-6 * s2 + 6 * s) * gap1 + (3 * s2 - 2 * s) * hh * g1;
-                if (fabs(dv) > 0.0) {
-                    s -= v / dv;
-                }
-                s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-            }
+            const double s = gearsym_hermite_zero(gap0, d - c->r_B * a_out, gap1,
+                                                  d1 - c->r_B * a_out, hh);
             *t_s = t + s * hh;
             synced = 1;
             {
@@ -553,6 +680,7 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         w = w1;
         d = d1;
     }
+    *steps_left -= taken;
     if (!(low >= -1e-9 * (1.0 + scale))) {
         return -1;
     }
@@ -564,13 +692,16 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
 {
     double cond[GEARSYM_N_CONDITIONS], s[24], g[12];
     int j;
+    if (p == NULL) {
+        return GEARSYM_BAD_INPUT;
+    }
     p->c = c;
-    p->m = *m;
     p->status = 0;
-    if (!finite_motor(m)) {
+    if (!gearsym_motor_valid(m) || !gearsym_constants_valid(c)) {
         p->status = GEARSYM_BAD_INPUT;
         return p->status;
     }
+    p->m = *m;
     gearsym_cform_conditions(c, cond);
     if (!(cond[GEARSYM_CONDITION_MOTOR_DRIVES_INPUT_B_OPEN] > 0.0 &&
           cond[GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT] > 0.0)) {
@@ -602,17 +733,23 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
     return p->status;
 }
 
-int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
-                             double T_o, double *t_s)
+static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
+                            double T_o, long *steps_left, double *t_s)
 {
     double f[4], best, w_sync, w_peak;
     int j;
+    if (t_s == NULL) {
+        return GEARSYM_BAD_INPUT;
+    }
     *t_s = -1.0;
-    if (!isfinite(w_out0) || !isfinite(a_out) || !isfinite(T_o)) {
+    if (p == NULL || !scenario_valid(w_out0, a_out, T_o)) {
         return GEARSYM_BAD_INPUT;
     }
     if (p->status != 0) {
         return p->status;
+    }
+    if (!gearsym_constants_valid(p->c) || !gearsym_motor_valid(&p->m)) {
+        return GEARSYM_BAD_INPUT; /* a plan not filled by gearsym_theorem3_prepare */
     }
     for (j = 0; j < 3; ++j) {
         f[j] = p->f[j][0] + p->f[j][1] * w_out0 + p->f[j][2] * a_out + p->f[j][3] * T_o;
@@ -632,7 +769,10 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
           brakes_along(p, f, w_out0, a_out, T_o, best))) {
         int held;
         best = -1.0; /* written only where the input synchronises */
-        held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, &best, &w_peak);
+        held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, steps_left, &best, &w_peak);
+        if (held == GEARSYM_HELD_SPENT) {
+            return GEARSYM_NOT_DECIDED;
+        }
         if (held < 0) {
             *t_s = best; /* the time under the law, though the premise fails */
             return GEARSYM_NOT_APPLICABLE;
@@ -650,10 +790,30 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
     return GEARSYM_FEASIBLE;
 }
 
+int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
+                             double T_o, double *t_s)
+{
+    long steps = GEARSYM_MAX_STEPS;
+    return theorem3_planned(p, w_out0, a_out, T_o, &steps, t_s);
+}
+
+int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                            double a_out, double T_o, long *steps_left, double *t_s)
+{
+    gearsym_theorem3_plan p;
+    if (steps_left == NULL || *steps_left < 0) {
+        if (t_s) {
+            *t_s = -1.0;
+        }
+        return GEARSYM_BAD_INPUT;
+    }
+    gearsym_theorem3_prepare(c, m, &p); /* both halves check their inputs */
+    return theorem3_planned(&p, w_out0, a_out, T_o, steps_left, t_s);
+}
+
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s)
 {
-    gearsym_theorem3_plan p;
-    gearsym_theorem3_prepare(c, m, &p); /* both halves check their inputs */
-    return gearsym_theorem3_planned(&p, w_out0, a_out, T_o, t_s);
+    long steps = GEARSYM_MAX_STEPS;
+    return gearsym_theorem3_within(c, m, w_out0, a_out, T_o, &steps, t_s);
 }
