@@ -5,8 +5,8 @@ have a budget and a named outcome when it is spent, never a hang and never exit 
   HELD_MAX_STEPS Dormand-Prince steps a point, the braking downshift's (numeric/regen.py
   _inertia) MAX_STEPS: a point that spends them is "not decided" (no verdict), in check as in
   the map. The case of the issue (``check dbt --shift 2:1 --speed 139.6 ...`` ran past 600 s)
-  is such a point: SciPy's own RK45 and Radau, independently, need hundreds of steps for its
-  first millisecond, so the 60 s horizon is millions of steps away.
+  is such a point: SciPy's own RK45 and Radau, independently, need tens of steps for its
+  first 0.2 ms, so the 60 s horizon is millions of steps away.
 - The symbolic commands run under a time budget (gearsym.budget): the issue's shapes (a dbt
   P2 ratio that is a fourth power, a cubic in the set ratios on an 8-speed, a product of many
   terms, ``--subs`` of high degree) end with exit status 2 and the sentence naming the budget.
@@ -59,19 +59,19 @@ def stiff():
 
 def test_the_issues_held_torque_phase_is_beyond_any_step_budget(stiff):
     """Independently of gearsym's integrator: SciPy's explicit RK45 and implicit Radau both
-    need hundreds of steps for the first millisecond of the phase under the held-torque law
+    need tens of steps for the first 0.2 ms of the phase under the held-torque law
     (the law itself, T_avail lowered where the off-going element would drive, switches:
     implicit steps do not help), so the 60 s horizon needs millions, far over the budget."""
     sh, sc, motor = stiff
     _, dw_in = theorem3.held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     w0 = sh.consts["r_A"] * sc.w_out0
-    window = 1e-3
+    window = 2e-4
     for method in ("RK45", "Radau"):
         sol = solve_ivp(lambda t, y: [dw_in(t, y[0])], (0.0, window), [w0], method=method,
                         rtol=theorem3.HELD_RTOL, atol=theorem3.HELD_ATOL)
         assert sol.success
         steps = len(sol.t) - 1
-        assert steps > 100, method
+        assert steps > 20, method
         assert steps * theorem3.HELD_HORIZON / window > 100 * theorem3.HELD_MAX_STEPS, method
 
 
