@@ -40,6 +40,19 @@ GUARD_S = 60  # far above any honest run (the slowest, zf8hp, takes a few second
 pytestmark = pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs SIGALRM")
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _symbolic_budget_below_the_guard():
+    """The symbolic commands' time budget (gearsym.budget) below the guard: a derivation of
+    very high degree must end with its exit 2, not run into the guard (issue 19 item 5)."""
+    old = os.environ.get("GEARSYM_SYMBOLIC_BUDGET_S")
+    os.environ["GEARSYM_SYMBOLIC_BUDGET_S"] = str(GUARD_S / 3)
+    yield
+    if old is None:
+        os.environ.pop("GEARSYM_SYMBOLIC_BUDGET_S", None)
+    else:
+        os.environ["GEARSYM_SYMBOLIC_BUDGET_S"] = old
+
+
 class Hang(BaseException):
     """Raised by the time guard; a BaseException, so ``cli.main`` lets it through."""
 
