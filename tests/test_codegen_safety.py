@@ -249,7 +249,9 @@ int main(void)
 
 # ------------------------------------------------------------------ integers beyond 2^63
 def test_integer_constants_beyond_int64_are_doubles_in_c(tmp_path):
-    """``ratio = "i1*10**16*10**4"``: C once wrapped 10^20 to 7766279631452241920."""
+    """``ratio = "i1*10**16*10**4"``: C once wrapped 10^20 to 7766279631452241920. The C
+    fills the constants, then refuses them (GEARSYM_BAD_INPUT: a ratio of 1.2e21 is beyond
+    GEARSYM_MAX_CONSTANT, the bound a TCU's arithmetic keeps); what it filled is the double."""
     top = topology(ratio="i1*10**16*10**4")
     files = write(top, "`x`", tmp_path)
     mod = import_module(files["hostile.py"])
@@ -266,7 +268,8 @@ int main(void)
     gearsym_hostile_params p;
     gearsym_hostile_constants c;
     gearsym_hostile_default_params(&p);
-    if (gearsym_hostile_constants_of(GEARSYM_HOSTILE_SHIFT_1_2, &p, &c) != 0) return 1;
+    if (gearsym_hostile_constants_of(GEARSYM_HOSTILE_SHIFT_1_2, &p, &c) != GEARSYM_BAD_INPUT)
+        return 1;
     printf("%.17g\\n", c.r_A);
     return 0;
 }

@@ -213,7 +213,9 @@ def test_trajectory_upshift_at_standstill_ends_at_rest_in_gear_b():
     assert np.allclose(w_in[phase == "gear B"], 0.0, atol=1e-9)
     first = int(np.flatnonzero(phase == "inertia")[0])
     assert w_in[first - 1] > 1.0  # the torque phase ended above gear-B speed
-    assert abs(w_in[first] - w_in[first - 1]) < 0.01 * w_in[first - 1]  # no jump
+    # no jump: one 1 ms sample moves the input by its slope (the motor torque held across
+    # the phase boundary, about 1.4 krad/s^2 here), far from a drop to gear-B speed 0
+    assert abs(w_in[first] - w_in[first - 1]) < 0.05 * w_in[first - 1]
 
 
 if sys.platform == "win32":  # pragma: no cover

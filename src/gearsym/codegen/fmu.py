@@ -33,9 +33,10 @@ from .render import _C, _environment, _header, c_text, module_name, render_c
 
 FMI_VERSIONS = ("3", "2")
 #: The shared generated C the FMU compiles with, as ``generated/c`` ships it (the same for
-#: every architecture: the vehicle's road load, and the runtime and C-form headers that the
-#: architecture's header includes).
-SHARED_C = ("gearsym_vehicle.h", "gearsym_vehicle.c", "gearsym_runtime.h", "gearsym_cform.h")
+#: every architecture: the vehicle's road load, and the runtime and C-form that the
+#: architecture's code calls: its constants are checked by ``gearsym_constants_valid``).
+SHARED_C = ("gearsym_vehicle.h", "gearsym_vehicle.c", "gearsym_runtime.h", "gearsym_runtime.c",
+            "gearsym_cform.h", "gearsym_cform.c")
 ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # the earliest a zip can say: the archive has no date
 #: Unit name (FMI) -> SI base-unit exponents (kg, m, s, rad).
 UNITS = {
