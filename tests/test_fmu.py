@@ -4,9 +4,10 @@ input, and its model exchange reproduces the forward hybrid simulation
 (:func:`gearsym.numeric.forward.commands`) to 1e-6; the locked reactions, two elements locked
 included, agree with the gearset's equations written here by hand.
 
-``make test`` builds and compiles one FMU per session (dct, FMI 3.0), validates the built-ins
-and runs T02; the docs/topologies files, FMI 2.0 for every file, T07 and T03 and the 8-speed
-lock/unlock sequence are ``full``.
+``make test`` runs all of it (about a minute of CPU): one FMU compiled per session (dct, FMI
+3.0) for T02, T07, T03 and FMI 2.0 against FMI 3.0, every built-in and docs/topologies file
+validated and compiled under both versions, T01 on dct-owc and the 8-speed's lock/unlock
+sequence.
 """
 
 from __future__ import annotations
@@ -61,7 +62,6 @@ def test_builtin_validates(arch, tmp_path):
     assert _validate(out) == []
 
 
-@pytest.mark.full
 @pytest.mark.parametrize("fmi", ["3", "2"])
 @pytest.mark.parametrize("arch", [*sorted(BUILTINS), *(str(p) for p in DOC_TOPOLOGIES)],
                          ids=lambda a: Path(a).stem)
@@ -247,14 +247,12 @@ def test_model_exchange_reproduces_the_simulation_T02(dct_dir):
 
 
 @needs_cc
-@pytest.mark.full
 @pytest.mark.parametrize("key", ["T07", "T03"])
 def test_model_exchange_reproduces_the_simulation(dct_dir, key):
     _compare(dct_dir, key)
 
 
 @needs_cc
-@pytest.mark.full
 def test_model_exchange_reproduces_the_simulation_one_way_T01(tmp_path):
     """T01 on dct-owc: the off-going element is one-way (it freewheels when its reaction
     would reverse)."""
@@ -298,7 +296,6 @@ def test_co_simulation_reproduces_the_simulation_T02(dct_dir):
 
 
 @needs_cc
-@pytest.mark.full
 @pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
 def test_fmi2_upshifts_like_fmi3(tmp_path, dct_dir, fmi_type):
     """The FMI 2.0 FMU, simulated by fmpy, gives the FMI 3.0 FMU's results on the upshift of
@@ -347,7 +344,6 @@ def test_docs_example_runs_and_upshifts(dct_dir, capsys):
 
 # ---------------------------------------------------------------- through the gears
 @needs_cc
-@pytest.mark.full
 @pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
 def test_eight_speed_locks_and_unlocks_through_every_gear(tmp_path, fmi_type):
     """zf8hp, 1 to 8 under 150 N m: in each shift the on-coming element's capacity ramps up
