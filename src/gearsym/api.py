@@ -627,37 +627,18 @@ def _run_here(designs, progress, args: Callable) -> list[dict]:
 
 def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dict]:
     try:
-        from distributed import Client, LocalCluster, wait
         from distributed import TimeoutError as DaskTimeout
+        from distributed import wait
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise GearsymError("gearsym sweep needs Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
-    from .dask_client import (
-        DeferredInterrupt,
-        local_cluster,
-        no_phantom_main,
-        probe_scheduler,
-        quiet_logs,
-    )
+    from .dask_client import DeferredInterrupt, connect, probe_scheduler, quiet_logs
 
     cluster = None
     if scheduler is not None:
         probe_scheduler(scheduler)
     with DeferredInterrupt() as interrupt:
-        try:
-            if scheduler is None and workers is None:  # local by default: threads, no
-                # spawn (a script without the __main__ guard, or read from stdin, still runs)
-                cluster = LocalCluster(n_workers=1, threads_per_worker=os.cpu_count() or 1,
-                                       processes=False, dashboard_address=None)
-                client = Client(cluster)
-            elif scheduler is None:
-                with no_phantom_main():
-                    cluster = local_cluster(LocalCluster, workers)
-                client = Client(cluster)
-            else:
-                client = Client(scheduler, timeout=10)
-        except (OSError, ValueError, TypeError) as exc:
-            raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
+        client, cluster = connect(scheduler, workers, os.cpu_count() or 1)
         quiet = False
         try:
             futures = [client.submit(_design, *args(d), pure=False) for d in designs]

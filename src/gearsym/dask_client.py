@@ -161,3 +161,27 @@ def no_phantom_main() -> Iterator[None]:
     finally:
         if hide:
             main.__file__ = path
+
+
+def connect(scheduler: str | None, workers: int | None, threads: int):
+    """A Dask client and the local cluster it runs on (None on a scheduler): on the scheduler
+    at ``scheduler`` (probed first with :func:`probe_scheduler`), else on a local cluster of
+    ``workers`` processes, else on one worker of ``threads`` threads in this process (no
+    spawn: a script without the ``__main__`` guard, or read from stdin, still runs)."""
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    try:
+        if scheduler is None and workers is None:
+            cluster = LocalCluster(n_workers=1, threads_per_worker=threads, processes=False,
+                                   dashboard_address=None)
+            return Client(cluster), cluster
+        if scheduler is None:
+            with no_phantom_main():
+                cluster = local_cluster(LocalCluster, workers)
+            return Client(cluster), cluster
+        return Client(scheduler, timeout=10), None
+    except (OSError, ValueError, TypeError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None

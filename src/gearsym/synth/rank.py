@@ -110,39 +110,21 @@ def run_tasks(files: Sequence[str], speeds: np.ndarray, values: np.ndarray, para
     local cluster of ``workers`` processes, or by default a local cluster of one worker with
     threads in this process. Results in the order of ``files``."""
     try:
-        from distributed import Client, LocalCluster, wait
         from distributed import TimeoutError as DaskTimeout
+        from distributed import wait
     except ImportError:
         from ..errors import GearsymError
 
         raise GearsymError("ranking runs the map stage on Dask distributed: pip install "
                            "'gearsym[sweep]'.") from None
-    from ..dask_client import (
-        DeferredInterrupt,
-        local_cluster,
-        no_phantom_main,
-        probe_scheduler,
-        quiet_logs,
-    )
+    from ..dask_client import DeferredInterrupt, connect, probe_scheduler, quiet_logs
     from ..errors import GearsymError
 
     cluster = None
     if scheduler is not None:
         probe_scheduler(scheduler)
     with DeferredInterrupt() as interrupt:
-        try:
-            if scheduler is None and workers is None:
-                cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                       dashboard_address=None)
-                client = Client(cluster)
-            elif scheduler is None:
-                with no_phantom_main():
-                    cluster = local_cluster(LocalCluster, workers)
-                client = Client(cluster)
-            else:
-                client = Client(scheduler, timeout=10)
-        except (OSError, ValueError, TypeError) as exc:
-            raise GearsymError(f"--scheduler {scheduler!r}: cannot connect ({exc}).") from None
+        client, cluster = connect(scheduler, workers, 1)
         quiet = False
         try:
             futures = [client.submit(coverage_task, f, speeds, values, params, transfer_time,
