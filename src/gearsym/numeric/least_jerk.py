@@ -42,14 +42,11 @@ import numpy as np
 
 from ..generated import vehicle as vehicle_load
 from .ocp import (
-    HOLD,
     INERTIA_PHASE_MAX,
-    INERTIA_PHASE_MIN,
-    PRE_PHASE_MAX,
-    SPEED_PHASE_MAX,
     TOL,
     Phase,
     casadi,
+    duration_bounds,
     element_mode,
     parameters,
     phases_of,
@@ -266,11 +263,7 @@ def _bounds(prob: Problem, par: dict, t_tr: float, inertia_max: float,
     ws, Ts = par["w_scale"], par["T_scale"]
     lbx, ubx = np.full(prob.n_x, -np.inf), np.full(prob.n_x, np.inf)
     for ph, off in zip(prob.phases, prob.offsets):
-        lo, hi = {"speed phase": (0.0, SPEED_PHASE_MAX), "hold in gear A": (0.0, PRE_PHASE_MAX),
-                  "torque transfer": (t_tr, t_tr),
-                  "inertia phase": (INERTIA_PHASE_MIN, inertia_max),
-                  "hold in gear B": (HOLD, HOLD)}[ph.name]
-        lbx[off], ubx[off] = lo, hi
+        lbx[off], ubx[off] = duration_bounds(ph.name, t_tr, inertia_max)
         for k in range(ph.nodes):
             i = off + 1 + NV * k
             lbx[i], ubx[i] = -par["w_max"] / ws, par["w_max"] / ws

@@ -339,16 +339,19 @@ def parameters(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> dict[s
     return {k: float(v) for k, v in values.items()}
 
 
+def duration_bounds(phase: str, t_tr: float, inertia_max: float) -> tuple[float, float]:
+    """The least and the largest duration of a phase of the shift (s)."""
+    return {"speed phase": (0.0, SPEED_PHASE_MAX), "hold in gear A": (0.0, PRE_PHASE_MAX),
+            "torque transfer": (t_tr, t_tr), "inertia phase": (INERTIA_PHASE_MIN, inertia_max),
+            "hold in gear B": (HOLD, HOLD)}[phase]
+
+
 def _bounds(prob: Problem, par: dict, t_tr: float, inertia_max: float):
     """Bounds of the unknowns: each phase's duration, the motor speed and torque limits."""
     ws, Ts = par["w_scale"], par["T_scale"]
     lbx, ubx = np.full(prob.n_x, -np.inf), np.full(prob.n_x, np.inf)
     for ph, off in zip(prob.phases, prob.offsets):
-        lo, hi = {"speed phase": (0.0, SPEED_PHASE_MAX), "hold in gear A": (0.0, PRE_PHASE_MAX),
-                  "torque transfer": (t_tr, t_tr),
-                  "inertia phase": (INERTIA_PHASE_MIN, inertia_max),
-                  "hold in gear B": (HOLD, HOLD)}[ph.name]
-        lbx[off], ubx[off] = lo, hi
+        lbx[off], ubx[off] = duration_bounds(ph.name, t_tr, inertia_max)
         for k in range(ph.nodes):
             i = off + 1 + NV * k
             lbx[i], ubx[i] = -par["w_max"] / ws, par["w_max"] / ws
