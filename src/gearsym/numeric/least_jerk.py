@@ -47,6 +47,7 @@ from .ocp import (
     Phase,
     casadi,
     duration_bounds,
+    element_laws,
     element_mode,
     parameters,
     phases_of,
@@ -137,26 +138,7 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
             add(out / Ts, 0, 0, ("output equation", "N m", "T", *where))
             add(Tm * w / p["P_max"], -1, 1, ("motor power limit", "W", "P", *where))
             for e, m, one_way, Te in (("A", mA, one_way_A, TA), ("B", mB, one_way_B, TB)):
-                r, kg, sig = p[f"r_{e}"], p[f"k_{e}"], p[f"sigma_{e}"]
-                slip = kg * (w - r * w_out)
-                if m == "stuck":
-                    add(slip / ws, 0, 0, (f"element {e} stuck (zero slip)", "rad/s", "w", *where))
-                    add(kg * (dw - r * dw_out) / ws, 0, 0,
-                        (f"element {e} stuck (zero slip acceleration)", "rad/s^2", "w", *where))
-                    if one_way:
-                        add(Te / Ts, 0, ca.inf, (f"one-way element {e} carries T >= 0", "N m",
-                                                 "T", *where))
-                elif m == "open":
-                    add(Te / Ts, 0, 0, (f"element {e} open (T = 0)", "N m", "T", *where))
-                    if one_way:
-                        add(slip / ws, -ca.inf, 0, (f"one-way element {e} freewheels only at "
-                                                    "negative slip", "rad/s", "w", *where))
-                else:
-                    add(sig * slip / ws, 0, ca.inf,
-                        (f"element {e} slip direction", "rad/s", "w", *where))
-                    add(sig * Te / Ts, 0, ca.inf,
-                        (f"element {e} torque of the sign of its slip (Eq:T1)", "N m", "T",
-                         *where))
+                element_laws(add, p, e, m, one_way, Te, w, w_out, dw, dw_out, ws, Ts, where)
         for k in range(ph.nodes - 1):
             a_, b_ = nodes[k], nodes[k + 1]
             add((ws * (b_[0] - a_[0]) - h / 2 * (dws[k] + dws[k + 1])) / ws, 0, 0,

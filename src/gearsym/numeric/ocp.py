@@ -162,6 +162,32 @@ class Problem:
     out_rows: np.ndarray
 
 
+def element_laws(add, p: dict, e: str, mode: str, one_way: bool, Te, w, w_out, dw, dw_out,
+                 ws: float, Ts: float, where: tuple) -> None:
+    """Element ``e``'s law at one node, through ``add(expr, lo, hi, label)``: stuck (zero
+    slip and slip acceleration; a one-way element carries T >= 0), open (T = 0; a one-way
+    element freewheels only at negative slip) or slipping in the direction sigma with a
+    torque of that sign (Eq:T1)."""
+    ca = casadi()
+    r, kg, sig = p[f"r_{e}"], p[f"k_{e}"], p[f"sigma_{e}"]
+    slip = kg * (w - r * w_out)
+    if mode == "stuck":
+        add(slip / ws, 0, 0, (f"element {e} stuck (zero slip)", "rad/s", "w", *where))
+        add(kg * (dw - r * dw_out) / ws, 0, 0,
+            (f"element {e} stuck (zero slip acceleration)", "rad/s^2", "w", *where))
+        if one_way:
+            add(Te / Ts, 0, ca.inf, (f"one-way element {e} carries T >= 0", "N m", "T", *where))
+    elif mode == "open":
+        add(Te / Ts, 0, 0, (f"element {e} open (T = 0)", "N m", "T", *where))
+        if one_way:
+            add(slip / ws, -ca.inf, 0, (f"one-way element {e} freewheels only at negative "
+                                        "slip", "rad/s", "w", *where))
+    else:  # friction, slipping in direction sigma (or stuck)
+        add(sig * slip / ws, 0, ca.inf, (f"element {e} slip direction", "rad/s", "w", *where))
+        add(sig * Te / Ts, 0, ca.inf,
+            (f"element {e} torque of the sign of its slip (Eq:T1)", "N m", "T", *where))
+
+
 @cache
 def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> Problem:
     """Build (once per phase structure and element kinds) the collocation NLP: trapezoidal
@@ -221,26 +247,7 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
             # the motor's power limit, driving and braking
             add(Tm * w / p["P_max"], -1, 1, ("motor power limit", "W", "P", *where))
             for e, m, one_way, Te in (("A", mA, one_way_A, TA), ("B", mB, one_way_B, TB)):
-                r, kg, sig = p[f"r_{e}"], p[f"k_{e}"], p[f"sigma_{e}"]
-                slip = kg * (w - r * w_out)
-                if m == "stuck":
-                    add(slip / ws, 0, 0, (f"element {e} stuck (zero slip)", "rad/s", "w", *where))
-                    add((kg * (dw - r * p["a_out"])) / ws, 0, 0,
-                        (f"element {e} stuck (zero slip acceleration)", "rad/s^2", "w", *where))
-                    if one_way:
-                        add(Te / Ts, 0, ca.inf, (f"one-way element {e} carries T >= 0", "N m",
-                                                 "T", *where))
-                elif m == "open":
-                    add(Te / Ts, 0, 0, (f"element {e} open (T = 0)", "N m", "T", *where))
-                    if one_way:
-                        add(slip / ws, -ca.inf, 0, (f"one-way element {e} freewheels only at "
-                                                    "negative slip", "rad/s", "w", *where))
-                else:  # friction, slipping in direction sigma (or stuck)
-                    add(sig * slip / ws, 0, ca.inf,
-                        (f"element {e} slip direction", "rad/s", "w", *where))
-                    add(sig * Te / Ts, 0, ca.inf,
-                        (f"element {e} torque of the sign of its slip (Eq:T1)", "N m", "T",
-                         *where))
+                element_laws(add, p, e, m, one_way, Te, w, w_out, dw, p["a_out"], ws, Ts, where)
         # trapezoidal collocation of the input speed; the clutch torque-rate limit
         for k in range(ph.nodes - 1):
             a, b = nodes[k], nodes[k + 1]
