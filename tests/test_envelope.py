@@ -140,7 +140,8 @@ def test_theorem2_batch_agrees_with_scalar(arch, profile, n):
         dm, req, ds, t_max, stop = theorem2_search(m, 0.2, profile=profile)
         assert abs(r["delta_m_max"][i] - dm) <= DM_TOL
         assert abs(r["delta_s"][i] - ds) <= DM_TOL
-        assert r["speed_phase_end"][i] == {"speed limit": 0, "stall": 1, "time": 2}[stop]
+        assert r["speed_phase_end"][i] == {"speed limit": 0, "stall": 1, "time": 2,
+                                          "released": 4}[stop]
         assert (req is None) == bool(np.isnan(r["delta_m_required"][i]))
         if req is not None:
             assert abs(r["delta_m_required"][i] - req) <= REQ_TOL

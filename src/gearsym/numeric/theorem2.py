@@ -68,6 +68,11 @@ class Theorem2Model:
     def delta(self, t, w):
         return w - self.sh.consts["r_A"] * self.w_out(t)
 
+    def held_torque(self, t, w):
+        """The off-going torque in the direction it transmits, sign(k_A) T_A: Eq:T1 keeps it
+        >= 0 while the element slips (Delta_M > 0); it reaches 0 where the element releases."""
+        return math.copysign(1.0, self.sh.consts["k_A"]) * self.T_A(t, w)
+
     @functools.cached_property
     def batch(self):
         """This model as a one-point :class:`.theorem2_batch.Batch` (the rate-limited transfer
@@ -115,7 +120,10 @@ def theorem2_model(sh: Shift, sc: Scenario, motor: Motor, dTdt_max: float) -> Th
 
 def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
     """Integrate the speed phase from gear-A speed until Delta_M = target, the motor speed
-    limit, or Delta_M stops growing. Returns (t1, w_in(t1), reason)."""
+    limit, Delta_M stops growing, or the off-going torque falls to zero (``"released"``: in a
+    coupled model, C5 != 0, T_A follows T_m, and Eq:T1 forbids it to pass zero while the
+    element slips; at zero the element hands over with nothing left to transfer).
+    Returns (t1, w_in(t1), reason)."""
     w0 = m.sh.consts["r_A"] * m.sc.w_out0
 
     def rhs(t, y):
@@ -130,17 +138,20 @@ def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
     def stall(t, y):  # d(Delta_M)/dt = 0 after the start
         return m.dw_speed(t, y[0]) - m.sh.consts["r_A"] * m.sc.a_out if t > 1e-9 else 1.0
 
-    events = [limit, stall] + ([reach] if target is not None else [])
+    def released(t, y):
+        return m.held_torque(t, y[0])
+
+    events = [limit, stall, released] + ([reach] if target is not None else [])
     for e in events:
         e.terminal = True
-    limit.direction, stall.direction = 1, -1
+    limit.direction, stall.direction, released.direction = 1, -1, -1
     if target is not None:
         reach.direction = 1
         if target <= 0:
             return 0.0, w0, "target"
     sol = integrate("Theorem 2 speed phase", rhs, (0.0, t_max), [w0], events=events,
                     rtol=1e-9, atol=1e-9, max_step=0.05)
-    names = ["speed limit", "stall"] + (["target"] if target is not None else [])
+    names = ["speed limit", "stall", "released"] + (["target"] if target is not None else [])
     for name, te, ye in zip(names, sol.t_events, sol.y_events):
         if len(te):
             return float(te[0]), float(ye[0][0]), name
@@ -148,6 +159,15 @@ def speed_phase(m: Theorem2Model, target: float | None, t_max: float = 20.0):
 
 
 PROFILES = TRANSFER_PROFILES
+
+
+def released_at(held_torque, motor: Motor):
+    """Whether the off-going torque in its direction (``held_torque``) has fallen to zero:
+    within :data:`.theorem2_batch.RELEASED` of T_max (the speed phase's ``released`` event
+    locates the zero far better)."""
+    from .theorem2_batch import RELEASED
+
+    return held_torque <= RELEASED * motor.T_max
 
 
 def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float,
@@ -160,6 +180,8 @@ def transfer_phase(m: Theorem2Model, t1: float, w1: float, t_tr: float,
     if profile == "rate-limited":
         return rate_limited(m, t1, w1, t_tr)[:2]
     T_A1 = m.T_A(t1, w1)
+    if released_at(m.held_torque(t1, w1), m.motor):  # nothing left to transfer
+        return float(m.delta(t1, w1)), float(m.delta(t1, w1))
     path = held_path(m, lambda t: T_A1 * (1 - (t - t1) / t_tr), t1, w1, t1 + t_tr, t_tr / 20)
     ts = np.linspace(t1, t1 + t_tr, 41)
     deltas = m.delta(ts, path(ts))
@@ -337,7 +359,8 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
                 "speed_phase_end": stop, "motor_ramp_rate_Nm_s": m.ramp_rate,
                 "transfer_time_s": t_tr, "transfer_profile": profile}
     why = {"speed limit": "the motor speed limit", "stall": "Delta_M stops growing",
-           "time": "the integration horizon"}[stop]
+           "time": "the integration horizon",
+           "released": "the off-going element releases"}[stop]
     if profile == "linear":
         shape = f"a {t_tr:g} s linear torque transfer"
         duration = t_tr
@@ -348,7 +371,14 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
         v.values["transfer_duration_s"] = duration
         shape = (f"the fastest torque transfer the rate limit dTdt_max = {dTdt_max:g} N m/s "
                  f"allows ({duration:.3g} s, the off-going torque falling at the limit)")
-    if v.feasible:
+    if v.feasible and stop == "released":
+        v.reason = (f"raising the motor torque within dTdt_max releases the off-going element "
+                    f"at Delta_M = {dm_max:.3g} rad/s: its torque follows the motor's in this "
+                    "coupled model and falls to zero while it slips (Eq:T1), so the on-coming "
+                    f"element takes over from there; {shape} started from Delta_M = "
+                    f"{required:.1f} rad/s (the smallest that suffices) also ends with "
+                    "Delta_S >= 0, the motor within its speed limit.")
+    elif v.feasible:
         v.reason = (f"raising the motor speed at the motor limit reaches Delta_M = "
                     f"{dm_max:.1f} rad/s ({why}); {shape} started from Delta_M = "
                     f"{required:.1f} rad/s (the smallest that suffices) ends with "

@@ -26,6 +26,8 @@ from .types import Motor, Shift
 #: The transfer takes ``TRANSFER_STEPS`` fixed RK4 steps (its 41 sample points are the scalar
 #: solver's).
 TRANSFER_STEPS = 80
+#: an off-going torque within this share of T_max of zero has released (theorem2.RELEASED)
+RELEASED = 1e-6
 HORIZON = 20.0  # s, the scalar speed_phase's t_max
 SAMPLES = 17
 
@@ -40,6 +42,7 @@ class Batch:
     def __init__(self, sh: Shift, motor: Motor, dTdt_max: float, w_out0, a_out, T_o, T_m0):
         self.sh, self.motor = sh, motor
         self.r_A = sh.consts["r_A"]
+        self.k_sign = math.copysign(1.0, sh.consts["k_A"])
         self.w_out0, self.a_out = np.asarray(w_out0, float), np.asarray(a_out, float)
         self.T_m0 = np.asarray(T_m0, float)
         state = {"w_in": 0.0, "w_out": 0.0, "T_m": 0.0, "dw_out": self.a_out, "T_o": T_o}
@@ -115,6 +118,11 @@ class Batch:
     def delta(self, idx, t, w):
         return w - self.r_A * self.w_out(idx, t)
 
+    def held_torque(self, idx, t, w):
+        """sign(k_A) T_A of the speed phase, >= 0 while the off-going element slips (Eq:T1);
+        0 where it releases (Theorem2Model.held_torque)."""
+        return self.k_sign * self.T_A(idx, t, w)
+
     def dw_held(self, idx, t, w, T_A):
         """The transfer's input acceleration with the motor speed limit kept: at w_max the
         motor torque is held below T_avail so that w_in' = 0 where the limit torque would
@@ -166,9 +174,11 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
                 t0=None, w0=None, until_last: bool = False):
     """Integrate the speed phase of points ``idx`` (adaptive Dormand-Prince, a step size per
     point) from gear-A speed (or per-point ``t0``, ``w0``) until the motor speed limit, the
-    stall of Delta_M or the horizon (the scalar ``speed_phase`` with no target).
+    stall of Delta_M, the release of the off-going element (its torque falls to zero) or the
+    horizon (the scalar ``speed_phase`` with no target).
 
-    Returns (t_end, w_end, reason code 0 speed limit / 1 stall / 2 time / 3 last threshold)
+    Returns (t_end, w_end, reason code 0 speed limit / 1 stall / 2 time / 3 last threshold /
+    4 released)
     and, with ``thresholds`` (shape (len(idx), K), increasing Delta_M values per point), the
     first time at which Delta_M reaches each (nan where it does not); ``until_last`` stops
     each point at its last threshold.
@@ -235,12 +245,20 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
         if len(st):  # the stall time to the interpolant's accuracy: regula falsi on the RHS
             s_stall[st] = _stall_root(lambda ts, ws, j=st, q=sub: q.dw_speed(j, ts, ws), tt[st],
                                       ww[st], dd[st], w_new[st], d_new[st], hh[st], a_r[st])
+        # the release: the off-going torque (its own sign) falls through zero in the step
+        held_prev, held_new = sub.held_torque(None, tt, ww), sub.held_torque(None, t_new, w_new)
+        s_rel = np.full(len(live), np.inf)
+        rl = np.flatnonzero((held_prev > 0) & (held_new <= 0))
+        if len(rl):
+            s_rel[rl] = _root(lambda ts, ws, j=rl, q=sub: q.held_torque(j, ts, ws), tt[rl],
+                              ww[rl], dd[rl], w_new[rl], d_new[rl], hh[rl], held_prev[rl],
+                              held_new[rl])
         s_time = np.where(t_new >= HORIZON - 1e-12, 1.0, np.inf)
         # Still falling when the ramp has reached the motor limit: a stall from the start.
         dead = ~armed[live] & (stall_new <= 0) & (sub.T_m(None, t_new, w_new)
                                                   >= b.T_avail(w_new) - 1e-12)
         armed[live] |= stall_new > 0
-        s = np.minimum(np.minimum(s_lim, s_stall), s_time)
+        s = np.minimum(np.minimum(np.minimum(s_lim, s_stall), s_time), s_rel)
         ended = np.isfinite(s)
         if K:
             dl_prev = ww - r_A * sub.w_out(None, tt)
@@ -280,11 +298,14 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
             rows = live[e]
             t_end[rows] = tt[e] + se * hh[e]
             interp = hermite(ww[e], dd[e], w_new[e], d_new[e], hh[e], se)
-            by_limit = s_lim[e] <= np.minimum(s_stall[e], s_time[e])
+            by_limit = s_lim[e] <= np.minimum(np.minimum(s_stall[e], s_time[e]), s_rel[e])
             w_end[rows] = np.where(by_limit & np.isfinite(s_lim[e]), w_lim, interp)
+            by_release = np.isfinite(s_rel[e]) & ~by_limit & (s_rel[e] <= np.minimum(
+                s_stall[e], s_time[e]))
             code[rows] = np.where(np.isfinite(s_lim[e]) & by_limit, 0,
-                                  np.where(s_stall[e] <= s_time[e], 1,
-                                           np.where(np.isfinite(s_time[e]), 2, 3)))
+                                  np.where(by_release, 4,
+                                           np.where(s_stall[e] <= s_time[e], 1,
+                                                    np.where(np.isfinite(s_time[e]), 2, 3))))
         keep = ~ended
         rows = live[keep]
         t[rows], w[rows], d[rows] = t_new[keep], w_new[keep], d_new[keep]
@@ -298,11 +319,17 @@ def speed_phase(b: Batch, idx: np.ndarray, thresholds: np.ndarray | None = None,
 def _stall_root(f, t, w0, d0, w1, d1, h, a_r):
     """Fraction of the step where dDelta_M/dt = f(t, w) - r_A a_out, on the Hermite
     interpolant of w, falls to zero (Illinois regula falsi, bracket [0, 1])."""
+    return _root(lambda ts, ws: f(ts, ws) - a_r, t, w0, d0, w1, d1, h, d0 - a_r, d1 - a_r)
+
+
+def _root(g_tw, t, w0, d0, w1, d1, h, flo, fhi):
+    """Fraction of the step where g_tw(t, w), on the Hermite interpolant of w (values w0, w1,
+    slopes d0, d1), falls from ``flo`` to ``fhi`` through zero (Illinois regula falsi,
+    bracket [0, 1])."""
     lo, hi = np.zeros(len(t)), np.ones(len(t))
-    flo, fhi = d0 - a_r, d1 - a_r
 
     def g(s):
-        return f(t + s * h, hermite(w0, d0, w1, d1, h, s)) - a_r
+        return g_tw(t + s * h, hermite(w0, d0, w1, d1, h, s))
 
     s = lo
     for _ in range(8):
@@ -324,6 +351,9 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     smallest Delta_M on the scalar solver's 41 sample times)."""
     b = b.take(idx)
     T_A1 = b.T_A(None, t1, w1)
+    # released in the speed phase: nothing left to transfer (theorem2.transfer_phase)
+    done = b.k_sign * T_A1 <= RELEASED * b.motor.T_max
+    T_A1 = np.where(done, 0.0, T_A1)
     h = t_tr / TRANSFER_STEPS
     every = TRANSFER_STEPS // 40
     slope = T_A1 / t_tr
@@ -339,7 +369,8 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
         t = t1 + step * h
         if step % every == 0:
             low = np.minimum(low, b.delta(None, t, w))
-    return b.delta(None, t, w), low
+    start = b.delta(None, np.asarray(t1, float), np.asarray(w1, float))
+    return np.where(done, start, b.delta(None, t, w)), np.where(done, start, low)
 
 
 def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
