@@ -130,9 +130,7 @@ def _known(reason: str):
 
 
 SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
-          pytest.param("dbt", "1:2", "accel", marks=_known(
-              "dbt 1:2 70 km/h 0.5 m/s^2: the off-going brake's planned torque changes at "
-              "31 kN m/s in the speed phase (the coupled ramp), over dTdt_max")),
+          ("dbt", "1:2", "accel"),
           ("dct", "2:1", "accel"),
           pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
               "dbt-owc 2:1 60 km/h 40 %: the output torque is 26.5 N m off in the replay, "
@@ -161,6 +159,17 @@ def draw(arch: str, shift: str, axis: str, seed: int = 16):
 def test_a_feasible_cell_certifies(arch, shift, axis):
     kmh, key, x = draw(arch, shift, axis)
     assert judge(arch, shift, kmh, key, x) == [], (arch, shift, kmh, key, x)
+
+
+@pytest.mark.parametrize("kmh,axis,x", [(70.0, "dtd", 10.0), (20.0, "accel", 0.3)])
+def test_a_coupled_speed_phase_that_releases_certifies(kmh, axis, x):
+    """dbt 1:2 at low demand: the motor's ramp brings the off-going brake's torque to zero in
+    the speed phase (its torque follows the motor's); the witness hands over there, with no
+    torque phase, and its replay is a shift within every limit and law."""
+    assert judge("dbt", "1:2", kmh, axis, x) == []
+    s = setup("dbt", "1:2", kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    assert [p["name"] for p in w["phases"]] == ["speed", "inertia", "gear B"]
 
 
 def test_the_summary_agrees_with_the_raw_replay():

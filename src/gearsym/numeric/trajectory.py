@@ -23,6 +23,7 @@ from .theorem2 import (
     delta_s,
     integrate,
     rate_limited,
+    released_at,
     speed_phase,
     theorem2_model,
     theorem2_search,
@@ -305,14 +306,20 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
     ``"verdict"`` (``check``'s witness) just past the smallest sufficient one, the verdict's
     own transfer (with a margin of :data:`VERDICT_MARGIN` of that range, so that the
     off-going element does not end its transfer exactly at lock, Delta_S = 0), or
-    ``"smallest"``, at it."""
+    ``"smallest"``, at it. Where the speed phase releases the off-going element (a coupled
+    model: its torque, following the motor's, falls to zero) the witness's transfer is that
+    release itself, with the on-coming torque held at 0 (``"verdict"`` and ``"smallest"``)."""
     m = theorem2_model(sh, sc, motor, dTdt_max)
-    dm_max, required, _, _, _ = theorem2_search(m, t_tr, profile=profile)
+    dm_max, required, _, _, stop = theorem2_search(m, t_tr, profile=profile)
     if delta_m is None:
         share = {"midway": 0.5, "verdict": VERDICT_MARGIN, "smallest": 0.0}[start]
         delta_m = dm_max if required is None else required + share * (dm_max - required)
         if required is not None and delta_s(m, delta_m, t_tr, profile)[1] < 0:  # not monotone
             delta_m = required
+        if stop == "released" and start != "midway":
+            # a transfer started while the motor still ramps would need the on-coming torque
+            # against its slip to keep T_A falling within dTdt_max; the release needs none
+            delta_m = dm_max
     delta_m = min(delta_m, dm_max)
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
@@ -321,36 +328,68 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
 
     duration = speed_phase(m, delta_m)[0] if delta_m > 0 else 0.0
     if duration > 0:
-        b.integrate("speed", duration, lambda t, w: m.T_m(t - t_s0, w),
-                    lambda t, w: {"T_B": 0.0}, "T_A")
-    t1, T_A1 = b.t, b.parts[-1]["T_A"][-1]
-    d_tr = t_tr
-    if profile == "rate-limited":
-        d_tr = rate_limited(m, t1 - t_s0, b.parts[-1]["w_in"][-1], t_tr)[2]
-        if not 1e-9 < d_tr <= t_tr:  # no admissible transfer fits (or degenerate): the window
-            d_tr = t_tr
-    def ramp(t):
-        return T_A1 * max(0.0, 1 - (t - t1) / d_tr)
-    if profile == "rate-limited" and 1e-9 < d_tr <= t_tr:
-        # the transfer's own T_A(t), each element at most at dTdt_max (a straight line over
-        # its duration is its average rate only, and exceeds the limit where the rate varies)
-        tk, uk = rate_limited_path(m, t1 - t_s0, b.parts[-1]["w_in"][-1])
-        d_tr = float(tk[-1] - tk[0])
-
-        def ramp(t):  # noqa: F811 (the rate-limited path replaces the straight line)
-            return float(np.interp(t - t_s0, tk, uk))
-    b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
-                lambda t, w: {"T_A": ramp(t)}, "T_B")
+        _speed_phase(b, m, t_s0, duration)
+    t1 = b.t
+    released = duration > 0 and released_at(m.held_torque(t1 - t_s0, b.parts[-1]["w_in"][-1]),
+                                            motor)
+    # released in the speed phase (T_A = 0, T_B still 0): the transfer is done
+    d_tr = 0.0 if released else _transfer(b, m, t_s0, t_tr, profile)
+    end = b.parts[-1]
+    delta_end = end["w_in"][-1] - r_A * b.w_out(end["t"][-1])
     b.inertia_within_limits("B", "A", inertia)
     b.in_gear("gear B", "B", POST)
-    torque = next(p for p in b.parts if p["phase"][0] == "torque")
-    delta_end = torque["w_in"][-1] - r_A * b.w_out(torque["t"][-1])
     return b.build(name, caption, {"strategy": "speed phase, torque phase, inertia phase",
                                    "delta_m_rad_s": delta_m, "delta_m_max_rad_s": dm_max,
                                    "delta_s_rad_s": float(delta_end),
                                    "speed_phase_s": t1 - t_s0, "transfer_time_s": t_tr,
                                    "transfer_profile": profile, "transfer_duration_s": d_tr,
                                    "motor_ramp_rate_Nm_s": m.ramp_rate})
+
+
+def _transfer(b: _Builder, m, t_s0: float, t_tr: float, profile: str) -> float:
+    """Theorem 2's torque transfer from the builder's last sample, T_A falling to 0 (the
+    rate-limited path, or linear over t_tr); returns its duration."""
+    t1, T_A1, w1 = b.t, b.parts[-1]["T_A"][-1], b.parts[-1]["w_in"][-1]
+    d_tr = t_tr
+    if profile == "rate-limited":
+        d_tr = rate_limited(m, t1 - t_s0, w1, t_tr)[2]
+        if not 1e-9 < d_tr <= t_tr:  # no admissible transfer fits (or degenerate): the window
+            d_tr = t_tr
+
+    def ramp(t):
+        return T_A1 * max(0.0, 1 - (t - t1) / d_tr)
+    if profile == "rate-limited" and 1e-9 < d_tr <= t_tr:
+        # the transfer's own T_A(t), each element at most at dTdt_max (a straight line over
+        # its duration is its average rate only, and exceeds the limit where the rate varies)
+        tk, uk = rate_limited_path(m, t1 - t_s0, w1)
+        d_tr = float(tk[-1] - tk[0])
+
+        def ramp(t):  # noqa: F811 (the rate-limited path replaces the straight line)
+            return float(np.interp(t - t_s0, tk, uk))
+    b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
+                lambda t, w: {"T_A": ramp(t)}, "T_B")
+    return d_tr
+
+
+def _speed_phase(b: _Builder, m, t_s0: float, duration: float) -> None:
+    """Theorem 2's speed phase of ``duration`` s from ``t_s0``; in a coupled model in two
+    pieces, the motor's ramp and then its limit, so that the ramp's end (a kink in T_m and
+    T_A) is a sample and each piece's start extrapolates exactly (the witness's phase
+    start, :func:`.certify.from_trajectory`)."""
+    def T_m(t, w):
+        return m.T_m(t - t_s0, w)
+
+    def known(t, w):
+        return {"T_B": 0.0}
+
+    if np.isfinite(m.ramp_rate):
+        def ramp_end(t, y):
+            return m.sc.T_m0 + m.ramp_rate * (t - t_s0) - m.motor.T_avail(y[0])
+        ramp_end.direction = 1
+        b.integrate("speed", duration, T_m, known, "T_A", stop=ramp_end)
+    rest = duration - (b.t - t_s0)
+    if rest > 1e-12:
+        b.integrate("speed", rest, T_m, known, "T_A")
 
 
 def rate_limited_path(m, t1: float, w1: float, steps: int = 200):
