@@ -21,6 +21,7 @@ import pytest
 import tomllib
 from scipy.integrate import solve_ivp
 
+import gearsym
 from gearsym.numeric.check import check
 from gearsym.numeric.setup import setup
 
@@ -117,6 +118,11 @@ def test_the_speed_phase_ends_where_the_off_going_brake_releases(kmh, a):
     assert v.values["speed_phase_end"] == "released"
     assert v.values["speed_phase_s"] == pytest.approx(t_rel, rel=1e-4)
     assert v.values["delta_m_max_rad_s"] == pytest.approx(delta[-1], rel=1e-3, abs=1e-6)
+    # the map's batched speed phase (theorem2_batch) ends there too
+    m = gearsym.map("dbt", "1:2", speed_kmh=f"{kmh}:{kmh}:1", accel=f"{a}:{a}:1",
+                    boundary=False, figures=False)
+    assert m.feasible[0, 0] == 1.0
+    assert m.fields["delta_m_max_rad_s"][0, 0] == pytest.approx(delta[-1], rel=1e-3, abs=1e-6)
 
 
 @pytest.mark.parametrize("kmh,a", RELEASED)
