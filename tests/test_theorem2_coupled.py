@@ -6,7 +6,7 @@ The model here is the paper's own, written afresh: the four bodies of Eq:DBTEOM1
 Eq:DBTc1-Eq:DBTc2, solved at every instant as one linear system (no reduction to C1-C8), the
 parameters read from the built-in topology and vehicle files. In the speed phase the sun brake
 is open (T_2 = 0), the output follows its no-jerk trajectory (Definition 1) and the motor
-torque ramps from its gear-1 value at the rate that moves the ring brake's torque at dTdt_max,
+torque ramps from its gear-1 value so that the ring brake's torque falls at exactly dTdt_max,
 up to the motor limit. The ring slips backwards (w_r < 0) as the motor speeds up, so its
 brake's friction torque must keep T_1 >= 0 (Eq:T1: it opposes the slip).
 """
@@ -79,13 +79,15 @@ def speed_phase(kmh: float, a: float, ramped: bool = True, t_end: float = 0.05):
     w_out0, a_out, T_o = scenario(kmh, a)
     r1 = (1 + B2) / (1 + B1)
     T_m0 = gear1_motor_torque(w_out0, a_out, T_o)
-    gain = abs(solve(r1 * w_out0, w_out0, a_out, T_m0 + 1.0, T_o)[0]
-               - solve(r1 * w_out0, w_out0, a_out, T_m0, T_o)[0])  # |dT_1/dT_m|
-    ramp = VEH["dTdt_max"] / gain
+    T_10 = solve(r1 * w_out0, w_out0, a_out, T_m0, T_o)[0]
 
     def T_m(t, w):
         avail = min(VEH["T_max"], VEH["P_max"] / w)
-        return min(T_m0 + ramp * t, avail) if ramped else avail
+        if not ramped:
+            return avail
+        # the motor torque that gives T_1 = T_10 - dTdt_max t (T_1 is affine in T_m)
+        lo, hi = (solve(w, w_out0 + a_out * t, a_out, T, T_o)[0] for T in (0.0, 100.0))
+        return min((T_10 - VEH["dTdt_max"] * t - lo) * 100.0 / (hi - lo), avail)
 
     def state(t, w):
         return solve(w, w_out0 + a_out * t, a_out, T_m(t, w), T_o)
@@ -116,7 +118,8 @@ def test_the_speed_phase_ends_where_the_off_going_brake_releases(kmh, a):
     v = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
     assert v.theorem == "2" and v.feasible, v.reason
     assert v.values["speed_phase_end"] == "released"
-    assert v.values["speed_phase_s"] == pytest.approx(t_rel, rel=1e-4)
+    assert t_rel == pytest.approx(T_1[0] / VEH["dTdt_max"], rel=1e-6)  # before the limit
+    assert v.values["speed_phase_s"] == pytest.approx(t_rel, rel=1e-6)
     assert v.values["delta_m_max_rad_s"] == pytest.approx(delta[-1], rel=1e-3, abs=1e-6)
     # the map's batched speed phase (theorem2_batch) ends there too
     m = gearsym.map("dbt", "1:2", speed_kmh=f"{kmh}:{kmh}:1", accel=f"{a}:{a}:1",

@@ -61,6 +61,8 @@ class Batch:
         self.ramp = math.inf if gain < 1e-12 else dTdt_max / gain
 
         self._fold()
+        # the speed phase's T_A in gear A (at t = 0, w_in = r_A w_out0, T_m = T_m0)
+        self.TA0 = self.ap0 + self.ag[0] * self.r_A * self.w_out0 + self.ag[2] * self.T_m0
 
     def _fold(self):
         """Per-point constants of the right-hand sides, w_out(t) folded in."""
@@ -72,7 +74,7 @@ class Batch:
         self.bp0, self.bp1 = self.b0 + q[1] * self.w_out0, q[1] * self.a_out
 
     _PER_POINT = ("w_out0", "a_out", "T_m0", "s0", "a0", "t0", "sp0", "sp1", "ap0", "ap1",
-                  "tp0", "tp1", "b0", "bp0", "bp1")
+                  "tp0", "tp1", "b0", "bp0", "bp1", "TA0")
 
     def take(self, idx) -> Batch:
         """The same maps for the points ``idx`` only (so the right-hand sides index
@@ -95,7 +97,19 @@ class Batch:
         avail = self.T_avail(w)
         if math.isinf(self.ramp):
             return avail
-        return np.minimum(self._at("T_m0", idx) + self.ramp * t, avail)
+        return np.minimum(self.T_ramp(idx, t, w), avail)
+
+    def T_ramp(self, idx, t, w):
+        """The motor's ramp in a coupled model: T_A of the speed phase falls from its gear-A
+        value at exactly dTdt_max (Theorem2Model.T_ramp)."""
+        h = self.ag
+        T_A = self._at("TA0", idx) - self.k_sign * self.dTdt_max * t
+        return (T_A - self._at("ap0", idx) - self._at("ap1", idx) * t - h[0] * w) / h[2]
+
+    def dT_ramp(self, idx, dw):
+        """d/dt of :meth:`T_ramp` where the input accelerates at ``dw``."""
+        h = self.ag
+        return (-self.k_sign * self.dTdt_max - self._at("ap1", idx) - h[0] * dw) / h[2]
 
     def w_out(self, idx, t):
         return self._at("w_out0", idx) + self._at("a_out", idx) * t
@@ -149,8 +163,8 @@ class Batch:
         w_p = np.where(power, w, 1.0)  # power-limited: w > P_max / T_max > 0
         dTm_free = np.where(power, -m.P_max / w_p ** 2, 0.0) * dw
         if math.isfinite(self.ramp):  # T_m still ramping up to the limit (coupled models)
-            ramping = self._at("T_m0", idx) + self.ramp * t < self.T_avail(w)
-            dTm_free = np.where(ramping, self.ramp, dTm_free)
+            ramping = self.T_ramp(idx, t, w) < self.T_avail(w)
+            dTm_free = np.where(ramping, self.dT_ramp(idx, dw), dTm_free)
         # (a gain that is exactly zero contributes nothing, even against an infinite rate)
         q_free = (self._at("bp1", idx) + (q_[0] * dw if q_[0] else 0.0)
                   + (q_[2] * dTm_free if q_[2] else 0.0))

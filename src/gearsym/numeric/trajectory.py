@@ -384,7 +384,7 @@ def _speed_phase(b: _Builder, m, t_s0: float, duration: float) -> None:
 
     if np.isfinite(m.ramp_rate):
         def ramp_end(t, y):
-            return m.sc.T_m0 + m.ramp_rate * (t - t_s0) - m.motor.T_avail(y[0])
+            return m.T_ramp(t - t_s0, y[0]) - m.motor.T_avail(y[0])
         ramp_end.direction = 1
         b.integrate("speed", duration, T_m, known, "T_A", stop=ramp_end)
     rest = duration - (b.t - t_s0)
