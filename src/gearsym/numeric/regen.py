@@ -292,6 +292,19 @@ def inertia_torque(law, motor: Motor, s_B: float, t, w, w_out0, a_out):
     return avail, p <= tol
 
 
+def inertia_law(sh: Shift, motor: Motor, sc: Scenario):
+    """The inertia phase's motor torque of one scenario as a function ``T_m(t, w_in)`` (t from
+    the shift's start): :func:`inertia_torque`, the law :func:`regen_batch` judges the
+    braking downshift along (the witness's construction, ``trajectory.braking_downshift``)."""
+    _, law = _gains(sh, sc.a_out, sc.T_o)
+    s_B = np.sign(sh.consts["k_B"])
+
+    def T_m_of(t: float, w: float) -> float:
+        return float(inertia_torque(law, motor, s_B, t, w, sc.w_out0, sc.a_out)[0])
+
+    return T_m_of
+
+
 def _inertia(sh: Shift, motor: Motor, t_tr: float, w_out0, a_out, T_o, w1):
     """The inertia phase for flat arrays of scenarios, from w_in = w1 at t = t_tr: Dormand-
     Prince with a step per point (numeric/ode.py; the tolerances and step rule of the

@@ -19,6 +19,7 @@ from ..errors import GearsymError
 from ..generated import cform
 from .adapters import call
 from .check import theorem_for
+from .regen import inertia_law
 from .theorem2 import (
     delta_s,
     integrate,
@@ -38,6 +39,15 @@ POST = 0.05  # s in gear B after it ends
 VERDICT_MARGIN = 0.1
 #: s, the longest inertia phase of a downshift (Theorem 3 and the braking shift look 60 s)
 SYNC_HORIZON = 60.0
+#: s, half the approach from the wait at the motor speed limit to the falling gear-B speed
+APPROACH = 0.1
+#: Before a wait at the motor speed limit the witness's inertia phase runs this share below
+#: T_avail at the wait's speed (``_below_limit``); the wait absorbs the later arrival at n_max
+WAIT_TORQUE_MARGIN = 0.01
+#: The witness waits this share below n_max (the verdicts at theorem3.HOLD_MARGIN): the
+#: replay reaches the wait with the inertia phase's open-loop speed error (up to 3e-4 of
+#: n_max measured), which the wait (w_in' = 0) keeps
+WAIT_SPEED_MARGIN = 1e-3
 
 
 @dataclass
@@ -220,6 +230,16 @@ class _Builder:
             self.t = float(self.parts[-1]["t"][-1])
             duration += 0.05
 
+    def hold_speed(self, phase: str, w_in: float, duration: float, released: str):
+        """The input held at the constant speed ``w_in`` (w_in' = 0), the released element
+        at 0 and the other modulated for no jerk: the wait at the motor speed limit."""
+        t = self.grid(duration)
+        free = "T_B" if released == "A" else "T_A"
+        sol = solve_phase(self.sh, self.sc, {"w_in": w_in, "dw_in": 0.0, "w_out": self.w_out(t),
+                                             f"T_{released}": 0.0}, ("T_m", free))
+        zero = np.zeros_like(t)
+        self.add(phase, t, w_in, sol["T_m"], sol.get("T_A", zero), sol.get("T_B", zero))
+
     def integrate(self, phase: str, t_end_rel: float, T_m_of, known_of, free: str,
                   stop=None):
         """Integrate w_in' under a motor torque law, the prescribed element torque(s) given by
@@ -398,10 +418,15 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
             "downshift is not feasible); give a speed or an acceleration to draw one.")
     law = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     T_law = law[0] if law is not None else (lambda t, w: motor.T_max)
+    r_B = sh.consts["r_B"]
+    # where the output slows down, the law holds the input at n_max until gear-B speed comes
+    # down to it: that wait is a phase of its own (its start is a kink of the motor torque)
+    w_cap = motor.w_max * (1 - WAIT_SPEED_MARGIN) if sc.a_out < 0 else np.inf
+    if r_B * sc.w_out0 > w_cap:
+        T_law = _below_limit(T_law, motor, w_cap)
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
     t_s0 = b.t
-    r_B = sh.consts["r_B"]
 
     w0 = sh.consts["r_A"] * sc.w_out0
     # a coupled model (the motor reaches the output, C5 != 0) locks without a step of the
@@ -410,14 +435,16 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0)) if smooth_end else 0.0
 
     def sync(t, y):
-        return y[0] - r_B * b.w_out(t) + gap
+        return max(y[0] - r_B * b.w_out(t) + gap, y[0] - w_cap)
     sync.direction = 1
 
     b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
                 lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
     last = b.parts[-1]
     reached = last["w_in"][-1] >= r_B * b.w_out(last["t"][-1]) - gap * (1 + 1e-6) - 1e-9
-    if smooth_end and reached:  # (where the law never gets there, nothing to approach)
+    if not reached and _at_cap(b, w_cap):
+        _wait_and_approach(b, "B")
+    elif smooth_end and reached:  # (where the law never gets there, nothing to approach)
         rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
             - r_B * sc.a_out
         b.inertia_within_limits("B", "B", min(5.0, max(0.02, 2 * gap / max(rel, 1e-9))),
@@ -437,10 +464,62 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
     b.torque_phase_at("A", t_tr, ramp="B")
-    b.inertia_within_limits("B", "A", inertia)
+    r_B, w_cap = sh.consts["r_B"], motor.w_max * (1 - WAIT_SPEED_MARGIN)
+    if sc.a_out < 0 and r_B * b.w_out(b.t) > w_cap:
+        # gear-B speed above the motor's limit: the verdict's construction (regen_batch), the
+        # inertia phase under its law up to n_max, the wait there until the slowing vehicle
+        # brings gear-B speed down to it, then the approach
+        T_law = _below_limit(inertia_law(sh, motor, sc), motor, w_cap)
+
+        def sync(t, y):
+            return max(y[0] - r_B * b.w_out(t), y[0] - w_cap)
+        sync.direction = 1
+        b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
+                    lambda t, w: {"T_A": 0.0}, "T_B", stop=sync)
+        if _at_cap(b, w_cap):
+            _wait_and_approach(b, "A")
+    else:
+        b.inertia_within_limits("B", "A", inertia)
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
                                    "transfer_time_s": t_tr})
+
+
+def _below_limit(T_law, motor: Motor, w_cap: float):
+    """The motor torque law ``T_law(t, w)`` of the inertia phase before a wait, kept within
+    (1 - :data:`WAIT_TORQUE_MARGIN`) T_avail(w_cap), the least T_avail up to the wait: a
+    constant where the law is at the limit (as on the dct), which the witness's samples,
+    interpolated linearly, carry exactly (P_max / w is convex, and the replay's open-loop
+    speed error at the wait's start is what the wait keeps until the lock)."""
+    cap = (1 - WAIT_TORQUE_MARGIN) * float(motor.T_avail(w_cap))
+
+    def T_m(t: float, w: float) -> float:
+        return min(max(T_law(t, w), -cap), cap)
+    return T_m
+
+
+def _at_cap(b: _Builder, w_cap: float) -> bool:
+    """Whether the inertia phase just built stopped at the speed limit ``w_cap`` with
+    gear-B speed still above it (and coming down: the output slows)."""
+    last = b.parts[-1]
+    w, t = last["w_in"][-1], last["t"][-1]
+    return bool(b.sc.a_out < 0 and w >= w_cap * (1 - 1e-9)
+                and b.sh.consts["r_B"] * b.w_out(t) > w)
+
+
+def _wait_and_approach(b: _Builder, released: str):
+    """The wait at the motor speed limit (the verdicts': Theorem 3's held-torque law,
+    regen_batch's step (3)): the input held at its speed until the falling gear-B speed
+    r_B w_out(t) is :data:`APPROACH` s from it, then brought down onto it tangentially (the
+    Hermite blend from slope 0 to r_B w_out' is then a parabola, below gear-B speed until it
+    meets it: the on-coming element's slip keeps its sign and it locks without a step)."""
+    w_cap = float(b.parts[-1]["w_in"][-1])
+    t_h = PRE + (w_cap / b.sh.consts["r_B"] - b.sc.w_out0) / b.sc.a_out  # gear B at w_cap
+    tau = min(APPROACH, max(t_h - b.t, DT) / 2)
+    if t_h - tau - b.t > DT:
+        b.hold_speed("wait", w_cap, t_h - tau - b.t, released)
+    b.inertia_to("B", t_h + tau - b.t, released)
+    b.parts[-1]["phase"][:] = "approach"  # a phase of its own: the witness samples per phase
 
 
 def braking_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
