@@ -41,17 +41,16 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = sorted(str(p) for p in (ROOT / "docs" / "topologies").glob("*.toml"))
 BUILTIN = ("dct", "dct-owc", "dbt", "dbt-owc")
 VEH = tomllib.loads((resources.files("gearsym") / "vehicles" / "paper.toml").read_text())
-W_MAX = VEH["n_max"] * 2 * math.pi / 60
 SPEEDS = "10:110:6"
 AXES = {"accel": "0.25:3:5", "dtd": "-80:100:7"}
 # docs/certify.md, "The tolerances"
 TORQUE_REL, ACCEL, JERK, LIMIT, LAW = 0.02, 0.02, 0.5, 1e-4, 1e-6
 
 
-def wheel_load(a: float, v: float) -> float:
+def wheel_load(a: float, v: float, veh: dict = VEH) -> float:
     """Definition 1's T_o at the wheel, by hand (Eq:forces, level road)."""
-    road = VEH["m"] * VEH["g"] * VEH["C_r"] + 0.5 * VEH["rho"] * VEH["C_d"] * VEH["A_f"] * v**2
-    return VEH["m"] * VEH["r_w"] * a + VEH["r_w"] * road
+    road = veh["m"] * veh["g"] * veh["C_r"] + 0.5 * veh["rho"] * veh["C_d"] * veh["A_f"] * v**2
+    return veh["m"] * veh["r_w"] * a + veh["r_w"] * road
 
 
 def felt_jerk(t: np.ndarray, a: np.ndarray, window: float = 0.01) -> float:
@@ -61,52 +60,56 @@ def felt_jerk(t: np.ndarray, a: np.ndarray, window: float = 0.01) -> float:
     return float(np.max(np.abs(ag[k:] - ag[:-k]))) / window
 
 
-def judge(arch: str, shift: str, kmh: float, axis: str, x: float) -> list[str]:
-    """What is wrong with the replay of this feasible cell's witness (empty: certified)."""
-    s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
+def judge(arch: str, shift: str, kmh: float, axis: str, x: float,
+          params: dict | None = None) -> list[str]:
+    """What is wrong with the replay of this feasible cell's witness (empty: certified);
+    ``params`` overrides the paper's vehicle's values (SI)."""
+    veh = {**VEH, **(params or {})}
+    s = setup(arch, shift, kmh, params=params,
+              **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
     v = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
     assert v.feasible, (arch, shift, kmh, axis, x, v.reason)
     w = v.witness
     res = certify.replay(s, w)
     sh, sc = s.shift, s.scenario
     bad = []
-    T_o = wheel_load(sc.a, kmh / 3.6)
+    T_o = wheel_load(sc.a, kmh / 3.6, veh)
     assert T_o == pytest.approx(sc.T_o, rel=1e-9)  # the scenario's no-jerk value
-    T_s = VEH["k"] * res.twist + VEH["d"] * (res.w_out / sh.consts["F"] - res.w_v)
-    scale = max(abs(T_o), 0.05 * abs(sh.consts["r_A"] * sh.consts["F"]) * VEH["T_max"])
+    T_s = veh["k"] * res.twist + veh["d"] * (res.w_out / sh.consts["F"] - res.w_v)
+    scale = max(abs(T_o), 0.05 * abs(sh.consts["r_A"] * sh.consts["F"]) * veh["T_max"])
     if np.max(np.abs(T_s - T_o)) > TORQUE_REL * scale:
         bad.append(f"output torque off by {np.max(np.abs(T_s - T_o)):.3g} N m")
-    road = [wheel_load(0.0, v) for v in res.v]
-    drift = (max(road) - min(road)) / (VEH["m"] * VEH["r_w"])
+    road = [wheel_load(0.0, v, veh) for v in res.v]
+    drift = (max(road) - min(road)) / (veh["m"] * veh["r_w"])
     if np.max(np.abs(res.accel - sc.a)) > ACCEL + drift:
         bad.append(f"acceleration off by {np.max(np.abs(res.accel - sc.a)):.3g} m/s^2")
     if felt_jerk(res.t, res.accel) > JERK:
         bad.append(f"jerk {felt_jerk(res.t, res.accel):.3g} m/s^3 over 10 ms")
     T_cmd = res.T_m_command
-    if np.max(np.abs(T_cmd)) > VEH["T_max"] * (1 + LIMIT):
+    if np.max(np.abs(T_cmd)) > veh["T_max"] * (1 + LIMIT):
         bad.append(f"motor torque {np.max(np.abs(T_cmd)):.1f} N m")
-    if np.max(np.abs(T_cmd * res.w_in)) > VEH["P_max"] * (1 + LIMIT):
+    if np.max(np.abs(T_cmd * res.w_in)) > veh["P_max"] * (1 + LIMIT):
         bad.append(f"motor power {np.max(np.abs(T_cmd * res.w_in)):.0f} W")
-    if np.max(np.abs(res.w_in)) > W_MAX * (1 + LIMIT):
+    if np.max(np.abs(res.w_in)) > veh["n_max"] * 2 * math.pi / 60 * (1 + LIMIT):
         bad.append(f"motor speed {np.max(np.abs(res.w_in)):.1f} rad/s")
     smp = {k: np.array(val) for k, val in w["samples"].items()}
     dt = np.diff(smp["t_s"])
     for e, kind in (("A", sh.off_kind), ("B", sh.on_kind)):
         T, slip = smp[f"T_{e}_Nm"], smp[f"slip_{e}_rad_s"]
-        tol = LAW * max(VEH["T_max"], np.max(np.abs(T)))
+        tol = LAW * max(veh["T_max"], np.max(np.abs(T)))
         slipping = np.abs(slip) > 1e-6 * (1 + np.abs(smp["motor_speed_rad_s"]))
         if kind.startswith("one-way"):
             if np.any(T < -tol) or np.any(slipping & (np.abs(T) > tol)):
                 bad.append(f"one-way element {e} carries torque it cannot")
         else:
             rate = np.abs(np.diff(T)[dt > 1e-9] / dt[dt > 1e-9])
-            if rate.size and rate.max() > VEH["dTdt_max"] * (1 + LIMIT):
+            if rate.size and rate.max() > veh["dTdt_max"] * (1 + LIMIT):
                 bad.append(f"element {e} torque rate {rate.max():.0f} N m/s")
             if np.any(slipping & (T * np.sign(slip) < -tol)):
                 bad.append(f"element {e} carries torque against its slip")
     if res.modes[-1][1] != "stuck" or res.modes[-1][0] == "stuck":
         bad.append(f"the replay ends in modes {tuple(res.modes[-1])}, not in gear B")
-    if abs(res.T_A[-1]) > 1e-6 * VEH["T_max"]:
+    if abs(res.T_A[-1]) > 1e-6 * veh["T_max"]:
         bad.append(f"the off-going element still carries {res.T_A[-1]:.3g} N m")
     return bad
 
@@ -161,6 +164,48 @@ def draw(arch: str, shift: str, axis: str, seed: int = 16):
 def test_a_feasible_cell_certifies(arch, shift, axis):
     kmh, key, x = draw(arch, shift, axis)
     assert judge(arch, shift, kmh, key, x) == [], (arch, shift, kmh, key, x)
+
+
+def drift_free(kmh: float) -> dict:
+    """The paper's vehicle with its aerodynamic drag at ``kmh`` folded into the rolling
+    resistance: the same road load there, hence the same scenario and verdict, but one that
+    does not change with speed, as Definition 1 freezes it."""
+    v = kmh / 3.6
+    drag = 0.5 * VEH["rho"] * VEH["C_d"] * VEH["A_f"] * v**2
+    return {"C_d": 0.0, "C_r": VEH["C_r"] + drag / (VEH["m"] * VEH["g"])}
+
+
+#: The wait at the motor speed limit (docs/certify.md): the dct 2:1 at 90 km/h, Theorem 3 at
+#: 10 % (its one such cell of the coarse map) and a braking downshift drawn from the map's.
+WAIT_CELLS = [10.0, random.Random("16wait").choice((-80.0, -50.0, -20.0))]
+DRIFT = ("the open-loop replay's road load falls with the speed over the wait (Definition 1 "
+         "freezes it): the vehicle slows less than planned and gear-B speed comes down to the "
+         "waiting motor later than the witness locks it")
+
+
+@pytest.mark.parametrize("vehicle", ["drift-free", pytest.param("paper", marks=_known(DRIFT))])
+@pytest.mark.parametrize("dtd", WAIT_CELLS)
+def test_the_wait_at_the_speed_limit_certifies(dtd, vehicle):
+    """At 90 km/h gear 1 turns above n_max; the verdict holds the motor there until the
+    slowing vehicle brings gear-1 speed down to it, at the time a hand formula gives, and the
+    witness waits there and certifies (with the paper's road load, see DRIFT)."""
+    kmh = 90.0
+    params = drift_free(kmh) if vehicle == "drift-free" else None
+    s = setup("dct", "2:1", kmh, dtd_percent=dtd, params=params)
+    sh, sc = s.shift, s.scenario
+    v = check(sh, sc, s.motor, 0.2, s.vehicle.dTdt_max)
+    assert v.feasible and v.theorem == ("3" if dtd > 0 else "regen")
+    w_max = VEH["n_max"] * 2 * math.pi / 60
+    w_out = lambda t: (kmh / 3.6 + sc.a * t) / VEH["r_w"] * sh.consts["F"]  # noqa: E731
+    t_h = (w_max / sh.consts["r_B"] - w_out(0.0) * 1) / (sc.a / VEH["r_w"] * sh.consts["F"])
+    assert sh.consts["r_B"] * w_out(0.0) > w_max and t_h > 1.0
+    assert v.values["sync_time_s"] == pytest.approx(t_h, rel=1e-4)
+    wait = next(p for p in v.witness["phases"] if p["name"] == "wait")
+    smp = v.witness["samples"]
+    speeds = [x for x, p in zip(smp["motor_speed_rad_s"], smp["phase"]) if p == "wait"]
+    assert w_max * (1 - 2e-3) <= min(speeds) <= max(speeds) <= w_max
+    assert t_h - 0.5 < wait["end_s"] < t_h
+    assert judge("dct", "2:1", kmh, "dtd", dtd, params) == [], (dtd, vehicle)
 
 
 def test_the_summary_agrees_with_the_raw_replay():
