@@ -50,7 +50,8 @@ def _event(fn, direction, element, what):
 
 
 def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
-    names = {"A": "A", "B": "B", sh.off: "A", sh.on: "B"}
+    # the roles win over element names: an on-coming element named "A" (zf8hp 6:8) is "B"
+    names = {sh.off: "A", sh.on: "B", "A": "A", "B": "B"}
     out = set()
     for s in stuck:
         if s not in names:
