@@ -137,9 +137,7 @@ SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
           pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
               "dbt-owc 2:1 60 km/h 40 %: the output torque is 26.5 N m off in the replay, "
               "over the 2 % tolerance")),
-          pytest.param("dct", "1:2", "brake", marks=_known(
-              "dct 1:2 70 km/h -60 %, braking upshift: the replay commands 203 kW, 1.5 % over "
-              "P_max, in the inertia phase"))]
+          ("dct", "1:2", "brake"), ("dbt", "1:2", "brake")]
 
 
 def draw(arch: str, shift: str, axis: str, seed: int = 16):

@@ -17,6 +17,7 @@ from gearsym.numeric import check as dispatch
 from gearsym.numeric.vehicle import load_vehicle
 
 KMH = 1 / 3.6
+UPSHIFT_END = 0.25 + 0.2  # s: a braking upshift's inertia phase and torque phase (t_tr)
 DCT = {"I_m": 0.3, "I_out": 0.05, "c_m": 0.02, "c_o": 0.04, "i1": 12.0, "i2": 6.0}
 
 
@@ -58,11 +59,19 @@ def test_braking_threshold_is_the_hand_computed_one(shift, kmh):
     limit in gear A or gear B (whichever binds first) is where check's verdict flips."""
     gears = [int(g) for g in shift.split(":")]
     ratio = {1: DCT["i1"], 2: DCT["i2"]}
+    upshift = ratio[gears[1]] < ratio[gears[0]]
     thresholds = []
     for g in gears:
         r = ratio[g]
-        T0, T1 = hand_motor_torque(r, kmh, 0.0), hand_motor_torque(r, kmh, 1.0)
-        thresholds.append((-hand_limit(r, kmh) - T0) / (T1 - T0))  # T_m(a) = -limit
+        at, a = kmh, 0.0
+        for _ in range(20 if upshift and g == gears[1] else 1):
+            # an upshift's gear B at the shift's end (its inertia phase and torque phase,
+            # 0.25 + 0.2 s): the end speed moves with a, so a fixed point (it contracts fast)
+            if upshift and g == gears[1]:
+                at = kmh + a / KMH * UPSHIFT_END
+            T0, T1 = (hand_motor_torque(r, at, x, load_kmh=kmh) for x in (0.0, 1.0))
+            a = (-hand_limit(r, at) - T0) / (T1 - T0)  # T_m(a) = -limit
+        thresholds.append(a)
     a_star = max(thresholds)  # the first limit met when braking harder
     for a, feasible in ((a_star + 1e-3, True), (a_star - 1e-3, False)):
         sh, sc = shift_and_scenario("dct", shift, kmh, a)
@@ -70,7 +79,9 @@ def test_braking_threshold_is_the_hand_computed_one(shift, kmh):
         assert v.theorem == "regen"
         assert v.feasible is feasible, (a, a_star, v.reason)
         for state, g in zip(v.values["motor_limits"], gears):
-            at = kmh  # gear A at the start; an upshift's gear B at the start speed too
+            at = kmh  # gear A at the start
+            if g == gears[1] and upshift:  # an upshift's gear B at the shift's end
+                at = kmh + a / KMH * UPSHIFT_END
             if g == gears[1] and ratio[g] > ratio[gears[0]]:
                 # a downshift's gear B at the shift's end (issue 15.6): the vehicle has
                 # slowed to the speed where the motor is at sync_speed in gear B

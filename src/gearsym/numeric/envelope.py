@@ -156,6 +156,9 @@ def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, t_tr: floa
     _set(out, bad, feasible=0.0, binding="one-way element would carry negative torque",
          margin=b["one_way"], margin_unit="N m")
     rest = m & ~bad
+    stops = rest & b["stops"]  # the vehicle stops before the braking upshift ends
+    _set(out, stops, feasible=0.0, binding="never synchronises")
+    rest = rest & ~stops
     for g in ("A", "B"):  # check's order: gear A's limits first, then gear B's
         x = b[g]
         fast = rest & x["over_speed"]

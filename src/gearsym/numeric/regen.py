@@ -3,8 +3,10 @@
 A braking downshift (motor braking in gear A, ``0 < r_A < r_B``) is judged phase by phase in
 the order that braking allows (issue 15 item 6): the torque phase first, at gear-A speed,
 then the inertia phase up to gear-B speed, and gear B at the speed and torque of the shift's
-end, when the vehicle has slowed. Other braking shifts (upshifts, reverse gears) keep the
-check of both gears at the start speed.
+end, when the vehicle has slowed. A braking upshift checks gear A at the start and gear B at
+the end of its construction (:data:`UPSHIFT_INERTIA`, then the torque phase), when the
+vehicle has slowed too; other braking shifts (reverse gears) check both gears at the start
+speed.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ HORIZON = 60.0  # s after the start, beyond which the input never synchronises (
 #: a hang (issue 19 item 5; theorem3.HELD_MAX_STEPS, the C's GEARSYM_MAX_STEPS).
 MAX_STEPS = 20_000
 SLACK = 1e-9  # relative slack of the torque limits (check's 100 % demand has the same)
+#: s, the braking upshift's inertia phase (numeric/trajectory.py braking_inertia: the
+#: on-coming element slips too and takes what the motor cannot), before its torque phase
+UPSHIFT_INERTIA = 0.25
 
 #: Why a braking downshift is decided as it is (``regen_batch``'s ``cause``), in check's
 #: order: the first that fails decides.
@@ -52,6 +57,13 @@ def forward_downshift(sh: Shift) -> bool:
     """Whether the braking shift is a forward downshift (0 < r_A < r_B), the shift that
     :func:`regen_batch` judges phase by phase."""
     return 0 < sh.consts["r_A"] < sh.consts["r_B"]
+
+
+def shift_end(sh: Shift, t_tr: float) -> float:
+    """When a braking shift other than a forward downshift ends in gear B (s): an upshift
+    after its inertia phase and torque phase, t_tr + :data:`UPSHIFT_INERTIA`; 0 otherwise
+    (gear B judged at the start)."""
+    return t_tr + UPSHIFT_INERTIA if sh.upshift else 0.0
 
 
 def _gains(sh: Shift, a_out, T_o):
@@ -97,8 +109,9 @@ def regen_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o, T_m0, T_A0,
 
     Returns ``T_B`` (on-coming torque in gear B at the start speed, N m), ``one_way`` (the
     least torque a one-way element carries, N m, inf if none), per gear ``A`` (at the start)
-    and ``B`` (at the start speed for other shifts; at the shift's end for forward
-    downshifts, nan where it has none) the dicts ``w`` (motor speed, rad/s), ``T_m``
+    and ``B`` (at the shift's end: :func:`shift_end` for other shifts, with ``t_end`` and
+    ``stops``, where the vehicle stops first; the synchronisation for forward downshifts,
+    nan where it has none) the dicts ``w`` (motor speed, rad/s), ``T_m``
     (required), ``avail`` (available), ``over_speed`` and ``over_torque``, ``feasible``,
     ``no_verdict``, and for forward downshifts ``cause`` (a key of :data:`CAUSES`),
     ``t_s`` (sync time, s, nan where none), ``w_sync``, ``T_m_transfer`` and
@@ -122,12 +135,21 @@ def regen_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o, T_m0, T_A0,
     out["A"] = {"w": w_A, "T_m": T_m0, "avail": avail_A, "over_speed": w_A > motor.w_max,
                 "over_torque": over_A}
     if not forward_downshift(sh):
-        w = sh.consts["r_B"] * w_out0
-        avail, over = _limits(motor, w, start["T_m"])
-        out["B"] = {"w": w, "T_m": start["T_m"], "avail": avail, "over_speed": w > motor.w_max,
+        # gear B at the shift's end: braking, the slower output needs more motor torque
+        # where the damping's share falls (the torque-limited region gains no headroom)
+        t_end = shift_end(sh, t_tr)
+        w_out = w_out0 + a_out * t_end
+        end = call(cform.stuck_B, sh.consts, {"w_out": w_out, "dw_out": a_out, "T_o": T_o})
+        w = sh.consts["r_B"] * w_out
+        avail, over = _limits(motor, w, end["T_m"])
+        out["B"] = {"w": w, "T_m": end["T_m"], "avail": avail, "over_speed": w > motor.w_max,
                     "over_torque": over}
+        # the vehicle stops before the shift ends: its slips would reverse
+        out["stops"] = (t_end > 0) & (w_out <= 0) & (a_out < 0)
+        out["t_end"] = t_end
         for g in ("A", "B"):
             ok = ok & ~out[g]["over_speed"] & ~out[g]["over_torque"]
+        ok = ok & ~out["stops"]
         out["feasible"] = ok
         out["no_verdict"] = np.zeros(ok.shape, dtype=bool)
         return out
@@ -411,23 +433,35 @@ def regen(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     bad = [x for x in bad if x]
     over_speed = [(g, w) for g, w, _, _, fast, _ in states if fast]
     over_torque = [(g, T_m, avail) for g, _, T_m, avail, _, over in states if over]
+    t_end = float(b["t_end"])
+    at_end = {gears[1]: f" at the shift's end ({t_end:.3f} s)"} if t_end > 0 else {}
+    if t_end > 0:
+        v.values.update({"strategy": "inertia phase, then torque phase",
+                         "inertia_time_s": UPSHIFT_INERTIA, "transfer_time_s": t_tr,
+                         "shift_end_s": t_end})
     if bad:
         v.feasible = False
         v.reason = _one_way_reason(bad)
+    elif bool(b["stops"]):
+        v.feasible = False
+        v.reason = (f"the vehicle stops before the shift would end ({t_end:.3f} s: the "
+                    f"inertia phase, then the torque phase at gear-{gears[1]} speed): no "
+                    "no-jerk shift is possible.")
     elif over_speed:
         g, w = over_speed[0]
         v.feasible = False
-        v.reason = (f"in gear {g} the motor would exceed its speed limit ({w:.1f} > "
-                    f"{motor.w_max:.1f} rad/s).")
+        v.reason = (f"in gear {g}{at_end.get(g, '')} the motor would exceed its speed limit "
+                    f"({w:.1f} > {motor.w_max:.1f} rad/s).")
     elif over_torque:
         g, T_m, avail = over_torque[0]
         v.feasible = False
-        v.reason = _torque_reason(g, T_m, avail)
+        v.reason = _torque_reason(g, T_m, avail, at_end.get(g, ""))
     else:
         v.feasible = True
-        v.reason = (f"the motor brakes within its limits in gears {gears[0]} and {gears[1]} "
-                    f"({abs(states[0][2]):.1f} of {states[0][3]:.1f} N m, "
-                    f"{abs(states[1][2]):.1f} of {states[1][3]:.1f} N m) and every element "
+        v.reason = (f"the motor brakes within its limits in gear {gears[0]} at the start "
+                    f"({abs(states[0][2]):.1f} of {states[0][3]:.1f} N m) and in gear "
+                    f"{gears[1]}{at_end.get(gears[1], ' at the start speed')} "
+                    f"({abs(states[1][2]):.1f} of {states[1][3]:.1f} N m), and every element "
                     "that carries torque is a friction element (paper, scenario 3).")
     return v
 

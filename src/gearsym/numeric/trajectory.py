@@ -19,6 +19,7 @@ from ..errors import GearsymError
 from ..generated import cform
 from .adapters import call
 from .check import theorem_for
+from .regen import UPSHIFT_INERTIA
 from .theorem2 import (
     delta_s,
     integrate,
@@ -444,20 +445,104 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
 
 
 def braking_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-                    inertia: float = 0.25, name: str = "", caption: str = "") -> Trajectory:
+                    dTdt_max: float = DEFAULT_DTDT_MAX, inertia: float = UPSHIFT_INERTIA,
+                    name: str = "",
+                    caption: str = "") -> Trajectory:
     """A braking upshift (the motor braking, |r_B| < |r_A|), in the order braking allows: the
     off-going element slips the way the input falls (from gear-A to gear-B speed) and so
-    carries the braking torque through the inertia phase (Eq:T1), the on-coming one open;
-    then the torque phase at gear-B speed hands it over (T_A falling to 0). The on-coming
-    element slips, before it locks, the way that would need a driving torque, so it cannot
-    take a braking one first (docs/certify.md, the oracle's braking order)."""
+    carries the braking torque through the inertia phase (Eq:T1); the on-coming one slips the
+    way gear A's speed leaves it and carries, where needed, part of the torque that
+    decelerates the input (:func:`braking_inertia`); then the torque phase at gear-B speed
+    hands the braking torque over (T_A falling to 0). The on-coming element cannot take the
+    braking torque first: before it locks it slips the way that would need a driving torque
+    (docs/certify.md, the oracle's braking order)."""
     b = _Builder(sh, sc, motor)
     b.in_gear("gear A", "A", PRE)
-    b.inertia_within_limits("B", "B", inertia)
+    info = braking_inertia(b, dTdt_max, inertia)
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "inertia phase, then torque phase",
-                                   "transfer_time_s": t_tr})
+                                   "transfer_time_s": t_tr, **info})
+
+
+#: the braking upshift's inertia phase: the share of T_avail (motor) and of |T_A0| (the
+#: off-going element's torque, of its slip's sign) kept free at the bump's peak (scaled by
+#: it, none at the ends); the replay runs at a speed up to a few 1e-4 off the plan and is
+#: judged against the limit itself
+BRAKING_MARGIN = (2e-3, 0.05)
+#: s, the longest inertia phase of the braking upshift (less where the vehicle stops first)
+BRAKING_LONGEST = 5.0
+
+
+def braking_inertia(b: _Builder, dTdt_max: float, duration: float = UPSHIFT_INERTIA) -> dict:
+    """The braking upshift's inertia phase: the input brought to gear-B speed by the Hermite
+    blend of :meth:`_Builder.inertia_to`, the off-going element slipping, and the on-coming
+    one slipping too with the torque ``T_B = s_B c h(t)`` (``s_B`` the sign of its slip,
+    Eq:T1; ``h = 4 x (1 - x)`` a bump from 0 to 0, so B opens and locks at zero torque). The
+    two C-form equations (Definition 1 holds T_o) give T_m and T_A, affine in ``c``. B-open
+    (``c = 0``) braking harder with the motor drives T_A, in a planetary (``C5 != 0``),
+    towards and through zero while A slips; B's torque keeps it of its slip's sign and
+    relieves the motor (in the dct it relieves the motor only). ``c`` is the least that
+    keeps the motor within T_avail(w) and T_A of its slip's sign (with
+    :data:`BRAKING_MARGIN`). The duration is ``duration`` (the verdict's,
+    :data:`.regen.UPSHIFT_INERTIA`), or where no such ``c`` exists or a torque rate would
+    exceed ``dTdt_max``, the shortest longer one (in steps of 10 %), which ends the shift
+    later than the verdict judged gear B. Returns the construction's figures; where none
+    exists up to :data:`BRAKING_LONGEST`, the longest is kept (its samples saturated)."""
+    sh, sc, motor = b.sh, b.sc, b.motor
+    stop = -sc.w_out0 / sc.a_out if sc.a_out < 0 else np.inf
+    longest = min(BRAKING_LONGEST, 0.9 * stop)
+    eps_m, eps_a = BRAKING_MARGIN
+    while True:
+        b.inertia_to("B", duration, released="B")  # B open: (T_m0, T_A0) of the blend
+        part = b.parts[-1]
+        t, w = part["t"], part["w_in"]
+        x = (t - b.parts[-2]["t"][-1]) / duration
+        h = 4 * x * (1 - x)
+        w_out = b.w_out(t)
+        mid = len(t) // 2
+        s_A, s_B = (np.sign(sh.consts[f"k_{e}"] * (w[mid] - sh.consts[f"r_{e}"] * w_out[mid]))
+                    or 1.0 for e in "AB")
+        # T_m and T_A per N m of T_B at a fixed speed (the C-form is affine: constant gains)
+        one, nil = (solve_phase(sh, sc, {"w_in": 0.0, "dw_in": 0.0, "w_out": 0.0, "T_B": T},
+                                ("T_m", "T_A")) for T in (1.0, 0.0))
+        alpha, beta = float(one["T_m"] - nil["T_m"]), float(one["T_A"] - nil["T_A"])
+        T_m0, T_A0 = part["T_m"], part["T_A"]
+        avail = motor.T_avail(np.abs(w)) * (1 - eps_m * h)
+        need_A = eps_a * abs(T_A0[0]) * h
+        # each constraint as k c >= r: the motor's two sides and T_A's sign
+        k = np.concatenate([-alpha * s_B * h, alpha * s_B * h, s_A * beta * s_B * h])
+        r = np.concatenate([T_m0 - avail, -avail - T_m0, need_A - s_A * T_A0])
+        c = _least_c(k, r)
+        if c is not None:
+            T_B = s_B * c * h
+            T_m, T_A = T_m0 + alpha * T_B, T_A0 + beta * T_B
+            rate = max(_peak_rate(t, T_A, b.parts[-2]["T_A"][-1]),
+                       _peak_rate(t, T_B, 0.0))
+            if rate <= dTdt_max:
+                part["T_m"], part["T_A"], part["T_B"] = T_m, T_A, T_B
+                return {"inertia_s": duration, "on_coming_peak_torque_Nm": float(s_B * c)}
+        if duration >= longest - 1e-12:
+            return {"inertia_s": duration, "on_coming_peak_torque_Nm": float("nan")}
+        b.parts.pop()
+        b.t = float(b.parts[-1]["t"][-1])
+        duration = min(longest, 1.1 * duration)
+
+
+def _least_c(k: np.ndarray, r: np.ndarray, tol: float = 1e-9) -> float | None:
+    """The least c >= 0 with k c >= r everywhere (None if there is none)."""
+    pos, neg, flat = k > tol, k < -tol, np.abs(k) <= tol
+    if np.any(r[flat] > 1e-9 * (1 + np.abs(r[flat]))):
+        return None
+    lo = max(0.0, float(np.max(r[pos] / k[pos]))) if pos.any() else 0.0
+    hi = float(np.min(r[neg] / k[neg])) if neg.any() else np.inf
+    return lo if lo <= hi else None
+
+
+def _peak_rate(t: np.ndarray, T: np.ndarray, before: float) -> float:
+    """The largest rate of a torque sampled at ``t``, from ``before`` one step earlier."""
+    dt = np.diff(np.concatenate(([t[0] - DT], t)))
+    return float(np.max(np.abs(np.diff(np.concatenate(([before], T))) / dt)))
 
 
 def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
@@ -468,7 +553,7 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
     which = theorem_for(sh, sc)
     name = name or f"{sh.arch}_{sh.name.replace(':', '_')}"
     if which == "regen" and sh.upshift:
-        return braking_upshift(sh, sc, motor, t_tr, name=name, caption=caption)
+        return braking_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
     if which == "regen":
         return braking_downshift(sh, sc, motor, t_tr, name=name, caption=caption)
     if which == "1":

@@ -321,13 +321,24 @@ static int forward_downshift(const gearsym_constants *c)
     return 0.0 < c->r_A && c->r_A < c->r_B;
 }
 
+#define GEARSYM_UPSHIFT_INERTIA 0.25 /* s, numeric/regen.py UPSHIFT_INERTIA */
+
+/* When a braking shift other than a forward downshift ends in gear B (numeric/regen.py
+ * shift_end): an upshift after its inertia phase and torque phase; 0 otherwise. */
+static double regen_shift_end(const gearsym_shift_case *s)
+{
+    return fabs(s->c->r_A) > fabs(s->c->r_B) ? s->t_tr + GEARSYM_UPSHIFT_INERTIA : 0.0;
+}
+
 /* The braking shift of scenario 3 (numeric/regen.py regen_batch): no one-way element with
  * negative torque; a forward downshift along its construction (regen_downshift), any other
- * shift with the motor within its limits in gear A and in gear B at the start speed. */
+ * shift with the motor within its limits in gear A at the start and in gear B at the shift's
+ * end (regen_shift_end), which the vehicle reaches before it stops. */
 static int regen(const gearsym_shift_case *s, const scenario *sc, long *steps)
 {
     const gearsym_constants *c = s->c;
     const gearsym_motor *m = s->motor;
+    const double t_end = regen_shift_end(s), w_out = sc->w_out0 + sc->a_out * t_end;
     double B[2], w_B;
     gearsym_cform_stuck_B(c, sc->w_out0, sc->a_out, sc->T_o, B);
     if (((s->one_way & GEARSYM_OFF_GOING_ONE_WAY) && sc->T_A0 < 0.0) ||
@@ -337,7 +348,11 @@ static int regen(const gearsym_shift_case *s, const scenario *sc, long *steps)
     if (forward_downshift(c)) {
         return regen_downshift(s, sc, steps);
     }
-    w_B = c->r_B * sc->w_out0;
+    if (t_end > 0.0 && w_out <= 0.0 && sc->a_out < 0.0) {
+        return GEARSYM_INFEASIBLE; /* the vehicle stops before the shift ends */
+    }
+    gearsym_cform_stuck_B(c, w_out, sc->a_out, sc->T_o, B);
+    w_B = c->r_B * w_out;
     if (sc->w_in0 > m->w_max || w_B > m->w_max ||
         fabs(sc->T_m0) > sc->avail0 * (1.0 + GEARSYM_DEMAND_SLACK) ||
         fabs(B[GEARSYM_STUCK_B_T_M]) > gearsym_torque_available(m, w_B) *
@@ -569,6 +584,29 @@ static void along(const double *g, int i, int iw, int id, int iT, double w0, dou
     *q1 = g[iw] * w1 + g[id] * k + g[iT] * T1;
 }
 
+/* Where gear B's criteria at the end t_end of a shift change sign along the acceleration a
+ * (w_out = w0 + k t_end a): its torque, power (|T_m| w = P_max) and speed. gB: the
+ * stuck_B_affine gains, T: the output torque's affine form in a. */
+static void gear_B_breaks(const gearsym_shift_case *s, breaks *b, const double *gB,
+                          const double *T, double w0, double k, double t_end)
+{
+    const gearsym_motor *m = s->motor;
+    const double p0 = s->c->r_B * w0, p1 = s->c->r_B * k * t_end;
+    double q0, q1;
+    along(gB, GEARSYM_STUCK_B_AFFINE_T_M, GEARSYM_STUCK_B_AFFINE_T_M_BY_W_OUT,
+          GEARSYM_STUCK_B_AFFINE_T_M_BY_DW_OUT, GEARSYM_STUCK_B_AFFINE_T_M_BY_T_O, w0,
+          k * t_end, k, T[GEARSYM_VEHICLE_OUTPUT_TORQUE_AFFINE_T_O],
+          T[GEARSYM_VEHICLE_OUTPUT_TORQUE_AFFINE_T_O_BY_A_R], &q0, &q1);
+    add_linear(b, q0, q1, m->T_max);
+    add_linear(b, q0, q1, -m->T_max);
+    add_linear(b, p0, p1, m->w_max);
+    add_linear(b, p0, p1, 0.0);
+    if (isfinite(m->P_max)) {
+        add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 - m->P_max);
+        add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 + m->P_max);
+    }
+}
+
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
  * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
  * limits, and (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
@@ -613,18 +651,12 @@ static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
         if (isfinite(m->P_max)) { /* P_m = w_in T_m = P_max */
             add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 - m->P_max);
         }
-        /* gear B at the end of the shift (t_tr): its torque, power (|T_m| w = P_max) and speed */
-        GEARSYM_ALONG(gB, GEARSYM_STUCK_B_AFFINE_T_M, k * s->t_tr);
-        p0 = c->r_B * w0;
-        p1 = c->r_B * k * s->t_tr;
-        add_linear(b, q0, q1, m->T_max);
-        add_linear(b, q0, q1, -m->T_max);
-        add_linear(b, p0, p1, m->w_max);
-        add_linear(b, p0, p1, 0.0);
-        if (isfinite(m->P_max)) {
-            add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 - m->P_max);
-            add_quadratic(b, p1 * q1, p0 * q1 + p1 * q0, p0 * q0 + m->P_max);
-        }
+        /* gear B at the end of the shift (t_tr) */
+        gear_B_breaks(s, b, gB, T, w0, k, s->t_tr);
+    }
+    if (regen_shift_end(s) > 0.0) { /* a braking upshift: gear B at its end, the stop */
+        gear_B_breaks(s, b, gB, T, w0, k, regen_shift_end(s));
+        add_linear(b, w0, k * regen_shift_end(s), 0.0);
     }
 #undef GEARSYM_ALONG
 }
