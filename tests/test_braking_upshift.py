@@ -136,3 +136,23 @@ def test_the_c_verdict_judges_gear_B_at_the_end(tmp_path):
     harness = compile_harness(harness_source(), tmp_path)
     got = run_harness(harness, [["S", *req, KMH / 3.6, a, 0.0] for a in (outside, inside)])
     assert [int(rc) for (rc,) in got] == [0, 1]
+
+
+def test_a_one_way_off_going_element_never_lets_go(tmp_path):
+    """A random topology (tests/topogen.py, seed 0) whose 1:2 upshift leaves a one-way
+    clutch that carries a positive torque while the motor brakes (its slip gain k_A < 0): as
+    the input falls to gear-2 speed its slip turns the way it locks (Eq:torqueOWC), so the
+    verdict is not feasible (it said feasible, and the witness slipped the one-way clutch
+    with torque); the oracle finds no shift either."""
+    pytest.importorskip("casadi")
+    from topogen import generate
+
+    path = tmp_path / "random0.toml"
+    path.write_text(generate(0).text)
+    v = gearsym.check(str(path), "1:2", speed_kmh=10.0, dtd=-50.0)
+    assert v.theorem == "regen" and v.feasible is False and "one-way" in v.reason
+    m = gearsym.map(str(path), "1:2", speed_kmh="10:30:2", dtd="-50:-20:2", boundary=False,
+                    figures=False)
+    assert np.all(m.feasible == 0.0)
+    assert gearsym.check(str(path), "1:2", speed_kmh=10.0, dtd=-50.0,
+                         method="ocp").feasible is False

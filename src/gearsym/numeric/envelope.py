@@ -155,7 +155,9 @@ def _regen(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, t_tr: floa
     bad = m & (b["one_way"] < 0)
     _set(out, bad, feasible=0.0, binding="one-way element would carry negative torque",
          margin=b["one_way"], margin_unit="N m")
-    rest = m & ~bad
+    locks = m & ~bad & b["one_way_locks"]  # a braking upshift's one-way element never lets go
+    _set(out, locks, feasible=0.0, binding="one-way element would carry negative torque")
+    rest = m & ~bad & ~locks
     stops = rest & b["stops"]  # the vehicle stops before the braking upshift ends
     _set(out, stops, feasible=0.0, binding="never synchronises")
     rest = rest & ~stops

@@ -109,9 +109,10 @@ def regen_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o, T_m0, T_A0,
 
     Returns ``T_B`` (on-coming torque in gear B at the start speed, N m), ``one_way`` (the
     least torque a one-way element carries, N m, inf if none), per gear ``A`` (at the start)
-    and ``B`` (at the shift's end: :func:`shift_end` for other shifts, with ``t_end`` and
-    ``stops``, where the vehicle stops first; the synchronisation for forward downshifts,
-    nan where it has none) the dicts ``w`` (motor speed, rad/s), ``T_m``
+    and ``B`` (at the shift's end: :func:`shift_end` for other shifts, with ``t_end``,
+    ``stops`` where the vehicle stops first and ``one_way_locks`` where an upshift's
+    off-going one-way element would have to slip the way it locks; the synchronisation for
+    forward downshifts, nan where it has none) the dicts ``w`` (motor speed, rad/s), ``T_m``
     (required), ``avail`` (available), ``over_speed`` and ``over_torque``, ``feasible``,
     ``no_verdict``, and for forward downshifts ``cause`` (a key of :data:`CAUSES`),
     ``t_s`` (sync time, s, nan where none), ``w_sync``, ``T_m_transfer`` and
@@ -146,10 +147,15 @@ def regen_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o, T_m0, T_A0,
                     "over_torque": over}
         # the vehicle stops before the shift ends: its slips would reverse
         out["stops"] = (t_end > 0) & (w_out <= 0) & (a_out < 0)
+        # a braking upshift off a one-way element: T_A0 < 0 it cannot carry (above); else
+        # (sign(k_A) T_A0 <= 0 with T_A0 >= 0: k_A < 0) the input falling to gear-B speed
+        # drives its slip positive, the way it locks (Eq:torqueOWC), so it never lets go
+        out["one_way_locks"] = np.full(np.shape(ok), sh.upshift and sh.off_one_way) & (
+            one_way >= 0)
         out["t_end"] = t_end
         for g in ("A", "B"):
             ok = ok & ~out[g]["over_speed"] & ~out[g]["over_torque"]
-        ok = ok & ~out["stops"]
+        ok = ok & ~out["stops"] & ~out["one_way_locks"]
         out["feasible"] = ok
         out["no_verdict"] = np.zeros(ok.shape, dtype=bool)
         return out
@@ -442,6 +448,12 @@ def regen(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     if bad:
         v.feasible = False
         v.reason = _one_way_reason(bad)
+    elif bool(b["one_way_locks"]):
+        v.feasible = False
+        v.reason = (f"the motor brakes, and the off-going element {sh.off} is a one-way "
+                    f"element: as the input falls to gear-{gears[1]} speed its slip would turn "
+                    "the way it locks (it carries torque only stuck), so it never lets go: no "
+                    "no-jerk shift is possible.")
     elif bool(b["stops"]):
         v.feasible = False
         v.reason = (f"the vehicle stops before the shift would end ({t_end:.3f} s: the "

@@ -348,8 +348,11 @@ static int regen(const gearsym_shift_case *s, const scenario *sc, long *steps)
     if (forward_downshift(c)) {
         return regen_downshift(s, sc, steps);
     }
-    if (t_end > 0.0 && w_out <= 0.0 && sc->a_out < 0.0) {
-        return GEARSYM_INFEASIBLE; /* the vehicle stops before the shift ends */
+    if (t_end > 0.0 && ((s->one_way & GEARSYM_OFF_GOING_ONE_WAY) ||
+                        (w_out <= 0.0 && sc->a_out < 0.0))) {
+        /* an upshift's one-way off-going element would slip the way it locks as the input
+         * falls; or the vehicle stops before the shift ends */
+        return GEARSYM_INFEASIBLE;
     }
     gearsym_cform_stuck_B(c, w_out, sc->a_out, sc->T_o, B);
     w_B = c->r_B * w_out;
