@@ -53,7 +53,15 @@ INERTIA_PHASE_MAX = 5.0
 INERTIA_PHASE_MIN = 1e-3
 HOLD = 0.05  # s, the hold locked in gear B at the end
 NV = 6  # unknowns a node: w_in, T_m, T_A, T_B (scaled) and the output residual's two parts
-PENALTY = 1e3  # weight of the output residual (exact penalty: zero wherever it can be)
+#: The power limit at the midpoint of every node step, a fraction of ``P_max``: a margin for
+#: the replay's speed, which differs from the collocation's by up to about 1e-5 relative.
+POWER_MID = 1 - 2e-5
+PENALTY = 1e3
+#: The inertia phase's first node step, a fraction of its duration: the motor torque steps
+#: there, and in a coupled model (C5 != 0) an element's torque must follow it at dTdt_max; a
+#: uniform step (a tenth of a second) would spread that ramp over it, slower than any real
+#: element and enough to lose a synchronisation that only just catches gear B's speed.
+FIRST_STEP = 1e-3  # weight of the output residual (exact penalty: zero wherever it can be)
 
 INSTALL = ("the optimal-control oracle (--method ocp) needs CasADi with its IPOPT, an "
            "optional extra: pip install 'gearsym[ocp]' (or pip install casadi).")
@@ -89,16 +97,25 @@ class Phase:
     B: str
     nodes: int
     end: tuple[str, ...] = ()
+    first: float = 0.0  # the first node step, a fraction of the phase (0: a uniform grid)
+
+    def grid(self) -> np.ndarray:
+        """The nodes' times as fractions of the phase: uniform, or a short first step (where
+        the motor torque steps at the phase's start and, in a coupled model, an element's
+        rate-limited torque must follow within about a millisecond) then uniform."""
+        if not self.first:
+            return np.linspace(0.0, 1.0, self.nodes)
+        return np.concatenate(([0.0], np.linspace(self.first, 1.0, self.nodes - 1)))
 
 
 # torque first (a power-on upshift, a braking downshift) and inertia first (a power-on
 # downshift, a braking upshift); see torque_first
 UPSHIFT = (Phase("speed phase", "slip", "open", 8),
            Phase("torque transfer", "slip", "slip", 10, ("T_A = 0",)),
-           Phase("inertia phase", "open", "slip", 14, ("slip_B = 0",)),
+           Phase("inertia phase", "open", "slip", 14, ("slip_B = 0",), FIRST_STEP),
            Phase("hold in gear B", "open", "stuck", 3))
 DOWNSHIFT = (Phase("hold in gear A", "stuck", "slip", 5),
-             Phase("inertia phase", "slip", "slip", 16, ("slip_B = 0",)),
+             Phase("inertia phase", "slip", "slip", 16, ("slip_B = 0",), FIRST_STEP),
              Phase("torque transfer", "slip", "stuck", 10, ("T_A = 0",)),
              Phase("hold in gear B", "open", "stuck", 3))
 
@@ -135,7 +152,8 @@ def phases_of(sh: Shift, sc: Scenario, refine: int = 1) -> tuple[Phase, ...]:
         phases = DOWNSHIFT
     if refine == 1:
         return phases
-    return tuple(Phase(p.name, p.A, p.B, (p.nodes - 1) * refine + 1, p.end) for p in phases)
+    return tuple(Phase(p.name, p.A, p.B, (p.nodes - 1) * refine + 1, p.end, p.first)
+                 for p in phases)
 
 
 def element_mode(mode: str, element: str, one_way: bool) -> str:
@@ -220,10 +238,11 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
             nodes.append(v)
         mA = element_mode(ph.A, "A", one_way_A)
         mB = element_mode(ph.B, "B", one_way_B)
-        h = tau / (ph.nodes - 1)
+        grid = ph.grid()
+        hs = [tau * float(b - a) for a, b in zip(grid[:-1], grid[1:])]
         dws = []
         for k, v in enumerate(nodes):
-            t = t_start + h * k
+            t = t_start + tau * float(grid[k])
             w, Tm, TA, TB = ws * v[0], Ts * v[1], Ts * v[2], Ts * v[3]
             w_out = p["w_out0"] + p["a_out"] * t
             where = (ph.name, k)
@@ -250,9 +269,15 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
                 element_laws(add, p, e, m, one_way, Te, w, w_out, dw, p["a_out"], ws, Ts, where)
         # trapezoidal collocation of the input speed; the clutch torque-rate limit
         for k in range(ph.nodes - 1):
-            a, b = nodes[k], nodes[k + 1]
+            a, b, h = nodes[k], nodes[k + 1], hs[k]
             add((ws * (b[0] - a[0]) - h / 2 * (dws[k] + dws[k + 1])) / ws, 0, 0,
                 ("input equation (collocation)", "rad/s", "w", ph.name, k))
+            # the power between the nodes: the motor torque linear, the speed the trapezoid's
+            # own quadratic, at the midpoint (a witness is replayed with its torques
+            # interpolated linearly, so the nodes alone let the product exceed P_max there)
+            w_mid = ws * (a[0] + b[0]) / 2 + h / 8 * (dws[k] - dws[k + 1])
+            add(Ts * (a[1] + b[1]) / 2 * w_mid / p["P_max"], -POWER_MID, POWER_MID,
+                ("motor power limit (between nodes)", "W", "P", ph.name, k))
             for j, e, one_way in ((2, "A", one_way_A), (3, "B", one_way_B)):
                 if not one_way:
                     step = (b[j] - a[j]) * Ts
@@ -385,8 +410,7 @@ def initial_guess(prob: Problem, sh: Shift, sc: Scenario, par: dict, t_tr: float
     for ph, off in zip(prob.phases, prob.offsets):
         tau = dur[ph.name]
         x[off] = tau
-        for k in range(ph.nodes):
-            s = k / (ph.nodes - 1)
+        for k, s in enumerate(ph.grid()):
             w_out = sc.w_out0 + sc.a_out * (t0 + s * tau)
             r = c["r_B"] if synced else c["r_A"]
             if ph.name == "inertia phase":
@@ -459,7 +483,7 @@ def _time_of(prob: Problem, x: np.ndarray, phase: str, k: int) -> float:
     t0 = 0.0
     for ph, off in zip(prob.phases, prob.offsets):
         if ph.name == phase:
-            return t0 + x[off] * k / (ph.nodes - 1)
+            return t0 + x[off] * float(ph.grid()[k])
         t0 += x[off]
     return float("nan")
 
@@ -483,8 +507,8 @@ def _witness(prob: Problem, x: np.ndarray, sh: Shift, sc: Scenario, par: dict) -
     for ph, off in zip(prob.phases, prob.offsets):
         tau = float(x[off])
         phases.append({"name": ph.name, "start_s": t0, "end_s": t0 + tau})
-        for k in range(ph.nodes):
-            t = t0 + tau * k / (ph.nodes - 1)
+        for k, s in enumerate(ph.grid()):
+            t = t0 + tau * float(s)
             i = off + 1 + NV * k
             w, Tm, TA, TB = x[i:i + 4] * (ws, Ts, Ts, Ts)
             w_out = sc.w_out0 + sc.a_out * t
