@@ -27,6 +27,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -233,8 +234,10 @@ def test_missing_casadi_is_a_clear_message(monkeypatch):
         gearsym.check("dct", "up", speed_kmh=65.0, accel=1.0, method="ocp")
 
 
-# ------------------------------------------------------------------ sample of every shift
-SHIFTS = [(arch, shift) for arch in ("dct", "dct-owc", "dbt", "dbt-owc")
+# ------------------------------------------------------------------ the oracle against the theorems
+DOCS = tuple(sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "docs"
+                                     / "topologies").glob("*.toml")))
+SHIFTS = [(arch, shift) for arch in ("dct", "dct-owc", "dbt", "dbt-owc", *DOCS)
           for shift in ("up", "down")]
 
 
@@ -251,29 +254,120 @@ def sample(arch: str, shift: str, n: int = 3, seed: int = 16):
             for _ in range(n)]
 
 
+# gear 2 of the dct and of the dbt (dbt.toml typed in: sun B2 held; Eq:DBTc1-Eq:DBTc2 give
+# w_m = beta1 (1 + beta2) / (beta2 (1 + beta1)) w_out and w_ring = (1 + beta2) / beta2 w_out)
+beta1, beta2, I_r, I_F = 2.0, 4.0, 0.03, 7.2
+GEAR_2 = {"dct": (i2, I_m * i2 ** 2 + I_out, 1.0),
+          "dbt": (beta1 * (1 + beta2) / (beta2 * (1 + beta1)),
+                  I_m * (beta1 * (1 + beta2) / (beta2 * (1 + beta1))) ** 2 + I_out
+                  + I_r * ((1 + beta2) / beta2) ** 2, I_F)}
+
+
+def gear_2_margin(arch: str, v_kmh: float, a: float, t: float) -> float:
+    """T_avail - T_m (N m) of the motor driving the rigid gear 2 on Definition 1's trajectory
+    at time t: the power balance T_m w_m = J w_out a_out + c_m w_m^2 + c_o w_out^2 +
+    (T_o / F) w_out, with J the inertia referred to the output shaft."""
+    r, J, F = GEAR_2[arch]
+    w0, _, T_o = load(v_kmh, a)
+    w_out, a_out = (w0 + a / r_w * t) * F, a / r_w * F
+    T_m = (J * a_out + c_m * r * r * w_out + c_o * w_out + T_o / F) / r
+    return min(T_max, P_max / (r * w_out)) - T_m
+
+
+def classify(arch: str, shift: str, speed: float, dtd: float) -> tuple[str, str]:
+    """The class of one cell (docs/certify.md, "The oracle against the theorems") and a line
+    that says why: ``agree``; ``no theorem`` (the oracle decides); ``horizon`` (Theorem 3
+    synchronises after the oracle's 5 s inertia phase, and the oracle finds the shift with
+    a horizon of twice Theorem 3's t_s); ``gear B runs out`` (Theorem 2 ends its shift with
+    the transfer, where gear 2 of the typed-in model still carries the demand, but no shift
+    with the oracle's t_tr transfer and hold can end before gear 2's margin runs out);
+    ``unexplained`` otherwise. Every witness holds at every node to the oracle's TOL."""
+    from gearsym.numeric import ocp
+    from gearsym.numeric.check import check
+    from gearsym.numeric.setup import setup
+
+    s = setup(arch, shift, speed, dtd_percent=dtd)
+    sh, sc, veh = s.shift, s.scenario, s.vehicle
+    th = check(sh, sc, s.motor, 0.2, veh.dTdt_max)
+    r = ocp.solve(sh, sc, s.motor, 0.2, veh.dTdt_max)
+    where = f"{Path(arch).stem} {shift} {speed:.2f} km/h {dtd:.2f} %: Theorem {th.theorem}"
+    if r.found:
+        assert r.max_violation <= ocp.TOL, where
+    if th.feasible is None:
+        return "no theorem", where
+    if th.feasible is r.found:
+        return "agree", where
+    t_s = th.values.get("sync_time_s")
+    if th.feasible and th.theorem == "3" and t_s > ocp.INERTIA_PHASE_MAX:
+        longer = ocp.solve(sh, sc, s.motor, 0.2, veh.dTdt_max, max_sync_time=2 * t_s)
+        return ("horizon" if longer.found else "unexplained"), f"{where}, t_s = {t_s:.2f} s"
+    if th.feasible and th.theorem == "2" and arch in GEAR_2:
+        t_end = th.values["transfer_start_s"] + th.values.get("transfer_duration_s", 0.2)
+        earliest = 0.2 + ocp.INERTIA_PHASE_MIN + ocp.HOLD  # no speed phase, shortest rest
+        if (gear_2_margin(arch, speed, sc.a, t_end) >= 0
+                > gear_2_margin(arch, speed, sc.a, earliest)):
+            return "gear B runs out", f"{where}, the theorem's shift ends at {t_end:.3f} s"
+    return "unexplained", f"{where} says {th.feasible}, the oracle {r.found} ({th.reason})"
+
+
+def assert_explained(cells) -> None:
+    bad = [why for cls, why in cells if cls == "unexplained"]
+    assert not bad, "\n".join(bad)
+
+
 @pytest.mark.parametrize("arch, shift", SHIFTS)
 def test_oracle_and_theorems_agree_on_a_sample_up_to_the_known_classes(arch, shift):
-    """On a fixed sample the oracle and the theorem agree, or they differ in one of the
-    classes docs/certify.md explains: no theorem applies (the oracle decides); Theorem 2's
-    linear transfer misses a shift the oracle finds (Theorem 2 infeasible, oracle found);
-    a synchronisation slower than the oracle's horizon (Theorem 3 feasible with t_s above
-    it). Every witness found is checked again at every node to the oracle's tolerance."""
-    from gearsym.numeric.ocp import INERTIA_PHASE_MAX, TOL
+    """Issue 16.2(b) on a fixed sample of two cells a shift (the full run is below)."""
+    assert_explained([classify(arch, shift, *cell) for cell in sample(arch, shift, n=2)])
 
-    for speed, dtd in sample(arch, shift):
-        v = gearsym.check(arch, shift, speed_kmh=speed, dtd=dtd, method="ocp")
-        th, found = v.values["theorem_feasible"], v.feasible
-        where = f"{arch} {shift} {speed:.2f} km/h {dtd:.2f} %: {v.reason}"
-        if found:
-            assert v.values["ocp"]["max_violation"] <= TOL
-        if th is None or th == found:
-            continue
-        if th is False:
-            assert v.theorem == "2", where
-        else:
-            assert v.theorem == "3", where
-            sync = gearsym.check(arch, shift, speed_kmh=speed, dtd=dtd).values["sync_time_s"]
-            assert sync > INERTIA_PHASE_MAX - 0.5, where
+
+@pytest.mark.full
+@pytest.mark.parametrize("arch, shift", SHIFTS)
+def test_oracle_and_theorems_agree_on_200_cells_up_to_the_known_classes(arch, shift):
+    """Issue 16.2(b): on 200 random cells of every built-in and docs shift (fixed seed) every
+    cell is in an agreement class or in a named class of disagreement (:func:`classify`)."""
+    assert_explained([classify(arch, shift, *cell) for cell in sample(arch, shift, n=200)])
+
+
+@pytest.mark.parametrize("arch, shift, speed, dtd, cls", [
+    # Theorem 3 synchronises at full torque in 1.24 s and only just catches gear 1's speed
+    ("zf8hp", "down", 49.57, 68.01, "agree"),
+    # t_s = 4.98 s, just inside the horizon; and t_s = 5.01 s, just beyond it
+    ("dbt-owc", "down", 58.43, 19.15, "agree"),
+    ("dbt-owc", "down", 42.77, 13.94, "horizon"),
+    # Theorem 2's shift ends after 15 ms, gear 2's margin at T_max runs out at 0.1 s
+    ("dbt", "up", 48.24, 68.33, "gear B runs out"),
+])
+def test_the_disagreements_found_on_the_200_cells(arch, shift, speed, dtd, cls):
+    """The cells of the full run that first disagreed (docs/certify.md, the classes)."""
+    if arch == "zf8hp":
+        arch = next(p for p in DOCS if Path(p).stem == arch)
+    assert classify(arch, shift, speed, dtd)[0] == cls
+
+
+@pytest.mark.parametrize("arch, shift, speed, dtd", [
+    ("dct", "up", 65.0, 80.0), ("dbt", "down", 40.0, 80.0), ("dct", "down", 40.0, 60.0)])
+def test_an_oracle_witness_replays_within_every_tolerance(arch, shift, speed, dtd):
+    """The witness at the power limit replays in the forward hybrid simulation within every
+    tolerance of docs/certify.md (the motor power between nodes was 2.5e-4 over P_max when
+    the limit was met at the nodes only)."""
+    from gearsym.numeric import certify
+    from gearsym.numeric.setup import setup
+
+    v = gearsym.check(arch, shift, speed_kmh=speed, dtd=dtd, method="ocp")
+    assert v.feasible is True, v.reason
+    c = certify.certify(setup(arch, shift, speed, dtd_percent=dtd), v.values["witness"])
+    assert c["certified"], (c.get("failed"), c.get("reason"))
+    # the commanded power within 1e-4 of P_max, by the replay's own figure and by hand:
+    # the witness's torque interpolated linearly, times its speed, on a fine grid
+    assert c["figures"]["motor_power_use"] <= 1 + 1e-4
+    smp = v.values["witness"]["samples"]
+    t, Tm, w = (np.array(smp[k]) for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s"))
+    for a, b in zip(range(len(t) - 1), range(1, len(t))):
+        if t[b] - t[a] > 1e-9:
+            f = np.linspace(0, 1, 21)
+            assert np.all(np.abs((Tm[a] + f * (Tm[b] - Tm[a])) * (w[a] + f * (w[b] - w[a])))
+                          <= P_max * (1 + 1e-4))
 
 
 @pytest.mark.parametrize("speed, dtd", [(42.77, 7.06), (42.77, 81.23), *sample("dct", "down",
