@@ -72,6 +72,29 @@ def test_one_way_upshift_needs_the_power_of_eq_pttr(factor, found):
         assert v.values["witness"] is None
 
 
+def speed_and_motor(s: dict, rhs_of) -> None:
+    """The witness's motor speed against its input equation integrated phase by phase from
+    the sampled torques (linear between samples; the motor torque may jump where a phase
+    starts; ``rhs_of(sel)`` is the equation on the samples ``sel``), from the speed the
+    replay reached; and the motor within T_max, P_max and n_max at every sample."""
+    t, Tm, w = (np.array(s[k]) for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s"))
+    phase = np.array(s["phase"])
+    w_replay = w[0]
+    for name in dict.fromkeys(s["phase"]):
+        sel = phase == name
+        tt = t[sel]
+        assert w[sel][0] == pytest.approx(w_replay, abs=1e-3 * w.max())
+        if tt[-1] - tt[0] < 1e-9:
+            continue
+        sol = solve_ivp(rhs_of(sel), (tt[0], tt[-1]), [w[sel][0]], t_eval=tt, rtol=1e-10,
+                        atol=1e-8, max_step=(tt[-1] - tt[0]) / 50)
+        assert np.abs(sol.y[0] - w[sel]).max() < 1e-3 * w.max(), name
+        w_replay = sol.y[0][-1]
+    assert np.all(np.abs(Tm) <= T_max * (1 + 1e-6))
+    assert np.all(np.abs(Tm * w) <= P_max * (1 + 1e-6))
+    assert np.all(np.abs(w) <= w_max * (1 + 1e-6))
+
+
 def replay(witness: dict, v_kmh: float, a: float, gear_a: float, gear_b: float) -> None:
     """Check a dct witness (A = clutch of gear_a, B = clutch of gear_b) from the paper."""
     s = witness["samples"]
@@ -85,24 +108,9 @@ def replay(witness: dict, v_kmh: float, a: float, gear_a: float, gear_b: float) 
     assert np.abs(I_out * a_o + c_o * w_out + T_o - i1 * T1 - i2 * T2).max() < 1e-5 * scale
     # Eq:dct1 integrated phase by phase from the sampled torques (linear between samples;
     # the motor torque may jump where a phase starts), from the speed the replay reached
-    phase = np.array(s["phase"])
     u = Tm - T1 - T2
-    w_replay = w[0]
-    for name in dict.fromkeys(s["phase"]):
-        sel = phase == name
-        tt, uu = t[sel], u[sel]
-        assert w[sel][0] == pytest.approx(w_replay, abs=1e-3 * w.max())
-        if tt[-1] - tt[0] < 1e-9:
-            continue
-        sol = solve_ivp(lambda x, y, tt=tt, uu=uu: [(-c_m * y[0] + np.interp(x, tt, uu)) / I_m],
-                        (tt[0], tt[-1]), [w[sel][0]], t_eval=tt, rtol=1e-10, atol=1e-8,
-                        max_step=(tt[-1] - tt[0]) / 50)
-        assert np.abs(sol.y[0] - w[sel]).max() < 1e-3 * w.max(), name
-        w_replay = sol.y[0][-1]
-    # the motor
-    assert np.all(np.abs(Tm) <= T_max * (1 + 1e-6))
-    assert np.all(np.abs(Tm * w) <= P_max * (1 + 1e-6))
-    assert np.all(np.abs(w) <= w_max * (1 + 1e-6))
+    speed_and_motor(s, lambda sel: lambda x, y: [
+        (-c_m * y[0] + np.interp(x, t[sel], u[sel])) / I_m])
     # the friction law: a slipping clutch carries the sign of its slip (Eq:T1)
     for T, r in ((T1, i1), (T2, i2)):
         slip = w - r * w_out
@@ -274,14 +282,85 @@ def gear_2_margin(arch: str, v_kmh: float, a: float, t: float) -> float:
     return min(T_max, P_max / (r * w_out)) - T_m
 
 
+def on_coming_brakes(witness: dict) -> bool:
+    """Whether the on-coming element carries torque while it slips (in the inertia phase)."""
+    smp = witness["samples"]
+    return any(abs(T) > 1.0 and abs(sl) > 1e-3 for T, sl, ph in zip(
+        smp["T_B_Nm"], smp["slip_B_rad_s"], smp["phase"]) if ph == "inertia phase")
+
+
+I_s = 0.03
+
+
+def dbt_speeds(w_m, w_o):
+    """(ring, sun) speeds of dbt.toml from Willis' equation of each set, w_s + beta w_r =
+    (1 + beta) w_carrier (Eq:DBTc1-Eq:DBTc2; carrier 1 the input, carrier 2 the output)."""
+    w_r = ((1 + beta1) * w_m - (1 + beta2) * w_o) / (beta1 - beta2)
+    return w_r, (1 + beta1) * w_m - beta1 * w_r
+
+
+def dbt_accels(w_m, w_o, T_m, T_ring, T_sun, T_o):
+    """(w_m', w_o') of dbt.toml with the gear inertias (Eq:DBTEOM1-4 reduced by Lagrange's
+    equations on the coordinates (w_m, w_o)): J^T M J q'' = J^T tau, J the shafts' speeds
+    (input, output, ring, sun) per coordinate; the brakes' torques act on ring and sun."""
+    J = np.array([[1.0, 0.0], [0.0, 1.0], [dbt_speeds(1.0, 0.0)[0], dbt_speeds(0.0, 1.0)[0]],
+                  [dbt_speeds(1.0, 0.0)[1], dbt_speeds(0.0, 1.0)[1]]])
+    M = np.diag([I_m, I_out, I_r, I_s])
+    tau = np.array([T_m - c_m * w_m, -c_o * w_o - T_o / I_F, T_ring, T_sun])
+    return np.linalg.solve(J.T @ M @ J, J.T @ tau)
+
+
+def replay_dbt(witness: dict, v_kmh: float, a: float) -> None:
+    """Check a dbt downshift witness (A = brake B2 on the sun, gear 2; B = brake B1 on the
+    ring, gear 1) in :func:`dbt_accels`: each brake's slip is its shaft's speed up to a sign
+    (found from the witness, which must be +-1 at every slipping node), it carries a torque
+    of the sign of its slip (Eq:T1), i.e. -sign * T on its shaft; the output follows
+    Definition 1 at every node, the motor speed is Eq:DBTcom1 integrated from the sampled
+    torques, the motor within T_max and P_max, and the shift ends locked in gear 1."""
+    s = witness["samples"]
+    t, Tm, w = (np.array(s[k]) for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s"))
+    TA, TB = np.array(s["T_A_Nm"]), np.array(s["T_B_Nm"])
+    w0, _, T_o = load(v_kmh, a)
+    w_o = (w0 + a / r_w * t) * I_F
+    w_r, w_s = dbt_speeds(w, w_o)
+    sign = {}
+    for e, shaft in (("A", w_s), ("B", w_r)):
+        slip = np.array(s[f"slip_{e}_rad_s"])
+        big = np.abs(slip) > 1.0
+        ratio = slip[big] / shaft[big]
+        assert np.allclose(np.abs(ratio), 1.0, rtol=1e-6), e
+        sign[e] = float(np.sign(ratio[0]))
+        assert np.all(ratio * sign[e] > 0)
+        T = TA if e == "A" else TB
+        assert np.all(T[big] * np.sign(slip[big]) >= -1e-6 * T_max), e  # Eq:T1
+    acc = np.array([dbt_accels(w[i], w_o[i], Tm[i], -sign["B"] * TB[i], -sign["A"] * TA[i],
+                               T_o) for i in range(len(t))])
+    assert np.abs(acc[:, 1] - a / r_w * I_F).max() < 1e-4  # Definition 1, rad/s^2
+
+    def rhs_of(sel):
+        def rhs(x, y):
+            f = [np.interp(x, t[sel], v[sel]) for v in (Tm, TA, TB)]
+            w_ox = (w0 + a / r_w * x) * I_F
+            return [dbt_accels(y[0], w_ox, f[0], -sign["B"] * f[2], -sign["A"] * f[1],
+                               T_o)[0]]
+        return rhs
+    speed_and_motor(s, rhs_of)
+    hold = np.array(s["phase"]) == "hold in gear B"
+    assert np.abs(w_r[hold]).max() < 1e-6 * w.max() and np.abs(TA[hold]).max() < 1e-6 * T_max
+
+
 def classify(arch: str, shift: str, speed: float, dtd: float) -> tuple[str, str]:
     """The class of one cell (docs/certify.md, "The oracle against the theorems") and a line
     that says why: ``agree``; ``no theorem`` (the oracle decides); ``horizon`` (Theorem 3
     synchronises after the oracle's 5 s inertia phase, and the oracle finds the shift with
     a horizon of twice Theorem 3's t_s); ``gear B runs out`` (Theorem 2 ends its shift with
-    the transfer, where gear 2 of the typed-in model still carries the demand, but no shift
-    with the oracle's t_tr transfer and hold can end before gear 2's margin runs out);
-    ``unexplained`` otherwise. Every witness holds at every node to the oracle's TOL."""
+    the transfer, where gear 2 of the typed-in model, or gear B's check for a topology
+    without one, still carries the demand, but no shift with the oracle's t_tr transfer and
+    hold can end before that margin runs out); ``on-coming brake engaged early`` (Theorem 3,
+    which keeps the on-coming element open in the inertia phase, finds none; the oracle's
+    witness brakes with it while it slips and replays in the typed-in dbt model:
+    :func:`replay_dbt`); ``unexplained`` otherwise. Every witness holds at every node to the
+    oracle's TOL."""
     from gearsym.numeric import ocp
     from gearsym.numeric.check import check
     from gearsym.numeric.setup import setup
@@ -301,12 +380,22 @@ def classify(arch: str, shift: str, speed: float, dtd: float) -> tuple[str, str]
     if th.feasible and th.theorem == "3" and t_s > ocp.INERTIA_PHASE_MAX:
         longer = ocp.solve(sh, sc, s.motor, 0.2, veh.dTdt_max, max_sync_time=2 * t_s)
         return ("horizon" if longer.found else "unexplained"), f"{where}, t_s = {t_s:.2f} s"
-    if th.feasible and th.theorem == "2" and arch in GEAR_2:
+    if th.feasible and th.theorem == "2":
         t_end = th.values["transfer_start_s"] + th.values.get("transfer_duration_s", 0.2)
         earliest = 0.2 + ocp.INERTIA_PHASE_MIN + ocp.HOLD  # no speed phase, shortest rest
-        if (gear_2_margin(arch, speed, sc.a, t_end) >= 0
-                > gear_2_margin(arch, speed, sc.a, earliest)):
+        if arch in GEAR_2:
+            margin = [gear_2_margin(arch, speed, sc.a, t) for t in (t_end, earliest)]
+        else:  # no typed-in model: gear B's check itself (gear_b), at both ends
+            from gearsym.numeric.gear_b import gear_B_batch
+
+            margin = [float(gear_B_batch(sh, s.motor, sc.w_out0, sc.a_out, sc.T_o, t)["margin"])
+                      for t in (t_end, earliest)]
+        if margin[0] >= 0 > margin[1]:
             return "gear B runs out", f"{where}, the theorem's shift ends at {t_end:.3f} s"
+    if th.feasible is False and th.theorem == "3" and r.found and arch == "dbt" \
+            and on_coming_brakes(r.witness):
+        replay_dbt(r.witness, speed, sc.a)
+        return "on-coming brake engaged early", where
     return "unexplained", f"{where} says {th.feasible}, the oracle {r.found} ({th.reason})"
 
 
@@ -337,6 +426,10 @@ def test_oracle_and_theorems_agree_on_200_cells_up_to_the_known_classes(arch, sh
     ("dbt-owc", "down", 42.77, 13.94, "horizon"),
     # Theorem 2's shift ends after 15 ms, gear 2's margin at T_max runs out at 0.1 s
     ("dbt", "up", 48.24, 68.33, "gear B runs out"),
+    ("zf8hp", "up", 32.73, 70.58, "gear B runs out"),
+    # Theorem 3 (the on-coming brake open) finds no synchronisation; the oracle's witness,
+    # with the on-coming brake slipping and braking, replays in the typed-in dbt model
+    ("dbt", "down", 63.28, 56.73, "on-coming brake engaged early"),
 ])
 def test_the_disagreements_found_on_the_200_cells(arch, shift, speed, dtd, cls):
     """The cells of the full run that first disagreed (docs/certify.md, the classes)."""
