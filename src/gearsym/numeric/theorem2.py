@@ -48,13 +48,14 @@ class Theorem2Model:
         return min(self.T_ramp(t, w), self.motor.T_avail(w))
 
     def T_ramp(self, t, w):
-        """The motor's ramp in a coupled model: the torque that moves the speed phase's T_A
-        from its gear-A value toward zero at exactly dTdt_max (T_A follows T_m at -C5/C7, and
-        drifts a little with w_in and w_out through the damping)."""
+        """The motor's ramp in a coupled model: the rising torque that moves the speed phase's
+        T_A at exactly dTdt_max (T_A follows T_m at -C5/C7, toward zero in the dbt, away from
+        it where -C5/C7 has T_A's sign, and drifts a little with w_in and w_out through the
+        damping)."""
         c0, g = self.torque_A
         w0 = self.sh.consts["r_A"] * self.sc.w_out0
         T_A0 = c0 + g[0] * w0 + g[1] * self.sc.w_out0 + g[2] * self.sc.T_m0
-        T_A = T_A0 - math.copysign(self.dTdt_max, self.sh.consts["k_A"]) * t
+        T_A = T_A0 + math.copysign(self.dTdt_max, g[2]) * t
         return (T_A - c0 - g[0] * w - g[1] * self.w_out(t)) / g[2]
 
     def dw_speed(self, t, w):

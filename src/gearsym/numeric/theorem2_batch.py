@@ -100,16 +100,16 @@ class Batch:
         return np.minimum(self.T_ramp(idx, t, w), avail)
 
     def T_ramp(self, idx, t, w):
-        """The motor's ramp in a coupled model: T_A of the speed phase falls from its gear-A
-        value at exactly dTdt_max (Theorem2Model.T_ramp)."""
+        """The motor's ramp in a coupled model: the rising torque that moves T_A of the speed
+        phase from its gear-A value at exactly dTdt_max (Theorem2Model.T_ramp)."""
         h = self.ag
-        T_A = self._at("TA0", idx) - self.k_sign * self.dTdt_max * t
+        T_A = self._at("TA0", idx) + math.copysign(self.dTdt_max, h[2]) * t
         return (T_A - self._at("ap0", idx) - self._at("ap1", idx) * t - h[0] * w) / h[2]
 
     def dT_ramp(self, idx, dw):
         """d/dt of :meth:`T_ramp` where the input accelerates at ``dw``."""
         h = self.ag
-        return (-self.k_sign * self.dTdt_max - self._at("ap1", idx) - h[0] * dw) / h[2]
+        return (math.copysign(self.dTdt_max, h[2]) - self._at("ap1", idx) - h[0] * dw) / h[2]
 
     def w_out(self, idx, t):
         return self._at("w_out0", idx) + self._at("a_out", idx) * t
