@@ -799,3 +799,228 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
         "early_on_coming_slows_input": -_t0*_t3*_np.sign(k_B),
     }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 
+def jerk_theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out0, a_out,
+                  j_out, T_o, dT_o, t):
+    """Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque and power at t = t_tr,
+    the input at gear-A speed and T_A = 0.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_A: gear-A ratio, input / output-shaft speed
+        w_out0: output-shaft speed at t = 0, rad/s
+        a_out: output-shaft acceleration (constant), rad/s^2
+        j_out: output-shaft jerk (constant), rad/s^3
+        T_o: wheel load torque (Definition 1), N m
+        dT_o: wheel load rate, N m/s
+        t: time since the start of the phase, s
+
+    Returns a dict: T_m, P_m.
+    """
+    _t0 = C8*F
+    _t1 = C1*_t0
+    _t2 = C4*F
+    _t3 = C5*_t2
+    _t4 = (_t1 - _t3)**(-1.0)
+    _t5 = T_o*_t4
+    _t6 = C2*C8
+    _t7 = _t5*_t6
+    _t8 = C4*C6
+    _t9 = _t5*_t8
+    _t10 = _t4*t
+    _t11 = _t6*dT_o
+    _t12 = _t10*_t11
+    _t13 = _t8*dT_o
+    _t14 = _t10*_t13
+    _t15 = _t4*a_out
+    _t16 = I_out*_t2
+    _t17 = _t15*_t16
+    _t18 = _t4*w_out0
+    _t19 = _t1*d12
+    _t20 = _t18*_t19
+    _t21 = _t18*d22
+    _t22 = C2*_t0
+    _t23 = _t21*_t22
+    _t24 = _t15*r_A
+    _t25 = I_in*_t0
+    _t26 = _t3*d12
+    _t27 = _t18*_t26
+    _t28 = C6*_t2
+    _t29 = _t21*_t28
+    _t30 = _t10*j_out
+    _t31 = _t16*_t30
+    _t32 = _t10*a_out
+    _t33 = _t18*r_A
+    _t34 = _t1*d11
+    _t35 = _t22*d22
+    _t36 = _t32*_t35
+    _t37 = _t33*d21
+    _t38 = _t25*_t30
+    _t39 = _t3*d11
+    _t40 = _t28*d22
+    _t41 = _t32*_t40
+    _t42 = _t32*r_A
+    _t43 = _t22*d21
+    _t44 = _t28*d21
+    _t45 = 2*_t1
+    _t46 = 2*_t3
+    _t47 = (_t45 - _t46)**(-1.0)
+    _t48 = _t47*j_out
+    _t49 = t**2
+    _t50 = _t19*_t49
+    _t51 = _t48*_t49
+    _t52 = _t51*r_A
+    _t53 = r_A*w_out0
+    _t54 = a_out*r_A
+    _t55 = _t54*t
+    _t56 = _t4*w_out0**2
+    _t57 = _t56*r_A
+    _t58 = _t24*_t49
+    _t59 = r_A**2
+    _t60 = _t25*_t59
+    _t61 = T_o*_t52
+    _t62 = t**3
+    _t63 = _t62*r_A
+    _t64 = _t48*_t63
+    _t65 = a_out**2
+    _t66 = _t10*_t65
+    _t67 = _t59*w_out0
+    _t68 = _t53*d12
+    _t69 = _t32*_t45
+    _t70 = 2*_t53
+    _t71 = _t32*_t46
+    _t72 = _t34*_t59
+    _t73 = _t56*_t59
+    _t74 = _t62*j_out
+    _t75 = _t24*_t74
+    _t76 = _t49*j_out*r_A
+    _t77 = _t4*_t65
+    _t78 = _t77*r_A
+    _t79 = _t49*_t78
+    _t80 = 3*_t51
+    _t81 = _t67*d11
+    _t82 = _t43*_t59
+    _t83 = 2*_t32
+    _t84 = j_out**2
+    _t85 = _t47*_t84
+    _t86 = _t84*t**4/(4*_t1 - 4*_t3)
+    _t87 = _t86*r_A
+    _t88 = _t15*_t74
+    _t89 = _t49*_t72
+    _t90 = _t18*j_out
+    _t91 = _t49*_t90
+    _t92 = _t49*_t77
+    _t93 = _t39*_t59
+    _t94 = _t44*_t59
+    return _broadcast({
+        "T_m": (_t12 - _t14 - _t17 + _t19*_t32 + _t20 + _t22*_t37 + _t23 + _t24*_t25 - _t26*_t32 -
+                _t26*_t51 - _t27 - _t28*_t37 - _t29 - _t31 + _t33*_t34 - _t33*_t39 + _t34*_t42 +
+                _t34*_t52 + _t35*_t51 + _t36 + _t38*r_A - _t39*_t42 - _t39*_t52 - _t40*_t51 - _t41
+                + _t42*_t43 - _t42*_t44 + _t43*_t52 - _t44*_t52 + _t48*_t50 + _t7 - _t9),
+        "P_m": (_t11*_t58 + _t11*_t64 + _t12*_t53 - _t13*_t58 - _t13*_t64 - _t14*_t53 +
+                _t15*_t60*w_out0 - _t16*_t54*_t80 - _t16*_t63*_t85 - _t16*_t66*r_A - _t17*_t53 +
+                _t19*_t57 + _t19*_t75 + _t19*_t87 + _t20*_t76 + _t23*_t76 - _t26*_t57 - _t26*_t75
+                - _t26*_t79 - _t26*_t87 - _t27*_t76 - _t29*_t76 - _t31*_t53 + _t35*_t57 +
+                _t35*_t75 + _t35*_t79 + _t35*_t87 + _t36*_t70 + _t38*_t67 - _t39*_t73 - _t40*_t57
+                - _t40*_t75 - _t40*_t79 - _t40*_t87 - _t41*_t70 + _t43*_t73 - _t44*_t67*_t83 -
+                _t44*_t73 + _t50*_t78 + _t53*_t7 - _t53*_t9 + _t55*_t7 - _t55*_t9 + _t56*_t72 +
+                _t6*_t61 + _t60*_t62*_t85 + _t60*_t66 + _t60*_t80*a_out - _t61*_t8 + _t68*_t69 -
+                _t68*_t71 + _t69*_t81 - _t71*_t81 + _t72*_t86 + _t72*_t88 + _t77*_t89 +
+                _t82*_t83*w_out0 + _t82*_t86 + _t82*_t88 + _t82*_t91 + _t82*_t92 - _t86*_t93 -
+                _t86*_t94 - _t88*_t93 - _t88*_t94 + _t89*_t90 - _t91*_t93 - _t91*_t94 - _t92*_t93
+                - _t92*_t94),
+    }, C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out0, a_out, j_out, T_o,
+     dT_o, t)
+
+def jerk_sync(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0,
+              a_out, j_out, T_m, T_o, dT_o, t):
+    """Theorem 3's inertia phase (T_B = 0, T_m constant) on the constant-jerk trajectory, k > 0:
+    synchronisation residual f = w_in - r_B w_out (zero at gear-B speed; affine in j_out and
+    dT_o), input speed, output-shaft speed and the off-going torque, at time t.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        r_B: gear-B ratio, input / output-shaft speed
+        w_in0: input speed at t = 0, rad/s
+        w_out0: output-shaft speed at t = 0, rad/s
+        a_out: output-shaft acceleration (constant), rad/s^2
+        j_out: output-shaft jerk (constant), rad/s^3
+        T_m: motor torque, N m
+        T_o: wheel load torque (Definition 1), N m
+        dT_o: wheel load rate, N m/s
+        t: time since the start of the phase, s
+
+    Returns a dict: f, w_in, w_out, T_A.
+    """
+    _t0 = (1/2)*j_out*t**2
+    _t1 = _t0 + a_out*t + w_out0
+    _t2 = C1*C7
+    _t3 = C2*C7
+    _t4 = C3*C5
+    _t5 = C3*C6
+    _t6 = _t2*d11 + _t3*d21 - _t4*d11 - _t5*d21
+    _t7 = _t6**(-1.0)
+    _t8 = _t4*d12
+    _t9 = _t5*d22
+    _t10 = _t2*d12 + _t3*d22 - _t8 - _t9
+    _t11 = _t6**2
+    _t12 = _t11**(-1.0)
+    _t13 = _t6**3
+    _t14 = _t13**(-1.0)
+    _t15 = C7**2
+    _t16 = I_in**2
+    _t17 = _t10*j_out
+    _t18 = F*I_out
+    _t19 = C3*_t18
+    _t20 = F*a_out
+    _t21 = (C1*C7*F*a_out*d12 + C2*C7*F*a_out*d22 + C2*C7*dT_o - _t19*j_out - _t20*_t8 - _t20*_t9 -
+            _t5*dT_o)
+    _t22 = F**(-1.0)
+    _t23 = _t22*_t7
+    _t24 = F*T_m
+    _t25 = F*w_out0
+    _t26 = (C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - T_o*_t5 -
+            _t19*a_out - _t2*_t24 - _t25*_t8 - _t25*_t9)
+    _t27 = C7**3
+    _t28 = I_in**3
+    _t29 = C7**(-1.0)
+    _t30 = _t29/I_in
+    _t31 = 1/(_t27*_t28)
+    _t32 = (-C7*I_in*_t10*_t12*j_out*t - C7*I_in*_t12*_t21*_t22 + _t0*_t10*_t7 +
+            _t14*_t15*_t16*_t17 - _t14*_t27*_t28*(_t11*_t22*_t26*_t31 + _t13*_t31*w_in0 + _t17*_t30
+            - _t21*_t22*_t6/(_t15*_t16))*_np.exp(-_t30*_t6*t) + _t21*_t23*t + _t23*_t26)
+    _t33 = -_t32
+    _t34 = C5*F
+    _t35 = C6*F
+    return _broadcast({
+        "f": -_t1*r_B - _t32,
+        "w_in": _t33,
+        "w_out": _t1,
+        "T_A": (_t22*_t29*(-C5*_t24 + C6*(T_o + dT_o*t) + _t1*_t34*d12 + _t1*_t35*d22 +
+                _t18*(a_out + j_out*t) + _t33*_t34*d11 + _t33*_t35*d21)),
+    }, C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0, w_out0, a_out,
+     j_out, T_m, T_o, dT_o, t)
+

@@ -713,3 +713,206 @@ void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
     /* early_on_coming_slows_input */
     out[3] = -_t0*_t3*(((k_B) > 0) - ((k_B) < 0));
 }
+
+void gearsym_cform_jerk_theorem1(const gearsym_constants *c, double w_out0, double a_out,
+                                 double j_out, double T_o, double dT_o, double t, double out[2])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C4 = c->C4;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C8 = c->C8;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double r_A = c->r_A;
+    const double _t0 = C8*F;
+    const double _t1 = C1*_t0;
+    const double _t2 = C4*F;
+    const double _t3 = C5*_t2;
+    const double _t4 = 1.0/(_t1 - _t3);
+    const double _t5 = T_o*_t4;
+    const double _t6 = C2*C8;
+    const double _t7 = _t5*_t6;
+    const double _t8 = C4*C6;
+    const double _t9 = _t5*_t8;
+    const double _t10 = _t4*t;
+    const double _t11 = _t6*dT_o;
+    const double _t12 = _t10*_t11;
+    const double _t13 = _t8*dT_o;
+    const double _t14 = _t10*_t13;
+    const double _t15 = _t4*a_out;
+    const double _t16 = I_out*_t2;
+    const double _t17 = _t15*_t16;
+    const double _t18 = _t4*w_out0;
+    const double _t19 = _t1*d12;
+    const double _t20 = _t18*_t19;
+    const double _t21 = _t18*d22;
+    const double _t22 = C2*_t0;
+    const double _t23 = _t21*_t22;
+    const double _t24 = _t15*r_A;
+    const double _t25 = I_in*_t0;
+    const double _t26 = _t3*d12;
+    const double _t27 = _t18*_t26;
+    const double _t28 = C6*_t2;
+    const double _t29 = _t21*_t28;
+    const double _t30 = _t10*j_out;
+    const double _t31 = _t16*_t30;
+    const double _t32 = _t10*a_out;
+    const double _t33 = _t18*r_A;
+    const double _t34 = _t1*d11;
+    const double _t35 = _t22*d22;
+    const double _t36 = _t32*_t35;
+    const double _t37 = _t33*d21;
+    const double _t38 = _t25*_t30;
+    const double _t39 = _t3*d11;
+    const double _t40 = _t28*d22;
+    const double _t41 = _t32*_t40;
+    const double _t42 = _t32*r_A;
+    const double _t43 = _t22*d21;
+    const double _t44 = _t28*d21;
+    const double _t45 = 2*_t1;
+    const double _t46 = 2*_t3;
+    const double _t47 = 1.0/(_t45 - _t46);
+    const double _t48 = _t47*j_out;
+    const double _t49 = pow(t, 2);
+    const double _t50 = _t19*_t49;
+    const double _t51 = _t48*_t49;
+    const double _t52 = _t51*r_A;
+    const double _t53 = r_A*w_out0;
+    const double _t54 = a_out*r_A;
+    const double _t55 = _t54*t;
+    const double _t56 = _t4*pow(w_out0, 2);
+    const double _t57 = _t56*r_A;
+    const double _t58 = _t24*_t49;
+    const double _t59 = pow(r_A, 2);
+    const double _t60 = _t25*_t59;
+    const double _t61 = T_o*_t52;
+    const double _t62 = pow(t, 3);
+    const double _t63 = _t62*r_A;
+    const double _t64 = _t48*_t63;
+    const double _t65 = pow(a_out, 2);
+    const double _t66 = _t10*_t65;
+    const double _t67 = _t59*w_out0;
+    const double _t68 = _t53*d12;
+    const double _t69 = _t32*_t45;
+    const double _t70 = 2*_t53;
+    const double _t71 = _t32*_t46;
+    const double _t72 = _t34*_t59;
+    const double _t73 = _t56*_t59;
+    const double _t74 = _t62*j_out;
+    const double _t75 = _t24*_t74;
+    const double _t76 = _t49*j_out*r_A;
+    const double _t77 = _t4*_t65;
+    const double _t78 = _t77*r_A;
+    const double _t79 = _t49*_t78;
+    const double _t80 = 3*_t51;
+    const double _t81 = _t67*d11;
+    const double _t82 = _t43*_t59;
+    const double _t83 = 2*_t32;
+    const double _t84 = pow(j_out, 2);
+    const double _t85 = _t47*_t84;
+    const double _t86 = _t84*pow(t, 4)/(4*_t1 - 4*_t3);
+    const double _t87 = _t86*r_A;
+    const double _t88 = _t15*_t74;
+    const double _t89 = _t49*_t72;
+    const double _t90 = _t18*j_out;
+    const double _t91 = _t49*_t90;
+    const double _t92 = _t49*_t77;
+    const double _t93 = _t39*_t59;
+    const double _t94 = _t44*_t59;
+    (void)c;
+    /* T_m */
+    out[0] = _t12 - _t14 - _t17 + _t19*_t32 + _t20 + _t22*_t37 + _t23 + _t24*_t25 - _t26*_t32 -
+             _t26*_t51 - _t27 - _t28*_t37 - _t29 - _t31 + _t33*_t34 - _t33*_t39 + _t34*_t42 +
+             _t34*_t52 + _t35*_t51 + _t36 + _t38*r_A - _t39*_t42 - _t39*_t52 - _t40*_t51 - _t41 +
+             _t42*_t43 - _t42*_t44 + _t43*_t52 - _t44*_t52 + _t48*_t50 + _t7 - _t9;
+    /* P_m */
+    out[1] = _t11*_t58 + _t11*_t64 + _t12*_t53 - _t13*_t58 - _t13*_t64 - _t14*_t53 +
+             _t15*_t60*w_out0 - _t16*_t54*_t80 - _t16*_t63*_t85 - _t16*_t66*r_A - _t17*_t53 +
+             _t19*_t57 + _t19*_t75 + _t19*_t87 + _t20*_t76 + _t23*_t76 - _t26*_t57 - _t26*_t75 -
+             _t26*_t79 - _t26*_t87 - _t27*_t76 - _t29*_t76 - _t31*_t53 + _t35*_t57 + _t35*_t75 +
+             _t35*_t79 + _t35*_t87 + _t36*_t70 + _t38*_t67 - _t39*_t73 - _t40*_t57 - _t40*_t75 -
+             _t40*_t79 - _t40*_t87 - _t41*_t70 + _t43*_t73 - _t44*_t67*_t83 - _t44*_t73 + _t50*_t78
+             + _t53*_t7 - _t53*_t9 + _t55*_t7 - _t55*_t9 + _t56*_t72 + _t6*_t61 + _t60*_t62*_t85 +
+             _t60*_t66 + _t60*_t80*a_out - _t61*_t8 + _t68*_t69 - _t68*_t71 + _t69*_t81 - _t71*_t81
+             + _t72*_t86 + _t72*_t88 + _t77*_t89 + _t82*_t83*w_out0 + _t82*_t86 + _t82*_t88 +
+             _t82*_t91 + _t82*_t92 - _t86*_t93 - _t86*_t94 - _t88*_t93 - _t88*_t94 + _t89*_t90 -
+             _t91*_t93 - _t91*_t94 - _t92*_t93 - _t92*_t94;
+}
+
+void gearsym_cform_jerk_sync(const gearsym_constants *c, double w_in0, double w_out0,
+                             double a_out, double j_out, double T_m, double T_o, double dT_o,
+                             double t, double out[4])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C3 = c->C3;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C7 = c->C7;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double r_B = c->r_B;
+    const double _t0 = (1.0/2.0)*j_out*pow(t, 2);
+    const double _t1 = _t0 + a_out*t + w_out0;
+    const double _t2 = C1*C7;
+    const double _t3 = C2*C7;
+    const double _t4 = C3*C5;
+    const double _t5 = C3*C6;
+    const double _t6 = _t2*d11 + _t3*d21 - _t4*d11 - _t5*d21;
+    const double _t7 = 1.0/_t6;
+    const double _t8 = _t4*d12;
+    const double _t9 = _t5*d22;
+    const double _t10 = _t2*d12 + _t3*d22 - _t8 - _t9;
+    const double _t11 = pow(_t6, 2);
+    const double _t12 = 1.0/_t11;
+    const double _t13 = pow(_t6, 3);
+    const double _t14 = 1.0/_t13;
+    const double _t15 = pow(C7, 2);
+    const double _t16 = pow(I_in, 2);
+    const double _t17 = _t10*j_out;
+    const double _t18 = F*I_out;
+    const double _t19 = C3*_t18;
+    const double _t20 = F*a_out;
+    const double _t21 = C1*C7*F*a_out*d12 + C2*C7*F*a_out*d22 + C2*C7*dT_o - _t19*j_out - _t20*_t8 -
+                        _t20*_t9 - _t5*dT_o;
+    const double _t22 = 1.0/F;
+    const double _t23 = _t22*_t7;
+    const double _t24 = F*T_m;
+    const double _t25 = F*w_out0;
+    const double _t26 = C1*C7*F*d12*w_out0 + C2*C7*F*d22*w_out0 + C2*C7*T_o + C3*C5*F*T_m - T_o*_t5
+                        - _t19*a_out - _t2*_t24 - _t25*_t8 - _t25*_t9;
+    const double _t27 = pow(C7, 3);
+    const double _t28 = pow(I_in, 3);
+    const double _t29 = 1.0/C7;
+    const double _t30 = _t29/I_in;
+    const double _t31 = 1/(_t27*_t28);
+    const double _t32 = -C7*I_in*_t10*_t12*j_out*t - C7*I_in*_t12*_t21*_t22 + _t0*_t10*_t7 +
+                        _t14*_t15*_t16*_t17 - _t14*_t27*_t28*(_t11*_t22*_t26*_t31 + _t13*_t31*w_in0
+                        + _t17*_t30 - _t21*_t22*_t6/(_t15*_t16))*exp(-_t30*_t6*t) + _t21*_t23*t +
+                        _t23*_t26;
+    const double _t33 = -_t32;
+    const double _t34 = C5*F;
+    const double _t35 = C6*F;
+    (void)c;
+    /* f */
+    out[0] = -_t1*r_B - _t32;
+    /* w_in */
+    out[1] = _t33;
+    /* w_out */
+    out[2] = _t1;
+    /* T_A */
+    out[3] = _t22*_t29*(-C5*_t24 + C6*(T_o + dT_o*t) + _t1*_t34*d12 + _t1*_t35*d22 + _t18*(a_out +
+             j_out*t) + _t33*_t34*d11 + _t33*_t35*d21);
+}

@@ -260,4 +260,24 @@ void gearsym_cform_sync_speed(const gearsym_constants *c, double w_in0, double w
 #define GEARSYM_CONDITIONS_EARLY_ON_COMING_SLOWS_INPUT 3
 void gearsym_cform_conditions(const gearsym_constants *c, double out[4]);
 
+/* Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque and power at t = t_tr, the
+   input at gear-A speed and T_A = 0.
+ * out[]: T_m, P_m. */
+#define GEARSYM_JERK_THEOREM1_T_M 0
+#define GEARSYM_JERK_THEOREM1_P_M 1
+void gearsym_cform_jerk_theorem1(const gearsym_constants *c, double w_out0, double a_out,
+                                 double j_out, double T_o, double dT_o, double t, double out[2]);
+
+/* Theorem 3's inertia phase (T_B = 0, T_m constant) on the constant-jerk trajectory, k > 0:
+   synchronisation residual f = w_in - r_B w_out (zero at gear-B speed; affine in j_out and dT_o),
+   input speed, output-shaft speed and the off-going torque, at time t.
+ * out[]: f, w_in, w_out, T_A. */
+#define GEARSYM_JERK_SYNC_F 0
+#define GEARSYM_JERK_SYNC_W_IN 1
+#define GEARSYM_JERK_SYNC_W_OUT 2
+#define GEARSYM_JERK_SYNC_T_A 3
+void gearsym_cform_jerk_sync(const gearsym_constants *c, double w_in0, double w_out0,
+                             double a_out, double j_out, double T_m, double T_o, double dT_o,
+                             double t, double out[4]);
+
 #endif

@@ -30,7 +30,7 @@ from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import GearsymError
 from ..runtime import IDENTIFIER, python_name
-from ..symbolic import driveline, theorems
+from ..symbolic import driveline, jerk, theorems
 from ..symbolic.model import analyze
 from ..symbolic.topology import Topology
 
@@ -279,6 +279,7 @@ _STATE_UNITS = {
     "T_B": "on-coming element torque, N m", "w_in0": "input speed at t = 0, rad/s",
     "w_out0": "output-shaft speed at t = 0, rad/s",
     "a_out": "output-shaft acceleration (constant), rad/s^2",
+    "j_out": "output-shaft jerk (constant), rad/s^3", "dT_o": "wheel load rate, N m/s",
 }
 
 
@@ -344,6 +345,7 @@ def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
                                    theorems.t)),
         ("conditions", "Sign conditions of the sufficiency proofs; each must be > 0.",
          {cd.name: cd.expr for cd in th.conditions}, ()),
+        *jerk.cform_functions(),  # a constant jerk level (Theorems 1 and 3)
     ]
     out = []
     for name, doc, outputs, st in specs:

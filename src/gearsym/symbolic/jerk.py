@@ -24,10 +24,22 @@ each checked:
    gives ``P_m(t_tr; j) <= P_max``, and the least constant (negative) jerk through the torque
    phase is the root of ``P_m(t_tr; -J) = P_max`` (:func:`least_constant_jerk_theorem1`).
 
-What is not carried through (a stated gap, docs/certify.md): sufficiency with j != 0
-(Theorem 1's proof uses that every term of Eq:Pmax peaks at t_tr, which a negative j can
-break before t_tr but not at it, where the power is checked), Theorems 2 and 3 and the braking
-shift under a constant jerk, and a generated (NumPy/C) form of these expressions.
+6. The C-form on the constant-jerk trajectory (:func:`cform_output_trajectory`: the output
+   shaft's ``w_out(t) = w_out0 + a_out t + j_out t^2/2`` with ``j_out = F j / r_w`` and the
+   wheel load ``T_o(t) = T_o + dT_o t`` with ``dT_o = I_v j / r_w``), for the generated
+   NumPy/C functions (:func:`cform_functions`): Theorem 1's motor torque and power at
+   ``t_tr`` (:func:`theorem1_constant_jerk`) and Theorem 3's inertia phase
+   (:func:`theorem3_constant_jerk`): with the on-coming element open and ``T_m`` constant,
+   ``w_in' = p0 + p1 t + p2 t^2 - k w_in`` (the forcing is now quadratic in t), solved by
+   ``dsolve`` for ``k > 0``; the synchronisation residual ``f(t) = w_in - r_B w_out`` is
+   affine in the jerk level (through ``j_out`` and ``dT_o``), so the least level that lets
+   the motor synchronise within a horizon is a one-dimensional search over t
+   (:mod:`gearsym.numeric.constant_jerk`).
+
+What is not carried through (docs/certify.md): sufficiency of Theorem 1 with j != 0 (its
+proof uses that every term of Eq:Pmax peaks at t_tr, which a falling acceleration can break
+before t_tr), Theorem 2 (its speed phase at ``T_m = P_max / w_in`` is nonlinear, no closed
+form even without jerk) and the braking shift.
 """
 
 from __future__ import annotations
@@ -66,17 +78,25 @@ class ConstantJerk:
 
 
 @cache
-def constant_jerk_reduction() -> ConstantJerk:
-    """Impose ``theta_v'' = (a_0 + j t)/r_w`` on Eq:gen1-Eq:gen3 and solve (the module's
-    steps 1-4)."""
-    t, r_w, v_0, I_v, T_v, k, d = dl.t, dl.r_w, dl.v_0, dl.I_v, dl.T_v, dl.k, dl.d
-    theta_v, theta_out, omega_out, omega_v = dl.theta_v, dl.theta_out, dl.omega_out, dl.omega_v
+def wheel_trajectory() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """``theta_v''``, ``theta_v'(t)`` (by dsolve) and ``T_o(t) = I_v theta_v'' + T_v`` (the
+    module's steps 1-2)."""
+    t, r_w, v_0, omega_v = dl.t, dl.r_w, dl.v_0, dl.omega_v
     accel = (a_0 + j * t) / r_w
     wheel = sp.dsolve(sp.Eq(sp.Derivative(omega_v, t), accel), omega_v,
                       ics={omega_v.subs(t, 0): v_0 / r_w})
     wheel_speed = sp.expand(wheel.rhs)
     dl._require(sp.simplify(sp.diff(wheel_speed, t) - accel) == 0, "theta_v'' = a_r(t)/r_w")
-    T_o_t = sp.expand(I_v * accel + T_v)
+    return accel, wheel_speed, sp.expand(dl.I_v * accel + dl.T_v)
+
+
+@cache
+def constant_jerk_reduction() -> ConstantJerk:
+    """Impose ``theta_v'' = (a_0 + j t)/r_w`` on Eq:gen1-Eq:gen3 and solve (the module's
+    steps 1-4)."""
+    t, r_w, v_0, k, d = dl.t, dl.r_w, dl.v_0, dl.k, dl.d
+    theta_v, theta_out, omega_out = dl.theta_v, dl.theta_out, dl.omega_out
+    accel, wheel_speed, T_o_t = wheel_trajectory()
     # Eq:To: T_o = k (theta_out - theta_v) + d (theta_out' - theta_v'), differentiated in t
     to_rhs = dl.no_jerk_reduction().to_equation.rhs
     rate = sp.diff(to_rhs, t)
@@ -133,3 +153,123 @@ def least_constant_jerk_theorem1(values: dict) -> tuple[float, ...]:
     roots = sp.Poly(num, J).nroots()
     return tuple(sorted(float(sp.re(r)) for r in roots
                         if abs(sp.im(r)) < 1e-9 and sp.re(r) >= 0))
+
+
+j_out, dT_o = sp.symbols("j_out dT_o", real=True)
+
+
+@cache
+def cform_output_trajectory() -> dict[sp.Symbol, sp.Expr]:
+    """The C-form's output state (``w_out``, ``dw_out``, ``T_o``) at time ``t`` on the
+    constant-jerk trajectory of the stiff model, from :func:`constant_jerk_reduction`: the
+    final drive maps the wheel to the output shaft (``w_out = F theta_v'``), ``w_out0``,
+    ``a_out`` and ``j_out`` are the output shaft's speed, acceleration and jerk at t = 0,
+    ``T_o`` the wheel load at t = 0 and ``dT_o`` its rate."""
+    # the stiff limit of constant_jerk_reduction (the output shaft follows the wheel), taken
+    # from the wheel's trajectory directly: the compliant dsolve and its limit cost more than
+    # the rest of the C-form's derivation, which every `gearsym derive` runs
+    _, wheel_speed, output_torque = wheel_trajectory()
+    F, r_w = th.F, dl.r_w
+    scale = {dl.v_0: r_w * th.w_out0 / F, a_0: r_w * th.a_out / F, j: r_w * j_out / F,
+             dl.t: th.t}
+    w = sp.expand(F * wheel_speed.xreplace(scale))
+    dl._require(r_w not in w.free_symbols, "w_out(t) in output-shaft quantities only")
+    rate = sp.diff(output_torque, dl.t)
+    dl._require(sp.diff(rate, dl.t) == 0, "T_o(t) affine in t")
+    dl._require(sp.expand(rate - dl.I_v * j / r_w) == 0, "dT_o/dt = I_v j / r_w")
+    return {th.w_out: w, th.dw_out: sp.diff(w, th.t), th.T_o: th.T_o + dT_o * th.t}
+
+
+@cache
+def theorem1_constant_jerk() -> dict[str, sp.Expr]:
+    """Theorem 1 (Eq:Pttr, the C-form's ``theorem1``) at ``t = t_tr`` on the constant-jerk
+    trajectory: the motor torque ``T_m`` (affine in the jerk) and power ``P_m`` (quadratic)
+    at the end of the torque phase, the input at gear-A speed and ``T_A = 0``."""
+    traj = cform_output_trajectory()
+    T1 = th.theorems().theorem1
+    out = {k: sp.expand(T1[k].xreplace(traj)) for k in ("T_m", "P_m")}
+    dl._require(sp.Poly(out["P_m"], j_out, dT_o).total_degree() == 2, "P_m quadratic in j")
+    return out
+
+
+@dataclass(frozen=True)
+class JerkSync:
+    """Theorem 3's inertia phase (on-coming element open, ``T_m`` constant) on the
+    constant-jerk trajectory.
+
+    rhs       w_in' (the C-form's ``open_B``), linear in w_in, quadratic in t
+    k         the decay rate -d(w_in')/d(w_in) (positive for a damped motor)
+    omega_in  w_in(t) by dsolve with w_in(0) = w_in0 (k > 0)
+    residual  f(t) = w_in(t) - r_B w_out(t): zero at synchronisation with gear B
+    T_A       the off-going torque that holds the output on the trajectory (``open_B``)
+    """
+
+    rhs: sp.Expr
+    k: sp.Expr
+    omega_in: sp.Expr
+    residual: sp.Expr
+    T_A: sp.Expr
+
+
+@cache
+def theorem3_constant_jerk() -> JerkSync:
+    """Solve Theorem 3's inertia phase (Eq:thm3tppm, Eq:thm3adapt) with the output on the
+    constant-jerk trajectory; checked against the no-jerk :class:`gearsym.symbolic.theorems.
+    Sync` at ``j_out = dT_o = 0``."""
+    t = th.t
+    traj = cform_output_trajectory()
+    ob = th.theorems().open_B
+    rhs = sp.expand(ob["dw_in"].xreplace(traj))
+    k = sp.factor(-sp.diff(rhs, th.w_in))
+    forcing = sp.expand(rhs + k * th.w_in)
+    dl._require(th.w_in not in forcing.free_symbols, "w_in' linear in w_in")
+    poly = sp.Poly(forcing, t)
+    dl._require(poly.degree() <= 2, "the inertia phase's forcing is quadratic in t")
+    p = [sp.factor(poly.coeff_monomial(t ** n)) for n in range(3)]
+    W = sp.Function("W", real=True)
+    P0, P1, P2 = sp.symbols("P0 P1 P2", real=True)
+    kp = sp.Symbol("k", positive=True)
+    ode = sp.Eq(W(t).diff(t), P0 + P1 * t + P2 * t ** 2 - kp * W(t))
+    sol = sp.dsolve(ode, W(t), ics={W(0): th.w_in0}).rhs
+    dl._require(sp.simplify(sol.diff(t) - ode.rhs.xreplace({W(t): sol})) == 0,
+                "w_in(t) solves the inertia-phase ODE")
+    dl._require(sp.simplify(sol.subs(t, 0) - th.w_in0) == 0, "w_in(0) = w_in0")
+    omega = sol.xreplace({P0: p[0], P1: p[1], P2: p[2], kp: k})
+    f = omega - th.r_B * traj[th.w_out]
+    _same_as_no_jerk(f.xreplace({j_out: 0, dT_o: 0}), th.theorems().sync)
+    T_A = ob["T_A"].xreplace(traj).xreplace({th.w_in: omega})
+    return JerkSync(rhs, k, omega, f, T_A)
+
+
+def _same_as_no_jerk(f: sp.Expr, sync: th.Sync) -> None:
+    """``f`` at zero jerk against the no-jerk Sync form, at rational values of every symbol
+    (the two are identities in them; an exact check on the full expressions is slow)."""
+    regular = sync.f0 + sync.f1 * th.t * th.phi1(-sync.k * th.t) \
+        + sync.f2 * th.t ** 2 * th.phi2(-sync.k * th.t)
+    syms = sorted((f.free_symbols | regular.free_symbols), key=str)
+    for seed in (1, 2):
+        vals = {s: sp.Rational(((seed * 7919 + 104729 * i) % 97) + 3, 37 + i)
+                for i, s in enumerate(syms)}
+        a, b = (sp.N(e.xreplace(vals).rewrite(sp.exp), 30) for e in (f, regular))
+        dl._require(abs(a - b) <= 1e-20 * (1 + abs(b)),
+                    "zero jerk gives Theorem 3's no-jerk inertia phase back")
+
+
+def cform_functions() -> list[tuple[str, str, dict[str, sp.Expr], tuple[sp.Symbol, ...]]]:
+    """``(name, doc, outputs, state)`` of the constant-jerk functions that codegen renders
+    into the generated C-form module (NumPy and C) beside the no-jerk ones."""
+    sync = theorem3_constant_jerk()
+    traj = cform_output_trajectory()
+    return [
+        ("jerk_theorem1", "Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque "
+         "and power at t = t_tr, the input at gear-A speed and T_A = 0.",
+         theorem1_constant_jerk(),
+         (th.w_out0, th.a_out, j_out, th.T_o, dT_o, th.t)),
+        ("jerk_sync", "Theorem 3's inertia phase (T_B = 0, T_m constant) on the constant-"
+         "jerk trajectory, k > 0: synchronisation residual f = w_in - r_B w_out (zero at "
+         "gear-B speed; affine in j_out and dT_o), input speed, output-shaft speed and the "
+         "off-going torque, at time t.",
+         {"f": sync.residual, "w_in": sync.omega_in, "w_out": traj[th.w_out],
+          "T_A": sync.T_A},
+         (th.w_in0, th.w_out0, th.a_out, j_out, th.T_m, th.T_o, dT_o, th.t)),
+    ]
