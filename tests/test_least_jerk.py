@@ -204,3 +204,72 @@ def test_least_jerk_zero_exactly_where_feasible_on_larger_maps():
             assert (least[feas == 1.0] == 0.0).all()
             found = (feas == 0.0) & np.isfinite(least)
             assert (least[found] > 0.0).all()
+
+
+# A constant jerk level through Theorems 1 and 3 (gearsym.numeric.constant_jerk). The
+# references: Eq:Pttr by hand (torque_at_transfer_end) and the dct's Eq:dct1-Eq:dct2
+# integrated by solve_ivp on the constant-jerk trajectory a(t) = a_0 - J t (T_v held at v_0).
+
+
+def dct_inertia_phase_gap(J: float, v_kmh: float, a0: float, horizon: float):
+    """Theorem 3's inertia phase on the dct (clutch 1 open, T_m = T_max, Eq:dct1) with the
+    output on a(t) = a0 - J t and clutch 2 modulated by Eq:dct2: the largest relative gap
+    (w_m - i1 w_out)/(i1 w_out) over [0, horizon] (>= 0: the motor reaches gear-1 speed),
+    and the least clutch-2 torque along."""
+    v0 = v_kmh / 3.6
+
+    def out(t):
+        a = a0 - J * t
+        w_out = (v0 + a0 * t - J * t * t / 2) / r_w
+        T_2 = (I_out * a / r_w + c_o * w_out + m * r_w * a + T_v(v_kmh)) / i2
+        return w_out, T_2
+
+    def rhs(t, y):
+        return [(-c_m * y[0] + T_max - out(t)[1]) / I_m]
+
+    sol = solve_ivp(rhs, (0, horizon), [i2 * v0 / r_w], rtol=1e-12, atol=1e-10,
+                    dense_output=True)
+    t = np.linspace(0, horizon, 20001)
+    w_out, T_2 = out(t)
+    return float(np.max((sol.sol(t)[0] - i1 * w_out) / (i1 * w_out))), float(T_2.min())
+
+
+def test_constant_jerk_theorem3_against_integration_and_oracle():
+    """dct 2:1 with a 1 s sync horizon, two torque-limited cells where Theorem 3 fails: at the
+    least constant level the integrated inertia phase just reaches gear-1 speed (the gap's
+    maximum 0 to 1e-6), at 0.9 of it never does; clutch 2 keeps its sign and the motor stays
+    below its corner speed. The oracle's least peak jerk is never below the constant level
+    (a falling acceleration at the bound J is the lowest speed and load any shift with peak
+    jerk J can have, so none synchronises sooner)."""
+    for v_kmh, a0 in ((20, 1.2), (12, 1.25)):
+        v = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a0, least_jerk=True,
+                          max_sync_time=1.0)
+        assert v.feasible is False and v.theorem == "3"
+        d = v.to_dict()
+        J = d["least_constant_jerk_mps3"]
+        assert d["constant_jerk"]["condition"] == "necessary and sufficient"
+        assert J > 0 and d["constant_jerk"]["jerk_mps3"] == -J
+        gap, T2_min = dct_inertia_phase_gap(J, v_kmh, a0, 1.0)
+        assert abs(gap) < 1e-6 and T2_min > 0
+        assert T_max * i1 * (v_kmh / 3.6 + a0 - J / 2) / r_w < 200e3  # torque-limited
+        assert dct_inertia_phase_gap(0.9 * J, v_kmh, a0, 1.0)[0] < -1e-4
+        assert d["least_jerk_mps3"] >= J * (1 - 1e-6)
+
+
+def test_constant_jerk_theorem1_touches_the_limit_and_the_oracle(capsys):
+    """dct-owc 1:2 at 65 km/h, 1 m/s^2: the constant level is the hand root of Eq:Pttr at the
+    end of the torque phase (the power touches P_max to 1e-6, broken at 0.9 of it), equals the
+    oracle's least peak jerk, and the text names Theorem 1."""
+    v = gearsym.check("dct-owc", "up", speed_kmh=65, accel=1.0, least_jerk=True)
+    J = v.values["least_constant_jerk_mps3"]
+    assert v.values["constant_jerk"]["theorem"] == "1"
+    T_m, w = torque_at_transfer_end(J, 65, 1.0)
+    assert T_m * w == pytest.approx(200e3, rel=1e-6)
+    T_m, w = torque_at_transfer_end(0.9 * J, 65, 1.0)
+    assert T_m * w > 200e3 * (1 + 1e-3)
+    assert J == pytest.approx(v.values["least_jerk_mps3"], rel=1e-5)
+    assert main(["check", "dct-owc", "--shift", "up", "--speed", "40", "--accel", "0.3",
+                 "--least-jerk"]) == 0
+    assert "least constant jerk level: 0.0000 m/s^3 (Theorem 1" in capsys.readouterr().out
+    w = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, least_jerk=True).to_dict()
+    assert w["least_constant_jerk_mps3"] is None  # Theorem 2: not carried through

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..generated import vehicle as vehicle_load
+from . import constant_jerk
 from .ocp import (
     INERTIA_PHASE_MAX,
     TOL,
@@ -64,7 +65,8 @@ J_SCALE = 10.0  # m/s^3, the scale of the jerk bound
 MIN_STEP = 1e-4  # s: shorter node steps are left out of the witness's peak jerk
 REG = 1e-5  # weight of the regularisation relative to J / J_SCALE
 #: The JSON keys the least jerk adds to a verdict (``check --least-jerk``).
-JERK_KEYS = ("least_jerk_mps3", "least_jerk", "jerk_budget_mps3", "jerk_budget_met")
+JERK_KEYS = ("least_jerk_mps3", "least_jerk", "jerk_budget_mps3", "jerk_budget_met",
+             *constant_jerk.KEYS)
 #: Default contour levels of ``gearsym map --least-jerk``, m/s^3.
 DEFAULT_LEVELS = (2.0, 5.0, 10.0)
 
@@ -543,13 +545,15 @@ def attach(v: Verdict, s: Setup, t_tr: float = DEFAULT_TRANSFER_TIME,
     construction; null where no shift within the limits was found at any jerk),
     ``least_jerk`` (IPOPT's status, iterations, CPU time, ``local_optimum``, ``reason`` and
     the witness) and, with a ``budget`` (m/s^3), ``jerk_budget_mps3`` and
-    ``jerk_budget_met`` (null: no answer)."""
+    ``jerk_budget_met`` (null: no answer); also the constant level of the deciding theorem
+    (``least_constant_jerk_mps3``, :mod:`gearsym.numeric.constant_jerk`)."""
     if budget is not None:
         budget = check_budget(budget)
     r = least_jerk(s.shift, s.scenario, s.motor, s.vehicle, v.feasible, t_tr,
                    s.vehicle.dTdt_max, max_sync_time)
     v.values["least_jerk_mps3"] = r.least_jerk_mps3
     v.values["least_jerk"] = r.to_dict()
+    constant_jerk.attach(v, s, t_tr, max_sync_time)  # the theorems' constant-level answer
     if budget is not None:
         v.values["jerk_budget_mps3"] = budget
         v.values["jerk_budget_met"] = budget_met(v.feasible, r.least_jerk_mps3, budget)
@@ -561,7 +565,8 @@ def text(v: Verdict) -> list[str]:
     d = v.values.get("least_jerk")
     if d is None:
         return []
-    return jerk_lines(d, v.values.get("jerk_budget_mps3"), v.values.get("jerk_budget_met"))
+    return (jerk_lines(d, v.values.get("jerk_budget_mps3"), v.values.get("jerk_budget_met"))
+            + constant_jerk.text(v))
 
 
 def map_lines(m: ShiftMap, levels: tuple[float, ...] = DEFAULT_LEVELS,
