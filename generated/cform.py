@@ -799,6 +799,27 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
         "early_on_coming_slows_input": -_t0*_t3*_np.sign(k_B),
     }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 
+def jerk_output(w_out0, a_out, j_out, T_o, dT_o, t):
+    """The output shaft's speed and acceleration and the wheel load at time t on the
+    constant-jerk trajectory of a stiff driveline (Theorem 2's speed phase and transfer under a
+    constant jerk).
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        w_out0: output-shaft speed at t = 0, rad/s
+        a_out: output-shaft acceleration (constant), rad/s^2
+        j_out: output-shaft jerk (constant), rad/s^3
+        T_o: wheel load torque (Definition 1), N m
+        dT_o: wheel load rate, N m/s
+        t: time since the start of the phase, s
+
+    Returns a dict: w_out, dw_out, T_o.
+    """
+    return _broadcast({
+        "w_out": a_out*t + (1/2)*j_out*t**2 + w_out0,
+        "dw_out": a_out + j_out*t,
+        "T_o": T_o + dT_o*t,
+    }, w_out0, a_out, j_out, T_o, dT_o, t)
+
 def jerk_theorem1(C1, C2, C4, C5, C6, C8, I_in, I_out, d11, d12, d21, d22, F, r_A, w_out0, a_out,
                   j_out, T_o, dT_o, t):
     """Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque and power at t = t_tr,

@@ -271,5 +271,64 @@ def test_constant_jerk_theorem1_touches_the_limit_and_the_oracle(capsys):
     assert main(["check", "dct-owc", "--shift", "up", "--speed", "40", "--accel", "0.3",
                  "--least-jerk"]) == 0
     assert "least constant jerk level: 0.0000 m/s^3 (Theorem 1" in capsys.readouterr().out
-    w = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, least_jerk=True).to_dict()
-    assert w["least_constant_jerk_mps3"] is None  # Theorem 2: not carried through
+    w = gearsym.check("dbt", "up", speed_kmh=65, dtd=95, least_jerk=True).to_dict()
+    assert w["feasible"] is False and w["least_constant_jerk_mps3"] is None  # coupled
+
+
+def dct_friction_upshift_delta_s(J: float, v_kmh: float, a0: float, t1s, t_tr: float = 0.2):
+    """Theorem 2 on the dct (Eq:dct1-Eq:dct2) with the output on a(t) = a0 - J t: the speed
+    phase at T_m = min(T_max, P_max/w_m) with clutch 2 open (clutch 1 by Eq:dct2), then
+    clutch 1's torque linear to 0 over t_tr from each t1 (clutch 2 by Eq:dct2): the least
+    slip w_m - i1 w_out over each transfer (-inf where w_m(t1) > w_max)."""
+    v0, Tv, P_max = v_kmh / 3.6, T_v(v_kmh), 200e3
+
+    def out(t):
+        a = a0 - J * t
+        return (v0 + a0 * t - J * t * t / 2) / r_w, a / r_w, m * r_w * a + Tv
+
+    def T_avail(w):
+        return min(T_max, P_max / w)
+
+    def speed(t, y):
+        w_out, ao, To = out(t)
+        return [(-c_m * y[0] + T_avail(y[0]) - (I_out * ao + c_o * w_out + To) / i1) / I_m]
+
+    s = solve_ivp(speed, (0, max(t1s)), [i1 * v0 / r_w], rtol=1e-11, atol=1e-9,
+                  dense_output=True)
+    res = []
+    for t1 in t1s:
+        w1 = float(s.sol(t1)[0])
+        if w1 > w_max:
+            res.append(-np.inf)
+            continue
+        w_out, ao, To = out(t1)
+        T10 = (I_out * ao + c_o * w_out + To) / i1
+
+        def transfer(t, y, t1=t1, T10=T10):
+            w_out, ao, To = out(t)
+            T1 = T10 * (1 - (t - t1) / t_tr)
+            T2 = (I_out * ao + c_o * w_out + To - i1 * T1) / i2
+            return [(-c_m * y[0] + T_avail(y[0]) - T1 - T2) / I_m]
+
+        q = solve_ivp(transfer, (t1, t1 + t_tr), [w1], rtol=1e-11, atol=1e-9,
+                      dense_output=True)
+        tt = np.linspace(t1, t1 + t_tr, 401)
+        res.append(float(np.min(q.sol(tt)[0] - i1 * out(tt)[0])))
+    return np.array(res)
+
+
+def test_constant_jerk_theorem2_against_integration():
+    """dct 1:2 at 70 km/h, 0.96 m/s^2, linear transfer: Theorem 2 fails at the motor speed
+    limit (Delta_S < 0 from every reachable Delta_M); at the least constant level the
+    integrated transfer from the start it found ends at Delta_S = 0 (to 1e-6 of the gear-1
+    speed), at 0.9 of it every start on a fine grid up to the speed limit reverses clutch 1."""
+    v = gearsym.check("dct", "up", speed_kmh=70, accel=0.96, least_jerk=True,
+                      transfer_profile="linear")
+    d = v.to_dict()
+    assert d["feasible"] is False and d["theorem"] == "2"
+    J, t1 = d["least_constant_jerk_mps3"], d["constant_jerk"]["t_s"]
+    assert J > 0 and d["constant_jerk"]["condition"] == "necessary and sufficient"
+    gap = dct_friction_upshift_delta_s(J, 70, 0.96, [t1])[0]
+    assert abs(gap) < 1e-6 * i1 * (70 / 3.6) / r_w
+    assert np.max(dct_friction_upshift_delta_s(0.9 * J, 70, 0.96,
+                                               np.linspace(0.0, 0.6, 301))) < -1e-2

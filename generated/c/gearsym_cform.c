@@ -714,6 +714,18 @@ void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
     out[3] = -_t0*_t3*(((k_B) > 0) - ((k_B) < 0));
 }
 
+void gearsym_cform_jerk_output(const gearsym_constants *c, double w_out0, double a_out,
+                               double j_out, double T_o, double dT_o, double t, double out[3])
+{
+    (void)c;
+    /* w_out */
+    out[0] = a_out*t + (1.0/2.0)*j_out*pow(t, 2) + w_out0;
+    /* dw_out */
+    out[1] = a_out + j_out*t;
+    /* T_o */
+    out[2] = T_o + dT_o*t;
+}
+
 void gearsym_cform_jerk_theorem1(const gearsym_constants *c, double w_out0, double a_out,
                                  double j_out, double T_o, double dT_o, double t, double out[2])
 {

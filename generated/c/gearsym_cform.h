@@ -260,6 +260,15 @@ void gearsym_cform_sync_speed(const gearsym_constants *c, double w_in0, double w
 #define GEARSYM_CONDITIONS_EARLY_ON_COMING_SLOWS_INPUT 3
 void gearsym_cform_conditions(const gearsym_constants *c, double out[4]);
 
+/* The output shaft's speed and acceleration and the wheel load at time t on the constant-jerk
+   trajectory of a stiff driveline (Theorem 2's speed phase and transfer under a constant jerk).
+ * out[]: w_out, dw_out, T_o. */
+#define GEARSYM_JERK_OUTPUT_W_OUT 0
+#define GEARSYM_JERK_OUTPUT_DW_OUT 1
+#define GEARSYM_JERK_OUTPUT_T_O 2
+void gearsym_cform_jerk_output(const gearsym_constants *c, double w_out0, double a_out,
+                               double j_out, double T_o, double dT_o, double t, double out[3]);
+
 /* Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque and power at t = t_tr, the
    input at gear-A speed and T_A = 0.
  * out[]: T_m, P_m. */

@@ -27,6 +27,7 @@ from scipy.optimize import minimize_scalar
 from ..generated import cform
 from ..generated import vehicle as vehicle_load
 from .adapters import call
+from .gear_b import motor_in_gear
 from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift, Verdict
 from .vehicle import Vehicle
 
@@ -63,6 +64,19 @@ def rates(sh: Shift, veh: Vehicle, speed: float) -> tuple[float, float]:
     return sh.consts["F"] / veh.r_w, float(vehicle_load.output_torque_affine(**road)["T_o/a_r"])
 
 
+def gear_b_carries(sh: Shift, sc: Scenario, motor: Motor, j_rates: tuple[float, float],
+                   j: float, t_end) -> np.ndarray:
+    """Gear B carries the constant-jerk trajectory's demand at the shift's end ``t_end``
+    (the verdict's gear-B check, :mod:`gearsym.numeric.gear_b`, at the lowered
+    acceleration): the motor's need within ``T_avail`` and ``w_max`` there."""
+    o = call(cform.jerk_output, {"w_out0": sc.w_out0, "a_out": sc.a_out,
+                                 "j_out": j * j_rates[0], "T_o": sc.T_o,
+                                 "dT_o": j * j_rates[1], "t": t_end})
+    need = call(cform.stuck_B, sh.consts, o)
+    g = motor_in_gear(motor, sh.consts["r_B"] * o["w_out"], need["T_m"])
+    return ~g["over_speed"] & ~g["over_torque"]
+
+
 def _least_root(values: list[tuple[float, float]], limit: float, degree: int) -> list[float]:
     """Real roots ``J >= 0`` of ``p(J) = limit`` for the polynomial through ``values``."""
     J, y = zip(*values)
@@ -93,6 +107,9 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
     cands = sorted({0.0, *_least_root([(J, r["P_m"]) for J, r in pts.items()], motor.P_max, 2),
                     *_least_root([(J, r["T_m"]) for J, r in pts.items()], motor.T_max, 1)})
     J = next((c for c in cands if ok(c)), None)
+    if J is not None and not gear_b_carries(sh, sc, motor, (ju, Tu), -J, t_tr):
+        J = _bisect(lambda x: bool(gear_b_carries(sh, sc, motor, (ju, Tu), -x, t_tr)
+                                   and ok(x)), J)
     if J is None:
         return ConstantJerk(None, None, "1", "necessary", None,
                             "no constant jerk level brings Eq:Pttr within the motor's limits.")
@@ -102,14 +119,35 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                         "(necessary; sufficiency with j != 0 not shown).")
 
 
+def _bisect(good, lo: float, hi: float = 1.0, top: float = 100.0) -> float | None:
+    """The least x in (lo, top] with ``good(x)`` (``good`` monotone: false, then true)."""
+    hi = max(hi, 2 * lo)
+    while not good(hi):
+        lo, hi = hi, 2 * hi
+        if hi > top:
+            return None
+    while hi - lo > 1e-10 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if good(mid) else (mid, hi)
+    return hi
+
+
 def _sync_state(sh: Shift, sc: Scenario, motor: Motor, t, j_out: float, dT_o: float) -> dict:
     return call(cform.jerk_sync, sh.consts, {
         "w_in0": sh.consts["r_A"] * sc.w_out0, "w_out0": sc.w_out0, "a_out": sc.a_out,
         "j_out": j_out, "T_m": motor.T_max, "T_o": sc.T_o, "dT_o": dT_o, "t": t})
 
 
+@dataclass(frozen=True)
+class _Rates:
+    ju: float  # d j_out / d j
+    Tu: float  # d dT_o / d j
+    t_tr: float
+
+
 def theorem3(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
-             horizon: float | None = None) -> ConstantJerk:
+             horizon: float | None = None, t_tr: float = DEFAULT_TRANSFER_TIME
+             ) -> ConstantJerk:
     """Theorem 3 with a constant jerk: the least |j| for which the inertia phase at T_max
     (Eq:thm3adapt on the constant-jerk trajectory) reaches gear-B speed within ``horizon``
     (s; ``max_sync_time``, else :data:`HORIZON_S`) with Theorem 3's premises holding."""
@@ -120,11 +158,11 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
     if not k > 0:
         return ConstantJerk(None, None, "3", None, None,
                             "Theorem 3's constant-jerk form needs a damped motor (k > 0).")
-    ju, Tu = rates(sh, veh, sc.v0)
+    jr = _Rates(*rates(sh, veh, sc.v0), t_tr)
     grid = np.linspace(0.0, horizon, GRID + 1)[1:]
     best = None
     for sign in (-1.0, 1.0):
-        r = _least_for_sign(sh, sc, motor, ju, Tu, sign, grid)
+        r = _least_for_sign(sh, sc, motor, jr, sign, grid)
         if r is not None and (best is None or r.level_mps3 < best.level_mps3):
             best = r
     if best is not None:
@@ -134,33 +172,33 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                         "Theorem 3's premises holding.")
 
 
-def _level(sh, sc, motor, ju, Tu, sign: float, t) -> np.ndarray:
+def _level(sh, sc, motor, jr, sign: float, t) -> np.ndarray:
     """The level J >= 0 at which ``j = sign J`` makes f reach 0 at t: f = A + j B is affine
     in j (inf where that sign only delays the synchronisation)."""
     t = np.asarray(t, dtype=float)
     A = _sync_state(sh, sc, motor, t, 0.0, 0.0)["f"]
-    B = _sync_state(sh, sc, motor, t, ju, Tu)["f"] - A
+    B = _sync_state(sh, sc, motor, t, jr.ju, jr.Tu)["f"] - A
     with np.errstate(divide="ignore", invalid="ignore"):
         lv = np.where(sign * B > 0, np.maximum(-A / (sign * B), 0.0), np.inf)
     return np.where(A >= 0, 0.0, lv)
 
 
-def _least_for_sign(sh, sc, motor, ju, Tu, sign, grid) -> ConstantJerk | None:
+def _least_for_sign(sh, sc, motor, jr, sign, grid) -> ConstantJerk | None:
     """The least level of one sign: the global least of the level over the grid (refined),
     if the premises hold up to its first synchronisation; else the least candidate where they
     do, refined by bisection to where a premise starts to fail (then only sufficient)."""
-    lv = _level(sh, sc, motor, ju, Tu, sign, grid)
+    lv = _level(sh, sc, motor, jr, sign, grid)
     if not np.isfinite(lv).any():
         return None
     i = int(np.argmin(lv))
     J, t_s = float(lv[i]), float(grid[i])
     if J > 0:
         lo, hi = (grid[i - 1] if i else 0.0), grid[min(i + 1, len(grid) - 1)]
-        r = minimize_scalar(lambda x: float(_level(sh, sc, motor, ju, Tu, sign, x)),
+        r = minimize_scalar(lambda x: float(_level(sh, sc, motor, jr, sign, x)),
                             bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
         if r.fun < J:
             J, t_s = float(r.fun), float(r.x)
-    broken = _broken(sh, sc, motor, ju, Tu, sign * J, t_s)
+    broken = _broken(sh, sc, motor, jr, sign * J, t_s)
     if not broken:
         return ConstantJerk(J, sign * J, "3", "necessary and sufficient", t_s,
                             "Theorem 3 carried through a_r(t) = a_0 + j t: the inertia "
@@ -169,39 +207,41 @@ def _least_for_sign(sh, sc, motor, ju, Tu, sign, grid) -> ConstantJerk | None:
     order = [c for c in np.argsort(lv) if np.isfinite(lv[c])]
     for c in order[:: max(1, len(order) // 200)]:
         first = int(np.argmax(lv <= lv[c]))
-        if not _broken(sh, sc, motor, ju, Tu, sign * lv[c], grid[first]):
-            return _refine(sh, sc, motor, ju, Tu, sign, grid, lv, first, broken)
+        if not _broken(sh, sc, motor, jr, sign * lv[c], grid[first]):
+            return _refine(sh, sc, motor, jr, sign, grid, lv, first, broken)
     return None
 
 
-def _refine(sh, sc, motor, ju, Tu, sign, grid, lv, good: int, broken: str) -> ConstantJerk:
+def _refine(sh, sc, motor, jr, sign, grid, lv, good: int, broken: str) -> ConstantJerk:
     """Bisect the synchronisation time between the good candidate and the neighbour towards
     the least level, where the premise ``broken`` starts to fail."""
     bad = good + 1 if good + 1 < len(grid) and lv[good + 1] < lv[good] else good - 1
     a, b = float(grid[good]), float(grid[max(bad, 0)])
     for _ in range(50):
         m = 0.5 * (a + b)
-        ok = not _broken(sh, sc, motor, ju, Tu, sign * float(_level(sh, sc, motor, ju, Tu,
+        ok = not _broken(sh, sc, motor, jr, sign * float(_level(sh, sc, motor, jr,
                                                                      sign, m)), m)
         a, b = (m, b) if ok else (a, m)
-    J = float(_level(sh, sc, motor, ju, Tu, sign, a))
+    J = float(_level(sh, sc, motor, jr, sign, a))
     return ConstantJerk(J, sign * J, "3", "sufficient", a,
                         f"Theorem 3 carried through a_r(t) = a_0 + j t: the inertia phase at "
                         f"T_max reaches gear-B speed at {a:.4f} s; a lower level would need "
                         f"a longer phase where {broken} (sufficient only).")
 
 
-def _broken(sh, sc, motor, ju, Tu, j: float, t_s: float) -> str:
+def _broken(sh, sc, motor, jr, j: float, t_s: float) -> str:
     """The first of Theorem 3's premises that fails along the inertia phase at level ``j``
-    up to ``t_s`` (sampled), or ''."""
-    st = _sync_state(sh, sc, motor, np.linspace(0.0, t_s, 400), j * ju, j * Tu)
+    up to ``t_s`` (sampled), or gear B's check after the torque phase, or ''."""
+    st = _sync_state(sh, sc, motor, np.linspace(0.0, t_s, 400), j * jr.ju, j * jr.Tu)
     w_peak = float(np.max(st["w_in"]))
     brakes = bool(np.all(np.sign(sh.consts["k_A"]) * st["T_A"] >= -1e-9 * motor.T_max))
     for what, bad in (
             ("the motor leaves its torque-limited region (T_max w_in > P_max)",
              motor.T_max * w_peak > motor.P_max * (1 + 1e-9)),
             ("the motor passes w_max", w_peak > motor.w_max * (1 + 1e-9)),
-            ("the off-going element would have to drive", not brakes)):
+            ("the off-going element would have to drive", not brakes),
+            ("gear B cannot carry the demand at the end of the shift",
+             not gear_b_carries(sh, sc, motor, (jr.ju, jr.Tu), j, t_s + jr.t_tr))):
         if bad:
             return what
     return ""
@@ -214,16 +254,20 @@ def for_verdict(v: Verdict, s, t_tr: float = DEFAULT_TRANSFER_TIME,
     if "blocked_by" in v.values:
         return ConstantJerk(None, None, None, None, None,
                             f"blocked before the shift ({v.values['blocked_by']}).")
-    if v.theorem not in ("1", "3"):
+    if v.theorem not in ("1", "2", "3"):
         return ConstantJerk(None, None, None, None, None,
                             f"no constant-jerk adaptation for Theorem {v.theorem}'s verdict "
-                            "(Theorems 1 and 3 only).")
+                            "(Theorems 1 to 3 only).")
     if v.feasible:
         return ConstantJerk(0.0, 0.0, v.theorem, None, None,
                             "a no-jerk shift exists: the level is 0.")
     if v.theorem == "1":
         return theorem1(s.shift, s.scenario, s.motor, s.vehicle, t_tr)
-    return theorem3(s.shift, s.scenario, s.motor, s.vehicle, max_sync_time)
+    if v.theorem == "2":
+        from .constant_jerk_t2 import theorem2
+
+        return theorem2(s.shift, s.scenario, s.motor, s.vehicle, t_tr, max_sync_time)
+    return theorem3(s.shift, s.scenario, s.motor, s.vehicle, max_sync_time, t_tr)
 
 
 def attach(v: Verdict, s, t_tr: float = DEFAULT_TRANSFER_TIME,

@@ -261,6 +261,11 @@ def cform_functions() -> list[tuple[str, str, dict[str, sp.Expr], tuple[sp.Symbo
     sync = theorem3_constant_jerk()
     traj = cform_output_trajectory()
     return [
+        ("jerk_output", "The output shaft's speed and acceleration and the wheel load at time t "
+         "on the constant-jerk trajectory of a stiff driveline (Theorem 2's speed phase and "
+         "transfer under a constant jerk).",
+         {"w_out": traj[th.w_out], "dw_out": traj[th.dw_out], "T_o": traj[th.T_o]},
+         (th.w_out0, th.a_out, j_out, th.T_o, dT_o, th.t)),
         ("jerk_theorem1", "Theorem 1 (Eq:Pttr) on the constant-jerk trajectory: motor torque "
          "and power at t = t_tr, the input at gear-A speed and T_A = 0.",
          theorem1_constant_jerk(),
