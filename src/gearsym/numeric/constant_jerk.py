@@ -2,7 +2,9 @@
 theorem's condition holds when the vehicle follows ``a_r(t) = a_0 + j t`` over the shift
 instead of a constant acceleration (the paper's section sec:thmadaptkin), from the SymPy
 derivation of :mod:`gearsym.symbolic.jerk` rendered into ``generated/cform.py``
-(``jerk_theorem1``, ``jerk_sync``); no SymPy here.
+(``jerk_theorem1``, ``jerk_sync``, ``jerk_output``); no SymPy here. Theorem 2 (uncoupled
+friction upshift, linear transfer) is :mod:`gearsym.numeric.constant_jerk_t2`. Every level
+also lets gear B carry the lowered demand at the shift's end (the verdict's gear-B check).
 
 - Theorem 1 (one-way upshift): the motor at gear-A speed at the end of the torque phase
   needs ``T_m(t_tr; j)`` (affine in j) and ``P_m(t_tr; j)`` (quadratic, Eq:Pttr); the level is
@@ -250,7 +252,8 @@ def _broken(sh, sc, motor, jr, j: float, t_s: float) -> str:
 def for_verdict(v: Verdict, s, t_tr: float = DEFAULT_TRANSFER_TIME,
                 max_sync_time: float | None = None) -> ConstantJerk:
     """The constant-level answer for a verdict of the theorem that decided it: 0 where the
-    verdict is feasible, Theorem 1's or 3's adaptation where it is not, None elsewhere."""
+    verdict is feasible, Theorem 1's, 2's or 3's adaptation where it is not, None elsewhere
+    (blocked before the shift, the braking shift)."""
     if "blocked_by" in v.values:
         return ConstantJerk(None, None, None, None, None,
                             f"blocked before the shift ({v.values['blocked_by']}).")

@@ -36,10 +36,12 @@ each checked:
    the motor synchronise within a horizon is a one-dimensional search over t
    (:mod:`gearsym.numeric.constant_jerk`).
 
-What is not carried through (docs/certify.md): sufficiency of Theorem 1 with j != 0 (its
-proof uses that every term of Eq:Pmax peaks at t_tr, which a falling acceleration can break
-before t_tr), Theorem 2 (its speed phase at ``T_m = P_max / w_in`` is nonlinear, no closed
-form even without jerk) and the braking shift.
+Theorem 2's speed phase at ``T_m = P_max / w_in`` is nonlinear (no closed form even without
+jerk): ``jerk_output`` gives the numeric side the trajectory and the C-form's affine
+``open_B`` and ``transfer`` the right-hand sides (:mod:`gearsym.numeric.constant_jerk_t2`).
+Not carried through (docs/certify.md): sufficiency of Theorem 1 with j != 0 (its proof uses
+that every term of Eq:Pmax peaks at t_tr, which a falling acceleration can break before
+t_tr), Theorem 2 in a coupled model and the braking shift.
 """
 
 from __future__ import annotations
