@@ -116,9 +116,9 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
         return ConstantJerk(None, None, "1", "necessary", None,
                             "no constant jerk level brings Eq:Pttr within the motor's limits.")
     return ConstantJerk(J, -J, "1", "necessary", None,
-                        "Theorem 1 carried through a_r(t) = a_0 + j t: the motor's torque "
-                        "and power at the end of the torque phase within its limits "
-                        "(necessary; sufficiency with j != 0 not shown).")
+                        "on a_r(t) = a_0 + j t the motor's torque and power at the end of "
+                        "the torque phase are within its limits (sufficiency with j != 0 "
+                        "not shown).")
 
 
 def _bisect(good, lo: float, hi: float = 1.0, top: float = 100.0) -> float | None:
@@ -203,8 +203,8 @@ def _least_for_sign(sh, sc, motor, jr, sign, grid) -> ConstantJerk | None:
     broken = _broken(sh, sc, motor, jr, sign * J, t_s)
     if not broken:
         return ConstantJerk(J, sign * J, "3", "necessary and sufficient", t_s,
-                            "Theorem 3 carried through a_r(t) = a_0 + j t: the inertia "
-                            f"phase at T_max reaches gear-B speed at {t_s:.4f} s.")
+                            "on a_r(t) = a_0 + j t the inertia phase at T_max reaches "
+                            f"gear-B speed at {t_s:.4f} s.")
     # candidates: each grid level with its first synchronisation, by increasing level
     order = [c for c in np.argsort(lv) if np.isfinite(lv[c])]
     for c in order[:: max(1, len(order) // 200)]:
@@ -226,9 +226,9 @@ def _refine(sh, sc, motor, jr, sign, grid, lv, good: int, broken: str) -> Consta
         a, b = (m, b) if ok else (a, m)
     J = float(_level(sh, sc, motor, jr, sign, a))
     return ConstantJerk(J, sign * J, "3", "sufficient", a,
-                        f"Theorem 3 carried through a_r(t) = a_0 + j t: the inertia phase at "
-                        f"T_max reaches gear-B speed at {a:.4f} s; a lower level would need "
-                        f"a longer phase where {broken} (sufficient only).")
+                        f"on a_r(t) = a_0 + j t the inertia phase at T_max reaches gear-B "
+                        f"speed at {a:.4f} s; a lower level would need a longer phase where "
+                        f"{broken}.")
 
 
 def _broken(sh, sc, motor, jr, j: float, t_s: float) -> str:
@@ -290,4 +290,4 @@ def text(v: Verdict) -> list[str]:
     if d["level_mps3"] is None:
         return [f"least constant jerk level: none ({d['reason']})"]
     how = f"Theorem {d['theorem']}" + (f", {d['condition']}" if d["condition"] else "")
-    return [f"least constant jerk level: {d['level_mps3']:.4f} m/s^3 ({how}; {d['reason']})"]
+    return [f"least constant jerk level: {d['level_mps3']:.4f} m/s^3 ({how}): {d['reason']}"]

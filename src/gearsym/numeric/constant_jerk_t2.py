@@ -150,5 +150,5 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
         lo, hi = (lo, mid) if best_delta_s(m, mid, t_tr, horizon)[0] >= 0 else (mid, hi)
     t1 = best_delta_s(m, hi, t_tr, horizon)[1]
     return ConstantJerk(hi, -hi, "2", "necessary and sufficient", t1,
-                        "Theorem 2 carried through a_r(t) = a_0 + j t with the transfer "
-                        f"linear over t_tr: Delta_S = 0 with the transfer from {t1:.3f} s.")
+                        "on a_r(t) = a_0 + j t, with the transfer linear over t_tr, "
+                        f"Delta_S = 0 with the transfer from {t1:.3f} s.")
