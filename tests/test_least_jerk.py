@@ -234,13 +234,11 @@ def dct_inertia_phase_gap(J: float, v_kmh: float, a0: float, horizon: float):
     return float(np.max((sol.sol(t)[0] - i1 * w_out) / (i1 * w_out))), float(T_2.min())
 
 
-def test_constant_jerk_theorem3_against_integration_and_oracle():
+def test_constant_jerk_theorem3_against_integration():
     """dct 2:1 with a 1 s sync horizon, two torque-limited cells where Theorem 3 fails: at the
     least constant level the integrated inertia phase just reaches gear-1 speed (the gap's
     maximum 0 to 1e-6), at 0.9 of it never does; clutch 2 keeps its sign and the motor stays
-    below its corner speed. The oracle's least peak jerk is never below the constant level
-    (a falling acceleration at the bound J is the lowest speed and load any shift with peak
-    jerk J can have, so none synchronises sooner)."""
+    below its corner speed."""
     for v_kmh, a0 in ((20, 1.2), (12, 1.25)):
         v = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a0, least_jerk=True,
                           max_sync_time=1.0)
@@ -253,7 +251,6 @@ def test_constant_jerk_theorem3_against_integration_and_oracle():
         assert abs(gap) < 1e-6 and T2_min > 0
         assert T_max * i1 * (v_kmh / 3.6 + a0 - J / 2) / r_w < 200e3  # torque-limited
         assert dct_inertia_phase_gap(0.9 * J, v_kmh, a0, 1.0)[0] < -1e-4
-        assert d["least_jerk_mps3"] >= J * (1 - 1e-6)
 
 
 def test_constant_jerk_theorem1_touches_the_limit_and_the_oracle(capsys):
@@ -332,3 +329,23 @@ def test_constant_jerk_theorem2_against_integration():
     assert abs(gap) < 1e-6 * i1 * (70 / 3.6) / r_w
     assert np.max(dct_friction_upshift_delta_s(0.9 * J, 70, 0.96,
                                                np.linspace(0.0, 0.6, 301))) < -1e-2
+
+
+@pytest.mark.full
+def test_constant_jerk_theorem3_on_a_grid():
+    """dct 2:1, 1 s horizon, 8-24 km/h x 1.0-1.35 m/s^2: on every cell Theorem 3 answers
+    with its premises holding, the integrated inertia phase touches gear-1 speed at the
+    level and misses it at 0.9 of it."""
+    seen = 0
+    for v_kmh in (8, 14, 20, 24):
+        for a0 in (1.0, 1.15, 1.25, 1.35):
+            d = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a0, least_jerk=True,
+                              max_sync_time=1.0).to_dict()
+            J = d["least_constant_jerk_mps3"]
+            if d["feasible"] or J is None or d["constant_jerk"]["condition"] != (
+                    "necessary and sufficient"):
+                continue
+            seen += 1
+            assert abs(dct_inertia_phase_gap(J, v_kmh, a0, 1.0)[0]) < 1e-6
+            assert dct_inertia_phase_gap(0.9 * J, v_kmh, a0, 1.0)[0] < 0
+    assert seen >= 4

@@ -21,7 +21,7 @@ also lets gear B carry the lowered demand at the shift's end (the verdict's gear
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -269,7 +269,11 @@ def for_verdict(v: Verdict, s, t_tr: float = DEFAULT_TRANSFER_TIME,
     if v.theorem == "2":
         from .constant_jerk_t2 import theorem2
 
-        return theorem2(s.shift, s.scenario, s.motor, s.vehicle, t_tr, max_sync_time)
+        r = theorem2(s.shift, s.scenario, s.motor, s.vehicle, t_tr, max_sync_time)
+        if r.level_mps3 and v.values.get("transfer_profile") != "linear":
+            # the verdict chose among every admissible transfer; the level is the linear one's
+            r = replace(r, condition="sufficient")
+        return r
     return theorem3(s.shift, s.scenario, s.motor, s.vehicle, max_sync_time, t_tr)
 
 
