@@ -204,3 +204,148 @@ def test_least_jerk_zero_exactly_where_feasible_on_larger_maps():
             assert (least[feas == 1.0] == 0.0).all()
             found = (feas == 0.0) & np.isfinite(least)
             assert (least[found] > 0.0).all()
+
+
+# A constant jerk level through Theorems 1 and 3 (gearsym.numeric.constant_jerk). The
+# references: Eq:Pttr by hand (torque_at_transfer_end) and the dct's Eq:dct1-Eq:dct2
+# integrated by solve_ivp on the constant-jerk trajectory a(t) = a_0 - J t (T_v held at v_0).
+
+
+def dct_inertia_phase_gap(J: float, v_kmh: float, a0: float, horizon: float):
+    """Theorem 3's inertia phase on the dct (clutch 1 open, T_m = T_max, Eq:dct1) with the
+    output on a(t) = a0 - J t and clutch 2 modulated by Eq:dct2: the largest relative gap
+    (w_m - i1 w_out)/(i1 w_out) over [0, horizon] (>= 0: the motor reaches gear-1 speed),
+    and the least clutch-2 torque along."""
+    v0 = v_kmh / 3.6
+
+    def out(t):
+        a = a0 - J * t
+        w_out = (v0 + a0 * t - J * t * t / 2) / r_w
+        T_2 = (I_out * a / r_w + c_o * w_out + m * r_w * a + T_v(v_kmh)) / i2
+        return w_out, T_2
+
+    def rhs(t, y):
+        return [(-c_m * y[0] + T_max - out(t)[1]) / I_m]
+
+    sol = solve_ivp(rhs, (0, horizon), [i2 * v0 / r_w], rtol=1e-12, atol=1e-10,
+                    dense_output=True)
+    t = np.linspace(0, horizon, 20001)
+    w_out, T_2 = out(t)
+    return float(np.max((sol.sol(t)[0] - i1 * w_out) / (i1 * w_out))), float(T_2.min())
+
+
+def test_constant_jerk_theorem3_against_integration():
+    """dct 2:1 with a 1 s sync horizon, two torque-limited cells where Theorem 3 fails: at the
+    least constant level the integrated inertia phase just reaches gear-1 speed (the gap's
+    maximum 0 to 1e-6), at 0.9 of it never does; clutch 2 keeps its sign and the motor stays
+    below its corner speed."""
+    for v_kmh, a0 in ((20, 1.2), (12, 1.25)):
+        v = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a0, least_jerk=True,
+                          max_sync_time=1.0)
+        assert v.feasible is False and v.theorem == "3"
+        d = v.to_dict()
+        J = d["least_constant_jerk_mps3"]
+        assert d["constant_jerk"]["condition"] == "necessary and sufficient"
+        assert J > 0 and d["constant_jerk"]["jerk_mps3"] == -J
+        gap, T2_min = dct_inertia_phase_gap(J, v_kmh, a0, 1.0)
+        assert abs(gap) < 1e-6 and T2_min > 0
+        assert T_max * i1 * (v_kmh / 3.6 + a0 - J / 2) / r_w < 200e3  # torque-limited
+        assert dct_inertia_phase_gap(0.9 * J, v_kmh, a0, 1.0)[0] < -1e-4
+
+
+def test_constant_jerk_theorem1_touches_the_limit_and_the_oracle(capsys):
+    """dct-owc 1:2 at 65 km/h, 1 m/s^2: the constant level is the hand root of Eq:Pttr at the
+    end of the torque phase (the power touches P_max to 1e-6, broken at 0.9 of it), equals the
+    oracle's least peak jerk, and the text names Theorem 1."""
+    v = gearsym.check("dct-owc", "up", speed_kmh=65, accel=1.0, least_jerk=True)
+    J = v.values["least_constant_jerk_mps3"]
+    assert v.values["constant_jerk"]["theorem"] == "1"
+    T_m, w = torque_at_transfer_end(J, 65, 1.0)
+    assert T_m * w == pytest.approx(200e3, rel=1e-6)
+    T_m, w = torque_at_transfer_end(0.9 * J, 65, 1.0)
+    assert T_m * w > 200e3 * (1 + 1e-3)
+    assert J == pytest.approx(v.values["least_jerk_mps3"], rel=1e-5)
+    assert main(["check", "dct-owc", "--shift", "up", "--speed", "40", "--accel", "0.3",
+                 "--least-jerk"]) == 0
+    assert "least constant jerk level: 0.0000 m/s^3 (Theorem 1" in capsys.readouterr().out
+    w = gearsym.check("dbt", "up", speed_kmh=65, dtd=95, least_jerk=True).to_dict()
+    assert w["feasible"] is False and w["least_constant_jerk_mps3"] is None  # coupled
+
+
+def dct_friction_upshift_delta_s(J: float, v_kmh: float, a0: float, t1s, t_tr: float = 0.2):
+    """Theorem 2 on the dct (Eq:dct1-Eq:dct2) with the output on a(t) = a0 - J t: the speed
+    phase at T_m = min(T_max, P_max/w_m) with clutch 2 open (clutch 1 by Eq:dct2), then
+    clutch 1's torque linear to 0 over t_tr from each t1 (clutch 2 by Eq:dct2): the least
+    slip w_m - i1 w_out over each transfer (-inf where w_m(t1) > w_max)."""
+    v0, Tv, P_max = v_kmh / 3.6, T_v(v_kmh), 200e3
+
+    def out(t):
+        a = a0 - J * t
+        return (v0 + a0 * t - J * t * t / 2) / r_w, a / r_w, m * r_w * a + Tv
+
+    def T_avail(w):
+        return min(T_max, P_max / w)
+
+    def speed(t, y):
+        w_out, ao, To = out(t)
+        return [(-c_m * y[0] + T_avail(y[0]) - (I_out * ao + c_o * w_out + To) / i1) / I_m]
+
+    s = solve_ivp(speed, (0, max(t1s)), [i1 * v0 / r_w], rtol=1e-11, atol=1e-9,
+                  dense_output=True)
+    res = []
+    for t1 in t1s:
+        w1 = float(s.sol(t1)[0])
+        if w1 > w_max:
+            res.append(-np.inf)
+            continue
+        w_out, ao, To = out(t1)
+        T10 = (I_out * ao + c_o * w_out + To) / i1
+
+        def transfer(t, y, t1=t1, T10=T10):
+            w_out, ao, To = out(t)
+            T1 = T10 * (1 - (t - t1) / t_tr)
+            T2 = (I_out * ao + c_o * w_out + To - i1 * T1) / i2
+            return [(-c_m * y[0] + T_avail(y[0]) - T1 - T2) / I_m]
+
+        q = solve_ivp(transfer, (t1, t1 + t_tr), [w1], rtol=1e-11, atol=1e-9,
+                      dense_output=True)
+        tt = np.linspace(t1, t1 + t_tr, 401)
+        res.append(float(np.min(q.sol(tt)[0] - i1 * out(tt)[0])))
+    return np.array(res)
+
+
+def test_constant_jerk_theorem2_against_integration():
+    """dct 1:2 at 70 km/h, 0.96 m/s^2, linear transfer: Theorem 2 fails at the motor speed
+    limit (Delta_S < 0 from every reachable Delta_M); at the least constant level the
+    integrated transfer from the start it found ends at Delta_S = 0 (to 1e-6 of the gear-1
+    speed), at 0.9 of it every start on a fine grid up to the speed limit reverses clutch 1."""
+    v = gearsym.check("dct", "up", speed_kmh=70, accel=0.96, least_jerk=True,
+                      transfer_profile="linear")
+    d = v.to_dict()
+    assert d["feasible"] is False and d["theorem"] == "2"
+    J, t1 = d["least_constant_jerk_mps3"], d["constant_jerk"]["t_s"]
+    assert J > 0 and d["constant_jerk"]["condition"] == "necessary and sufficient"
+    gap = dct_friction_upshift_delta_s(J, 70, 0.96, [t1])[0]
+    assert abs(gap) < 1e-6 * i1 * (70 / 3.6) / r_w
+    assert np.max(dct_friction_upshift_delta_s(0.9 * J, 70, 0.96,
+                                               np.linspace(0.0, 0.6, 301))) < -1e-2
+
+
+@pytest.mark.full
+def test_constant_jerk_theorem3_on_a_grid():
+    """dct 2:1, 1 s horizon, 8-24 km/h x 1.0-1.35 m/s^2: on every cell Theorem 3 answers
+    with its premises holding, the integrated inertia phase touches gear-1 speed at the
+    level and misses it at 0.9 of it."""
+    seen = 0
+    for v_kmh in (8, 14, 20, 24):
+        for a0 in (1.0, 1.15, 1.25, 1.35):
+            d = gearsym.check("dct", "down", speed_kmh=v_kmh, accel=a0, least_jerk=True,
+                              max_sync_time=1.0).to_dict()
+            J = d["least_constant_jerk_mps3"]
+            if d["feasible"] or J is None or d["constant_jerk"]["condition"] != (
+                    "necessary and sufficient"):
+                continue
+            seen += 1
+            assert abs(dct_inertia_phase_gap(J, v_kmh, a0, 1.0)[0]) < 1e-6
+            assert dct_inertia_phase_gap(0.9 * J, v_kmh, a0, 1.0)[0] < 0
+    assert seen >= 4
