@@ -134,9 +134,7 @@ SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
               "dbt 1:2 70 km/h 0.5 m/s^2: the off-going brake's planned torque changes at "
               "31 kN m/s in the speed phase (the coupled ramp), over dTdt_max")),
           ("dct", "2:1", "accel"),
-          pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
-              "dbt-owc 2:1 60 km/h 40 %: the output torque is 26.5 N m off in the replay, "
-              "over the 2 % tolerance")),
+          ("dbt-owc", "2:1", "dtd"),
           pytest.param("dct", "1:2", "brake", marks=_known(
               "dct 1:2 70 km/h -60 %, braking upshift: the replay commands 203 kW, 1.5 % over "
               "P_max, in the inertia phase"))]

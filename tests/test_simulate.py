@@ -56,6 +56,16 @@ def ramp(t: float, t0: float, t1: float, a: float, b: float) -> float:
     return a + (b - a) * min(max((t - t0) / (t1 - t0), 0.0), 1.0)
 
 
+def no_jerk_motor_torque(sh, sc):
+    """The inverse solution's motor torque along the no-jerk trajectory in gear A (solver's
+    stuck_A at w_out(t) = w_out0 + a_out t)."""
+    def T_m(t):
+        w = sc.w_out0 + sc.a_out * t
+        return adapters.call(cform.stuck_A, sh.consts,
+                           {"w_out": w, "dw_out": sc.a_out, "T_o": sc.T_o})["T_m"]
+    return T_m
+
+
 def hand_road_load(veh, v):
     """Eq:forces written out: r_w (rho A_f C_d v^2 / 2 + m g C_r cos(alpha) + m g sin(alpha))."""
     return veh.r_w * (0.5 * veh.rho * veh.A_f * veh.C_d * v * v
@@ -178,11 +188,7 @@ def test_no_jerk_command_reproduces_definition_1(arch):
     """Commanding the inverse solution's motor torque along the no-jerk trajectory (solver's
     stuck_A at w_out(t) = w_out0 + a_out t) gives exactly a = a_r and zero jerk."""
     sh, sc, y0 = start(arch)
-
-    def T_m(t):
-        w = sc.w_out0 + sc.a_out * t
-        return adapters.call(cform.stuck_A, sh.consts,
-                           {"w_out": w, "dw_out": sc.a_out, "T_o": sc.T_o})["T_m"]
+    T_m = no_jerk_motor_torque(sh, sc)
 
     r = S.simulate(sh, VEH0, T_m, 1e5, 0.0, (0.0, 0.5), y0)
     assert np.max(np.abs(r.accel - sc.a)) < 1e-8
@@ -197,6 +203,24 @@ def test_no_jerk_command_reproduces_definition_1(arch):
         w_m = p["i1"] * r.w_out
         T1 = np.array([T_m(t) for t in r.t]) - p["I_m"] * p["i1"] * sc.a_out - p["c_m"] * w_m
         assert np.max(np.abs(r.T_A - T1)) < 1e-6
+
+
+def test_frozen_road_load_keeps_definition_1_exact():
+    """``road_speed=v0`` holds the road load at Eq:forces' value at v0 (Definition 1's
+    premise): the inverse no-jerk command of the dbt with drag then gives a = a_r exactly
+    for seconds, where the road load at the current speed makes the vehicle fall behind by
+    the drag's rise (hand formula: dT_v/dv a t / (m r_w) ~ 3e-3 m/s^2 after 2 s)."""
+    sh, sc, y0 = start("dbt", veh=VEH)
+    T_m = no_jerk_motor_torque(sh, sc)
+
+    held = S.simulate(sh, VEH, T_m, 1e5, 0.0, (0.0, 2.0), y0, dt=1e-2, road_speed=V0)
+    assert np.max(np.abs(held.T_v - hand_road_load(VEH, V0))) < 1e-9 * held.T_v[0]
+    assert np.max(np.abs(held.accel - sc.a)) < 1e-8
+    assert np.max(np.abs(held.v - (V0 + sc.a * held.t))) < 1e-8 * V0
+    live = S.simulate(sh, VEH, T_m, 1e5, 0.0, (0.0, 2.0), y0, dt=1e-2)
+    dTv = VEH.r_w * VEH.rho * VEH.A_f * VEH.C_d * V0
+    sag = dTv * sc.a * 2.0 / (VEH.m * VEH.r_w)  # the wheel's share; the shafts add inertia
+    assert sc.a - live.accel[-1] == pytest.approx(sag, rel=0.2)
 
 
 @pytest.mark.parametrize("arch", ["dct", "dbt"])

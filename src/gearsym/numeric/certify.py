@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import forward
+from . import forward, simulate
 from .setup import Setup
 from .trajectory import PRE, Trajectory, for_setup
 from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
@@ -201,11 +201,23 @@ def _stuck_masks(w: dict) -> tuple[np.ndarray, np.ndarray]:
 
 # ------------------------------------------------------------------ the replay
 def replay(s: Setup, w: dict):
-    """The forward hybrid simulation of the witness ``w`` from the scenario's state: the raw
+    """The forward hybrid simulation of the witness ``w`` from the scenario's state, the road
+    load held at its start value (Definition 1's premise, docs/certify.md): the raw
     :class:`~gearsym.numeric.simulate.SimResult` (sampled every 1 ms and at every switch)."""
     tr = to_trajectory(s.shift, s.scenario, s.motor, w)
-    res, _ = forward.run(s, tr, stuck=_stuck_masks(w), every_sample=True)
+    res, _ = forward.run(s, tr, stuck=_stuck_masks(w), every_sample=True,
+                         frozen_road_load=True)
     return res
+
+
+def road_load_drift(s: Setup, v: np.ndarray) -> float:
+    """m/s^2: how far the real road load (Eq:forces at the current speed) moves from its start
+    value over the speeds ``v`` of a replay, over ``m r_w``: the error of Definition 1's
+    premise over this shift, which the replay does not simulate."""
+    c0, c1, c2 = simulate.road_quadratic(s.vehicle)
+    T_v = c0 + (c1 + c2 * v) * v
+    T_v0 = c0 + (c1 + c2 * s.scenario.v0) * s.scenario.v0
+    return float(np.max(np.abs(T_v - T_v0)) / (s.vehicle.m * s.vehicle.r_w))
 
 
 def torque_scale(s: Setup) -> float:
@@ -228,8 +240,7 @@ def windowed_jerk(t: np.ndarray, accel: np.ndarray, window: float = JERK_WINDOW)
 def figures(s: Setup, w: dict, res) -> dict:
     """The replay's figures (SI) and the use of every limit, as fractions of the maxima."""
     sc, motor, veh = s.scenario, s.motor, s.vehicle
-    m_rw = veh.m * veh.r_w
-    drift = float(np.max(np.abs(res.T_v - res.T_v[0])) / m_rw)
+    drift = road_load_drift(s, res.v)
     smp = {k: np.array(v) for k, v in w["samples"].items() if k != "phase"}
     t = smp["t_s"]
     dt = np.diff(t)

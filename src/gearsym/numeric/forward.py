@@ -47,13 +47,15 @@ def commands(tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None)
 
 
 def run(s: Setup, tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None,
-        dt: float = 1e-3, every_sample: bool = False) -> tuple[simulate.SimResult, dict]:
+        dt: float = 1e-3, every_sample: bool = False, frozen_road_load: bool = False
+        ) -> tuple[simulate.SimResult, dict]:
     """Simulate the shift of ``tr`` forward; returns the result and its metrics, with how far
     the simulation strays from the trajectory. ``stuck`` as for :func:`commands`; ``dt`` the
     output sampling (s); ``every_sample``: restart the integration at every sample of the
     (piecewise-linear) commands, where the stuck elements are checked again, not only at the
     phase breaks (a stuck element whose reaction leaves its capacity from equality at a
-    phase's start is released at the next sample at the latest)."""
+    phase's start is released at the next sample at the latest); ``frozen_road_load``: the
+    road load held at the scenario's start speed, as Definition 1 holds it."""
     T_m, cap_A, cap_B, breaks = commands(tr, stuck)
     if every_sample:
         breaks = sorted(set(breaks) | {float(x) for x in tr.t[1:-1]})
@@ -62,7 +64,8 @@ def run(s: Setup, tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = 
     start = replace(s.scenario, w_out0=float(tr.w_out[0]))
     y0 = simulate.no_jerk_initial_state(s.shift, s.vehicle, start)
     res = simulate.simulate(s.shift, s.vehicle, T_m, cap_A, cap_B, (0.0, float(tr.t[-1])), y0,
-                            stuck=("A",), breaks=breaks, dt=dt)
+                            stuck=("A",), breaks=breaks, dt=dt,
+                            road_speed=s.scenario.v0 if frozen_road_load else None)
     m = simulate.metrics(res, s.scenario.a)
     w_plan = np.interp(res.t, tr.t, tr.w_in)
     m["max_motor_speed_error_rad_s"] = float(np.max(np.abs(res.w_in - w_plan)))

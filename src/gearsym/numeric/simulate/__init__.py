@@ -21,7 +21,8 @@ Model (SI units throughout):
 
   ``T_v`` is the generated road load ``gearsym.generated.vehicle.road_load`` (Eq:forces) at
   the current speed, not frozen at the start speed (sampled once into its quadratic in v,
-  which is exact and checked).
+  which is exact and checked); ``simulate(..., road_speed=v0)`` holds it at its value at
+  ``v0`` instead, as Definition 1 does (the replay of a verdict's witness).
 
 * states: ``w_in``, ``w_out``, the twist ``theta_out/F - theta_v`` and ``w_v``, plus five
   quadratures (motor work, viscous losses, the two elements' dissipation, road-load work).
@@ -60,8 +61,8 @@ modes, switching and the segment-wise integration), :mod:`.result` the sampled t
 
 from .drivability import metrics
 from .events import simulate
-from .model import FREE, SLIP_NEG, SLIP_POS, STUCK, Input, no_jerk_initial_state
+from .model import FREE, SLIP_NEG, SLIP_POS, STUCK, Input, no_jerk_initial_state, road_quadratic
 from .result import SimResult, Switch
 
 __all__ = ["FREE", "SLIP_NEG", "SLIP_POS", "STUCK", "Input", "SimResult", "Switch", "metrics",
-           "no_jerk_initial_state", "simulate"]
+           "no_jerk_initial_state", "road_quadratic", "simulate"]

@@ -65,8 +65,8 @@ def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
 def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input,
              capacity_B: Input, t_span: tuple[float, float], initial_state: Sequence[float],
              stuck: Sequence[str] = ("A",), *, breaks: Sequence[float] = (), dt: float = 1e-4,
-             rtol: float = 1e-9, max_step: float = 1e-3, max_switches: int = 10000
-             ) -> SimResult:
+             rtol: float = 1e-9, max_step: float = 1e-3, max_switches: int = 10000,
+             road_speed: float | None = None) -> SimResult:
     """Integrate one shift from ``initial_state`` = (w_in, w_out, twist, w_v) over ``t_span``.
 
     ``motor_torque``, ``capacity_A`` and ``capacity_B`` are functions of time (or constants):
@@ -79,14 +79,16 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
     ``breaks`` are times where an input is discontinuous: the integration restarts there and
     the modes are checked again. ``dt`` is the output sampling step, ``max_step`` the largest
     integration step (keep it below the shortest input feature), ``rtol`` the relative
-    tolerance of the DOP853 integrator.
+    tolerance of the DOP853 integrator. ``road_speed`` (m/s): hold the road load at its value
+    at this vehicle speed (Definition 1's premise, ``T_v`` constant over the shift) instead
+    of the current speed's.
 
     Use :func:`no_jerk_initial_state` for the no-jerk steady state of a scenario in gear A.
     """
     t0, t_end = float(t_span[0]), float(t_span[1])
     if not t_end > t0:
         raise ValueError(f"t_span {t_span!r}: the end must be after the start.")
-    model = Model(sh, vehicle, motor_torque, capacity_A, capacity_B)
+    model = Model(sh, vehicle, motor_torque, capacity_A, capacity_B, road_speed)
     x0 = np.asarray(initial_state, dtype=float)
     if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"initial_state {initial_state!r}: expected four finite numbers "

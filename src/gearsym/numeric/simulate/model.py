@@ -52,7 +52,8 @@ def road_quadratic(veh: Vehicle) -> tuple[float, float, float]:
 class Model:
     """The right-hand side, element torques, reactions and jerk of one shift."""
 
-    def __init__(self, sh: Shift, veh: Vehicle, motor_torque, capacity_A, capacity_B):
+    def __init__(self, sh: Shift, veh: Vehicle, motor_torque, capacity_A, capacity_B,
+                 road_speed: float | None = None):
         c = sh.consts
         self.cv = {name: float(c[name]) for name in (
             "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "I_in", "I_out", "d11", "d12",
@@ -69,6 +70,9 @@ class Model:
         self.road = partial(vehicle_load.road_load, veh.m, veh.r_w, veh.A_f, veh.C_d, veh.C_r,
                             veh.rho, veh.g, veh.alpha)
         self.road_poly = road_quadratic(veh)
+        if road_speed is not None:  # Definition 1's premise: T_v held at its start value
+            c0, c1, c2 = self.road_poly
+            self.road_poly = (c0 + (c1 + c2 * road_speed) * road_speed, 0.0, 0.0)
         # Inputs are evaluated at times clamped into the current integration segment, one ulp
         # inside its ends: at a breakpoint or a switch the segment ending there sees the
         # input's limit from the left, the next one the limit from the right.
