@@ -8,8 +8,8 @@ simulation's raw samples (``certify.replay``) and judges them itself,
 - the no-jerk output torque by hand, ``T_o = m r_w a + r_w (m g C_r + rho C_d A_f v0^2 / 2)``
   (Definition 1, Eq:forces on a level road), and the wheel torque ``k twist + d twist'`` of
   the simulation against it;
-- the acceleration against the prescribed one, beyond the road load's own drift (computed
-  here from the simulated speed);
+- that the replay holds the road load at its start value (Definition 1's premise, by hand
+  from Eq:forces), and the acceleration against the prescribed one;
 - the jerk a driver feels, the change of the acceleration over 10 ms;
 - the motor's torque, power and speed against the vehicle file's ``T_max``, ``P_max`` and
   ``n_max`` (read here with tomllib), each friction element's planned torque rate against
@@ -76,9 +76,10 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float) -> list[str]:
     scale = max(abs(T_o), 0.05 * abs(sh.consts["r_A"] * sh.consts["F"]) * VEH["T_max"])
     if np.max(np.abs(T_s - T_o)) > TORQUE_REL * scale:
         bad.append(f"output torque off by {np.max(np.abs(T_s - T_o)):.3g} N m")
-    road = [wheel_load(0.0, v) for v in res.v]
-    drift = (max(road) - min(road)) / (VEH["m"] * VEH["r_w"])
-    if np.max(np.abs(res.accel - sc.a)) > ACCEL + drift:
+    road0 = wheel_load(0.0, kmh / 3.6)
+    if np.max(np.abs(res.T_v - road0)) > 1e-9 * road0:
+        bad.append("the replay's road load is not Definition 1's (held at the start speed)")
+    if np.max(np.abs(res.accel - sc.a)) > ACCEL:
         bad.append(f"acceleration off by {np.max(np.abs(res.accel - sc.a)):.3g} m/s^2")
     if felt_jerk(res.t, res.accel) > JERK:
         bad.append(f"jerk {felt_jerk(res.t, res.accel):.3g} m/s^3 over 10 ms")

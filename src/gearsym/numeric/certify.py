@@ -46,7 +46,7 @@ TOLERANCES = {
     #: |T_s - T_o| at the wheel, relative to max(|T_o|, 5 % of the gear-A wheel torque at
     # T_max): the output torque of Definition 1
     "output_torque_rel": 0.02,
-    # |a - a_target| beyond the road load's own drift over the shift, m/s^2
+    # |a - a_target|, m/s^2 (the replay holds the road load at its start value)
     "accel_mps2": 0.02,
     # largest vehicle jerk felt over JERK_WINDOW, m/s^3
     "jerk_mps3": 0.5,
@@ -295,7 +295,7 @@ def passes(f: dict) -> dict[str, bool]:
         "output_torque": f["max_output_torque_deviation_Nm"]
         <= tol["output_torque_rel"] * f["output_torque_scale_Nm"],
         "acceleration": f["max_accel_deviation_mps2"]
-        <= tol["accel_mps2"] + f["road_load_drift_mps2"],
+        <= tol["accel_mps2"],
         "jerk": f["max_jerk_10ms_mps3"] <= tol["jerk_mps3"],
         "motor_torque": f["motor_torque_use"] <= lim,
         "motor_power": f["motor_power_use"] <= lim,
@@ -354,8 +354,8 @@ def text_lines(c: dict) -> list[str]:
            f"largest output torque deviation: {f['max_output_torque_deviation_Nm']:.3g} N m "
            f"(tolerance {tol['output_torque_rel'] * f['output_torque_scale_Nm']:.3g} N m)",
            f"largest acceleration deviation: {f['max_accel_deviation_mps2']:.3g} m/s^2 "
-           f"(tolerance {tol['accel_mps2']:g} + road-load drift "
-           f"{f['road_load_drift_mps2']:.3g} m/s^2)",
+           f"(tolerance {tol['accel_mps2']:g}; the road load held at its start value, "
+           f"which the real one leaves by {f['road_load_drift_mps2']:.3g} m/s^2)",
            f"largest vehicle jerk: {f['max_jerk_10ms_mps3']:.3g} m/s^3 over "
            f"{1e3 * JERK_WINDOW:g} ms (tolerance {tol['jerk_mps3']:g}); "
            f"{f['max_jerk_mps3']:.3g} m/s^3 at an instant",
