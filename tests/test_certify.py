@@ -86,11 +86,14 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float) -> list[str]:
     T_cmd = res.T_m_command
     if np.max(np.abs(T_cmd)) > VEH["T_max"] * (1 + LIMIT):
         bad.append(f"motor torque {np.max(np.abs(T_cmd)):.1f} N m")
-    if np.max(np.abs(T_cmd * res.w_in)) > VEH["P_max"] * (1 + LIMIT):
-        bad.append(f"motor power {np.max(np.abs(T_cmd * res.w_in)):.0f} W")
+    # the command against the limit at the speed the witness plans (the motor clips the
+    # excess at the replay's own speed; the output torque shows what that costs)
+    smp = {k: np.array(val) for k, val in w["samples"].items()}
+    P_cmd = np.abs(T_cmd * np.interp(res.t, smp["t_s"], smp["motor_speed_rad_s"]))
+    if np.max(P_cmd) > VEH["P_max"] * (1 + LIMIT):
+        bad.append(f"motor power {np.max(P_cmd):.0f} W")
     if np.max(np.abs(res.w_in)) > W_MAX * (1 + LIMIT):
         bad.append(f"motor speed {np.max(np.abs(res.w_in)):.1f} rad/s")
-    smp = {k: np.array(val) for k, val in w["samples"].items()}
     dt = np.diff(smp["t_s"])
     for e, kind in (("A", sh.off_kind), ("B", sh.on_kind)):
         T, slip = smp[f"T_{e}_Nm"], smp[f"slip_{e}_rad_s"]
@@ -131,11 +134,12 @@ def _known(reason: str):
 
 
 SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
-          pytest.param("dbt", "1:2", "accel", marks=_known(
-              "dbt 1:2 70 km/h 0.5 m/s^2: the off-going brake's planned torque changes at "
-              "31 kN m/s in the speed phase (the coupled ramp), over dTdt_max")),
+          ("dbt", "1:2", "accel"),
           ("dct", "2:1", "accel"),
-          ("dbt-owc", "2:1", "dtd"),
+          pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
+              "dbt-owc 2:1 60 km/h 40 %, Theorem 3: the off-going brake's torque falls from "
+              "its gear-A reaction (-28.7 N m) to 0 in the first 1 ms of the inertia phase, "
+              "28.7 kN m/s, over dTdt_max")),
           pytest.param("dct", "1:2", "brake", marks=_known(
               "dct 1:2 70 km/h -60 %, braking upshift: the replay commands 203 kW, 1.5 % over "
               "P_max, in the inertia phase"))]
@@ -197,15 +201,31 @@ def test_a_broken_witness_does_not_certify():
     assert not c["certified"] and "output_torque" in c["failed"]
 
 
-def _topogen_files(tmp: Path, n: int) -> list[str]:
+def _topogen_file(tmp: Path, seed: int) -> str:
     from topogen import generate
 
-    out = []
-    for seed in range(n):
-        p = tmp / f"random{seed}.toml"
-        p.write_text(generate(seed).text)
-        out.append(str(p))
-    return out
+    p = tmp / f"random{seed}.toml"
+    p.write_text(generate(seed).text)
+    return str(p)
+
+
+def _topogen_files(tmp: Path, n: int) -> list[str]:
+    return [_topogen_file(tmp, seed) for seed in range(n)]
+
+
+#: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
+#: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
+OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "accel")]
+
+
+@pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
+def test_a_cell_of_another_topology_certifies(source, shift, axis, tmp_path):
+    if source.startswith("topogen:"):
+        arch = _topogen_file(tmp_path, int(source.split(":")[1]))
+    else:
+        arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
+    kmh, key, x = draw(arch, shift, axis)
+    assert judge(arch, shift, kmh, key, x) == [], (source, shift, kmh, key, x)
 
 
 @pytest.mark.full

@@ -8,8 +8,8 @@ inertia phase then torque phase, the braking shift's torque then inertia phase),
 scenario's state (``t = 0``) to a short hold in gear B, compacted to a few hundred samples:
 the phases (start, end, each element's mode) and, at every sample, the motor torque and
 speed, both element torques and slips and the output speed. A phase boundary appears twice
-(the end of one phase, the start of the next), where the motor torque or an element's
-capacity may step.
+(the end of one phase, the start of the next), where the motor torque may step (an
+element's torque is continuous in every construction).
 
 The **replay** (:func:`certify`) drives :mod:`gearsym.numeric.simulate` (stick/slip, one-way
 elements, events) open loop with the witness's commands (:func:`gearsym.numeric.forward.run`:
@@ -34,9 +34,6 @@ MAX_SAMPLES = 300
 MIN_PER_PHASE = 6
 #: Relative slip below which an element counts as stuck in a phase (trajectory's own test).
 STUCK_TOL = 1e-6
-#: N m: a phase's extrapolated start torque this close to the last one is that one (the
-#: extrapolation's own error, O(DT^3); a rate-limited torque moves 20 N m in DT = 1 ms)
-SNAP = 1.0
 #: s over which a just-locked element's capacity rises to the holding margin in the replay.
 HOLD_RAMP = 0.05
 #: s, the window of the felt jerk (:func:`windowed_jerk`)
@@ -51,7 +48,7 @@ TOLERANCES = {
     # largest vehicle jerk felt over JERK_WINDOW, m/s^3
     "jerk_mps3": 0.5,
     # motor torque, power and speed, as fractions of their maxima (the command, not the
-    # clipped torque); element torque rate against dTdt_max
+    # clipped torque; its power at the planned speed); element torque rate against dTdt_max
     "limit_use": 1.0 + 1e-4,
     # element torque against its slip, relative to the torque scale
     "direction_rel": 1e-6,
@@ -108,11 +105,17 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
                                                  m - 1), 0.0))
             else:
                 y0 = y_ph[0]
-            if before >= 0 and (key == "motor_speed_rad_s" or (
-                    key in ("T_A_Nm", "T_B_Nm") and abs(y0 - y[before]) <= SNAP)):
-                # the speed is continuous; a friction element's torque is too, within what
-                # the samples resolve (SNAP); a larger step is kept, and flagged (rate)
+            if before >= 0 and key != "motor_torque_Nm":
+                # the speed is continuous, and so is each element's torque in the
+                # construction (its 1 ms samples, which its own rate test reads: a step
+                # there is a 1 ms rate in the witness too); only the motor torque may step.
+                # Extrapolating a torque that kinks at the boundary (a rate-limited ramp
+                # meeting a limit within three samples) would invent a step.
                 y0 = y[before]
+            elif before >= 0:
+                # the motor torque, extrapolated along its limit (P_max / w), can overshoot
+                # the limit by the extrapolation's error; the construction never does
+                y0 = float(np.clip(y0, -tr.T_avail[before], tr.T_avail[before]))
             vals[key] = np.concatenate(([y0], y_ph[pick]))
         if tr.t[idx[0]] - PRE <= start + 1e-12:
             t = t[1:]
@@ -266,6 +269,9 @@ def figures(s: Setup, w: dict, res) -> dict:
                     "replay_switches": [f"{x.t:.4f} s {x.old}->{x.new} ({x.reason})"
                                         for x in res.switches if x.element == e]}
     T_cmd = res.T_m_command
+    # the speed the witness plans: its command is within the motor's limit there; at the
+    # replay's speed the motor clips the excess itself, which the output checks then see
+    w_plan = np.interp(res.t, t, smp["motor_speed_rad_s"])
     return {
         "max_output_torque_deviation_Nm": float(np.max(np.abs(res.T_s - sc.T_o))),
         "output_torque_scale_Nm": torque_scale(s),
@@ -274,11 +280,10 @@ def figures(s: Setup, w: dict, res) -> dict:
         "max_jerk_mps3": float(np.max(np.abs(res.jerk))),
         "max_jerk_10ms_mps3": windowed_jerk(res.t, res.accel),
         "motor_torque_use": float(np.max(np.abs(T_cmd)) / motor.T_max),
-        "motor_power_use": float(np.max(np.abs(T_cmd * res.w_in)) / motor.P_max),
+        "motor_power_use": float(np.max(np.abs(T_cmd * w_plan)) / motor.P_max),
         "motor_speed_use": float(np.max(np.abs(res.w_in)) / motor.w_max),
         "motor_clipped_s": float(np.sum(np.diff(res.t) * res.clipped[1:])),
-        "max_motor_speed_error_rad_s": float(np.max(np.abs(
-            res.w_in - np.interp(res.t, t, smp["motor_speed_rad_s"])))),
+        "max_motor_speed_error_rad_s": float(np.max(np.abs(res.w_in - w_plan))),
         "elements": rates,
         "duration_s": float(res.t[-1]),
         "construction_saturated_s": float(w.get("construction_values", {}).get(
