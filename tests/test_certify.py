@@ -166,6 +166,15 @@ def test_a_feasible_cell_certifies(arch, shift, axis):
     assert judge(arch, shift, kmh, key, x) == [], (arch, shift, kmh, key, x)
 
 
+def test_an_element_unlocking_at_zero_torque_does_not_chatter():
+    """Simpson 3:1 at 10 km/h, -80 % (a braking downshift): the off-going clutch ends its
+    torque phase stuck at zero torque and opens with a capacity of zero; its slip leaves zero
+    the way its reaction's rounding does not say, which once stalled the simulation at
+    10 000 switches at t = 0.2 s. The replay runs through and certifies."""
+    simpson = str(ROOT / "docs" / "topologies" / "simpson.toml")
+    assert judge(simpson, "3:1", 10.0, "dtd", -80.0) == []
+
+
 def test_the_summary_agrees_with_the_raw_replay():
     """``check --certify``'s figures are the raw replay's (one cell, the README's)."""
     v = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, certify=True)

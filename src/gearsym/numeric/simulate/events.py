@@ -14,6 +14,8 @@ from ..vehicle import Vehicle
 from .model import FREE, N_STATE, QUADRATURES, SLIP_NEG, SLIP_POS, STUCK, Input, Model
 from .result import SimResult, Switch, sample
 
+_OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
+
 
 def mode_events(model: Model, modes: dict[str, str]) -> list:
     """Terminal events of ``modes``, each tagged with (element, what)."""
@@ -123,7 +125,7 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
         y = sol.y_events[i][0].copy()
         segments.append((t, te, sol.sol, frozen, model.window))
         element, what = events[i].tag
-        modes = _switch(model, te, y, modes, element, what, switches)
+        modes = _switch(model, te, y, modes, element, what, switches, stalled=te <= t)
         n_switch += 1
         if n_switch > max_switches:
             raise RuntimeError(f"more than {max_switches} element switches (chattering?) "
@@ -177,8 +179,11 @@ def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
     return modes
 
 
-def _switch(model: Model, t, y, modes, e, what, switches) -> dict[str, str]:
-    """Apply the transition of element ``e`` after its event ``what`` (y is updated)."""
+def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
+            ) -> dict[str, str]:
+    """Apply the transition of element ``e`` after its event ``what`` (y is updated).
+    ``stalled``: the event is at the very start of its segment, the slip starting at zero:
+    the integrator's first step saw it leave zero the way the mode does not assume."""
     modes = dict(modes)
     old = modes[e]
     if old == STUCK:  # a release event
@@ -196,6 +201,12 @@ def _switch(model: Model, t, y, modes, e, what, switches) -> dict[str, str]:
             new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
+        elif stalled and old in _OTHER:
+            # an element at a capacity and a reaction of zero (an open element whose planned
+            # torque has just crossed zero): the reaction's sign is rounding, and choosing by
+            # it again would stall here, an event at every restart; the slip goes the other
+            # way, as the integrator's step just showed
+            new, reason = _OTHER[old], "slip zero: slip reverses"
         else:
             new = SLIP_POS if T > 0 else SLIP_NEG
             reason = "slip zero: slip reverses"
