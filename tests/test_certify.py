@@ -115,14 +115,22 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float) -> list[str]:
     return bad
 
 
-def feasible_cells(arch: str, shift: str, axis: str):
-    maps = gearsym.map(arch, shift, speed_kmh=SPEEDS, boundary=False, figures=False,
+def feasible_cells(arch: str, shift: str, axis: str, speeds: str = SPEEDS,
+                   adjacent: bool = False):
+    """The feasible cells (shift, km/h, value) of the coarse map; ``adjacent``: only the
+    shifts between neighbouring forward gears (n:n+1 and n+1:n)."""
+    maps = gearsym.map(arch, shift, speed_kmh=speeds, boundary=False, figures=False,
                        **{axis: AXES[axis]})
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     return [(name, float(v), float(x)) for name, m in maps.items()
-            if "R" not in name.split(":")
+            if "R" not in name.split(":") and (not adjacent or _neighbours(name))
             for i, v in enumerate(m.speed_kmh) for j, x in enumerate(m.values)
             if m.feasible[i, j] == 1.0]
+
+
+def _neighbours(name: str) -> bool:
+    a, b = name.split(":")
+    return a.isdigit() and b.isdigit() and abs(int(a) - int(b)) == 1
 
 
 #: ``make test``'s sample: (arch, shift, axis) with a fixed seed; the cells are drawn from
@@ -237,19 +245,55 @@ def test_a_cell_of_another_topology_certifies(source, shift, axis, tmp_path):
     assert judge(arch, shift, kmh, key, x) == [], (source, shift, kmh, key, x)
 
 
+#: the docs/topologies files' map in the full run: the shifts between neighbouring gears
+#: (the Simpson set's 4 of 6, the 8HP's 14 of 36) on a coarser speed axis; every shift of
+#: the finer map is ~1200 cells for the 8HP alone (docs/certify.md, "Results")
+DOCS_SPEEDS = "10:100:4"
+#: s of CPU a cell may take: a witness whose construction runs for minutes is a failure of
+#: its own (``check --certify`` would hang on it), and would stall the run
+CELL_CPU = 60.0
+
+
+class _TooLong(Exception):
+    pass
+
+
+def _judge_in_time(*cell) -> list[str]:
+    import signal
+
+    if not hasattr(signal, "setitimer"):
+        return judge(*cell)
+
+    def stop(signum, frame):
+        raise _TooLong
+
+    old = signal.signal(signal.SIGVTALRM, stop)
+    signal.setitimer(signal.ITIMER_VIRTUAL, CELL_CPU)
+    try:
+        return judge(*cell)
+    except _TooLong:
+        return [f"the witness and its replay took over {CELL_CPU:g} s of CPU"]
+    finally:
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
+        signal.signal(signal.SIGVTALRM, old)
+
+
 @pytest.mark.full
 @pytest.mark.parametrize("arch", [*BUILTIN, *DOCS, "topogen"])
 @pytest.mark.parametrize("axis", list(AXES))
 def test_every_feasible_cell_certifies(arch, axis, tmp_path):
-    """Every feasible cell of the coarse map of every shift: 0 failures."""
+    """Every feasible cell of the coarse map of every built-in shift and of 4 random
+    topologies, and of the docs/topologies files' neighbouring shifts: 0 failures."""
     archs = _topogen_files(tmp_path, 4) if arch == "topogen" else [arch]
     failures, n = [], 0
     for a in archs:
         shifts = ("1:2", "2:1") if a in BUILTIN else ("all",)
+        docs = a in DOCS
         for shift in shifts:
-            for name, kmh, x in feasible_cells(a, shift, axis):
+            for name, kmh, x in feasible_cells(a, shift, axis, DOCS_SPEEDS if docs else SPEEDS,
+                                               adjacent=docs):
                 n += 1
-                bad = judge(a, name, kmh, axis, x)
+                bad = _judge_in_time(a, name, kmh, axis, x)
                 if bad:
                     failures.append((Path(a).stem, name, kmh, x, bad))
     assert n > 0
