@@ -359,8 +359,8 @@ def text_lines(c: dict) -> list[str]:
            f"largest output torque deviation: {f['max_output_torque_deviation_Nm']:.3g} N m "
            f"(tolerance {tol['output_torque_rel'] * f['output_torque_scale_Nm']:.3g} N m)",
            f"largest acceleration deviation: {f['max_accel_deviation_mps2']:.3g} m/s^2 "
-           f"(tolerance {tol['accel_mps2']:g}; the road load held at its start value, "
-           f"which the real one leaves by {f['road_load_drift_mps2']:.3g} m/s^2)",
+           f"(tolerance {tol['accel_mps2']:g}; road load held, its real drift "
+           f"{f['road_load_drift_mps2']:.3g} m/s^2)",
            f"largest vehicle jerk: {f['max_jerk_10ms_mps3']:.3g} m/s^3 over "
            f"{1e3 * JERK_WINDOW:g} ms (tolerance {tol['jerk_mps3']:g}); "
            f"{f['max_jerk_mps3']:.3g} m/s^3 at an instant",
