@@ -529,6 +529,22 @@ def test_metrics_on_a_hand_made_trajectory():
     assert S.metrics(r2, 1.0)["hole_duration"] == 0.0
 
 
+def test_the_roles_A_and_B_win_over_element_names():
+    """The 8HP's elements are named A-E; in its 3:2 downshift the off-going element is C and
+    the on-coming one is A. ``stuck=("A",)`` is the role (C, stuck in gear 3), so the start
+    in gear 3 is accepted and the element named A slips at gear 3's speeds."""
+    mod = loader.load_module("docs/topologies/zf8hp.toml")
+    sh = adapters.shift_of(mod, "3:2", mod.PARAMETERS)
+    assert (sh.off, sh.on) == ("C", "A")
+    sc = adapters.scenario(sh, VEH, motor_of(VEH), V0, accel=A_R)
+    y0 = S.no_jerk_initial_state(sh, VEH, sc)
+    r = S.simulate(sh, VEH, sc.T_m0, 1e5, 0.0, (0.0, 0.01), y0, stuck=("A",))
+    assert r.modes[0][0] == "stuck" and r.slip_A[0] == 0.0
+    # the element named A, slipping in gear 3 by its own kinematics (Eq:slip, k_B and r_B)
+    hand = sh.consts["k_B"] * (y0[0] - sh.consts["r_B"] * y0[1])
+    assert r.slip_B[0] == pytest.approx(hand, rel=1e-12) and abs(hand) > 1.0
+
+
 def test_zero_initial_slip_sticks_without_being_told():
     sh, sc, y0 = start("dct")
     told = S.simulate(sh, VEH0, sc.T_m0, 1e5, 0.0, (0.0, 0.02), y0, stuck=("C1",))

@@ -52,7 +52,9 @@ def _event(fn, direction, element, what):
 
 
 def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
-    names = {"A": "A", "B": "B", sh.off: "A", sh.on: "B"}
+    # the roles "A" and "B" win over element names: the 8HP's elements are named A-E, and
+    # its 3:2 shift's on-coming element is "A"
+    names = {sh.off: "A", sh.on: "B", "A": "A", "B": "B"}
     out = set()
     for s in stuck:
         if s not in names:
@@ -74,10 +76,11 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
     ``motor_torque``, ``capacity_A`` and ``capacity_B`` are functions of time (or constants):
     the motor torque command (N m, clipped to ``[-T_max, T_avail(w_in)]``) and the capacities
     (N m, >= 0; ignored for a one-way element, whose capacity is unlimited in the carrying
-    direction). ``stuck`` names the elements stuck at the start ("A"/"B" or the element
-    names); their slip must be zero (to 1e-9 relative) and is set exactly to zero. Elements
-    not listed slip in the direction of their initial slip (a one-way element must not have a
-    positive slip); at zero slip they stick if they can, as after a slip-zero event.
+    direction). ``stuck`` names the elements stuck at the start ("A"/"B", the roles, which win
+    over an element of that name, or the element names); their slip must be zero (to 1e-9
+    relative) and is set exactly to zero. Elements not listed slip in the direction of their
+    initial slip (a one-way element must not have a positive slip); at zero slip they stick
+    if they can, as after a slip-zero event.
     ``breaks`` are times where an input is discontinuous: the integration restarts there and
     the modes are checked again. ``dt`` is the output sampling step, ``max_step`` the largest
     integration step (keep it below the shortest input feature), ``rtol`` the relative
