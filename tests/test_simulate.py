@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -533,7 +534,8 @@ def test_the_roles_A_and_B_win_over_element_names():
     """The 8HP's elements are named A-E; in its 3:2 downshift the off-going element is C and
     the on-coming one is A. ``stuck=("A",)`` is the role (C, stuck in gear 3), so the start
     in gear 3 is accepted and the element named A slips at gear 3's speeds."""
-    mod = loader.load_module("docs/topologies/zf8hp.toml")
+    mod = loader.load_module(str(Path(__file__).resolve().parents[1] / "docs" / "topologies"
+                                 / "zf8hp.toml"))
     sh = adapters.shift_of(mod, "3:2", mod.PARAMETERS)
     assert (sh.off, sh.on) == ("C", "A")
     sc = adapters.scenario(sh, VEH, motor_of(VEH), V0, accel=A_R)
