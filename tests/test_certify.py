@@ -153,8 +153,10 @@ SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
               "P_max, in the inertia phase"))]
 
 
-def draw(arch: str, shift: str, axis: str, seed: int = 16):
-    rng = random.Random(f"{seed}{arch}{shift}{axis}")
+def draw(arch: str, shift: str, axis: str, seed: int = 16, name: str | None = None):
+    """A feasible cell of ``arch``'s shift, fixed by the seed and ``name`` (default ``arch``;
+    a file written to a temporary folder needs a name that does not change)."""
+    rng = random.Random(f"{seed}{name or arch}{shift}{axis}")
     for _ in range(50):
         kmh = rng.choice((20.0, 30.0, 40.0, 50.0, 60.0, 70.0))
         if axis == "accel":
@@ -232,7 +234,7 @@ def _topogen_files(tmp: Path, n: int) -> list[str]:
 
 #: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
 #: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
-OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "accel")]
+OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd")]
 
 
 @pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
@@ -241,7 +243,7 @@ def test_a_cell_of_another_topology_certifies(source, shift, axis, tmp_path):
         arch = _topogen_file(tmp_path, int(source.split(":")[1]))
     else:
         arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
-    kmh, key, x = draw(arch, shift, axis)
+    kmh, key, x = draw(arch, shift, axis, name=source)
     assert judge(arch, shift, kmh, key, x) == [], (source, shift, kmh, key, x)
 
 
