@@ -8,8 +8,8 @@ simulation's raw samples (``certify.replay``) and judges them itself,
 - the no-jerk output torque by hand, ``T_o = m r_w a + r_w (m g C_r + rho C_d A_f v0^2 / 2)``
   (Definition 1, Eq:forces on a level road), and the wheel torque ``k twist + d twist'`` of
   the simulation against it;
-- the acceleration against the prescribed one, beyond the road load's own drift (computed
-  here from the simulated speed);
+- that the replay holds the road load at its start value (Definition 1's premise, by hand
+  from Eq:forces), and the acceleration against the prescribed one;
 - the jerk a driver feels, the change of the acceleration over 10 ms;
 - the motor's torque, power and speed against the vehicle file's ``T_max``, ``P_max`` and
   ``n_max`` (read here with tomllib), each friction element's planned torque rate against
@@ -79,20 +79,24 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float,
     scale = max(abs(T_o), 0.05 * abs(sh.consts["r_A"] * sh.consts["F"]) * veh["T_max"])
     if np.max(np.abs(T_s - T_o)) > TORQUE_REL * scale:
         bad.append(f"output torque off by {np.max(np.abs(T_s - T_o)):.3g} N m")
-    road = [wheel_load(0.0, v, veh) for v in res.v]
-    drift = (max(road) - min(road)) / (veh["m"] * veh["r_w"])
-    if np.max(np.abs(res.accel - sc.a)) > ACCEL + drift:
+    road0 = wheel_load(0.0, kmh / 3.6, veh)
+    if np.max(np.abs(res.T_v - road0)) > 1e-9 * road0:
+        bad.append("the replay's road load is not Definition 1's (held at the start speed)")
+    if np.max(np.abs(res.accel - sc.a)) > ACCEL:
         bad.append(f"acceleration off by {np.max(np.abs(res.accel - sc.a)):.3g} m/s^2")
     if felt_jerk(res.t, res.accel) > JERK:
         bad.append(f"jerk {felt_jerk(res.t, res.accel):.3g} m/s^3 over 10 ms")
     T_cmd = res.T_m_command
     if np.max(np.abs(T_cmd)) > veh["T_max"] * (1 + LIMIT):
         bad.append(f"motor torque {np.max(np.abs(T_cmd)):.1f} N m")
-    if np.max(np.abs(T_cmd * res.w_in)) > veh["P_max"] * (1 + LIMIT):
-        bad.append(f"motor power {np.max(np.abs(T_cmd * res.w_in)):.0f} W")
+    # the command against the limit at the speed the witness plans (the motor clips the
+    # excess at the replay's own speed; the output torque shows what that costs)
+    smp = {k: np.array(val) for k, val in w["samples"].items()}
+    P_cmd = np.abs(T_cmd * np.interp(res.t, smp["t_s"], smp["motor_speed_rad_s"]))
+    if np.max(P_cmd) > veh["P_max"] * (1 + LIMIT):
+        bad.append(f"motor power {np.max(P_cmd):.0f} W")
     if np.max(np.abs(res.w_in)) > veh["n_max"] * 2 * math.pi / 60 * (1 + LIMIT):
         bad.append(f"motor speed {np.max(np.abs(res.w_in)):.1f} rad/s")
-    smp = {k: np.array(val) for k, val in w["samples"].items()}
     dt = np.diff(smp["t_s"])
     for e, kind in (("A", sh.off_kind), ("B", sh.on_kind)):
         T, slip = smp[f"T_{e}_Nm"], smp[f"slip_{e}_rad_s"]
@@ -114,14 +118,22 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float,
     return bad
 
 
-def feasible_cells(arch: str, shift: str, axis: str):
-    maps = gearsym.map(arch, shift, speed_kmh=SPEEDS, boundary=False, figures=False,
+def feasible_cells(arch: str, shift: str, axis: str, speeds: str = SPEEDS,
+                   adjacent: bool = False):
+    """The feasible cells (shift, km/h, value) of the coarse map; ``adjacent``: only the
+    shifts between neighbouring forward gears (n:n+1 and n+1:n)."""
+    maps = gearsym.map(arch, shift, speed_kmh=speeds, boundary=False, figures=False,
                        **{axis: AXES[axis]})
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     return [(name, float(v), float(x)) for name, m in maps.items()
-            if "R" not in name.split(":")
+            if "R" not in name.split(":") and (not adjacent or _neighbours(name))
             for i, v in enumerate(m.speed_kmh) for j, x in enumerate(m.values)
             if m.feasible[i, j] == 1.0]
+
+
+def _neighbours(name: str) -> bool:
+    a, b = name.split(":")
+    return a.isdigit() and b.isdigit() and abs(int(a) - int(b)) == 1
 
 
 #: ``make test``'s sample: (arch, shift, axis) with a fixed seed; the cells are drawn from
@@ -136,13 +148,16 @@ SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
           ("dbt", "1:2", "accel"),
           ("dct", "2:1", "accel"),
           pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
-              "dbt-owc 2:1 60 km/h 40 %: the output torque is 26.5 N m off in the replay, "
-              "over the 2 % tolerance")),
+              "dbt-owc 2:1 60 km/h 40 %, Theorem 3: the off-going brake's torque falls from "
+              "its gear-A reaction (-28.7 N m) to 0 in the first 1 ms of the inertia phase, "
+              "28.7 kN m/s, over dTdt_max")),
           ("dct", "1:2", "brake"), ("dbt", "1:2", "brake")]
 
 
-def draw(arch: str, shift: str, axis: str, seed: int = 16):
-    rng = random.Random(f"{seed}{arch}{shift}{axis}")
+def draw(arch: str, shift: str, axis: str, seed: int = 16, name: str | None = None):
+    """A feasible cell of ``arch``'s shift, fixed by the seed and ``name`` (default ``arch``;
+    a file written to a temporary folder needs a name that does not change)."""
+    rng = random.Random(f"{seed}{name or arch}{shift}{axis}")
     for _ in range(50):
         kmh = rng.choice((20.0, 30.0, 40.0, 50.0, 60.0, 70.0))
         if axis == "accel":
@@ -185,17 +200,15 @@ def drift_free(kmh: float) -> dict:
 #: The wait at the motor speed limit (docs/certify.md): the dct 2:1 at 90 km/h, Theorem 3 at
 #: 10 % (its one such cell of the coarse map) and a braking downshift drawn from the map's.
 WAIT_CELLS = [10.0, random.Random("16wait").choice((-80.0, -50.0, -20.0))]
-DRIFT = ("the open-loop replay's road load falls with the speed over the wait (Definition 1 "
-         "freezes it): the vehicle slows less than planned and gear-B speed comes down to the "
-         "waiting motor later than the witness locks it")
 
 
-@pytest.mark.parametrize("vehicle", ["drift-free", pytest.param("paper", marks=_known(DRIFT))])
+@pytest.mark.parametrize("vehicle", ["drift-free", "paper"])
 @pytest.mark.parametrize("dtd", WAIT_CELLS)
 def test_the_wait_at_the_speed_limit_certifies(dtd, vehicle):
     """At 90 km/h gear 1 turns above n_max; the verdict holds the motor there until the
     slowing vehicle brings gear-1 speed down to it, at the time a hand formula gives, and the
-    witness waits there and certifies (with the paper's road load, see DRIFT)."""
+    witness waits there and certifies (the replay holds the road load as Definition 1 does;
+    the drift-free vehicle has no speed-dependent road load at all)."""
     kmh = 90.0
     params = drift_free(kmh) if vehicle == "drift-free" else None
     s = setup("dct", "2:1", kmh, dtd_percent=dtd, params=params)
@@ -213,6 +226,15 @@ def test_the_wait_at_the_speed_limit_certifies(dtd, vehicle):
     assert w_max * (1 - 2e-3) <= min(speeds) <= max(speeds) <= w_max
     assert t_h - 0.5 < wait["end_s"] < t_h
     assert judge("dct", "2:1", kmh, "dtd", dtd, params) == [], (dtd, vehicle)
+
+
+def test_an_element_unlocking_at_zero_torque_does_not_chatter():
+    """Simpson 3:1 at 10 km/h, -80 % (a braking downshift): the off-going clutch ends its
+    torque phase stuck at zero torque and opens with a capacity of zero; its slip leaves zero
+    the way its reaction's rounding does not say, which once stalled the simulation at
+    10 000 switches at t = 0.2 s. The replay runs through and certifies."""
+    simpson = str(ROOT / "docs" / "topologies" / "simpson.toml")
+    assert judge(simpson, "3:1", 10.0, "dtd", -80.0) == []
 
 
 def test_the_summary_agrees_with_the_raw_replay():
@@ -250,30 +272,82 @@ def test_a_broken_witness_does_not_certify():
     assert not c["certified"] and "output_torque" in c["failed"]
 
 
-def _topogen_files(tmp: Path, n: int) -> list[str]:
+def _topogen_file(tmp: Path, seed: int) -> str:
     from topogen import generate
 
-    out = []
-    for seed in range(n):
-        p = tmp / f"random{seed}.toml"
-        p.write_text(generate(seed).text)
-        out.append(str(p))
-    return out
+    p = tmp / f"random{seed}.toml"
+    p.write_text(generate(seed).text)
+    return str(p)
+
+
+def _topogen_files(tmp: Path, n: int) -> list[str]:
+    return [_topogen_file(tmp, seed) for seed in range(n)]
+
+
+#: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
+#: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
+OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd")]
+
+
+@pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
+def test_a_cell_of_another_topology_certifies(source, shift, axis, tmp_path):
+    if source.startswith("topogen:"):
+        arch = _topogen_file(tmp_path, int(source.split(":")[1]))
+    else:
+        arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
+    kmh, key, x = draw(arch, shift, axis, name=source)
+    assert judge(arch, shift, kmh, key, x) == [], (source, shift, kmh, key, x)
+
+
+#: the docs/topologies files' map in the full run: the shifts between neighbouring gears
+#: (the Simpson set's 4 of 6, the 8HP's 14 of 36) on a coarser speed axis; every shift of
+#: the finer map is ~1200 cells for the 8HP alone (docs/certify.md, "Results")
+DOCS_SPEEDS = "10:100:4"
+#: s of CPU a cell may take: a witness whose construction runs for minutes is a failure of
+#: its own (``check --certify`` would hang on it), and would stall the run
+CELL_CPU = 60.0
+
+
+class _TooLong(Exception):
+    pass
+
+
+def _judge_in_time(*cell) -> list[str]:
+    import signal
+
+    if not hasattr(signal, "setitimer"):
+        return judge(*cell)
+
+    def stop(signum, frame):
+        raise _TooLong
+
+    old = signal.signal(signal.SIGVTALRM, stop)
+    signal.setitimer(signal.ITIMER_VIRTUAL, CELL_CPU)
+    try:
+        return judge(*cell)
+    except _TooLong:
+        return [f"the witness and its replay took over {CELL_CPU:g} s of CPU"]
+    finally:
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
+        signal.signal(signal.SIGVTALRM, old)
 
 
 @pytest.mark.full
 @pytest.mark.parametrize("arch", [*BUILTIN, *DOCS, "topogen"])
 @pytest.mark.parametrize("axis", list(AXES))
 def test_every_feasible_cell_certifies(arch, axis, tmp_path):
-    """Every feasible cell of the coarse map of every shift: 0 failures."""
+    """Every feasible cell of the coarse map of every built-in shift and of 4 random
+    topologies, and of the docs/topologies files' neighbouring shifts: 0 failures."""
     archs = _topogen_files(tmp_path, 4) if arch == "topogen" else [arch]
     failures, n = [], 0
     for a in archs:
         shifts = ("1:2", "2:1") if a in BUILTIN else ("all",)
+        docs = a in DOCS
         for shift in shifts:
-            for name, kmh, x in feasible_cells(a, shift, axis):
+            for name, kmh, x in feasible_cells(a, shift, axis, DOCS_SPEEDS if docs else SPEEDS,
+                                               adjacent=docs):
                 n += 1
-                bad = judge(a, name, kmh, axis, x)
+                bad = _judge_in_time(a, name, kmh, axis, x)
                 if bad:
                     failures.append((Path(a).stem, name, kmh, x, bad))
     assert n > 0

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,6 +55,16 @@ def start(arch: str, veh=VEH0, accel: float = A_R, name: str = "1:2"):
 
 def ramp(t: float, t0: float, t1: float, a: float, b: float) -> float:
     return a + (b - a) * min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+
+
+def no_jerk_motor_torque(sh, sc):
+    """The inverse solution's motor torque along the no-jerk trajectory in gear A (solver's
+    stuck_A at w_out(t) = w_out0 + a_out t)."""
+    def T_m(t):
+        w = sc.w_out0 + sc.a_out * t
+        return adapters.call(cform.stuck_A, sh.consts,
+                           {"w_out": w, "dw_out": sc.a_out, "T_o": sc.T_o})["T_m"]
+    return T_m
 
 
 def hand_road_load(veh, v):
@@ -178,11 +189,7 @@ def test_no_jerk_command_reproduces_definition_1(arch):
     """Commanding the inverse solution's motor torque along the no-jerk trajectory (solver's
     stuck_A at w_out(t) = w_out0 + a_out t) gives exactly a = a_r and zero jerk."""
     sh, sc, y0 = start(arch)
-
-    def T_m(t):
-        w = sc.w_out0 + sc.a_out * t
-        return adapters.call(cform.stuck_A, sh.consts,
-                           {"w_out": w, "dw_out": sc.a_out, "T_o": sc.T_o})["T_m"]
+    T_m = no_jerk_motor_torque(sh, sc)
 
     r = S.simulate(sh, VEH0, T_m, 1e5, 0.0, (0.0, 0.5), y0)
     assert np.max(np.abs(r.accel - sc.a)) < 1e-8
@@ -197,6 +204,24 @@ def test_no_jerk_command_reproduces_definition_1(arch):
         w_m = p["i1"] * r.w_out
         T1 = np.array([T_m(t) for t in r.t]) - p["I_m"] * p["i1"] * sc.a_out - p["c_m"] * w_m
         assert np.max(np.abs(r.T_A - T1)) < 1e-6
+
+
+def test_frozen_road_load_keeps_definition_1_exact():
+    """``road_speed=v0`` holds the road load at Eq:forces' value at v0 (Definition 1's
+    premise): the inverse no-jerk command of the dbt with drag then gives a = a_r exactly
+    for seconds, where the road load at the current speed makes the vehicle fall behind by
+    the drag's rise (hand formula: dT_v/dv a t / (m r_w) ~ 3e-3 m/s^2 after 2 s)."""
+    sh, sc, y0 = start("dbt", veh=VEH)
+    T_m = no_jerk_motor_torque(sh, sc)
+
+    held = S.simulate(sh, VEH, T_m, 1e5, 0.0, (0.0, 2.0), y0, dt=1e-2, road_speed=V0)
+    assert np.max(np.abs(held.T_v - hand_road_load(VEH, V0))) < 1e-9 * held.T_v[0]
+    assert np.max(np.abs(held.accel - sc.a)) < 1e-8
+    assert np.max(np.abs(held.v - (V0 + sc.a * held.t))) < 1e-8 * V0
+    live = S.simulate(sh, VEH, T_m, 1e5, 0.0, (0.0, 2.0), y0, dt=1e-2)
+    dTv = VEH.r_w * VEH.rho * VEH.A_f * VEH.C_d * V0
+    sag = dTv * sc.a * 2.0 / (VEH.m * VEH.r_w)  # the wheel's share; the shafts add inertia
+    assert sc.a - live.accel[-1] == pytest.approx(sag, rel=0.2)
 
 
 @pytest.mark.parametrize("arch", ["dct", "dbt"])
@@ -503,6 +528,23 @@ def test_metrics_on_a_hand_made_trajectory():
     r2 = _synthetic(t, np.where(dip, 0.99, 1.0), m_veh * 0.3 * np.where(dip, 0.99, 1.0) + T_v,
                     T_v)
     assert S.metrics(r2, 1.0)["hole_duration"] == 0.0
+
+
+def test_the_roles_A_and_B_win_over_element_names():
+    """The 8HP's elements are named A-E; in its 3:2 downshift the off-going element is C and
+    the on-coming one is A. ``stuck=("A",)`` is the role (C, stuck in gear 3), so the start
+    in gear 3 is accepted and the element named A slips at gear 3's speeds."""
+    mod = loader.load_module(str(Path(__file__).resolve().parents[1] / "docs" / "topologies"
+                                 / "zf8hp.toml"))
+    sh = adapters.shift_of(mod, "3:2", mod.PARAMETERS)
+    assert (sh.off, sh.on) == ("C", "A")
+    sc = adapters.scenario(sh, VEH, motor_of(VEH), V0, accel=A_R)
+    y0 = S.no_jerk_initial_state(sh, VEH, sc)
+    r = S.simulate(sh, VEH, sc.T_m0, 1e5, 0.0, (0.0, 0.01), y0, stuck=("A",))
+    assert r.modes[0][0] == "stuck" and r.slip_A[0] == 0.0
+    # the element named A, slipping in gear 3 by its own kinematics (Eq:slip, k_B and r_B)
+    hand = sh.consts["k_B"] * (y0[0] - sh.consts["r_B"] * y0[1])
+    assert r.slip_B[0] == pytest.approx(hand, rel=1e-12) and abs(hand) > 1.0
 
 
 def test_zero_initial_slip_sticks_without_being_told():

@@ -8,8 +8,8 @@ inertia phase then torque phase, the braking shift's torque then inertia phase),
 scenario's state (``t = 0``) to a short hold in gear B, compacted to a few hundred samples:
 the phases (start, end, each element's mode) and, at every sample, the motor torque and
 speed, both element torques and slips and the output speed. A phase boundary appears twice
-(the end of one phase, the start of the next), where the motor torque or an element's
-capacity may step.
+(the end of one phase, the start of the next), where the motor torque may step (an
+element's torque is continuous in every construction).
 
 The **replay** (:func:`certify`) drives :mod:`gearsym.numeric.simulate` (stick/slip, one-way
 elements, events) open loop with the witness's commands (:func:`gearsym.numeric.forward.run`:
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import forward
+from . import forward, simulate
 from .setup import Setup
 from .trajectory import PRE, Trajectory, for_setup
 from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
@@ -34,9 +34,6 @@ MAX_SAMPLES = 300
 MIN_PER_PHASE = 6
 #: Relative slip below which an element counts as stuck in a phase (trajectory's own test).
 STUCK_TOL = 1e-6
-#: N m: a phase's extrapolated start torque this close to the last one is that one (the
-#: extrapolation's own error, O(DT^3); a rate-limited torque moves 20 N m in DT = 1 ms)
-SNAP = 1.0
 #: s over which a just-locked element's capacity rises to the holding margin in the replay.
 HOLD_RAMP = 0.05
 #: s, the window of the felt jerk (:func:`windowed_jerk`)
@@ -46,12 +43,12 @@ TOLERANCES = {
     #: |T_s - T_o| at the wheel, relative to max(|T_o|, 5 % of the gear-A wheel torque at
     # T_max): the output torque of Definition 1
     "output_torque_rel": 0.02,
-    # |a - a_target| beyond the road load's own drift over the shift, m/s^2
+    # |a - a_target|, m/s^2 (the replay holds the road load at its start value)
     "accel_mps2": 0.02,
     # largest vehicle jerk felt over JERK_WINDOW, m/s^3
     "jerk_mps3": 0.5,
     # motor torque, power and speed, as fractions of their maxima (the command, not the
-    # clipped torque); element torque rate against dTdt_max
+    # clipped torque; its power at the planned speed); element torque rate against dTdt_max
     "limit_use": 1.0 + 1e-4,
     # element torque against its slip, relative to the torque scale
     "direction_rel": 1e-6,
@@ -108,11 +105,17 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
                                                  m - 1), 0.0))
             else:
                 y0 = y_ph[0]
-            if before >= 0 and (key == "motor_speed_rad_s" or (
-                    key in ("T_A_Nm", "T_B_Nm") and abs(y0 - y[before]) <= SNAP)):
-                # the speed is continuous; a friction element's torque is too, within what
-                # the samples resolve (SNAP); a larger step is kept, and flagged (rate)
+            if before >= 0 and key != "motor_torque_Nm":
+                # the speed is continuous, and so is each element's torque in the
+                # construction (its 1 ms samples, which its own rate test reads: a step
+                # there is a 1 ms rate in the witness too); only the motor torque may step.
+                # Extrapolating a torque that kinks at the boundary (a rate-limited ramp
+                # meeting a limit within three samples) would invent a step.
                 y0 = y[before]
+            elif before >= 0:
+                # the motor torque, extrapolated along its limit (P_max / w), can overshoot
+                # the limit by the extrapolation's error; the construction never does
+                y0 = float(np.clip(y0, -tr.T_avail[before], tr.T_avail[before]))
             vals[key] = np.concatenate(([y0], y_ph[pick]))
         if tr.t[idx[0]] - PRE <= start + 1e-12:
             t = t[1:]
@@ -201,11 +204,23 @@ def _stuck_masks(w: dict) -> tuple[np.ndarray, np.ndarray]:
 
 # ------------------------------------------------------------------ the replay
 def replay(s: Setup, w: dict):
-    """The forward hybrid simulation of the witness ``w`` from the scenario's state: the raw
+    """The forward hybrid simulation of the witness ``w`` from the scenario's state, the road
+    load held at its start value (Definition 1's premise, docs/certify.md): the raw
     :class:`~gearsym.numeric.simulate.SimResult` (sampled every 1 ms and at every switch)."""
     tr = to_trajectory(s.shift, s.scenario, s.motor, w)
-    res, _ = forward.run(s, tr, stuck=_stuck_masks(w), every_sample=True)
+    res, _ = forward.run(s, tr, stuck=_stuck_masks(w), every_sample=True,
+                         frozen_road_load=True)
     return res
+
+
+def road_load_drift(s: Setup, v: np.ndarray) -> float:
+    """m/s^2: how far the real road load (Eq:forces at the current speed) moves from its start
+    value over the speeds ``v`` of a replay, over ``m r_w``: the error of Definition 1's
+    premise over this shift, which the replay does not simulate."""
+    c0, c1, c2 = simulate.road_quadratic(s.vehicle)
+    T_v = c0 + (c1 + c2 * v) * v
+    T_v0 = c0 + (c1 + c2 * s.scenario.v0) * s.scenario.v0
+    return float(np.max(np.abs(T_v - T_v0)) / (s.vehicle.m * s.vehicle.r_w))
 
 
 def torque_scale(s: Setup) -> float:
@@ -228,8 +243,7 @@ def windowed_jerk(t: np.ndarray, accel: np.ndarray, window: float = JERK_WINDOW)
 def figures(s: Setup, w: dict, res) -> dict:
     """The replay's figures (SI) and the use of every limit, as fractions of the maxima."""
     sc, motor, veh = s.scenario, s.motor, s.vehicle
-    m_rw = veh.m * veh.r_w
-    drift = float(np.max(np.abs(res.T_v - res.T_v[0])) / m_rw)
+    drift = road_load_drift(s, res.v)
     smp = {k: np.array(v) for k, v in w["samples"].items() if k != "phase"}
     t = smp["t_s"]
     dt = np.diff(t)
@@ -255,6 +269,9 @@ def figures(s: Setup, w: dict, res) -> dict:
                     "replay_switches": [f"{x.t:.4f} s {x.old}->{x.new} ({x.reason})"
                                         for x in res.switches if x.element == e]}
     T_cmd = res.T_m_command
+    # the speed the witness plans: its command is within the motor's limit there; at the
+    # replay's speed the motor clips the excess itself, which the output checks then see
+    w_plan = np.interp(res.t, t, smp["motor_speed_rad_s"])
     return {
         "max_output_torque_deviation_Nm": float(np.max(np.abs(res.T_s - sc.T_o))),
         "output_torque_scale_Nm": torque_scale(s),
@@ -263,11 +280,10 @@ def figures(s: Setup, w: dict, res) -> dict:
         "max_jerk_mps3": float(np.max(np.abs(res.jerk))),
         "max_jerk_10ms_mps3": windowed_jerk(res.t, res.accel),
         "motor_torque_use": float(np.max(np.abs(T_cmd)) / motor.T_max),
-        "motor_power_use": float(np.max(np.abs(T_cmd * res.w_in)) / motor.P_max),
+        "motor_power_use": float(np.max(np.abs(T_cmd * w_plan)) / motor.P_max),
         "motor_speed_use": float(np.max(np.abs(res.w_in)) / motor.w_max),
         "motor_clipped_s": float(np.sum(np.diff(res.t) * res.clipped[1:])),
-        "max_motor_speed_error_rad_s": float(np.max(np.abs(
-            res.w_in - np.interp(res.t, t, smp["motor_speed_rad_s"])))),
+        "max_motor_speed_error_rad_s": float(np.max(np.abs(res.w_in - w_plan))),
         "elements": rates,
         "duration_s": float(res.t[-1]),
         "construction_saturated_s": float(w.get("construction_values", {}).get(
@@ -284,7 +300,7 @@ def passes(f: dict) -> dict[str, bool]:
         "output_torque": f["max_output_torque_deviation_Nm"]
         <= tol["output_torque_rel"] * f["output_torque_scale_Nm"],
         "acceleration": f["max_accel_deviation_mps2"]
-        <= tol["accel_mps2"] + f["road_load_drift_mps2"],
+        <= tol["accel_mps2"],
         "jerk": f["max_jerk_10ms_mps3"] <= tol["jerk_mps3"],
         "motor_torque": f["motor_torque_use"] <= lim,
         "motor_power": f["motor_power_use"] <= lim,
@@ -343,7 +359,7 @@ def text_lines(c: dict) -> list[str]:
            f"largest output torque deviation: {f['max_output_torque_deviation_Nm']:.3g} N m "
            f"(tolerance {tol['output_torque_rel'] * f['output_torque_scale_Nm']:.3g} N m)",
            f"largest acceleration deviation: {f['max_accel_deviation_mps2']:.3g} m/s^2 "
-           f"(tolerance {tol['accel_mps2']:g} + road-load drift "
+           f"(tolerance {tol['accel_mps2']:g}; road load held, its real drift "
            f"{f['road_load_drift_mps2']:.3g} m/s^2)",
            f"largest vehicle jerk: {f['max_jerk_10ms_mps3']:.3g} m/s^3 over "
            f"{1e3 * JERK_WINDOW:g} ms (tolerance {tol['jerk_mps3']:g}); "

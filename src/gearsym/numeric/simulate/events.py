@@ -14,6 +14,8 @@ from ..vehicle import Vehicle
 from .model import FREE, N_STATE, QUADRATURES, SLIP_NEG, SLIP_POS, STUCK, Input, Model
 from .result import SimResult, Switch, sample
 
+_OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
+
 
 def mode_events(model: Model, modes: dict[str, str]) -> list:
     """Terminal events of ``modes``, each tagged with (element, what)."""
@@ -50,7 +52,8 @@ def _event(fn, direction, element, what):
 
 
 def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
-    # the roles win over element names: an on-coming element named "A" (zf8hp 6:8) is "B"
+    # the roles "A" and "B" win over element names: the 8HP's elements are named A-E, and
+    # its 3:2 shift's on-coming element is "A"
     names = {sh.off: "A", sh.on: "B", "A": "A", "B": "B"}
     out = set()
     for s in stuck:
@@ -66,28 +69,31 @@ def _parse_stuck(sh: Shift, stuck: Sequence[str]) -> set[str]:
 def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input,
              capacity_B: Input, t_span: tuple[float, float], initial_state: Sequence[float],
              stuck: Sequence[str] = ("A",), *, breaks: Sequence[float] = (), dt: float = 1e-4,
-             rtol: float = 1e-9, max_step: float = 1e-3, max_switches: int = 10000
-             ) -> SimResult:
+             rtol: float = 1e-9, max_step: float = 1e-3, max_switches: int = 10000,
+             road_speed: float | None = None) -> SimResult:
     """Integrate one shift from ``initial_state`` = (w_in, w_out, twist, w_v) over ``t_span``.
 
     ``motor_torque``, ``capacity_A`` and ``capacity_B`` are functions of time (or constants):
     the motor torque command (N m, clipped to ``[-T_max, T_avail(w_in)]``) and the capacities
     (N m, >= 0; ignored for a one-way element, whose capacity is unlimited in the carrying
-    direction). ``stuck`` names the elements stuck at the start ("A"/"B" or the element
-    names); their slip must be zero (to 1e-9 relative) and is set exactly to zero. Elements
-    not listed slip in the direction of their initial slip (a one-way element must not have a
-    positive slip); at zero slip they stick if they can, as after a slip-zero event.
+    direction). ``stuck`` names the elements stuck at the start ("A"/"B", the roles, which win
+    over an element of that name, or the element names); their slip must be zero (to 1e-9
+    relative) and is set exactly to zero. Elements not listed slip in the direction of their
+    initial slip (a one-way element must not have a positive slip); at zero slip they stick
+    if they can, as after a slip-zero event.
     ``breaks`` are times where an input is discontinuous: the integration restarts there and
     the modes are checked again. ``dt`` is the output sampling step, ``max_step`` the largest
     integration step (keep it below the shortest input feature), ``rtol`` the relative
-    tolerance of the DOP853 integrator.
+    tolerance of the DOP853 integrator. ``road_speed`` (m/s): hold the road load at its value
+    at this vehicle speed (Definition 1's premise, ``T_v`` constant over the shift) instead
+    of the current speed's.
 
     Use :func:`no_jerk_initial_state` for the no-jerk steady state of a scenario in gear A.
     """
     t0, t_end = float(t_span[0]), float(t_span[1])
     if not t_end > t0:
         raise ValueError(f"t_span {t_span!r}: the end must be after the start.")
-    model = Model(sh, vehicle, motor_torque, capacity_A, capacity_B)
+    model = Model(sh, vehicle, motor_torque, capacity_A, capacity_B, road_speed)
     x0 = np.asarray(initial_state, dtype=float)
     if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"initial_state {initial_state!r}: expected four finite numbers "
@@ -122,7 +128,7 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
         y = sol.y_events[i][0].copy()
         segments.append((t, te, sol.sol, frozen, model.window))
         element, what = events[i].tag
-        modes = _switch(model, te, y, modes, element, what, switches)
+        modes = _switch(model, te, y, modes, element, what, switches, stalled=te <= t)
         n_switch += 1
         if n_switch > max_switches:
             raise RuntimeError(f"more than {max_switches} element switches (chattering?) "
@@ -176,8 +182,11 @@ def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
     return modes
 
 
-def _switch(model: Model, t, y, modes, e, what, switches) -> dict[str, str]:
-    """Apply the transition of element ``e`` after its event ``what`` (y is updated)."""
+def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
+            ) -> dict[str, str]:
+    """Apply the transition of element ``e`` after its event ``what`` (y is updated).
+    ``stalled``: the event is at the very start of its segment, the slip starting at zero:
+    the integrator's first step saw it leave zero the way the mode does not assume."""
     modes = dict(modes)
     old = modes[e]
     if old == STUCK:  # a release event
@@ -195,6 +204,12 @@ def _switch(model: Model, t, y, modes, e, what, switches) -> dict[str, str]:
             new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
+        elif stalled and old in _OTHER:
+            # an element at a capacity and a reaction of zero (an open element whose planned
+            # torque has just crossed zero): the reaction's sign is rounding, and choosing by
+            # it again would stall here, an event at every restart; the slip goes the other
+            # way, as the integrator's step just showed
+            new, reason = _OTHER[old], "slip zero: slip reverses"
         else:
             new = SLIP_POS if T > 0 else SLIP_NEG
             reason = "slip zero: slip reverses"
