@@ -275,8 +275,9 @@ def test_constant_jerk_theorem1_touches_the_limit_and_the_oracle(capsys):
 def dct_friction_upshift_delta_s(J: float, v_kmh: float, a0: float, t1s, t_tr: float = 0.2):
     """Theorem 2 on the dct (Eq:dct1-Eq:dct2) with the output on a(t) = a0 - J t: the speed
     phase at T_m = min(T_max, P_max/w_m) with clutch 2 open (clutch 1 by Eq:dct2), then
-    clutch 1's torque linear to 0 over t_tr from each t1 (clutch 2 by Eq:dct2): the least
-    slip w_m - i1 w_out over each transfer (-inf where w_m(t1) > w_max)."""
+    clutch 1's torque linear to 0 over t_tr from each t1 (clutch 2 by Eq:dct2), the motor held
+    at w_max once it reaches it (its torque lowered: the motor may always give less): the
+    least slip w_m - i1 w_out over each transfer (-inf where w_m(t1) > w_max)."""
     v0, Tv, P_max = v_kmh / 3.6, T_v(v_kmh), 200e3
 
     def out(t):
@@ -305,12 +306,14 @@ def dct_friction_upshift_delta_s(J: float, v_kmh: float, a0: float, t1s, t_tr: f
             w_out, ao, To = out(t)
             T1 = T10 * (1 - (t - t1) / t_tr)
             T2 = (I_out * ao + c_o * w_out + To - i1 * T1) / i2
-            return [(-c_m * y[0] + T_avail(y[0]) - T1 - T2) / I_m]
+            dw = (-c_m * y[0] + T_avail(y[0]) - T1 - T2) / I_m
+            return [min(dw, 0.0) if y[0] >= w_max else dw]  # held at the speed limit
 
         q = solve_ivp(transfer, (t1, t1 + t_tr), [w1], rtol=1e-11, atol=1e-9,
-                      dense_output=True)
+                      dense_output=True, max_step=1e-3)
         tt = np.linspace(t1, t1 + t_tr, 401)
-        res.append(float(np.min(q.sol(tt)[0] - i1 * out(tt)[0])))
+        least = float(np.min(np.minimum(q.sol(tt)[0], w_max) - i1 * out(tt)[0]))
+        res.append(least)
     return np.array(res)
 
 

@@ -5,7 +5,8 @@ the paper's dual-clutch case): batched, no closed form (the speed phase at
 
 For a level J (``j = -J``), the speed phase (on-coming element open, ``open_B``) and the
 transfer linear over ``t_tr`` (``T_A`` from its value at ``t_1`` to 0, the C-form's
-``transfer``) are integrated by RK4, the transfer for every start ``t_1`` of a grid at once
+``transfer``, the motor held at its speed limit where it reaches it) are integrated by RK4,
+the transfer for every start ``t_1`` of a grid at once
 (vectorised over the candidates); the output follows ``generated/cform.py: jerk_output``.
 Theorem 2's condition at J: some ``t_1`` with ``w_in(t_1) <= w_max``, the off-going element
 still carrying torque in its slip's direction up to ``t_1`` (where it releases first, no
@@ -114,10 +115,12 @@ def best_delta_s(m: _Model, J: float, t_tr: float, horizon: float) -> tuple[floa
     t1 = t[idx]
 
     def f(x, s):
-        return m.transfer(x, s, J, T0 * (1 - (s - t1) / t_tr))
+        dw = m.transfer(x, s, J, T0 * (1 - (s - t1) / t_tr))
+        # the motor held at its speed limit (its torque lowered), as the verdict's transfer
+        return np.where(x >= motor.w_max, np.minimum(dw, 0.0), dw)
 
     for _ in range(TRANSFER_STEPS):
-        ws = _rk4(f, ws, ts, h)
+        ws = np.minimum(_rk4(f, ws, ts, h), motor.w_max)
         ts = ts + h
         least = np.minimum(least, ws - r_A * m.output(ts, J)["w_out"])
     i = int(np.argmax(least))
