@@ -103,6 +103,48 @@ class ShiftModel:
         return (T_m - Dq[0], -T_o / self.topology.final_drive - Dq[1])
 
 
+class _Common:
+    """The shift's shaft speeds over one common denominator ``q`` (polynomial numerators),
+    so that M, D, B and the C-form coefficients are sums and products of polynomials with
+    one cancellation each, not one per operation (the results are the same field elements:
+    a cancelled fraction is a normal form)."""
+
+    def __init__(self, field: kinematics.Field, speed: dict[str, tuple]) -> None:
+        ring = field.domain.field.ring
+        self._field, self._ring = field.domain.field, ring
+        q = ring.one
+        for v in speed.values():
+            for x in v:
+                q = q.lcm(x.denom)
+        self.q = q
+        self._speed = {k: tuple(x.numer * q.exquo(x.denom) for x in v)
+                       for k, v in speed.items()}
+
+    def speed(self, shaft) -> tuple:
+        """The numerators of a shaft's speed coefficients over ``q`` (the housing: zero)."""
+        zero = self._ring.zero
+        return (zero, zero) if shaft is HOUSING else self._speed[shaft]
+
+    def gram(self, terms) -> tuple[list[list], object]:
+        """``sum w s s^T / q^2`` over the terms ``(w, s)`` (``w`` a field element, ``s`` the
+        numerators of a 2-vector over ``q``), as a polynomial 2x2 matrix over one
+        denominator."""
+        lcm = self._ring.one
+        for w, _ in terms:
+            lcm = lcm.lcm(w.denom)
+        acc = [[self._ring.zero] * 2 for _ in range(2)]
+        for w, s in terms:
+            k = w.numer * lcm.exquo(w.denom)
+            for i in range(2):
+                for j in range(2):
+                    acc[i][j] += k * s[i] * s[j]
+        return acc, lcm * self.q**2
+
+    def fraction(self, numer, denom):
+        """The field element ``numer / denom`` (cancelled)."""
+        return self._field.new(numer, denom)
+
+
 def _matrix(field: kinematics.Field, rows) -> sp.Matrix:
     return sp.Matrix([[(field.expr(x)) for x in row] for row in rows])
 
@@ -111,47 +153,37 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
                 field: kinematics.Field | None = None) -> ShiftModel:
     """Derive the reduced model of the single-transition shift ``gear_a -> gear_b``."""
     field = field or kinematics.Field(top)
-    K = field.domain
     kin = kinematics.shift(top, field, gear_a, gear_b)
-    zero = K.zero
-
-    def outer(weight, s):  # weight * s s^T for one shaft's 2-vector s
-        return [[weight * s[i] * s[j] for j in range(2)] for i in range(2)]
-
-    M = [[zero, zero], [zero, zero]]
-    D = [[zero, zero], [zero, zero]]
-    for shaft in top.shafts:
-        s = kin.speed[shaft.name]
-        for acc, value in ((M, shaft.inertia), (D, shaft.damping)):
-            if value != 0:
-                term = outer(field(value), s)
-                for i in range(2):
-                    for j in range(2):
-                        acc[i][j] += term[i][j]
-
+    zero = field.domain.zero
+    common = _Common(field, kin.speed)
+    m_terms = [(field(s.inertia), common.speed(s.name)) for s in top.shafts if s.inertia != 0]
+    d_terms = [(field(s.damping), common.speed(s.name)) for s in top.shafts if s.damping != 0]
     # Planets: their spin about their own axes is a rigid combination of the set's carrier
     # and sun speeds (Planetary.pinions, Willis), so their kinetic energy I_p omega_p^2 / 2
     # adds I_p s_p s_p^T to M like a shaft's (the constraint forces do no work).
     for ps in top.planetary:
-        sc, ss = (kin.speed[x] if x is not HOUSING else (zero, zero)
-                  for x in (ps.carrier, ps.sun))
+        sc, ss = common.speed(ps.carrier), common.speed(ps.sun)
         for _, inertia, gain in ps.pinions:
-            g = field(gain)
-            s_p = [sc[i] + g * (ss[i] - sc[i]) for i in range(2)]
-            term = outer(field(inertia), s_p)
-            for i in range(2):
-                for j in range(2):
-                    M[i][j] += term[i][j]
+            g = field(gain)  # s_p = (g_d s_c + g_n (s_s - s_c)) / g_d, over the common q
+            s_p = [g.denom * sc[i] + g.numer * (ss[i] - sc[i]) for i in range(2)]
+            m_terms.append((field(inertia) * common.fraction(g.numer.ring.one, g.denom**2),
+                            s_p))
+    # M = Mn / Md and D likewise (numerators polynomial 2x2 matrices), B = Bn / q
+    Mn, Md = common.gram(m_terms)
+    Dn, Dd = common.gram(d_terms)
+    M = [[common.fraction(Mn[i][j], Md) for j in range(2)] for i in range(2)]
+    D = [[common.fraction(Dn[i][j], Dd) for j in range(2)] for i in range(2)]
 
     def column(element: str):
         e = top.element(element)
-        sa, sb = (kin.speed[x] if x is not HOUSING else (zero, zero) for x in (e.a, e.b))
+        sa, sb = common.speed(e.a), common.speed(e.b)
         return [sb[0] - sa[0], sb[1] - sa[1]]
 
     ca, cb = column(kin.element_a), column(kin.element_b)
-    B = [[ca[0], cb[0]], [ca[1], cb[1]]]
+    Bn = [[ca[0], cb[0]], [ca[1], cb[1]]]
+    B = [[common.fraction(x, common.q) for x in row] for row in Bn]
 
-    det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
+    det = Mn[0][0] * Mn[1][1] - Mn[0][1] * Mn[1][0]  # det M = det / Md^2
     at_defaults = [[field.at_defaults(x) for x in row] for row in M]
     if any(x is None for row in at_defaults for x in row):
         raise GearsymError(
@@ -160,14 +192,12 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
             "divides by zero there, e.g. two sets or gears with the same ratio); change the "
             "defaults."
         )
-    if det == zero or not positive_definite(at_defaults):
+    if not det or not positive_definite(at_defaults):
         raise GearsymError(
             f"{top.source}: key 'shafts': the reduced mass matrix of shift {gear_a}:{gear_b} "
             f"is not positive definite at the parameter defaults (M = "
             f"{_matrix(field, M).tolist()}); give the shafts that move in this shift inertia."
         )
-    Minv = [[M[1][1] / det, -M[0][1] / det], [-M[1][0] / det, M[0][0] / det]]
-    MinvB = [[Minv[i][0] * B[0][j] + Minv[i][1] * B[1][j] for j in range(2)] for i in range(2)]
     I_in, I_out = field(top.input.inertia), field(top.output.inertia)
     if I_in == zero or I_out == zero or 0 in (field.at_defaults(I_in), field.at_defaults(I_out)):
         raise GearsymError(
@@ -175,8 +205,16 @@ def shift_model(top: Topology, gear_a: str, gear_b: str,
             "own inertias, so both must be non-zero at the parameter defaults (give the "
             "massless one an inertia, or use the mass-matrix form)."
         )
-    raw = [I_in * Minv[0][0], I_in * Minv[0][1], I_in * MinvB[0][0], I_in * MinvB[0][1],
-           I_out * Minv[1][0], I_out * Minv[1][1], I_out * MinvB[1][0], I_out * MinvB[1][1]]
+    # M^-1 = adj(Mn) Md / det, M^-1 B = adj(Mn) Bn Md / (q det): each coefficient is one
+    # fraction, cancelled once (the field's normal form, whatever route reaches it)
+    adj = [[Mn[1][1], -Mn[0][1]], [-Mn[1][0], Mn[0][0]]]
+    adjB = [[adj[i][0] * Bn[0][j] + adj[i][1] * Bn[1][j] for j in range(2)] for i in range(2)]
+    raw = []
+    for i, inertia in ((0, I_in), (1, I_out)):
+        num, den = inertia.numer * Md, inertia.denom * det
+        raw += [common.fraction(num * adj[i][0], den), common.fraction(num * adj[i][1], den),
+                common.fraction(num * adjB[i][0], den * common.q),
+                common.fraction(num * adjB[i][1], den * common.q)]
     coefficients = {name: (field.expr(v)) for name, v in zip(COEFFICIENTS, raw)}
     speed = {k: ((field.expr(v[0])), (field.expr(v[1])))
              for k, v in kin.speed.items()}
