@@ -101,6 +101,80 @@ def test_pareto_front_by_brute_force():
         assert best["pareto"]       # the highest coverage (and highest spread among them)
 
 
+def cform_from_file(text: str, values: dict, off: str, on: str, common: list[str]) -> dict:
+    """C1..C8 and the damping matrix of a shift, numerically from the file alone (the
+    paper's C-form, Eq:DBTcom1-2, by Jourdain's projection): the shaft speeds w = N q over
+    the free speeds q = (w_in, w_out) with the common elements locked, M = N^T J N and D
+    likewise, an element's torque acting -T on its side a and +T on b, so its generalised
+    force is N^T (e_b - e_a) T."""
+    d = tomllib.loads(text)
+    shafts = list(d["shafts"])
+    col = {s: i for i, s in enumerate(shafts)}
+    val = lambda name: values[name]  # noqa: E731 (every field of a synth file is a name)
+    rows = []
+    for p in d["planetary"]:
+        b = val(p["ratio"])
+        row = np.zeros(len(shafts))
+        for m, v in {"sun": 1.0, "ring": b, "carrier": -(1 + b)}.items():
+            if p[m] != "housing":
+                row[col[p[m]]] += v
+        rows.append(row)
+
+    def side(spec, key):  # a brake's side a is the housing, b its shaft (format page)
+        shaft = spec[key] if spec["kind"] == "clutch" else \
+            ("housing" if key == "a" else spec["shaft"])
+        e = np.zeros(len(shafts))
+        if shaft != "housing":
+            e[col[shaft]] = 1.0
+        return e
+
+    el = d["elements"]
+    rows += [side(el[e], "a") - side(el[e], "b") for e in common]
+    inp = next(s for s, v in d["shafts"].items() if v.get("role") == "input")
+    out = next(s for s, v in d["shafts"].items() if v.get("role") == "output")
+    ns = null_space(np.array(rows))                       # 2 columns
+    N = ns @ np.linalg.inv(ns[[col[inp], col[out]]])      # w = N (w_in, w_out)
+    J = np.diag([val(v["inertia"]) for v in d["shafts"].values()])
+    M = N.T @ J @ N
+    B = np.column_stack([N.T @ (side(el[e], "b") - side(el[e], "a")) for e in (off, on)])
+    D = N.T @ np.diag([val(v["damping"]) if "damping" in v else 0.0
+                       for v in d["shafts"].values()]) @ N
+    Minv = np.linalg.inv(M)
+    own = np.diag([val(d["shafts"][inp]["inertia"]), val(d["shafts"][out]["inertia"])])
+    C = np.hstack([own @ Minv, own @ Minv @ B])           # rows: input, output equation
+    return {**{f"C{i + 1}": C[i // 4, i % 4] for i in range(8)},
+            **{f"d{i + 1}{j + 1}": D[i, j] for i in range(2) for j in range(2)}}
+
+
+def test_survivor_cform_equals_an_independent_projection(tmp_path, monkeypatch):
+    """The derivation of a sample of two-set survivors (SymPy, gearsym.model's common
+    denominators) against the projection written above, at random parameter values."""
+    from gearsym.numeric.loader import load_module
+
+    monkeypatch.setenv("GEARSYM_CACHE_DIR", str(tmp_path / "cache"))
+    res = run(Space((SIMPLE, SIMPLE), 3, 3))
+    rng = np.random.default_rng(11)
+    for k in rng.choice(len(res.survivors), 3, replace=False):
+        c = res.survivors[int(k)]
+        text = to_toml(c, f"s{k}")
+        path = tmp_path / f"s{k}.toml"
+        path.write_text(text)
+        mod = load_module(str(path))
+        for _ in range(2):
+            values = {n: float(rng.uniform(1.6, 4.4) if n.startswith("beta") else
+                               rng.uniform(0.01, 0.5)) for n in mod.PARAMETERS}
+            for shift, info in mod.SHIFTS.items():
+                a, b = shift.split(":")
+                common = sorted(set(mod.GEARS[a]) & set(mod.GEARS[b]))
+                fn = getattr(mod, info["constants"])
+                mine = fn(*(values[n] for n in fn.__code__.co_varnames[:fn.__code__
+                                                                       .co_argcount]))
+                theirs = cform_from_file(text, values, info["off"], info["on"], common)
+                for key, v in theirs.items():
+                    assert float(mine[key]) == pytest.approx(v, rel=1e-9, abs=1e-12), \
+                        (k, shift, key)
+
+
 ONE_SET = ["--sets", "1", "--elements", "2", "--forward", "2", "--rank", "--speed",
            "20:100:3", "--accel", "0.5:2.5:3", "--quiet", "--format", "json"]
 

@@ -15,6 +15,7 @@ The survivor's topology file is derived by SymPy once on the worker (the derivat
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -60,20 +61,28 @@ def metrics(c: Candidate, forward: int) -> dict:
 def coverage_task(path: str, speeds: np.ndarray, values: np.ndarray, params: dict,
                   transfer_time: float) -> dict:
     """The no-jerk coverage of every shift of the file ``path`` made in motion, on the grid
-    speed (km/h) x acceleration (m/s^2) (runs on a Dask worker). Bad input comes back as
-    ``{"error": message}``, so no worker prints a traceback."""
+    speed (km/h) x acceleration (m/s^2) (runs on a Dask worker), with the CPU seconds of
+    this task's thread spent deriving the file (``derive_s``: SymPy, or the derivation
+    cache) and mapping it (``map_s``). Bad input comes back as ``{"error": message}``, so
+    no worker prints a traceback."""
     from .. import api
     from ..errors import GearsymError
+    from ..numeric.loader import load_module
 
     try:
+        start = time.thread_time()
+        load_module(path)  # the map finds it again in this process's modules
+        derived = time.thread_time()
         maps = api.map(path, "all", speed_kmh=speeds, accel=values, params=params,
                        transfer_time=transfer_time, boundary=False, figures=False)
+        mapped = time.thread_time()
     except GearsymError as exc:
         return {"file": path, "error": str(exc)}
     maps = maps if isinstance(maps, dict) else {maps.shift: maps}
     per = {k: m.coverage for k, m in maps.items()}
     return {"file": path, "coverage_by_shift": per,
-            "coverage": float(np.mean(list(per.values()))) if per else 0.0}
+            "coverage": float(np.mean(list(per.values()))) if per else 0.0,
+            "derive_s": derived - start, "map_s": mapped - derived}
 
 
 def pareto(rows: Sequence[dict]) -> list[bool]:
@@ -158,14 +167,10 @@ def run_tasks(files: Sequence[str], speeds: np.ndarray, values: np.ndarray, para
                     cluster.close()
 
 
-def rank(survivors: Sequence[Candidate], names: Sequence[str], files: Sequence[str],
-         forward: int, speeds: np.ndarray, values: np.ndarray, params: dict,
-         transfer_time: float = 0.2, scheduler: str | None = None, workers: int | None = None,
-         progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """The ranked table: per survivor its name, file, coverage (overall and per shift) and
-    :func:`metrics`, with ``rank`` and ``pareto``."""
-    results = run_tasks(files, speeds, values, params, transfer_time, scheduler, workers,
-                        progress)
+def table(survivors: Sequence[Candidate], names: Sequence[str], results: Sequence[dict],
+          forward: int) -> list[dict]:
+    """The ranked table from :func:`run_tasks`' results: per survivor its name, file,
+    coverage (overall and per shift) and :func:`metrics`, with ``rank`` and ``pareto``."""
     rows = []
     for c, name, res in zip(survivors, names, results):
         row = {"name": name, "file": res["file"], "coverage": res["coverage"],
@@ -175,6 +180,16 @@ def rank(survivors: Sequence[Candidate], names: Sequence[str], files: Sequence[s
             raise ValueError(f"{name}: a criterion is not finite")
         rows.append(row)
     return ranked(rows)
+
+
+def rank(survivors: Sequence[Candidate], names: Sequence[str], files: Sequence[str],
+         forward: int, speeds: np.ndarray, values: np.ndarray, params: dict,
+         transfer_time: float = 0.2, scheduler: str | None = None, workers: int | None = None,
+         progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """The ranked table (:func:`table`) of the survivors' files mapped on Dask."""
+    results = run_tasks(files, speeds, values, params, transfer_time, scheduler, workers,
+                        progress)
+    return table(survivors, names, results, forward)
 
 
 def figure(rows: Sequence[dict], path_stem) -> list:
@@ -210,4 +225,4 @@ def figure(rows: Sequence[dict], path_stem) -> list:
 
 
 __all__ = ["CRITERIA", "slip_speeds", "metrics", "coverage_task", "pareto", "ranked",
-           "run_tasks", "rank", "figure"]
+           "run_tasks", "table", "rank", "figure"]
