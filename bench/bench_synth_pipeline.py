@@ -8,12 +8,13 @@ the whole pipeline on 1 and 2 Dask workers.
    sets, and the same verdicts (ratios) from both.
 2. **Pipeline.** Two simple sets, four elements, three forward gears: enumeration, screen,
    duplicates, ratio targets (first 2.5..4.5, spread 3..6, progressive), then the ranking
-   (SymPy derivation of each survivor, map on a speed x accel grid) of the first ``--top``
-   survivors on a local Dask cluster of 1 and of 2 worker processes, each with an empty
-   derivation cache, so each run derives every survivor again (the stages before the
-   ranking run once, in this process; wall-clock times).
+   (SymPy derivation of each survivor, map on a speed x accel grid) of every survivor (or
+   the first ``--top``) on a local Dask cluster of 1 and of 2 worker processes, each with
+   an empty derivation cache, so each run derives every survivor again (the stages before
+   the ranking run once, in this process; wall-clock times), and per survivor the CPU time
+   of its derivation and of its map, measured on the worker.
 
-    python bench/bench_synth_pipeline.py [--top 4] [--layouts 300]
+    python bench/bench_synth_pipeline.py [--top N] [--workers 1,2] [--layouts 300]
 
 Run on one core for the one-worker figures: taskset -c 0 python bench/bench_synth_pipeline.py
 """
@@ -85,12 +86,14 @@ def bench_screen(space: Space, count: int) -> dict:
             "speedup": round(t_slow / t_fast, 1), "same_ratios": agree}
 
 
-def bench_pipeline(top: int, speed: str, accel: str) -> list[dict]:
+def bench_pipeline(top: int, speed: str, accel: str, workers: tuple[int, ...] = (1, 2)
+                   ) -> list[dict]:
     """Enumeration, screen, duplicates and the ratio fit once (one process), then the
-    ranking of the first ``top`` survivors on 1 and on 2 worker processes, each with an
-    empty derivation cache."""
+    ranking of the first ``top`` survivors (0: all) on each number of worker processes,
+    each with an empty derivation cache; per survivor the CPU seconds its task spent
+    deriving the file (SymPy) and mapping it, measured on the worker."""
     from gearsym.api import _values
-    from gearsym.synth.rank import rank
+    from gearsym.synth.rank import run_tasks, table
     from gearsym.synth.toml_out import to_toml
 
     space = Space((SIMPLE, SIMPLE), 4, 3)
@@ -99,10 +102,10 @@ def bench_pipeline(top: int, speed: str, accel: str) -> list[dict]:
     t1 = time.perf_counter()
     apply_targets(result, Targets(first=(2.5, 4.5), spread=(3.0, 6.0), progressive=True))
     t2 = time.perf_counter()
-    chosen = result.survivors[:top]
+    chosen = result.survivors[:top] if top else result.survivors
     names = [f"synth-{i:04d}" for i in range(1, len(chosen) + 1)]
     out = []
-    for workers in (1, 2):
+    for n_workers in workers:
         with tempfile.TemporaryDirectory() as d:
             os.environ["GEARSYM_CACHE_DIR"] = str(Path(d) / "cache")   # derive every one
             files = []
@@ -111,21 +114,34 @@ def bench_pipeline(top: int, speed: str, accel: str) -> list[dict]:
                 p.write_text(to_toml(c, n))
                 files.append(str(p))
             t = time.perf_counter()
-            table = rank(chosen, names, files, space.forward, _values(speed, "--speed"),
-                         _values(accel, "--accel"), {"i_fd": 4.0}, workers=workers)
+            results = run_tasks(files, _values(speed, "--speed"), _values(accel, "--accel"),
+                                {"i_fd": 4.0}, 0.2, workers=n_workers)
             t3 = time.perf_counter()
-        out.append({"workers": workers, "counts": result.counts, "ranked": len(table),
+            rows = table(chosen, names, results, space.forward)
+        derive = np.array([r["derive_s"] for r in results])
+        mapped = np.array([r["map_s"] for r in results])
+        out.append({"workers": n_workers, "counts": result.counts, "ranked": len(rows),
                     "enumerate_screen_dedup_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2),
                     "rank_s": round(t3 - t, 2),
-                    "rank_s_per_survivor": round((t3 - t) / len(table), 2),
+                    "rank_s_per_survivor": round((t3 - t) / len(rows), 3),
+                    # CPU on the workers; the first task of each worker also imports
+                    # SymPy and SciPy: the median is the steady cost
+                    "derive_cpu_s_per_survivor": {"mean": round(derive.mean(), 3),
+                                                  "median": round(np.median(derive), 3)},
+                    "map_cpu_s_per_survivor": {"mean": round(mapped.mean(), 3),
+                                               "median": round(np.median(mapped), 3)},
+                    "task_cpu_s": round(derive.sum() + mapped.sum(), 2),
                     "total_s": round(t2 - t0 + t3 - t, 2),
-                    "ranking": [(r["name"], round(r["coverage"], 4)) for r in table]})
+                    "ranking": [(r["name"], round(r["coverage"], 12)) for r in rows]})
     return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--top", type=int, default=4, help="survivors ranked (default 4)")
+    ap.add_argument("--top", type=int, default=0,
+                    help="survivors ranked (default 0: all of them)")
+    ap.add_argument("--workers", default="1,2",
+                    help="worker processes of each ranking run (default 1,2)")
     ap.add_argument("--layouts", type=int, default=300,
                     help="layouts in the screen comparison (default 300)")
     ap.add_argument("--speed", default="10:120:6")
@@ -134,11 +150,12 @@ def main() -> None:
     args = ap.parse_args()
     print(json.dumps({"screen": bench_screen(Space((SIMPLE, SIMPLE), 3, 3), args.layouts)}))
     if not args.skip_pipeline:
-        runs = bench_pipeline(args.top, args.speed, args.accel)
+        runs = bench_pipeline(args.top, args.speed, args.accel,
+                              tuple(int(w) for w in args.workers.split(",")))
         for r in runs:
-            print(json.dumps({"pipeline": r}))
-        print(json.dumps({"same_ranking_1_and_2_workers":
-                          runs[0]["ranking"] == runs[1]["ranking"]}))
+            print(json.dumps({"pipeline": r}), flush=True)
+        print(json.dumps({"same_ranking_on_every_run":
+                          all(r["ranking"] == runs[0]["ranking"] for r in runs)}))
 
 
 if __name__ == "__main__":
