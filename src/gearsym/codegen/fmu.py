@@ -29,7 +29,7 @@ from ..errors import GearsymError, printable
 from ..numeric.vehicle import load_vehicle
 from ..symbolic.model import analyze
 from ..symbolic.topology import HOUSING, Topology
-from .render import _C, _environment, _header, c_text, module_name, render_c
+from .render import CPrinter, c_text, environment, header_comment, module_name, render_c
 
 FMI_VERSIONS = ("3", "2")
 #: The shared generated C the FMU compiles with, as ``generated/c`` ships it (the same for
@@ -254,7 +254,7 @@ def model(top: Topology) -> FmuModel:
     names = [v.name for v in vars_]
     _check_names(top, names)
     vr = {v.name: v.vr for v in vars_}
-    printer = _C("p", tuple(top.parameters))
+    printer = CPrinter("p", tuple(top.parameters))
     index = {e: i for i, e in enumerate(elements)}
     shift_rows = []
     for sm in shifts:
@@ -291,15 +291,15 @@ def model(top: Topology) -> FmuModel:
 
 
 def _use(top: Topology, name: str) -> str:
-    from .render import _parameter_units
+    from .render import parameter_units
 
-    return _parameter_units(top)[name]
+    return parameter_units(top)[name]
 
 
 def _xml_env():
-    env = _environment()
+    env = environment().overlay()  # the shared environment keeps its filters
     # text from a topology file: no character XML 1.0 cannot hold (printable escapes them)
-    env.filters["xml"] = lambda s: escape(printable(s), {'"': "&quot;"})
+    env.filters = {**env.filters, "xml": lambda s: escape(printable(s), {'"': "&quot;"})}
     return env
 
 
@@ -322,7 +322,7 @@ def source_files(top: Topology, fmi: str = "3") -> dict[str, str]:
                      ("fmu_model.c.j2", "gearsym_fmu_model.c"),
                      (f"fmu_fmi{fmi}.c.j2", f"gearsym_fmu_fmi{fmi}.c")):
         sources[out] = env.get_template(tpl).render(
-            header=_header(tpl, what, command, "//"), variables=fm.variables, **fm.context)
+            header=header_comment(tpl, what, command, "//"), variables=fm.variables, **fm.context)
     c_files = sorted(n for n in sources if n.endswith(".c"))
     body = "".join(f"{k}\n{v}" for k, v in sorted(sources.items()))
     files = {f"sources/{k}": v for k, v in sources.items()}

@@ -16,6 +16,7 @@ starts with an underscore, which a topology name never does.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import tempfile
@@ -120,7 +121,7 @@ class _NumPy(NumPyPrinter):
         return f"_phi2({self._print(expr.args[0])})"
 
 
-class _C(C99CodePrinter):
+class CPrinter(C99CodePrinter):
     def __init__(self, struct: str | None = None, names: tuple[str, ...] = (),
                  field=c_name) -> None:
         super().__init__()
@@ -241,7 +242,10 @@ def affine_parts(name: str, outputs: dict[str, sp.Expr], variables: tuple[sp.Sym
     return parts
 
 
-def _environment() -> jinja2.Environment:
+@functools.lru_cache(maxsize=1)
+def environment() -> jinja2.Environment:
+    """The templates' Jinja2 environment, built once (its templates are compiled once per
+    process: a derivation renders a dozen)."""
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("gearsym.codegen", "templates"), keep_trailing_newline=True,
         trim_blocks=True, lstrip_blocks=True, undefined=jinja2.StrictUndefined,
@@ -256,7 +260,7 @@ def _environment() -> jinja2.Environment:
     return env
 
 
-def _header(template: str, what: str, command: str, comment: str) -> str:
+def header_comment(template: str, what: str, command: str, comment: str) -> str:
     text = DO_NOT_EDIT.format(what=what, template=template, command=command)
     return f"{comment} " + (c_text(text) if comment == "//" else py_text(text))
 
@@ -376,10 +380,11 @@ def _cform_functions(printer) -> list[Function]:
 
 def render_cform() -> str:
     """``generated/cform.py``: the generic C-form theorem functions, NumPy."""
-    env = _environment()
+    env = environment()
     tpl = "cform.py.j2"
     return env.get_template(tpl).render(
-        header=_header(tpl, "gearsym.theorems (the generic C-form)", REGENERATE_BUILTINS, "#"),
+        header=header_comment(tpl, "gearsym.theorems (the generic C-form)",
+                              REGENERATE_BUILTINS, "#"),
         functions=_cform_functions(_NumPy()), units=_STATE_UNITS,
         constants=[str(s) for s in theorems.CONSTANTS],
         conditions=[(cd.name, cd.meaning) for cd in theorems.theorems().conditions],
@@ -387,7 +392,7 @@ def render_cform() -> str:
 
 
 def _cform_c_context() -> dict:
-    cform = {f.name: f for f in _cform_functions(_C())}
+    cform = {f.name: f for f in _cform_functions(CPrinter())}
     return {"cform": cform, "constants": [str(s) for s in theorems.CONSTANTS],
             "cidx": {cd.name: i for i, cd in enumerate(theorems.theorems().conditions)},
             "conditions": [(cd.name, cd.meaning) for cd in theorems.theorems().conditions],
@@ -397,13 +402,13 @@ def _cform_c_context() -> dict:
 def render_cform_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:
     """``gearsym_cform.h`` and ``gearsym_cform.c``: the generic C-form functions in C99,
     shared by every architecture (the runtime's Theorem 1 and 3 checks call them)."""
-    env = _environment()
+    env = environment()
     what = "gearsym.theorems (the generic C-form)"
     ctx = _cform_c_context()
     h = env.get_template("cform.h.j2").render(
-        header=_header("cform.h.j2", what, command, "//"), **ctx)
+        header=header_comment("cform.h.j2", what, command, "//"), **ctx)
     c = env.get_template("cform.c.j2").render(
-        header=_header("cform.c.j2", what, command, "//"), **ctx)
+        header=header_comment("cform.c.j2", what, command, "//"), **ctx)
     return h, c
 
 
@@ -468,10 +473,10 @@ def _vehicle_functions(printer, affine: bool = False) -> list[Function]:
 def render_vehicle() -> str:
     """``generated/vehicle.py``: road load and wheel load torque (section 2.1) and the
     latter's exact gain in the acceleration, NumPy."""
-    env = _environment()
+    env = environment()
     tpl = "vehicle.py.j2"
     return env.get_template(tpl).render(
-        header=_header(tpl, "gearsym.driveline", REGENERATE_BUILTINS, "#"),
+        header=header_comment(tpl, "gearsym.driveline", REGENERATE_BUILTINS, "#"),
         functions=_vehicle_functions(_NumPy(), affine=True), units=_VEHICLE_UNITS)
 
 
@@ -479,20 +484,20 @@ def render_vehicle_c(command: str = REGENERATE_BUILTINS) -> tuple[str, str]:
     """``gearsym_vehicle.h`` and ``gearsym_vehicle.c``: the same SymPy expressions as
     ``generated/vehicle.py`` (road load Eq:forces, wheel load Definition 1) in C99, on a
     ``gearsym_vehicle`` struct of the vehicle's parameters."""
-    env = _environment()
+    env = environment()
     what = "gearsym.driveline"
-    printer = _C("veh", VEHICLE_FIELDS, field=lambda name: name)
+    printer = CPrinter("veh", VEHICLE_FIELDS, field=lambda name: name)
     fns = _vehicle_functions(printer, affine=True)
     fields = [(n, _VEHICLE_UNITS[n]) for n in VEHICLE_FIELDS]
     ctx = {"functions": fns, "fields": fields, "units": _VEHICLE_UNITS}
     h = env.get_template("vehicle.h.j2").render(
-        header=_header("vehicle.h.j2", what, command, "//"), **ctx)
+        header=header_comment("vehicle.h.j2", what, command, "//"), **ctx)
     c = env.get_template("vehicle.c.j2").render(
-        header=_header("vehicle.c.j2", what, command, "//"), **ctx)
+        header=header_comment("vehicle.c.j2", what, command, "//"), **ctx)
     return h, c
 
 
-def _parameter_units(top: Topology) -> dict[str, str]:
+def parameter_units(top: Topology) -> dict[str, str]:
     """What each parameter is, from where the topology uses it."""
     uses: dict[str, list[str]] = {n: [] for n in top.parameters}
 
@@ -567,7 +572,7 @@ def _arch_context(top: Topology, printer_for, rename=None) -> dict:
                       "ratio (not zero) and the final drive (positive).",
                       _rule_values(top), params, printer_for(), used_only=True, rename=rename)
     return {
-        "units": _parameter_units(top),
+        "units": parameter_units(top),
         "name": top.name, "module": module_name(top.name), "title": top.title,
         "parameters": [(n, float(v)) for n, v in top.parameters.items()],
         "gears": [(g.name, list(g.engaged)) for g in an.gears],
@@ -581,21 +586,21 @@ def render_numpy(top: Topology, command: str) -> str:
     tpl = "arch.py.j2"
     names = {n: python_name(n) for n in top.parameters}
     ctx = _arch_context(top, lambda: _NumPy(names), rename=names.get)
-    return _environment().get_template(tpl).render(
-        header=_header(tpl, f"topology '{top.name}'", command, "#"), **ctx)
+    return environment().get_template(tpl).render(
+        header=header_comment(tpl, f"topology '{top.name}'", command, "#"), **ctx)
 
 
 def render_c(top: Topology, command: str) -> tuple[str, str]:
     """``<name>.h`` and ``<name>.c``: parameters, defaults and the C-form constants of every
     shift in C99; the checks are the runtime's (``gearsym_runtime.h``)."""
     names = tuple(top.parameters)
-    ctx = _arch_context(top, lambda: _C("p", names))
-    env = _environment()
+    ctx = _arch_context(top, lambda: CPrinter("p", names))
+    env = environment()
     what = f"topology '{top.name}'"
     h = env.get_template("arch.h.j2").render(
-        header=_header("arch.h.j2", what, command, "//"), **ctx)
+        header=header_comment("arch.h.j2", what, command, "//"), **ctx)
     c = env.get_template("arch.c.j2").render(
-        header=_header("arch.c.j2", what, command, "//"), **ctx)
+        header=header_comment("arch.c.j2", what, command, "//"), **ctx)
     return h, c
 
 
@@ -651,6 +656,6 @@ def builtin_files(tops: list[Topology]) -> dict[str, str]:
 def render_init(names: list[str]) -> str:
     """``generated/__init__.py``: the package that ships the generated modules."""
     tpl = "init.py.j2"
-    return _environment().get_template(tpl).render(
-        header=_header(tpl, "the built-in topologies", REGENERATE_BUILTINS, "#"),
+    return environment().get_template(tpl).render(
+        header=header_comment(tpl, "the built-in topologies", REGENERATE_BUILTINS, "#"),
         modules=[(n, module_name(n)) for n in names])

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .map_figure import _edges, _pyplot
+from .map_figure import cell_edges, pyplot
 
 
 def least_jerk_figure(m, levels: tuple[float, ...] = (2.0, 5.0, 10.0),
@@ -16,10 +16,10 @@ def least_jerk_figure(m, levels: tuple[float, ...] = (2.0, 5.0, 10.0),
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
-    plt = _pyplot()
+    plt = pyplot()
     z = np.asarray(m.fields["least_jerk_mps3"], float)
     x, y = m.speed_kmh, m.values
-    ex, ey = _edges(x), _edges(y)
+    ex, ey = cell_edges(x), cell_edges(y)
     fig, ax = plt.subplots(figsize=(10.0, 5.4), dpi=110)
     top = max(float(np.nanmax(z)) if np.isfinite(z).any() else 0.0, levels[-1] * 1.5)
     bounds = [0.0, *levels, top]

@@ -53,7 +53,7 @@ def colours(bindings=None) -> dict[str, str]:
     return out
 
 
-def _edges(v: np.ndarray) -> np.ndarray:
+def cell_edges(v: np.ndarray) -> np.ndarray:
     """Cell edges around the grid values (the values at the cells' centres)."""
     if len(v) == 1:
         return np.array([v[0] - 0.5, v[0] + 0.5])
@@ -84,7 +84,7 @@ PAPER_ARCHITECTURES = ("dct", "dct-owc", "dbt", "dbt-owc")
 PAPER_SHIFTS = ("1:2", "2:1")
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -100,7 +100,7 @@ def map_figure(m, title: str | None = None):
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    plt = _pyplot()
+    plt = pyplot()
     f = m.fields
     feas = f["feasible"]
     from ..numeric.envelope import BINDINGS
@@ -118,7 +118,7 @@ def map_figure(m, title: str | None = None):
         code[keys == k] = i
     fig, ax = plt.subplots(figsize=(10.0, 5.4), dpi=110)
     x, y = m.speed_kmh, m.values
-    ex, ey = _edges(x), _edges(y)
+    ex, ey = cell_edges(x), cell_edges(y)
 
     cmap = ListedColormap([_colour(k, table) for k in names])
     ax.pcolormesh(ex, ey, code.T, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
@@ -180,7 +180,7 @@ def _paper_scenarios_apply(m) -> bool:
 def sweep_figure(result: dict):
     """Coverage of each design against each varied parameter (one panel per parameter; with
     two parameters, a coverage map)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = result["varied"]
     designs = result["designs"]
     cov = np.array([d["coverage"] for d in designs])
@@ -191,7 +191,7 @@ def sweep_figure(result: dict):
         for d, c in zip(designs, cov):
             grid[ys.index(d["params"][names[1]]), xs.index(d["params"][names[0]])] = c
         fig, ax = plt.subplots(figsize=(6.5, 5.0), dpi=110)
-        im = ax.pcolormesh(_edges(np.array(xs)), _edges(np.array(ys)), 100 * grid,
+        im = ax.pcolormesh(cell_edges(np.array(xs)), cell_edges(np.array(ys)), 100 * grid,
                            cmap="viridis", shading="flat")
         if grid.size <= 400:
             for (r, c), val in np.ndenumerate(grid):
@@ -216,7 +216,7 @@ def sweep_figure(result: dict):
 
 def save(fig, folder: Path, name: str) -> list[Path]:
     """Write NAME.png and NAME.svg and close the figure."""
-    plt = _pyplot()
+    plt = pyplot()
     paths = [folder / f"{name}.png", folder / f"{name}.svg"]
     from .. import outputs
 
