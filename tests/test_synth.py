@@ -26,6 +26,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_synth_fit import solve_file  # tomllib and scipy's null space, the laws in the test
 
 from gearsym.cli import main
 from gearsym.synth.canonical import structural_key
@@ -86,8 +87,20 @@ def brute_force(types, k, forward, reverse=False, free_input=True, housing=True,
     elements tried as a gear, every ordered choice of gears tried as a gear list."""
     n = len(types)
     betas = [Fraction(str(b)) for b in (betas or DEFAULT_BETAS[:n])]
-    members = [(i, m) for i in range(n) for m in range(3)]
     out = []
+    for names, fixed, inp, outp in _brute_layouts(n, free_input, housing):
+        out += _brute_layout(types, betas, names, fixed, inp, outp, k, forward, reverse)
+        key = (types, k, forward, reverse, free_input, housing)
+        n_lay, n_raw = RAW.get(key, (0, 0))
+        e = len(names) * (len(names) - 1) // 2 + len(names) - 2
+        RAW[key] = (n_lay + 1, n_raw + comb(e, k))
+    return out
+
+
+def _brute_layouts(n, free_input=True, housing=True):
+    """Every labelled layout: (shaft names, members on the housing, input, output), the
+    members joined by restricted-growth labels."""
+    members = [(i, m) for i in range(n) for m in range(3)]
 
     def labelings(j, labels, top):
         if j == len(members):
@@ -113,13 +126,7 @@ def brute_force(types, k, forward, reverse=False, free_input=True, housing=True,
                 for inp, outp in product(names, names):
                     if inp == outp or outp == FREE or (free and inp != FREE):
                         continue
-                    out += _brute_layout(types, betas, names, fixed, inp, outp, k, forward,
-                                         reverse)
-                    key = (types, k, forward, reverse, free_input, housing)
-                    n_lay, n_raw = RAW.get(key, (0, 0))
-                    e = len(names) * (len(names) - 1) // 2 + len(names) - 2
-                    RAW[key] = (n_lay + 1, n_raw + comb(e, k))
-    return out
+                    yield names, fixed, inp, outp
 
 
 def _reduced(types, betas, names, fixed, G):
@@ -213,7 +220,7 @@ def _ours(result_candidates):
 
         def code(e, names=names):
             return ("C", frozenset((names[e[1]], names[e[2]]))) if e[0] == "C" \
-                else ("B", names[e[1]])
+                else (e[0], names[e[1]])
 
         elems = [code(e) for e in c.elements]
         out.add(((frozenset(names), lay.housing, names[lay.input], names[lay.output]),
@@ -547,7 +554,7 @@ def test_cli_writes_files_and_counts(tmp_path, capsys):
     assert (tmp_path / "a" / "survivors.csv").read_text().count("\n") == 1 + 8
 
 
-@pytest.mark.parametrize("bad", [["--sets", "3"], ["--elements", "6"], ["--beta", "2"],
+@pytest.mark.parametrize("bad", [["--sets", "4"], ["--elements", "7"], ["--beta", "2"],
                                  ["--double-pinion", "2", "--sets", "1"]])
 def test_bad_options_exit_2(bad, tmp_path, capsys):
     assert main(["synth", "--out", str(tmp_path), "--quiet", *bad]) == 2
@@ -640,3 +647,267 @@ def test_simpson_class_is_a_survivor():
     space = Space((SIMPLE, SIMPLE), 4, 3, reverse=True)
     kkey = kinematic_key(layout, elements, gears, sample_betas(space.types, KEY_SAMPLES))
     assert sum(s.kkey == kkey for s in _run(space).survivors) == 1
+
+
+# ------------------------------------------------------------------ three sets
+THREE = Space((SIMPLE,) * 3, 2, 2, free_input=False, housing=False)
+
+
+def _layout_of(lay) -> tuple:
+    """A layout of ours in the brute force's form."""
+    names = [s if s else FREE for s in lay.shafts]
+    return frozenset(names), lay.housing, names[lay.input], names[lay.output]
+
+
+@functools.cache
+def _three_orbits():
+    from gearsym.synth.space import layout_orbits
+
+    return list(layout_orbits(THREE))
+
+
+def _images(lay, images):
+    from gearsym.synth.space import renumbered
+
+    return [_layout_of(renumbered(lay, p)) for p in images]
+
+
+@pytest.mark.full
+def test_three_set_layout_classes_cover_every_labelled_layout_once():
+    """Three simple sets: the layouts screened (one per class of set renumberings) and their
+    renumbered images are exactly the brute force's labelled layouts, each once."""
+    images = [x for lay, ims in _three_orbits() for x in _images(lay, ims)]
+    brute = [(frozenset(names), fixed, inp, outp)
+             for names, fixed, inp, outp in _brute_layouts(3, False, False)]
+    assert len(images) == len(brute) == len(set(brute))
+    assert set(images) == set(brute)
+    assert len(_three_orbits()) < len(brute) / 5          # the classes are mostly of six
+
+
+def _three_sample(space, count, seed):
+    """Our labelled candidates and the brute force's on a seeded sample of layout classes
+    (every labelled layout of each class)."""
+    from gearsym.synth.run import screen_layout
+
+    rng = random.Random(seed)
+    orbits = _three_orbits()
+    betas = [Fraction(str(b)) for b in DEFAULT_BETAS[:3]]
+    ours, brute = [], []
+    for lay, images in rng.sample(orbits, count):
+        ours += screen_layout(lay, space, DEFAULT_BETAS[:3], None, images)
+        for names, fixed, inp, outp in _images(lay, images):
+            brute += _brute_layout(space.types, betas, sorted(names, key=str), fixed, inp,
+                                   outp, space.elements, space.forward, space.reverse)
+    return ours, brute
+
+
+@pytest.mark.parametrize("space,count", [(THREE, 25),
+                                         (Space((SIMPLE,) * 3, 3, 3, free_input=False,
+                                                housing=False), 2)])
+def test_three_set_sample_equals_brute_force(space, count):
+    """A seeded sample of three-set layout classes: the candidates of every labelled layout
+    of each class (the screen's renumbered images, gear order at the renumbered nominal set
+    ratios) are the brute force's, with the same ratios."""
+    ours, brute = _three_sample(space, count, 3)
+    assert brute                                          # the sample is not vacuous
+    assert _ours(ours) == {x[:3] for x in brute}
+    ratios = {x[:3]: x[3] for x in brute}
+    for c in ours:
+        assert c.ratios == pytest.approx([float(x) for x in ratios[next(iter(_ours([c])))]],
+                                         rel=1e-9)
+
+
+@pytest.mark.full
+def test_three_set_big_sample_equals_brute_force():
+    for space, count in ((THREE, 1500), (Space((SIMPLE,) * 3, 3, 3, free_input=False,
+                                               housing=False), 60)):
+        ours, brute = _three_sample(space, count, 5)
+        assert _ours(ours) == {x[:3] for x in brute}
+
+
+@functools.cache
+def _three_pool():
+    ours, _ = _three_sample(THREE, 25, 11)
+    return ours
+
+
+@settings(derandomize=True, max_examples=60, deadline=None)
+@given(st.data())
+def test_three_set_canonical_form_against_networkx(data):
+    """Three sets: the key of a relabelled copy is the candidate's, and two candidates have
+    the same key exactly when networkx finds the brute force's graphs isomorphic (pairs
+    from the pool, which holds renumbered images of each layout, or a relabelled copy)."""
+    pool = _three_pool()
+    i = data.draw(st.integers(0, len(pool) - 1))
+    a = pool[i]
+    if data.draw(st.booleans()):
+        layout, elements, gears = _relabel(a, random.Random(data.draw(st.integers(0, 2**32))))
+        b = SimpleNamespace(layout=layout, elements=elements, gears=gears)
+    else:
+        b = pool[data.draw(st.integers(0, len(pool) - 1))]
+    (ka,), (kb,) = _ours([a]), _ours([b])
+    TYPES.clear()
+    TYPES.update(dict.fromkeys(range(3), SIMPLE))
+    match = nx.algorithms.isomorphism.categorical_node_match("t", None)
+    assert (structural_key(a.layout, a.elements, a.gears)
+            == structural_key(b.layout, b.elements, b.gears)) == \
+        nx.is_isomorphic(_graph((*ka, None)), _graph((*kb, None)), node_match=match)
+
+
+def test_three_set_pool_has_duplicates():
+    keys = [structural_key(c.layout, c.elements, c.gears) for c in _three_pool()]
+    assert 1 < len(set(keys)) < len(keys)
+
+
+# ------------------------------------------------------------------ one-way brakes
+def _speeds(types, betas, names, fixed, G, inp):
+    """Each shaft's speed with the elements ``G`` locked, the input at 1 (exact); None when
+    they do not leave one degree of freedom moving the input."""
+    red = _reduced(types, betas, names, fixed, G)
+    if red is None:
+        return None
+    rows, group_of = red
+    rank, null = _rank_null([[Fraction(x) for x in r] for r in rows], len(rows[0]))
+    if len(null) != 1 or group_of[inp] is None or null[0][group_of[inp]] == 0:
+        return None
+    v = null[0]
+    return {s: (0 if group_of[s] is None else v[group_of[s]] / v[group_of[inp]])
+            for s in names}
+
+
+def _one_way_able(types, betas, cand, forward):
+    """The brakes of a brute-force candidate that may be one-way (docs/synthesis.md): every
+    gear engaging it forward and, released with the output held, turning its shaft
+    backwards (its locking direction: slip = -w > 0 is what it stops); every other gear
+    turning it forwards (freewheeling); released in some upshift."""
+    (names, fixed, inp, outp), K, gears, _ = cand
+    names = sorted(names, key=str)
+    able = []
+    for e in K:
+        if e[0] != "B":
+            continue
+        engaged = [j for j, G in enumerate(gears) if e in G]
+        if any(j >= forward for j in engaged) or \
+                not any(j + 1 < forward and j + 1 not in engaged for j in engaged):
+            continue
+        ok = True
+        for j, G in enumerate(gears):
+            if j in engaged:
+                w = _speeds(types, betas, names, fixed,
+                            [x for x in G if x != e] + [("B", outp)], inp)
+                ok = ok and w is not None and w[e[1]] < 0
+            else:
+                w = _speeds(types, betas, names, fixed, list(G), inp)
+                ok = ok and w is not None and w[e[1]] > 0
+        if ok:
+            able.append(e)
+    return able
+
+
+def _brute_variants(brute, types, forward):
+    """The brute force's candidates and their one-way variants (every non-empty subset of
+    the brakes that may be one-way made kind F)."""
+    betas = [Fraction(str(b)) for b in DEFAULT_BETAS[:len(types)]]
+    out = []
+    for cand in brute:
+        lay, K, gears, ratios = cand
+        able = _one_way_able(types, betas, cand, forward)
+        for n in range(len(able) + 1):
+            for chosen in combinations(able, n):
+                swap = {e: ("F", e[1]) for e in chosen}
+                out.append((lay, frozenset(swap.get(e, e) for e in K),
+                            tuple(frozenset(swap.get(e, e) for e in G) for G in gears),
+                            ratios))
+    return out
+
+
+ONE_WAY = [Space((SIMPLE,), 2, 2, one_way=True), Space((SIMPLE,), 3, 3, one_way=True),
+           Space((SIMPLE,), 4, 2, reverse=True, one_way=True),
+           Space((SIMPLE, SIMPLE), 2, 2, free_input=False, housing=False, one_way=True)]
+
+
+@pytest.mark.parametrize("space", ONE_WAY, ids=["1s2e", "1s3e", "1s4eR", "2s2e"])
+def test_one_way_counts_equal_brute_force(space):
+    """With one-way variants: the labelled candidates (variants included) are the brute
+    force's, the structural classes networkx's (a one-way brake typed apart)."""
+    brute = brute_force(space.types, space.elements, space.forward, space.reverse,
+                        space.free_input, space.housing)
+    variants = _brute_variants(brute, space.types, space.forward)
+    r = _run(space)
+    assert r.counts["valid"] == len(variants)
+    assert r.counts["one_way_variants"] == len(variants) - len(brute)
+    assert r.counts["valid_structures"] == len({x[:2] for x in brute})
+    assert _ours(_labelled(space)) == {x[:3] for x in variants}
+    assert r.counts["structurally_unique"] == _structural_classes(variants, space.types)
+
+
+def test_one_way_hand_count_one_set():
+    """One simple set, two elements, two forward gears: a one-way brake can hold the reaction
+    member of first gear when first gear is the held-member gear above the direct one: ring
+    held (sun in, carrier out, 1 + b) or sun held (ring in, carrier out, (1 + b)/b); locked
+    in second gear every member turns with the input (it freewheels), and with the carrier
+    held the held member would turn backwards (-1/b, -b: it locks). Each with 3 clutches:
+    6 variants, 2 more kinematic classes ({1 + b, 1} and {(1 + b)/b, 1}, first gear on a
+    one-way brake)."""
+    r = _run(ONE_WAY[0])
+    assert r.counts["one_way_variants"] == 6
+    assert r.counts["kinematically_unique"] == 4 + 2
+    b = DEFAULT_BETAS[0]
+    firsts = sorted(c.ratios[0] for c in r.survivors if any(e[0] == "F" for e in c.elements))
+    assert firsts == pytest.approx(sorted([1 + b, (1 + b) / b]), rel=1e-12)
+
+
+def test_one_way_files_give_the_screens_ratios(tmp_path):
+    """Every survivor with a one-way brake (two sets): its file names them one-way-brake,
+    an independent null-space solve of the file (tomllib, the format page's laws) gives the
+    screen's ratios, and for a few `gearsym ratios` (every shift derived: the file loads)
+    gives them too."""
+    import tomllib
+
+    r = _run(ONE_WAY[3])
+    ow = [c for c in r.survivors if any(e[0] == "F" for e in c.elements)]
+    assert ow
+    for i, c in enumerate(ow):
+        text = to_toml(c, f"ow{i}")
+        kinds = [e["kind"] for e in tomllib.loads(text)["elements"].values()]
+        assert kinds.count("one-way-brake") == sum(e[0] == "F" for e in c.elements)
+        got = solve_file(text)
+        assert [got[n] for n in c.names] == pytest.approx(list(c.ratios), rel=1e-9)
+        if i % max(1, len(ow) // 3) == 0:
+            path = tmp_path / f"ow{i}.toml"
+            path.write_text(text, encoding="utf-8")
+            theirs = _ratios_json(path)
+            assert [theirs[n] for n in c.names] == pytest.approx(list(c.ratios), rel=1e-9)
+
+
+def test_three_set_files_give_the_screens_ratios(tmp_path):
+    """Three sets: the files of a sample of candidates, solved independently, give the
+    screen's ratios; one through `gearsym ratios`."""
+    pool = _three_pool()
+    for i, c in enumerate(pool[::max(1, len(pool) // 25)]):
+        text = to_toml(c, f"t{i}")
+        got = solve_file(text)
+        assert [got[n] for n in c.names] == pytest.approx(list(c.ratios), rel=1e-9)
+    path = tmp_path / "t.toml"
+    path.write_text(to_toml(pool[0], "t"), encoding="utf-8")
+    assert list(_ratios_json(path).values()) == pytest.approx(list(pool[0].ratios), rel=1e-9)
+
+
+def test_verify_same_confirms_sampled_merges(tmp_path, capsys):
+    """`--verify-same`: gearsym same confirms the sampled structural merges and the exact
+    ratio functions the kinematic ones (the numeric key decided no false merge)."""
+    assert main(["synth", "--sets", "1", "--elements", "2", "--forward", "2", "--one-way",
+                 "--quiet", "--format", "json", "--verify-same", "3",
+                 "--out", str(tmp_path)]) == 0
+    checks = json.loads(capsys.readouterr().out)["same_checks"]
+    assert checks["kinematic"]["checked"] == 3 == checks["kinematic"]["confirmed"]
+    assert checks["merges"]["kinematic"] == 22 - 6
+
+
+def test_max_subsets_refuses_with_the_estimate(tmp_path, capsys):
+    """A space over --max-subsets: exit 2, one paragraph with the estimate, nothing run."""
+    assert main(["synth", "--sets", "2", "--elements", "3", "--forward", "3", "--quiet",
+                 "--max-subsets", "1000", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("gearsym: error:") and "Traceback" not in err
+    assert "gear subsets" in err and "--max-subsets" in err

@@ -58,6 +58,8 @@ def _targets(args: argparse.Namespace):
                    progressive=args.progressive, ring_sun=ring_sun)
 
 
+DEFAULT_MAX_SUBSETS = 3e7     # about 10 min of CPU for the screen alone
+
 RANK_COLUMNS = ("rank", "name", "pareto", "coverage", "spread", "step_unevenness",
                 "elements", "max_slip_per_input", "ratios", "set_ratios", "coverage_by_shift",
                 "file")
@@ -111,26 +113,40 @@ def _grid_axis(text: str, option: str, bounds):
     return _values(text, option, bounds)
 
 
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
 def cmd_synth(args: argparse.Namespace) -> None:
-    from .synth.run import run
+    from .synth.run import SUBSETS_PER_SECOND, plan, run
     from .synth.space import DOUBLE, SIMPLE, Space
     from .synth.toml_out import to_toml
     from .validate import output_folder
 
-    if not 1 <= args.sets <= 2:
-        raise GearsymError(f"--sets {args.sets}: this version enumerates 1 or 2 planetary "
+    if not 1 <= args.sets <= 3:
+        raise GearsymError(f"--sets {args.sets}: this version enumerates 1 to 3 planetary "
                            "sets.")
     if not 0 <= args.double_pinion <= args.sets:
         raise GearsymError(f"--double-pinion {args.double_pinion}: between 0 and --sets "
                            f"({args.sets}).")
-    if not 2 <= args.elements <= 4:
-        raise GearsymError(f"--elements {args.elements}: this version places 2 to 4 shift "
+    if not 2 <= args.elements <= 6:
+        raise GearsymError(f"--elements {args.elements}: this version places 2 to 6 shift "
                            "elements.")
+    if args.max_subsets < 0:
+        raise GearsymError(f"--max-subsets {args.max_subsets}: not negative.")
+    if args.verify_same is not None and args.verify_same < 1:
+        raise GearsymError(f"--verify-same {args.verify_same}: at least 1 merge of each "
+                           "kind.")
     if not 2 <= args.forward <= 2 ** args.elements:
         raise GearsymError(f"--forward {args.forward}: at least 2 forward gears.")
     types = (SIMPLE,) * (args.sets - args.double_pinion) + (DOUBLE,) * args.double_pinion
     space = Space(types, args.elements, args.forward, args.reverse,
-                  free_input=not args.no_free_input, housing=not args.no_housing)
+                  free_input=not args.no_free_input, housing=not args.no_housing,
+                  one_way=args.one_way)
     betas = _betas(args.beta, args.sets)
     targets = _targets(args)
     if args.rank:
@@ -166,17 +182,44 @@ def cmd_synth(args: argparse.Namespace) -> None:
             return isomorphic(typed_graph(a.layout, a.elements, a.gears),
                               typed_graph(b.layout, b.elements, b.gears))
 
+    if args.verify_same is not None:
+        try:
+            import networkx  # noqa: F401
+        except ImportError:
+            raise GearsymError("--verify-same needs networkx; install the synth extra: "
+                               "pip install 'gearsym[synth]'.") from None
+    start = time.monotonic()
+    layouts_plan = plan(space, betas)
+    estimate = layouts_plan.subsets / SUBSETS_PER_SECOND
+    if layouts_plan.subsets > args.max_subsets:
+        raise GearsymError(
+            f"the space is too big for --max-subsets {args.max_subsets:g}: its screen solves "
+            f"{layouts_plan.subsets:.3g} gear subsets on {len(layouts_plan.orbits)} layouts "
+            f"(one per class of set renumberings; {layouts_plan.labelled_layouts} labelled), "
+            f"about {_duration(estimate)} of CPU at {SUBSETS_PER_SECOND:.0e} subsets a second, "
+            "before the gear lists; raise --max-subsets to run it anyway.")
+    if not args.quiet:
+        print(f"synth: {len(layouts_plan.orbits)} layouts to screen "
+              f"({layouts_plan.labelled_layouts} labelled), {layouts_plan.subsets:.3g} gear "
+              f"subsets, about {_duration(estimate)} of CPU for the screen",
+              file=sys.stderr, flush=True)
     step = [0.0]
 
     def progress(done: int, total: int, valid: int) -> None:
         now = time.monotonic()
         if not args.quiet and (done == total or now - step[0] > 1.0):
             step[0] = now
-            print(f"synth: {done}/{total} layouts screened, {valid} valid candidates",
-                  file=sys.stderr, flush=True)
+            print(f"synth: {done}/{total} layouts screened, {valid} valid candidates "
+                  f"({now - start:.0f} s)", file=sys.stderr, flush=True)
 
-    start = time.monotonic()
-    result = run(space, betas, progress, verify)
+    result = run(space, betas, progress, verify, layouts_plan,
+                 merge_sample=args.verify_same or 0)
+    same_checks = None
+    if args.verify_same is not None:
+        from .synth.confirm import confirm
+
+        same_checks = confirm(result.structural_merges, result.kinematic_merges, space.types)
+        same_checks["merges"] = result.merges
     rejected = []
     if targets.active:
         from .synth.run import apply_targets
@@ -193,6 +236,7 @@ def cmd_synth(args: argparse.Namespace) -> None:
     options = {"sets": args.sets, "double_pinion": args.double_pinion,
                "elements": args.elements, "forward": args.forward, "reverse": args.reverse,
                "free_input": space.free_input, "housing": space.housing,
+               "one_way": space.one_way,
                "set_ratios": list(result.betas)}
     from .synth.run import WHY
 
@@ -209,6 +253,8 @@ def cmd_synth(args: argparse.Namespace) -> None:
               "survivors": survivors}
     if targets.active:
         report["rejected_by_targets"] = rejected
+    if same_checks is not None:
+        report["same_checks"] = same_checks
     if args.rank:
         report["ranking"] = _rank(args, result, survivors, out)
         result.counts["ranked"] = len(report["ranking"]["table"])
@@ -228,9 +274,9 @@ def cmd_synth(args: argparse.Namespace) -> None:
     print(f"search space: {args.sets} set(s) ({args.double_pinion} double-pinion), "
           f"{args.elements} elements, {args.forward} forward gear(s)"
           f"{' and a reverse' if args.reverse else ''}")
-    for key in ("layouts", "raw", "valid", "valid_structures", "structurally_unique",
-                "structurally_unique_structures", "kinematically_unique", "meeting_targets",
-                "ranked"):
+    for key in ("layouts", "layout_orbits", "raw", "valid", "one_way_variants",
+                "valid_structures", "structurally_unique", "structurally_unique_structures",
+                "kinematically_unique", "meeting_targets", "ranked"):
         if key in c:
             print(f"  {key.replace('_', ' ')}: {c[key]}")
     print("raw structures discarded:")
@@ -242,6 +288,12 @@ def cmd_synth(args: argparse.Namespace) -> None:
         for d in discarded:
             if "candidates" in d and d["candidates"]:
                 print(f"  {d['candidates']}: {d['why']}")
+    if same_checks is not None:
+        st, kn = same_checks["structural"], same_checks["kinematic"]
+        print(f"gearsym same confirmed {st['confirmed']} of {st['checked']} sampled structural "
+              f"merges (of {result.merges['structural']}); exact ratio functions confirmed "
+              f"{kn['confirmed']} of {kn['checked']} sampled kinematic merges (of "
+              f"{result.merges['kinematic']}), {kn['same_gearbox']} of them the same gearbox")
     print(f"wrote {len(survivors)} topology files, synth.json and survivors.csv to {out}/ "
           f"({seconds:.1f} s)")
     if args.rank:
@@ -257,7 +309,7 @@ def cmd_synth(args: argparse.Namespace) -> None:
 def add_commands(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "synth", help="enumerate planetary gearboxes and screen them",
-        description="Enumerate every way to join 1 or 2 planetary sets into shafts, place "
+        description="Enumerate every way to join 1 to 3 planetary sets into shafts, place "
                     "the input, the output and the shift elements, keep those whose gears "
                     "each leave one degree of freedom with a finite non-zero ratio and "
                     "follow one another by single transitions, remove structural and "
@@ -265,17 +317,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                     "(docs/synthesis.md).",
         epilog="Example: gearsym synth --sets 2 --elements 3 --forward 3 --out synth/")
     p.add_argument("--sets", type=int, default=2, metavar="N",
-                   help="planetary sets, 1 or 2 (default 2)")
+                   help="planetary sets, 1 to 3 (default 2)")
     p.add_argument("--double-pinion", type=int, default=0, metavar="M",
                    help="how many of the sets are double-pinion (default 0)")
     p.add_argument("--elements", type=int, default=3, metavar="K",
-                   help="shift elements (clutches and brakes), 2 to 4 (default 3)")
+                   help="shift elements (clutches and brakes), 2 to 6 (default 3)")
     p.add_argument("--forward", type=int, default=3, metavar="F",
                    help="forward gears wanted (default 3)")
     p.add_argument("--reverse", action="store_true", help="want one reverse gear too")
+    p.add_argument("--one-way", action="store_true",
+                   help="also every variant in which brakes that can be are one-way brakes "
+                        "(each released in an upshift, freewheeling in every later gear)")
     p.add_argument("--beta", metavar="B1,B2",
                    help="nominal ring/sun ratios of the sets, at which gear order and sign "
-                        "are decided (default 2.13,2.87)")
+                        "are decided (default 2.13,2.87,3.41)")
     p.add_argument("--first", metavar="LO:HI",
                    help="ratio target: the first gear's ratio in LO..HI (the set ratios are "
                         "fitted per candidate; those that cannot meet a target are dropped)")
@@ -312,6 +367,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="no member permanently on the housing")
     p.add_argument("--verify-structure", action="store_true",
                    help="confirm every structural duplicate by a networkx isomorphism")
+    p.add_argument("--verify-same", type=int, metavar="N",
+                   help="check a sample of N structural and N kinematic merges with gearsym "
+                        "same and exact ratio functions (SymPy); the counts go to synth.json")
+    p.add_argument("--max-subsets", type=float, default=DEFAULT_MAX_SUBSETS, metavar="N",
+                   help="refuse a space whose screen solves more gear subsets (the estimate "
+                        f"is printed; default {DEFAULT_MAX_SUBSETS:.0e})")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for the survivors' TOML, synth.json and survivors.csv")
     p.add_argument("--format", choices=("text", "json"), default="text",

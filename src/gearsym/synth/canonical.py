@@ -8,20 +8,22 @@ A type-preserving isomorphism maps each set's sun, ring and carrier to those of 
 same type, so it is fixed by a permutation of the sets: a shaft is known by its members (the
 free input shaft by its role), an element by its two ends (at most one per pair), a gear by
 its elements. The canonical form is therefore the least encoding over the permutations of
-same-type sets -- exact, and at most 3! encodings. ``typed_graph`` builds the networkx graph
+same-type sets -- exact, and at most 3! encodings (a one-way brake is an element of its own
+type, ``F``). ``typed_graph`` builds the networkx graph
 that the tests (and ``--verify-structure``) check it against with ``networkx.is_isomorphic``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 from itertools import permutations
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .screen import ratios_of
-from .space import MEMBERS, Element, Layout
+from .space import MEMBERS, Element, Layout, possible_elements
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -36,48 +38,89 @@ def set_permutations(types: Sequence[str]) -> list[tuple[int, ...]]:
             if all(order[p[i]] == types[i] for i in range(len(types)))]
 
 
-def _encode(layout: Layout, elements: Sequence[Element], gears: Sequence[Sequence[int]],
-            perm: Sequence[int]) -> tuple:
-    def shaft(i: int) -> tuple:
-        if i < 0:
-            return ("housing", tuple(sorted((perm[a], m) for a, m in layout.housing)))
+def _shaft_codes(layout: Layout, perm: Sequence[int]) -> list[tuple]:
+    """Each shaft's code under a renumbering of the sets (its role, its members); the
+    housing's last (index -1)."""
+    codes = []
+    for i, members in enumerate(layout.shafts):
         role = "in" if i == layout.input else "out" if i == layout.output else ""
-        return (role, tuple(sorted((perm[a], m) for a, m in layout.shafts[i])))
+        codes.append((role, tuple(sorted((perm[a], m) for a, m in members))))
+    codes.append(("housing", tuple(sorted((perm[a], m) for a, m in layout.housing))))
+    return codes
 
+
+@lru_cache(maxsize=4096)
+def _layout_encodings(layout: Layout) -> tuple[tuple[tuple, list[tuple]], ...]:
+    """The renumberings that give the least layout part of the encoding (the shafts and the
+    housing, compared first), with their shaft codes: only these can give the least
+    encoding of a candidate, usually one of them (the layout has no symmetry)."""
+    coded = []
+    for p in set_permutations(layout.types):
+        codes = _shaft_codes(layout, p)
+        coded.append(((tuple(sorted(codes[:-1])), codes[-1]), codes))
+    least = min(head for head, _ in coded)
+    return tuple((head, codes) for head, codes in coded if head == least)
+
+
+def _encode(head: tuple, codes: list[tuple], elements: Sequence[Element],
+            gears: Sequence[Sequence[int]]) -> tuple:
     def element(e: Element) -> tuple:
         kind, a, b = e
-        ends = sorted([shaft(a), shaft(b)]) if kind == "C" else [shaft(-1), shaft(a)]
+        ends = sorted([codes[a], codes[b]]) if kind == "C" else [codes[-1], codes[a]]
         return (kind, tuple(ends))
 
-    shafts = tuple(sorted(shaft(i) for i in range(len(layout.shafts))))
     elems = [element(e) for e in elements]
     gear_codes = tuple(sorted(tuple(sorted(elems[k] for k in g)) for g in gears))
-    return (tuple(sorted(layout.types)), shafts, shaft(-1), tuple(sorted(elems)), gear_codes)
+    return (*head, tuple(sorted(elems)), gear_codes)
 
 
 def structural_key(layout: Layout, elements: Sequence[Element],
                    gears: Sequence[Sequence[int]] = ()) -> tuple:
     """The canonical form: equal for two candidates exactly when their typed graphs are
     isomorphic (the gears as a set of element sets; their order is not structure)."""
-    return min(_encode(layout, elements, gears, p) for p in set_permutations(layout.types))
+    return (tuple(sorted(layout.types)),
+            min(_encode(head, codes, elements, gears)
+                for head, codes in _layout_encodings(layout)))
 
 
 def kinematic_key(layout: Layout, elements: Sequence[Element],
                   gears: Sequence[Sequence[int]], samples: np.ndarray,
                   digits: int = 9) -> tuple:
     """Equal for two candidates whose gears have the same ratios as functions of the set
-    ratios, up to a renaming of same-type sets: the least, over the permutations, of the
-    sorted tuple of each gear's ratios at the sample points (rounded to ``digits``)."""
-    subsets = np.array([list(g) for g in gears], dtype=np.intp)
+    ratios, up to a renaming of same-type sets, and engage as many one-way brakes each: the
+    least, over the permutations, of the sorted tuple of each gear's ratios at the sample
+    points (rounded to ``digits``) followed by its count of one-way brakes (so which shifts
+    release a one-way brake is part of the key)."""
+    return kinematic_keys(layout, [(elements, gears)], samples, digits)[0]
+
+
+def kinematic_keys(layout: Layout,
+                   candidates: Sequence[tuple[Sequence[Element], Sequence[Sequence[int]]]],
+                   samples: np.ndarray, digits: int = 9) -> list[tuple]:
+    """:func:`kinematic_key` of several candidates ``(elements, gears)`` on one layout, their
+    distinct gears solved in one batched SVD."""
+    universe = {e: k for k, e in enumerate(possible_elements(layout))}
+    distinct: dict[tuple[int, ...], int] = {}
+    rows = []
+    for elements, gears in candidates:
+        ids = [universe[("B" if e[0] == "F" else e[0], e[1], e[2])] for e in elements]
+        for g in gears:
+            rows.append(distinct.setdefault(tuple(sorted(ids[k] for k in g)), len(distinct)))
+    subsets = np.array(list(distinct), dtype=np.intp)
     perms = set_permutations(layout.types)
     points = np.concatenate([samples[:, list(p)] for p in perms])       # set i: column p[i]
-    table = ratios_of(layout, elements, subsets, points)               # (perms*samples, gears)
-    best = None
-    for j in range(len(perms)):
-        block = table[j * len(samples):(j + 1) * len(samples)].T       # gears x samples
-        code = tuple(sorted(tuple(float(f"{x:.{digits}g}") for x in r) for r in block))
-        best = code if best is None or code < best else best
-    return best
+    table = ratios_of(layout, list(universe), subsets, points)         # (perms*samples, gears)
+    rounded = [[float(f"{x:.{digits}g}") for x in col] for col in table.T]
+    m = len(samples)
+    out, at = [], 0
+    for elements, gears in candidates:
+        mine = rows[at:at + len(gears)]
+        at += len(gears)
+        one_way = [sum(elements[k][0] == "F" for k in g) for g in gears]
+        out.append(min(tuple(sorted((*rounded[r][j * m:(j + 1) * m], n)
+                                    for r, n in zip(mine, one_way)))
+                       for j in range(len(perms))))
+    return out
 
 
 def typed_graph(layout: Layout, elements: Sequence[Element],
@@ -102,7 +145,7 @@ def typed_graph(layout: Layout, elements: Sequence[Element],
     for k, (kind, a, b) in enumerate(elements):
         g.add_node(("element", k), t=kind)
         g.add_edge(("element", k), ("shaft", a))
-        g.add_edge(("element", k), "housing" if kind == "B" else ("shaft", b))
+        g.add_edge(("element", k), ("shaft", b) if kind == "C" else "housing")
     for j, gear in enumerate(gears):
         g.add_node(("gear", j), t="gear")
         for k in gear:
@@ -125,5 +168,5 @@ def sample_betas(types: Sequence[str], count: int, seed: int = 17) -> np.ndarray
     return rng.uniform(1.5, 4.5, size=(count, len(types)))
 
 
-__all__ = ["structural_key", "kinematic_key", "typed_graph", "isomorphic", "sample_betas",
-           "set_permutations"]
+__all__ = ["structural_key", "kinematic_key", "kinematic_keys", "typed_graph", "isomorphic",
+           "sample_betas", "set_permutations"]

@@ -6,18 +6,20 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import combinations
 from math import comb
 
 import numpy as np
 
-from .canonical import kinematic_key, sample_betas, structural_key
-from .screen import free_dof, gear_table
-from .space import Element, Layout, Space, layouts, possible_elements
+from .canonical import kinematic_keys, sample_betas, structural_key
+from .screen import free_dof, gear_table, one_way_brakes, ratios_of
+from .space import Element, Layout, Space, layout_orbits, possible_elements, renumbered
 
 DEFAULT_BETAS = (2.13, 2.87, 3.41)   # nominal ring/sun ratios of sets 1, 2, 3
 RATIO_GAP = 1e-6                     # consecutive forward ratios differ by more (relative)
 RATIO_LIMITS = (1e-6, 1e6)           # |ratio| outside: numerically a held input or output
 KEY_SAMPLES = 3                      # generic points of the kinematic key
+SUBSETS_PER_SECOND = 5e4             # the screen's rate on one core (bench/bench_synth.py)
 
 
 @dataclass
@@ -41,7 +43,8 @@ class Candidate:
 
 
 def element_name(c: Candidate, k: int) -> str:
-    """``C1``, ``C2``, ... for clutches and ``B1``, ... for brakes, by position."""
+    """``C1``, ``C2``, ... for clutches, ``B1``, ... for brakes and ``F1``, ... for one-way
+    brakes, by position."""
     kind = c.elements[k][0]
     return f"{kind}{sum(1 for e in c.elements[:k + 1] if e[0] == kind)}"
 
@@ -54,6 +57,9 @@ class Result:
     discarded: dict[str, int] = field(default_factory=dict)   # raw structures, by reason
     survivors: list[Candidate] = field(default_factory=list)
     discarded_by_targets: dict[str, int] = field(default_factory=dict)  # by fit.WHY key
+    merges: dict[str, int] = field(default_factory=dict)       # structural, kinematic
+    structural_merges: list[tuple[Candidate, Candidate]] = field(default_factory=list)
+    kinematic_merges: list[tuple[Candidate, Candidate]] = field(default_factory=list)
 
 
 def _popcount(x: int) -> int:
@@ -128,103 +134,214 @@ WHY = {GEAR_SIZE: "a gear of the layout would engage no element, or every elemen
 
 
 def screen_layout(layout: Layout, space: Space, betas: Sequence[float],
-                  why: list[str] | None = None) -> list[Candidate]:
+                  why: list[str] | None = None,
+                  images: Sequence[Sequence[int]] = ()) -> list[Candidate]:
     """Every candidate on one layout (labelled; duplicates are removed later). When the
-    layout can have none, the reason (a key of ``WHY``) is appended to ``why``."""
+    layout can have none, the reason (a key of ``WHY``) is appended to ``why``.
+
+    With ``images`` (renumberings of the sets, :func:`~gearsym.synth.space.layout_orbits`),
+    the candidates of every ``renumbered(layout, p)``, one reason per image without any:
+    the subsets are screened once (which ones are gears is generic) and only the gears'
+    ratios again at each image's set ratios (set ``i`` of ``layout`` gets ``betas[p[i]]``)."""
+    images = list(images) or [tuple(range(len(layout.types)))]
     elements = possible_elements(layout)
     size = free_dof(layout, betas) - 1          # elements a gear engages (none redundant)
     if size < 1 or size >= space.elements or len(elements) < space.elements:
         if why is not None:
-            why.append(GEAR_SIZE)
+            why += [GEAR_SIZE] * len(images)
         return []
-    subsets, ratio = gear_table(layout, elements, size, betas)
+    subsets, ratio = gear_table(layout, elements, size, [betas[i] for i in images[0]])
+    gear_rows = np.flatnonzero(np.isfinite(ratio))
+    others = np.full((len(images) - 1, len(subsets)), np.nan)
+    if len(images) > 1 and len(gear_rows):
+        others[:, gear_rows] = ratios_of(layout, elements, subsets[gear_rows],
+                                         np.array([[betas[i] for i in p] for p in images[1:]]))
+    out: list[Candidate] = []
+    for j, p in enumerate(images):
+        if j:
+            ratio = others[j - 1]
+        found = _gear_lists(layout, space, elements, subsets, ratio)
+        if isinstance(found, str):
+            if why is not None:
+                why.append(found)
+            continue
+        lay = renumbered(layout, p) if j else layout
+        for es, gs, names, rs in found:
+            out.append(Candidate(lay, es, gs, names, rs, tuple(betas)))
+            if space.one_way:
+                out += one_way_variants(out[-1], space.forward)
+    return out
+
+
+def friction(elements: Sequence[Element]) -> tuple[Element, ...]:
+    """The elements with every one-way brake a friction brake (the structure it varies)."""
+    return tuple(("B", a, b) if kind == "F" else (kind, a, b) for kind, a, b in elements)
+
+
+def one_way_variants(c: Candidate, forward: int) -> list[Candidate]:
+    """The candidate with each non-empty subset of its brakes that may be one-way
+    (:func:`~gearsym.synth.screen.one_way_brakes`) made one-way brakes (kind ``F``)."""
+    able = one_way_brakes(c.layout, c.elements, c.gears, forward, c.betas)
+    out = []
+    for n in range(1, len(able) + 1):
+        for chosen in combinations(able, n):
+            es = tuple(("F", a, b) if k in chosen else (kind, a, b)
+                       for k, (kind, a, b) in enumerate(c.elements))
+            out.append(Candidate(c.layout, es, c.gears, c.names, c.ratios, c.betas))
+    return out
+
+
+def _gear_lists(layout: Layout, space: Space, elements: Sequence[Element],
+                subsets: np.ndarray, ratio: np.ndarray) -> list[tuple] | str:
+    """The gear lists of one layout from its gear table: (elements used, gears, names,
+    ratios) each, or the reason there are none to look for."""
     lo, hi = RATIO_LIMITS
     good = np.isfinite(ratio) & (np.abs(ratio) > lo) & (np.abs(ratio) < hi)
-    masks_all = [sum(1 << int(x) for x in row) for row in subsets]
     fwd = [i for i in np.flatnonzero(good & (ratio > 0))]
     rev = [i for i in np.flatnonzero(good & (ratio < 0))]
     if len(fwd) < space.forward or (space.reverse and not rev):
-        if why is not None:
-            why.append(TOO_FEW_GEARS)
-        return []
-    fmasks = [masks_all[i] for i in fwd]
+        return TOO_FEW_GEARS
+    index = [tuple(row) for row in subsets.tolist()]
+
+    def mask(i: int) -> int:
+        return sum(1 << x for x in index[i])
+
+    fmasks = [mask(i) for i in fwd]
     fratios = [float(ratio[i]) for i in fwd]
-    rmasks = [masks_all[i] for i in rev]
+    rmasks = [mask(i) for i in rev]
     out = []
-    for chain in chains(fmasks, fratios, size, space, rmasks, len(elements)):
-        gear_masks = [fmasks[i] for i in chain[:space.forward]]
+    for chain in chains(fmasks, fratios, 0, space, rmasks, len(elements)):
+        rows = [fwd[i] for i in chain[:space.forward]]
         gear_ratios = [fratios[i] for i in chain[:space.forward]]
         names = [str(j + 1) for j in range(space.forward)]
         if space.reverse:
-            gear_masks.append(rmasks[chain[-1]])
+            rows.append(rev[chain[-1]])
             gear_ratios.append(float(ratio[rev[chain[-1]]]))
             names.append("R")
-        union = 0
-        for m in gear_masks:
-            union |= m
-        used = [b for b in range(len(elements)) if union >> b & 1]
+        used = sorted({b for r in rows for b in index[r]})
         pos = {b: j for j, b in enumerate(used)}
-        gears = tuple(tuple(pos[b] for b in used if m >> b & 1) for m in gear_masks)
-        out.append(Candidate(layout, tuple(elements[b] for b in used), gears, tuple(names),
-                             tuple(gear_ratios), tuple(betas)))
+        gears = tuple(tuple(pos[b] for b in index[r]) for r in rows)
+        out.append((tuple(elements[b] for b in used), gears, tuple(names), tuple(gear_ratios)))
     return out
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The layouts to screen (one per class of set renumberings, with the renumberings of
+    its class) and the gear subsets the screen will solve: the size of a run, known before
+    it (``--max-subsets``)."""
+
+    orbits: tuple[tuple[Layout, tuple[tuple[int, ...], ...]], ...]
+    subsets: int            # gear subsets solved by a batched SVD (one per layout class)
+    labelled_layouts: int
+
+
+def plan(space: Space, betas: Sequence[float] | None = None) -> Plan:
+    """The layouts of ``space`` and the count of gear subsets their screen solves."""
+    betas = tuple(betas if betas is not None else DEFAULT_BETAS[:space.sets])
+    orbits = tuple((lay, tuple(images)) for lay, images in layout_orbits(space))
+    subsets = 0
+    for lay, _ in orbits:
+        size = free_dof(lay, betas) - 1
+        if 1 <= size < space.elements:
+            subsets += comb(len(possible_elements(lay)), size)
+    return Plan(orbits, subsets, sum(len(images) for _, images in orbits))
+
+
+def _reservoir(sample: list, seen: int, item, size: int, rng: np.random.Generator) -> None:
+    """Keep a uniform sample of ``size`` items of a stream (``seen`` before this one)."""
+    if len(sample) < size:
+        sample.append(item)
+    else:
+        j = int(rng.integers(seen + 1))
+        if j < size:
+            sample[j] = item
 
 
 def run(space: Space, betas: Sequence[float] | None = None,
         progress: Callable[[int, int, int], None] | None = None,
-        verify: Callable[[Candidate, Candidate], bool] | None = None) -> Result:
+        verify: Callable[[Candidate, Candidate], bool] | None = None,
+        layouts_plan: Plan | None = None, merge_sample: int = 0) -> Result:
     """Enumerate the space and count every stage (docs/synthesis.md, "Stages").
 
     ``verify(a, b)`` (optional) is asked for every pair merged as structurally equal, with
     ``a`` the kept representative; it must return True (``--verify-structure`` passes the
-    networkx isomorphism)."""
+    networkx isomorphism). With ``merge_sample``, a uniform sample (fixed seed) of that many
+    structural and as many kinematic merges, ``(kept, merged)``, is kept in the result for
+    ``--verify-same``."""
     betas = tuple(betas if betas is not None else DEFAULT_BETAS[:space.sets])
     if len(betas) != space.sets:
         raise ValueError("one nominal ring/sun ratio per set")
     result = Result(space, betas)
-    all_layouts = list(layouts(space))
+    orbits = (layouts_plan or plan(space, betas)).orbits
+    rng = np.random.default_rng(17)
+    merges = 0
     raw = 0
     valid = 0
+    labelled_structures = 0
+    labelled = 0
+    one_way = 0
     structures: set[tuple] = set()
-    labelled_structures: set[tuple] = set()
     unique: dict[tuple, Candidate] = {}
     discarded = dict.fromkeys(WHY, 0)
-    for n, lay in enumerate(all_layouts):
-        elements = possible_elements(lay)
-        here = comb(len(elements), space.elements)
-        raw += here
+    for n, (lay, images) in enumerate(orbits):
+        here = comb(len(possible_elements(lay)), space.elements)
+        raw += len(images) * here
         why: list[str] = []
-        for c in screen_layout(lay, space, betas, why):
-            valid += 1
-            labelled_structures.add((n, c.elements))
+        cands = screen_layout(lay, space, betas, why, images)
+        valid += len(cands)
+        one_way += sum(any(e[0] == "F" for e in c.elements) for c in cands)
+        labelled_structures += len({(c.layout, friction(c.elements)) for c in cands})
+        for c in cands:
             c.skey = structural_key(c.layout, c.elements, c.gears)
             kept = unique.get(c.skey)
             if kept is None:
                 unique[c.skey] = c
                 structures.add(structural_key(c.layout, c.elements))
-            elif verify is not None and not verify(kept, c):
-                raise AssertionError("structural key merged two non-isomorphic candidates")
-        if why:
-            discarded[why[0]] += here
+            else:
+                if verify is not None and not verify(kept, c):
+                    raise AssertionError("structural key merged two non-isomorphic "
+                                         "candidates")
+                if merge_sample:
+                    _reservoir(result.structural_merges, merges, (kept, c), merge_sample, rng)
+                merges += 1
+        for reason in why:
+            discarded[reason] += here
+        labelled += len(images)
         if progress is not None:
-            progress(n + 1, len(all_layouts), valid)
+            progress(n + 1, len(orbits), valid)
+    structural_merges, merges = merges, 0
     samples = sample_betas(space.types, KEY_SAMPLES)
     kinematic: dict[tuple, Candidate] = {}
+    by_layout: dict[int, list[Candidate]] = {}
+    for c in unique.values():
+        by_layout.setdefault(id(c.layout), []).append(c)
+    for cands in by_layout.values():
+        keys = kinematic_keys(cands[0].layout, [(c.elements, c.gears) for c in cands], samples)
+        for c, k in zip(cands, keys):
+            c.kkey = k
     for key in sorted(unique):
         c = unique[key]
-        c.kkey = kinematic_key(c.layout, c.elements, c.gears, samples)
-        kinematic.setdefault(c.kkey, c)
+        kept = kinematic.setdefault(c.kkey, c)
+        if kept is not c:
+            if merge_sample:
+                _reservoir(result.kinematic_merges, merges, (kept, c), merge_sample, rng)
+            merges += 1
     result.counts = {
-        "layouts": len(all_layouts),
+        "layouts": labelled,
+        "layout_orbits": len(orbits),
         "raw": raw,
         "valid": valid,
-        "valid_structures": len(labelled_structures),
+        "valid_structures": labelled_structures,
         "structurally_unique": len(unique),
         "structurally_unique_structures": len(structures),
         "kinematically_unique": len(kinematic),
     }
+    result.merges = {"structural": structural_merges, "kinematic": merges}
+    if space.one_way:
+        result.counts["one_way_variants"] = one_way
     discarded[NO_GEAR_LIST] = raw - discarded[GEAR_SIZE] - discarded[TOO_FEW_GEARS] \
-        - len(labelled_structures)
+        - labelled_structures
     result.discarded = discarded
     result.survivors = [kinematic[k] for k in sorted(kinematic, key=lambda k: kinematic[k].skey)]
     return result

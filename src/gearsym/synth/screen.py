@@ -21,6 +21,7 @@ import numpy as np
 from .space import DOUBLE, Element, Layout
 
 RANK_TOL = 1e-9      # relative to the largest singular value
+CHUNK = 20000        # gear subsets per batched SVD (bounds the memory of a big layout)
 MOVE_TOL = 1e-9      # a null-vector component below this (unit vector) is "still"
 
 
@@ -65,7 +66,9 @@ def gear_table(layout: Layout, elements: Sequence[Element], size: int,
     subsets = np.array(list(combinations(range(len(elements)), size)), dtype=np.intp)
     if subsets.size == 0:
         return subsets.reshape(0, size), np.zeros(0)
-    return subsets, ratios_of(layout, elements, subsets, betas)
+    ratios = [ratios_of(layout, elements, subsets[i:i + CHUNK], betas)
+              for i in range(0, len(subsets), CHUNK)]
+    return subsets, np.concatenate(ratios)
 
 
 def ratios_of(layout: Layout, elements: Sequence[Element], subsets: np.ndarray,
@@ -90,3 +93,60 @@ def ratios_of(layout: Layout, elements: Sequence[Element], subsets: np.ndarray,
     out = np.full((P, N), np.nan)
     out[ok] = wi[ok] / wo[ok]
     return out[0] if flat else out
+
+
+def _unit_input(layout: Layout, rows: np.ndarray) -> np.ndarray | None:
+    """The speeds left by ``rows`` when they leave one degree of freedom that moves the
+    input, scaled to ``w_input = 1``; None otherwise."""
+    _, sv, vt = np.linalg.svd(rows)
+    s = len(layout.shafts)
+    rank = int((sv > RANK_TOL * max(sv[0], 1.0)).sum())
+    w = vt[-1]
+    if rank != s - 1 or abs(w[layout.input]) <= MOVE_TOL:
+        return None
+    return w / w[layout.input]
+
+
+def one_way_brakes(layout: Layout, elements: Sequence[Element],
+                   gears: Sequence[Sequence[int]], forward: int,
+                   betas: Sequence[float]) -> list[int]:
+    """The brakes of a candidate that may be one-way brakes (format page: ``shaft`` is its
+    ``b``, the housing its ``a``, so its slip is ``-w_shaft``; it carries ``T >= 0`` stuck
+    and freewheels at negative slip) with the input driven forward (``w_input > 0``):
+
+    - in every gear that does not engage it, it freewheels: ``w_shaft > 0``;
+    - every gear that engages it is a forward gear (``gears[:forward]``) in which it carries
+      a driving torque in its locking direction: released with the output held, its slip
+      rises with the input (``k > 0`` in ``slip = k (w_input - r w_output)``; by virtual
+      power its static torque is ``T_m / k``), the premise of Theorem 1;
+    - it is the off-going element of some upshift (engaged in gear i, not in i + 1).
+
+    The first two exclude it from being the on-coming element of an upshift (there it would
+    turn backwards in the gear before), so it is engaged in gears 1..i with i < forward."""
+    S = set_rows(layout, betas)
+    E = element_rows(layout, elements)
+    held_out = np.zeros((1, len(layout.shafts)))
+    held_out[0, layout.output] = 1.0
+    free = {j: _unit_input(layout, np.vstack([S, E[list(g)]])) for j, g in enumerate(gears)}
+    out = []
+    for k, (kind, a, _) in enumerate(elements):
+        if kind != "B":
+            continue
+        engaged = [j for j, g in enumerate(gears) if k in g]
+        if not any(j < forward - 1 and j + 1 not in engaged for j in engaged) or \
+                any(j >= forward for j in engaged):
+            continue
+        ok = True
+        for j, g in enumerate(gears):
+            if j in engaged:
+                rest = [x for x in g if x != k]
+                w = _unit_input(layout, np.vstack([S, E[rest], held_out]))
+                ok = w is not None and -w[a] > MOVE_TOL
+            else:
+                w = free[j]
+                ok = w is not None and w[a] > MOVE_TOL
+            if not ok:
+                break
+        if ok:
+            out.append(k)
+    return out

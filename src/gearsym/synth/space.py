@@ -8,13 +8,15 @@ An *element* is a clutch between two shafts or a brake holding one shaft to the 
 
 Everything here is combinatorics on labelled objects: sets are numbered ``0 .. n-1`` and a
 member is ``(set, m)`` with ``m`` 0 for the sun, 1 the ring, 2 the carrier. Symmetry (the
-numbering of the sets) is removed in :mod:`gearsym.synth.canonical`.
+numbering of the sets) is removed in :mod:`gearsym.synth.canonical`, and before the screen
+by :func:`layout_orbits` (one layout per class of set renumberings, with its class's size).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from itertools import permutations
 
 MEMBERS = ("sun", "ring", "carrier")
 SIMPLE, DOUBLE = "simple", "double-pinion"
@@ -32,6 +34,7 @@ class Space:
     reverse: bool = False             # one reverse gear wanted too
     free_input: bool = True           # allow an input shaft that carries no set member
     housing: bool = True              # allow one shaft permanently on the housing
+    one_way: bool = False             # also every variant with one-way brakes
 
     @property
     def sets(self) -> int:
@@ -60,7 +63,8 @@ class Layout:
         return None
 
 
-# An element: ("C", a, b) a clutch between shafts a < b, or ("B", a, -1) a brake on shaft a.
+# An element: ("C", a, b) a clutch between shafts a < b, ("B", a, -1) a brake on shaft a, or
+# ("F", a, -1) a one-way brake on shaft a (only in the variants of ``Space.one_way``).
 Element = tuple[str, int, int]
 
 
@@ -113,3 +117,41 @@ def possible_elements(layout: Layout) -> list[Element]:
     out: list[Element] = [("C", a, b) for a in range(s) for b in range(a + 1, s)]
     out += [("B", a, -1) for a in range(s) if a not in (layout.input, layout.output)]
     return out
+
+
+def type_automorphisms(types: Sequence[str]) -> list[tuple[int, ...]]:
+    """The renumberings ``p`` of the sets (set ``i`` becomes ``p[i]``) that keep every set's
+    type: the symmetries of the labelled space."""
+    return [p for p in permutations(range(len(types)))
+            if all(types[p[i]] == types[i] for i in range(len(types)))]
+
+
+def _layout_code(layout: Layout, perm: Sequence[int]) -> tuple:
+    def shaft(i: int) -> tuple:
+        return tuple(sorted((perm[a], m) for a, m in layout.shafts[i]))
+
+    roles = (shaft(layout.input), shaft(layout.output))
+    return (tuple(sorted(shaft(i) for i in range(len(layout.shafts)))), roles,
+            tuple(sorted((perm[a], m) for a, m in layout.housing)))
+
+
+def renumbered(layout: Layout, perm: Sequence[int]) -> Layout:
+    """The layout with set ``i`` renumbered ``perm[i]`` (a type automorphism): the shafts keep
+    their positions, so its elements and gears are those of ``layout``."""
+    return Layout(layout.types,
+                  tuple(frozenset((perm[a], m) for a, m in s) for s in layout.shafts),
+                  frozenset((perm[a], m) for a, m in layout.housing),
+                  layout.input, layout.output)
+
+
+def layout_orbits(space: Space) -> Iterator[tuple[Layout, list[tuple[int, ...]]]]:
+    """One layout per class of the labelled layouts under the renumberings of same-type sets
+    (the least-coded one), with one renumbering per labelled layout of its class (the
+    identity first): the class is ``[renumbered(layout, p) for p in images]``."""
+    perms = type_automorphisms(space.types)
+    for lay in layouts(space):
+        images: dict[tuple, tuple[int, ...]] = {}
+        for p in perms:
+            images.setdefault(_layout_code(lay, p), p)
+        if _layout_code(lay, perms[0]) == min(images):     # perms[0] is the identity
+            yield lay, list(images.values())

@@ -63,7 +63,8 @@ def to_toml(c: Candidate, name: str, note: str = "") -> str:
             lines.append(f'{element_name(c, k)} = {{ kind = "clutch", a = "{names[x]}", '
                          f'b = "{names[y]}" }}')
         else:
-            lines.append(f'{element_name(c, k)} = {{ kind = "brake", shaft = "{names[x]}" }}')
+            brake = "one-way-brake" if kind == "F" else "brake"
+            lines.append(f'{element_name(c, k)} = {{ kind = "{brake}", shaft = "{names[x]}" }}')
     lines += ["", "[gears]"]
     for gname, gear, r in zip(c.names, c.gears, c.ratios):
         engaged = ", ".join(f'"{element_name(c, k)}"' for k in gear)
