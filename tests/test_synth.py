@@ -555,7 +555,8 @@ def test_cli_writes_files_and_counts(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("bad", [["--sets", "4"], ["--elements", "7"], ["--beta", "2"],
-                                 ["--double-pinion", "2", "--sets", "1"]])
+                                 ["--double-pinion", "2", "--sets", "1"],
+                                 ["--verify-same", "0"], ["--max-subsets", "-1"]])
 def test_bad_options_exit_2(bad, tmp_path, capsys):
     assert main(["synth", "--out", str(tmp_path), "--quiet", *bad]) == 2
     err = capsys.readouterr().err
