@@ -209,8 +209,10 @@ def cmd_synth(args: argparse.Namespace) -> None:
         now = time.monotonic()
         if not args.quiet and (done == total or now - step[0] > 1.0):
             step[0] = now
+            left = (now - start) * (total - done) / done
             print(f"synth: {done}/{total} layouts screened, {valid} valid candidates "
-                  f"({now - start:.0f} s)", file=sys.stderr, flush=True)
+                  f"({now - start:.0f} s, about {_duration(left)} left)", file=sys.stderr,
+                  flush=True)
 
     result = run(space, betas, progress, verify, layouts_plan,
                  merge_sample=args.verify_same or 0)
