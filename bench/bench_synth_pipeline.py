@@ -92,7 +92,7 @@ def bench_pipeline(top: int, speed: str, accel: str, workers: tuple[int, ...] = 
     ranking of the first ``top`` survivors (0: all) on each number of worker processes,
     each with an empty derivation cache; per survivor the CPU seconds its task spent
     deriving the file (SymPy) and mapping it, measured on the worker."""
-    from gearsym.api import _values
+    from gearsym.api import range_values
     from gearsym.synth.rank import run_tasks, table
     from gearsym.synth.toml_out import to_toml
 
@@ -114,7 +114,8 @@ def bench_pipeline(top: int, speed: str, accel: str, workers: tuple[int, ...] = 
                 p.write_text(to_toml(c, n))
                 files.append(str(p))
             t = time.perf_counter()
-            results = run_tasks(files, _values(speed, "--speed"), _values(accel, "--accel"),
+            results = run_tasks(files, range_values(speed, "--speed"),
+                                range_values(accel, "--accel"),
                                 {"i_fd": 4.0}, 0.2, workers=n_workers)
             t3 = time.perf_counter()
             rows = table(chosen, names, results, space.forward)

@@ -23,8 +23,8 @@ from .jsonable import jsonable
 Range = str | tuple[float, float, int] | Sequence[float] | np.ndarray
 
 
-def _values(r: Range, option: str, bounds: tuple[float, float, str] | None = None
-            ) -> np.ndarray:
+def range_values(r: Range, option: str, bounds: tuple[float, float, str] | None = None
+                 ) -> np.ndarray:
     """A grid axis from ``"LO:HI:N"``, ``(LO, HI, N)`` (N an integer) or a list of values:
     at most :data:`gearsym.validate.MAX_AXIS_POINTS` values (checked before anything is
     allocated), each within ``bounds`` (lowest, highest, unit) if given."""
@@ -304,7 +304,7 @@ class ShiftMap:
         return jsonable(rows)
 
 
-class _Progress:
+class Progress:
     """A progress bar on stderr, shown once the work has run for more than a second."""
 
     def __init__(self, label: str, enabled: bool):
@@ -371,10 +371,10 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
         raise GearsymError("give exactly one of accel (m/s^2) and dtd (percent).")
     _arguments(arch, shift, vehicle)
     params = _params(params)
-    speeds = _values(speed_kmh, "--speed", SPEED_KMH)
+    speeds = range_values(speed_kmh, "--speed", SPEED_KMH)
     axis = "accel_mps2" if accel is not None else "dtd_percent"
-    values = (_values(accel, "--accel", ACCEL_MPS2) if accel is not None
-              else _values(dtd, "--dtd", DTD_PERCENT))
+    values = (range_values(accel, "--accel", ACCEL_MPS2) if accel is not None
+              else range_values(dtd, "--dtd", DTD_PERCENT))
     _grid_size(speeds, values)
     _setup_checks(transfer_time)
     _profile_check(transfer_profile)
@@ -387,7 +387,7 @@ def map(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = None,
     maps = {}
     for name in names:
         s = _setup(arch, name, float(speeds[0]), 0.0, None, transfer_time, vehicle, params)
-        bar = _Progress(f"map {s.shift.name}", progress)
+        bar = Progress(f"map {s.shift.name}", progress)
         try:
             f = grid_verdicts(s.shift, s.vehicle, s.motor, speeds, values, axis,
                               transfer_time, max_sync_time, bar, figures, transfer_profile)
@@ -415,7 +415,7 @@ def _least_jerk_fields(s, speeds, values, axis, f, t_tr, max_sync, progress,
 
     if not (f["feasible"] == 1.0).all():
         casadi()  # a clear message when the extra is not installed
-    bar = _Progress(f"least jerk {s.shift.name}", progress)
+    bar = Progress(f"least jerk {s.shift.name}", progress)
     try:
         return grid_least_jerk(s.shift, s.vehicle, s.motor, speeds, values, axis,
                                f["feasible"], t_tr, max_sync, bar, budget)
@@ -482,7 +482,7 @@ def _boundary(s, speeds, values, axis, fields, t_tr, max_sync, tol: float = 1e-3
 # ---------------------------------------------------------------- sweep
 def sweep_designs(vary: Mapping[str, Range]) -> list[dict[str, float]]:
     """Every combination of the varied parameters' values."""
-    axes = {name: _values(r, f"--vary {name}") for name, r in vary.items()}
+    axes = {name: range_values(r, f"--vary {name}") for name, r in vary.items()}
     return [dict(zip(axes, (float(x) for x in combo)))
             for combo in itertools.product(*axes.values())]
 
@@ -557,16 +557,16 @@ def sweep(arch: str, shift: str, *, vary: Mapping[str, Range], speed_kmh: Range,
                            + " runs on Dask distributed, which is not installed: pip install "
                            "'gearsym[sweep]' (without it a sweep runs in this process: leave "
                            "out --scheduler and --workers).")
-    axes = {name: _values(r, f"--vary {name}") for name, r in vary.items()}
+    axes = {name: range_values(r, f"--vary {name}") for name, r in vary.items()}
     count = int(np.prod([float(len(a)) for a in axes.values()]))
     if count > MAX_DESIGNS:
         raise GearsymError(f"--vary: {' x '.join(str(len(a)) for a in axes.values())} = "
                            f"{count} designs; at most {MAX_DESIGNS} per sweep.")
     designs = sweep_designs(axes)
-    speeds = _values(speed_kmh, "--speed", SPEED_KMH)
+    speeds = range_values(speed_kmh, "--speed", SPEED_KMH)
     axis = "accel_mps2" if accel is not None else "dtd_percent"
-    values = (_values(accel, "--accel", ACCEL_MPS2) if accel is not None
-              else _values(dtd, "--dtd", DTD_PERCENT))
+    values = (range_values(accel, "--accel", ACCEL_MPS2) if accel is not None
+              else range_values(dtd, "--dtd", DTD_PERCENT))
     _grid_size(speeds, values)
     _setup_checks(transfer_time)
     _profile_check(transfer_profile)
@@ -613,7 +613,7 @@ def _checked(result: dict) -> dict:
 
 def _run_here(designs, progress, args: Callable) -> list[dict]:
     """Every design in this process, one after the other (no Dask)."""
-    bar = _Progress("sweep", progress)
+    bar = Progress("sweep", progress)
     results = []
     try:
         for d in designs:
@@ -642,7 +642,7 @@ def _run_dask(designs, scheduler, workers, progress, args: Callable) -> list[dic
         quiet = False
         try:
             futures = [client.submit(_design, *args(d), pure=False) for d in designs]
-            bar = _Progress("sweep", progress)
+            bar = Progress("sweep", progress)
             done, pending = 0, set(futures)
             try:
                 while pending:

@@ -67,12 +67,12 @@ RANK_COLUMNS = ("rank", "name", "pareto", "coverage", "spread", "step_unevenness
 
 def _rank(args: argparse.Namespace, result, survivors: list[dict], out: Path) -> dict:
     """Item 5: the map stage on Dask, the ranked table (CSV, JSON) and the figure."""
-    from .api import _Progress
+    from .api import Progress
     from .synth.rank import figure, rank
 
     speeds, values = args.rank_speeds, args.rank_accels
     params = {"i_fd": args.final_drive}
-    bar = _Progress("synth rank", not args.quiet)
+    bar = Progress("synth rank", not args.quiet)
     start = time.monotonic()
     try:
         table = rank(result.survivors, [s["name"] for s in survivors],
@@ -108,9 +108,9 @@ def _rank(args: argparse.Namespace, result, survivors: list[dict], out: Path) ->
 
 
 def _grid_axis(text: str, option: str, bounds):
-    from .api import _values
+    from .api import range_values
 
-    return _values(text, option, bounds)
+    return range_values(text, option, bounds)
 
 
 def _duration(seconds: float) -> str:
