@@ -57,6 +57,14 @@ CONDITIONS = {
                                     "before synchronisation, where its slip and so its torque "
                                     "have the sign of -k_B (input below gear-B speed), only slows "
                                     "the input (Theorem 3 sufficiency)"),
+    "early_on_coming_slows_held_input": ("sign(k_B) d(w_in')/dT_B > 0 with T_A = 0 and T_m "
+                                         "modulated: where the held-torque law holds the motor "
+                                         "below T_max so that the off-going element does not "
+                                         "drive, engaging the on-coming element early (its torque "
+                                         "of the sign of -k_B) and raising the motor torque to "
+                                         "keep T_A = 0 still slows the input, so Theorem 3's "
+                                         "'never synchronises' covers it (scaled by C5^2 > 0; 0 "
+                                         "where T_m does not move T_A and nothing is held)"),
 }
 
 
@@ -786,16 +794,19 @@ def conditions(C1, C3, C4, C5, C7, C8, I_in, k_A, k_B):
         k_B: on-coming slip gain: slip_B = k_B (w_in - r_B w_out)
 
     Returns a dict: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open,
-                    early_on_coming_slows_input.
+                    early_on_coming_slows_input, early_on_coming_slows_held_input.
     """
-    _t0 = C3*C8 - C4*C7
-    _t1 = _t0*_np.sign(k_A)
-    _t2 = I_in**(-1.0)
-    _t3 = _t2/C7
+    _t0 = C1*C8 - C4*C5
+    _t1 = C3*C8 - C4*C7
+    _t2 = _t1*_np.sign(k_A)
+    _t3 = I_in**(-1.0)
+    _t4 = _t3/C7
+    _t5 = _np.sign(k_B)
     return _broadcast({
-        "power_peaks_at_release": _t1/(C1*C8 - C4*C5),
-        "transfer_slows_input": _t1*_t2/C8,
-        "motor_drives_input_B_open": _t3*(C1*C7 - C3*C5),
-        "early_on_coming_slows_input": -_t0*_t3*_np.sign(k_B),
+        "power_peaks_at_release": _t2/_t0,
+        "transfer_slows_input": _t2*_t3/C8,
+        "motor_drives_input_B_open": _t4*(C1*C7 - C3*C5),
+        "early_on_coming_slows_input": -_t1*_t4*_t5,
+        "early_on_coming_slows_held_input": -C5*_t0*_t3*_t5,
     }, C1, C3, C4, C5, C7, C8, I_in, k_A, k_B)
 

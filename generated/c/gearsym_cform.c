@@ -688,7 +688,7 @@ void gearsym_cform_sync_speed(const gearsym_constants *c, double w_in0, double w
              - _t12*_t3 - _t12*_t5)*gearsym_phi1(_t10)/F;
 }
 
-void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
+void gearsym_cform_conditions(const gearsym_constants *c, double out[5])
 {
     const double C1 = c->C1;
     const double C3 = c->C3;
@@ -699,17 +699,21 @@ void gearsym_cform_conditions(const gearsym_constants *c, double out[4])
     const double I_in = c->I_in;
     const double k_A = c->k_A;
     const double k_B = c->k_B;
-    const double _t0 = C3*C8 - C4*C7;
-    const double _t1 = _t0*(((k_A) > 0) - ((k_A) < 0));
-    const double _t2 = 1.0/I_in;
-    const double _t3 = _t2/C7;
+    const double _t0 = C1*C8 - C4*C5;
+    const double _t1 = C3*C8 - C4*C7;
+    const double _t2 = _t1*(((k_A) > 0) - ((k_A) < 0));
+    const double _t3 = 1.0/I_in;
+    const double _t4 = _t3/C7;
+    const double _t5 = (((k_B) > 0) - ((k_B) < 0));
     (void)c;
     /* power_peaks_at_release */
-    out[0] = _t1/(C1*C8 - C4*C5);
+    out[0] = _t2/_t0;
     /* transfer_slows_input */
-    out[1] = _t1*_t2/C8;
+    out[1] = _t2*_t3/C8;
     /* motor_drives_input_B_open */
-    out[2] = _t3*(C1*C7 - C3*C5);
+    out[2] = _t4*(C1*C7 - C3*C5);
     /* early_on_coming_slows_input */
-    out[3] = -_t0*_t3*(((k_B) > 0) - ((k_B) < 0));
+    out[3] = -_t1*_t4*_t5;
+    /* early_on_coming_slows_held_input */
+    out[4] = -C5*_t0*_t3*_t5;
 }

@@ -51,7 +51,13 @@ typedef struct {
    slip and so its torque have the sign of -k_B (input below gear-B speed), only slows the input
    (Theorem 3 sufficiency) */
 #define GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT 3
-#define GEARSYM_N_CONDITIONS 4
+/* sign(k_B) d(w_in')/dT_B > 0 with T_A = 0 and T_m modulated: where the held-torque law holds
+   the motor below T_max so that the off-going element does not drive, engaging the on-coming
+   element early (its torque of the sign of -k_B) and raising the motor torque to keep T_A = 0
+   still slows the input, so Theorem 3's 'never synchronises' covers it (scaled by C5^2 > 0; 0
+   where T_m does not move T_A and nothing is held) */
+#define GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_HELD_INPUT 4
+#define GEARSYM_N_CONDITIONS 5
 
 /* The C-form itself as two residuals that vanish on a motion of the shift (input, output equation);
    affine in every argument but the constants.
@@ -253,11 +259,12 @@ void gearsym_cform_sync_speed(const gearsym_constants *c, double w_in0, double w
 
 /* Sign conditions of the sufficiency proofs; each must be > 0.
  * out[]: power_peaks_at_release, transfer_slows_input, motor_drives_input_B_open,
-          early_on_coming_slows_input. */
+          early_on_coming_slows_input, early_on_coming_slows_held_input. */
 #define GEARSYM_CONDITIONS_POWER_PEAKS_AT_RELEASE 0
 #define GEARSYM_CONDITIONS_TRANSFER_SLOWS_INPUT 1
 #define GEARSYM_CONDITIONS_MOTOR_DRIVES_INPUT_B_OPEN 2
 #define GEARSYM_CONDITIONS_EARLY_ON_COMING_SLOWS_INPUT 3
-void gearsym_cform_conditions(const gearsym_constants *c, double out[4]);
+#define GEARSYM_CONDITIONS_EARLY_ON_COMING_SLOWS_HELD_INPUT 4
+void gearsym_cform_conditions(const gearsym_constants *c, double out[5]);
 
 #endif

@@ -160,6 +160,8 @@ def theorems() -> Theorems:
     transfer = solve_for((dw_in, T_B))
     released_A = {k: sp.factor(v.xreplace({T_A: 0})) for k, v in transfer.items()}
     on_early = solve_for((dw_in, T_A))  # on-coming torque given, off-going modulated
+    # on-coming torque given, off-going at zero (the held-torque law's bound), motor modulated
+    on_early_held = solve_for((dw_in, T_m), {T_A: 0})
     # Orientation (docs/theorems.md): T_A, T_B and k_A, k_B are in the file's a/b; a
     # friction element's torque has the sign of its slip, so sign(k) turns a derivative with
     # respect to the file's torque into one with respect to the torque the element transmits
@@ -187,6 +189,17 @@ def theorems() -> Theorems:
                   "sign(k_B) d(w_in')/dT_B > 0: engaging the on-coming element before "
                   "synchronisation, where its slip and so its torque have the sign of -k_B "
                   "(input below gear-B speed), only slows the input (Theorem 3 sufficiency)"),
+        # Scaled by C5^2 > 0 (the derivative has C5 in its denominator) so that it stays
+        # finite where the motor torque does not move the off-going torque (C5 = 0, the dct:
+        # there nothing is held, the condition is 0 and never consulted).
+        Condition("early_on_coming_slows_held_input",
+                  sp.factor(sp.diff(on_early_held["dw_in"], T_B) * C5**2) * s_B,
+                  "sign(k_B) d(w_in')/dT_B > 0 with T_A = 0 and T_m modulated: where the "
+                  "held-torque law holds the motor below T_max so that the off-going element "
+                  "does not drive, engaging the on-coming element early (its torque of the "
+                  "sign of -k_B) and raising the motor torque to keep T_A = 0 still slows the "
+                  "input, so Theorem 3's 'never synchronises' covers it (scaled by C5^2 > 0; "
+                  "0 where T_m does not move T_A and nothing is held)"),
     )
     return Theorems(stuck_A, stuck_B, theorem1, open_B, transfer, released_A,
                     _sync(open_B["dw_in"]), conditions)
