@@ -409,6 +409,10 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
         want = np.where(b["drives"], NOT_APPLICABLE,
                         np.where(~finite, INFEASIBLE,
                                  np.where(b["w_peak"] > motor.w_max, INFEASIBLE, FEASIBLE)))
+        # gearsym_theorem3 assumes a friction on-coming element (the constants do not say)
+        helps = not cond[theorem3.HELD_PREMISE] > 0
+        faster = b["held_at_zero"] & ~b["drives"] & ~b["undecided"] & helps
+        want = np.where(faster & (want == INFEASIBLE), NO_VERDICT, want)
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k >= 0), want, NO_VERDICT)
 
@@ -448,7 +452,7 @@ UNDERFLOW = -700.0
 
 @pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
 def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
-    compared, held = 0, 0
+    compared, held, unproved = 0, 0, 0
     verdicts = []
     for params, motor, sh, sc in _theorem_inputs(stem, name, "T3"):
         premise = premise_theorem3(sh.consts)
@@ -484,11 +488,14 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
         assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
                                  f"{b['t_s'][worst]} (relative error {err[worst]})")
         compared += int(both.sum())
+        # synchronised over n_max where an early on-coming torque may do better: no t_s
+        unproved += int(np.sum(b["held_at_zero"] & (want == NO_VERDICT) & ~skip))
         verdicts.extend(rc.tolist())
     _assert_decided(np.array(verdicts), held, both=False)
     if held:  # (beyond the torque-limited region the integrated phase runs at P_max/w, so
         # fewer of the random power-limited scenarios synchronise than at T_max)
-        assert compared >= 0.8 * SCENARIOS, f"only {compared} synchronisation times compared"
+        assert compared + unproved >= 0.8 * SCENARIOS, (
+            f"only {compared} synchronisation times compared")
 
 
 def first_root(c0: float, c1: float, c2: float, k: float, horizon: float = 100.0) -> float:

@@ -427,9 +427,9 @@ def test_oracle_and_theorems_agree_on_200_cells_up_to_the_known_classes(arch, sh
     # Theorem 2's shift ends after 15 ms, gear 2's margin at T_max runs out at 0.1 s
     ("dbt", "up", 48.24, 68.33, "gear B runs out"),
     ("zf8hp", "up", 32.73, 70.58, "gear B runs out"),
-    # Theorem 3 (the on-coming brake open) finds no synchronisation; the oracle's witness,
-    # with the on-coming brake slipping and braking, replays in the typed-in dbt model
-    ("dbt", "down", 63.28, 56.73, "on-coming brake engaged early"),
+    # Theorem 3 (the on-coming brake open) finds no synchronisation, and now gives no
+    # verdict there (early_on_coming_slows_held_input fails): the oracle decides
+    ("dbt", "down", 63.28, 56.73, "no theorem"),
 ])
 def test_the_disagreements_found_on_the_200_cells(arch, shift, speed, dtd, cls):
     """The cells of the full run that first disagreed (docs/certify.md, the classes)."""

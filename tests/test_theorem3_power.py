@@ -212,7 +212,7 @@ def test_coupled_downshift_cells_against_the_direct_model(arch, shift):
     checked = beyond = 0
     for axis, rng in (("accel", "0:3:7"), ("dtd", "10:100:7")):
         m = gearsym.map(arch, shift, speed_kmh="5:120:7", boundary=False, **{axis: rng})
-        assert not np.isnan(m.feasible).any()
+        assert not np.isnan(m.feasible[m["binding"] != "premise"]).any()
         for i, kmh in enumerate(m.speed_kmh):
             for j in range(len(m.values)):
                 if m["theorem"][i, j] != "3" or m["binding"][i, j] in (
@@ -221,8 +221,10 @@ def test_coupled_downshift_cells_against_the_direct_model(arch, shift):
                 a = float(m["accel_mps2"][i, j])
                 t_s, w_top, brakes = coupled_inertia(dm, float(kmh), a)
                 assert brakes, (kmh, a)
-                if t_s is None:
-                    assert m.feasible[i, j] == 0.0, (kmh, a)
+                if t_s is None:  # or no verdict, the early on-coming torque untried
+                    assert m.feasible[i, j] == 0.0 or (
+                        np.isnan(m.feasible[i, j]) and m["binding"][i, j] == "premise"
+                        and arch == "dbt"), (kmh, a)
                     checked += 1
                     continue
                 if _near(t_s, HORIZON) or (a >= 0 and _near(w_top, VEH.w_max)):
@@ -271,14 +273,18 @@ MAPPED = ["dct", "dct-owc", "dbt", "dbt-owc", str(DOCS / "simpson.toml"),
 @pytest.mark.parametrize("arch", MAPPED, ids=[a.rsplit("/", 1)[-1] for a in MAPPED])
 def test_no_forward_shift_cell_without_a_verdict(arch):
     """Issue 15.4's goal: over 5-120 km/h with --accel -2:3 and --dtd 0:100 no cell of a
-    forward shift is left without a verdict (before: 29.7 % of the dct's 2:1 cells)."""
+    forward shift is left without a verdict (before: 29.7 % of the dct's 2:1 cells), but the
+    dbt's 2:1 cells where an early on-coming brake torque may synchronise (Theorem 3's
+    early_on_coming_slows_held_input fails: docs/theorem3.md), left to the oracle."""
     for axis, rng in (("accel", "-2:3:11"), ("dtd", "0:100:11")):
         maps = gearsym.map(arch, "all", speed_kmh="5:120:9", boundary=False, figures=False,
                            **{axis: rng})
         for name, m in maps.items():
             if "R" in name.split(":"):
                 continue  # forward <-> reverse: refused (issue 15, the lead's item)
-            assert not np.isnan(m.feasible).any(), (arch, name, axis)
+            held = (m["binding"] == "premise") & (m["theorem"] == "3")
+            assert not (held.any() and (arch, name) != ("dbt", "2:1")), (arch, name, axis)
+            assert not np.isnan(m.feasible[~held]).any(), (arch, name, axis)
 
 
 def test_a_failed_premise_is_named_in_the_json():

@@ -573,14 +573,19 @@ static double held_torque(const held_law *L, double t, double w)
 }
 
 /* sign * T_A under the law at (t, w), and its scale |T_A| + |aT T_m| (held_torque_batch's
- * brake). */
-static double held_brake(const held_law *L, double t, double w, double *scale)
+ * brake); *at_zero set where the law holds the motor below T_avail(w) at T_A = 0. */
+static double held_brake(const held_law *L, double t, double w, double *scale, int *at_zero)
 {
     const double T = held_torque(L, t, w);
-    const double T_A = L->a0 + L->aw * w + L->ao * (L->w_out0 + L->a_out * t) + L->aT * T;
+    const double T_A0 = L->a0 + L->aw * w + L->ao * (L->w_out0 + L->a_out * t);
+    const double T_A = T_A0 + L->aT * T;
     const double sc = fabs(T_A) + fabs(L->aT * T);
     if (sc > *scale) {
         *scale = sc;
+    }
+    if (L->aT != 0.0 && L->sign * (T_A0 + L->aT * L->m->T_max) < 0.0 &&
+        T < gearsym_torque_available(L->m, w)) {
+        *at_zero = 1;
     }
     return L->sign * T_A;
 }
@@ -605,10 +610,11 @@ static double held_rhs_of(const void *law, double t, double w)
  * w_peak). At most min(GEARSYM_MAX_STEPS, *steps_left) step attempts, subtracted from
  * *steps_left. Returns 1 and the sync time in *t_s, the highest motor speed in *w_peak; 0 if
  * the input does not synchronise within the horizon; -1 where, under the law, the off-going
- * element would have to drive; GEARSYM_HELD_SPENT where the steps ran out first. */
+ * element would have to drive; GEARSYM_HELD_SPENT where the steps ran out first. *at_zero:
+ * whether the law held the motor at the off-going element's zero torque (held_at_zero). */
 static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                             double a_out, double T_o, long *steps_left, double *t_s,
-                            double *w_peak)
+                            double *w_peak, int *at_zero)
 {
     held_law L;
     double g[12], t = 0.0, w, d, h = 1e-3, low, scale = 0.0;
@@ -632,7 +638,8 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
     L.m = m;
     w = c->r_A * w_out0;
     *w_peak = w;
-    low = held_brake(&L, t, w, &scale);
+    *at_zero = 0;
+    low = held_brake(&L, t, w, &scale, at_zero);
     d = held_rhs(&L, t, w);
     while (t < GEARSYM_HELD_HORIZON - 1e-12) {
         double w1, d1, err, gap0, gap1, hh = h;
@@ -666,14 +673,14 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
             synced = 1;
             {
                 const double w_s = c->r_B * (w_out0 + a_out * *t_s);
-                const double b = held_brake(&L, *t_s, w_s, &scale);
+                const double b = held_brake(&L, *t_s, w_s, &scale, at_zero);
                 low = b < low ? b : low;
                 *w_peak = w_s > *w_peak ? w_s : *w_peak;
             }
             break;
         }
         {
-            const double b = held_brake(&L, t + hh, w1, &scale);
+            const double b = held_brake(&L, t + hh, w1, &scale, at_zero);
             low = b < low ? b : low;
             *w_peak = w1 > *w_peak ? w1 : *w_peak;
         }
@@ -704,6 +711,7 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
     }
     p->m = *m;
     gearsym_cform_conditions(c, cond);
+    p->held_slows = cond[GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_HELD_INPUT] > 0.0;
     if (!(cond[GEARSYM_CONDITION_MOTOR_DRIVES_INPUT_B_OPEN] > 0.0 &&
           cond[GEARSYM_CONDITION_EARLY_ON_COMING_SLOWS_INPUT] > 0.0)) {
         p->status = GEARSYM_NO_VERDICT;
@@ -738,7 +746,7 @@ static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doubl
                             double T_o, long *steps_left, double *t_s)
 {
     double f[4], best, w_sync, w_peak;
-    int j;
+    int j, unproved = 0;
     if (t_s == NULL) {
         return GEARSYM_BAD_INPUT;
     }
@@ -768,9 +776,10 @@ static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doubl
      * the largest admissible torque (the held-torque law, T_avail(w)) is integrated. */
     if (!(a_out >= 0.0 && p->m.T_max * w_sync <= p->m.P_max &&
           brakes_along(p, f, w_out0, a_out, T_o, best))) {
-        int held;
+        int held, at_zero;
         best = -1.0; /* written only where the input synchronises */
-        held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, steps_left, &best, &w_peak);
+        held = held_torque_sync(p->c, &p->m, w_out0, a_out, T_o, steps_left, &best, &w_peak,
+                                &at_zero);
         if (held == GEARSYM_HELD_SPENT) {
             return GEARSYM_NOT_DECIDED;
         }
@@ -778,11 +787,17 @@ static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doubl
             *t_s = best; /* the time under the law, though the premise fails */
             return GEARSYM_NOT_APPLICABLE;
         }
+        /* held at T_A = 0 where an early on-coming torque speeds the input (the held
+         * premise fails): the law is not the fastest phase, its "infeasible" unproved */
+        unproved = at_zero && !p->held_slows;
         if (held == 0) {
-            return GEARSYM_INFEASIBLE;
+            return unproved ? GEARSYM_NO_VERDICT : GEARSYM_INFEASIBLE;
         }
         w_sync = p->c->r_B * (w_out0 + a_out * best);
         w_peak = w_sync > w_peak ? w_sync : w_peak;
+    }
+    if (w_peak > p->m.w_max && unproved) {
+        return GEARSYM_NO_VERDICT; /* no verdict: t_s stays -1 */
     }
     *t_s = best;
     if (w_peak > p->m.w_max) {
@@ -798,8 +813,9 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
     return theorem3_planned(p, w_out0, a_out, T_o, &steps, t_s);
 }
 
-int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                            double a_out, double T_o, long *steps_left, double *t_s)
+/* gearsym_theorem3_within, and with one_way for a one-way on-coming element. */
+static int theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                           double a_out, double T_o, long *steps_left, double *t_s, int one_way)
 {
     gearsym_theorem3_plan p;
     if (steps_left == NULL || *steps_left < 0) {
@@ -809,7 +825,23 @@ int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, 
         return GEARSYM_BAD_INPUT;
     }
     gearsym_theorem3_prepare(c, m, &p); /* both halves check their inputs */
+    if (one_way) {
+        p.held_slows = 1; /* a slipping one-way element carries no torque: no early torque */
+    }
     return theorem3_planned(&p, w_out0, a_out, T_o, steps_left, t_s);
+}
+
+int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                            double a_out, double T_o, long *steps_left, double *t_s)
+{
+    return theorem3_within(c, m, w_out0, a_out, T_o, steps_left, t_s, 0);
+}
+
+int gearsym_theorem3_one_way_within(const gearsym_constants *c, const gearsym_motor *m,
+                                    double w_out0, double a_out, double T_o, long *steps_left,
+                                    double *t_s)
+{
+    return theorem3_within(c, m, w_out0, a_out, T_o, steps_left, t_s, 1);
 }
 
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,

@@ -143,8 +143,10 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
  * down, T_max w_sync <= P_max, T_max keeps the off-going element braking), elsewhere the
  * time under the held-torque law, T_avail(w) lowered where the off-going friction element
  * would drive (Dormand-Prince with error control, as numeric/theorem3.py held_torque_batch):
- * GEARSYM_NOT_DECIDED where that integration spends GEARSYM_MAX_STEPS steps first. At most
- * GEARSYM_THEOREM3_MAX_ITERATIONS iterations.
+ * GEARSYM_NOT_DECIDED where that integration spends GEARSYM_MAX_STEPS steps first;
+ * GEARSYM_NO_VERDICT where the law held the motor at the off-going element's zero torque, did
+ * not synchronise within n_max, and the shift fails early_on_coming_slows_held_input (an early
+ * on-coming torque may do better). At most GEARSYM_THEOREM3_MAX_ITERATIONS iterations.
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);
@@ -165,6 +167,8 @@ typedef struct {
     double sign;        /* sign(k_A): the off-going element's slip direction */
     double alpha[4];    /* sign T_A at t = 0 along the phase: [0] + [1] w_out0 + ... */
     double gamma;       /* sign dT_A/dw_in */
+    int held_slows;     /* early_on_coming_slows_held_input holds (else an infeasible
+                           outcome of the held law is GEARSYM_NO_VERDICT) */
 } gearsym_theorem3_plan;
 
 int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
@@ -180,5 +184,12 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
  * NULL steps_left: GEARSYM_BAD_INPUT. */
 int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                             double a_out, double T_o, long *steps_left, double *t_s);
+/* gearsym_theorem3_within for a shift whose on-coming element is one-way: it carries no
+ * torque while it slips, so the early on-coming torque that makes the held law's infeasible
+ * outcome GEARSYM_NO_VERDICT (early_on_coming_slows_held_input failing) does not exist, and
+ * that outcome stays GEARSYM_INFEASIBLE. */
+int gearsym_theorem3_one_way_within(const gearsym_constants *c, const gearsym_motor *m,
+                                    double w_out0, double a_out, double T_o, long *steps_left,
+                                    double *t_s);
 
 #endif

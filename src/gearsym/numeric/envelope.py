@@ -300,6 +300,10 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
     _set(out, undecided, binding="not decided")
     m = m & ~undecided
     _set(out, m, sync_time_s=t_s)
+    # an early on-coming torque may be faster than the law (HELD_PREMISE): no "infeasible"
+    unproved = m & b["faster_possible"] & (~np.isfinite(t_s) | (w_peak > motor.w_max))
+    _set(out, unproved, binding="premise")
+    m = m & ~unproved
     never = m & ~np.isfinite(t_s)
     _set(out, never, feasible=0.0, binding="never synchronises")
     m = m & ~never

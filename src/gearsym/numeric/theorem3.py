@@ -16,6 +16,10 @@ from .types import Motor, Scenario, Shift, Verdict
 
 #: Theorem 3's sign conditions (section 4.2.3; gearsym.generated.cform.CONDITIONS).
 PREMISES = ("motor_drives_input_B_open", "early_on_coming_slows_input")
+#: The premise of Theorem 3's necessity where the held-torque law holds the motor at the
+#: off-going element's zero torque: there an early on-coming torque might let the motor
+#: torque rise (docs/theorem3.md, "Early on-coming torque on coupled models").
+HELD_PREMISE = "early_on_coming_slows_held_input"
 
 
 _BLOCK = 32768  # scenarios at a time: temporaries stay in cache, few Python-level calls
@@ -67,6 +71,14 @@ def _closed_form_block(p: dict, w_out0, a_out, T_o):
     return f, t, admissible
 
 
+def early_on_coming_may_help(sh: Shift) -> bool:
+    """Whether, where the held-torque law holds the motor at the off-going element's zero
+    torque, an early on-coming torque could speed the input: the shift fails
+    :data:`HELD_PREMISE` and its on-coming element is a friction one (a slipping one-way
+    element carries no torque, Eq:torqueOWC)."""
+    return not sh.on_kind.startswith("one-way") and not conditions(sh)[HELD_PREMISE] > 0
+
+
 def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     """Theorem 3 over arrays of scenarios, from gear-A speed, with the largest admissible
     motor torque through the inertia phase.
@@ -92,8 +104,11 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     integrated law starts below T_max, else nan), ``drives`` (no torque the law allows keeps
     the off-going element braking along the phase: the premise that fails) and ``applies``,
     the per-shift sign conditions :func:`theorem3` decides with (where False, ``check``
-    gives no verdict whatever the arrays say). The closed form runs in blocks that stay in
-    cache.
+    gives no verdict whatever the arrays say), ``held_at_zero`` (the integrated law held the
+    motor at the off-going element's zero torque somewhere) and ``faster_possible`` (there,
+    and the shift fails :data:`HELD_PREMISE`: an early on-coming torque may synchronise
+    sooner, so an infeasible outcome is no verdict, counted in ``no_verdict``). The closed
+    form runs in blocks that stay in cache.
     """
     applies = not failed_conditions(conditions(sh), PREMISES)
     p = _plan(sh, motor)
@@ -116,18 +131,23 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     closed = ~synced | (admissible & torque_limited)
     t_s, w_peak = t_closed.copy(), w_closed.copy()
     held, drives = np.full(n, np.nan), np.zeros(n, dtype=bool)
-    undecided = np.zeros(n, dtype=bool)
+    undecided, at_zero = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     rest = np.flatnonzero(~closed)
     if len(rest):  # the largest admissible torque, integrated for those points together
         out = held_torque_batch(sh, motor, *(x[rest] for x in flat), full=True)
         t_s[rest], w_peak[rest], drives[rest] = out["t_s"], out["w_peak"], ~out["brakes"]
         undecided[rest] = out["undecided"]
+        at_zero[rest] = out["held_at_zero"]
         drives[rest] &= ~out["undecided"]
         held[rest] = np.where(out["T_start"] < motor.T_max, out["T_start"], np.nan)
     with np.errstate(invalid="ignore"):
         w_sync = np.where(np.isfinite(t_s), r_B * (flat[0] + flat[1] * t_s), np.nan)
         w_peak = np.where(np.isfinite(t_s), np.maximum(w_peak, w_sync), np.nan)
         feasible = np.isfinite(t_s) & ~drives & (w_peak <= motor.w_max)
+    # Where the law held the motor at the off-going element's zero torque and an early
+    # on-coming torque would then speed the input, the law is not the fastest phase: its
+    # "infeasible" (no sync, over speed) is not proved; its "feasible" stands.
+    faster = at_zero & ~drives & ~undecided & early_on_coming_may_help(sh)
 
     def out_(x):
         x = x.reshape(shape)
@@ -136,7 +156,9 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     co["k"] = p["k"] + 0 * co["f0"]
     return {"t_s": out_(t_s), "t_s_closed_form": out_(t_closed), "w_sync": out_(w_sync),
             "w_peak": out_(w_peak), "feasible": out_(feasible),
-            "no_verdict": out_(drives | undecided), "undecided": out_(undecided),
+            "no_verdict": out_(drives | undecided | faster & ~feasible),
+            "undecided": out_(undecided), "faster_possible": out_(faster),
+            "held_at_zero": out_(at_zero),
             "closed_form": out_(closed), "torque_limited": out_(torque_limited),
             "admissible": out_(admissible), "held_torque": out_(held),
             "drives": out_(drives), "applies": applies, "coefficients": co}
@@ -217,6 +239,7 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         return v
     if not by_closed_form:
         v.values["sync_time_closed_form_s"] = closed if np.isfinite(closed) else None
+    faster = bool(b["faster_possible"])
     if adapted:
         v.values["motor_torque_limited_to_Nm"] = float(b["held_torque"])
     if by_closed_form and t_s is not None:
@@ -229,6 +252,18 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
                                                     xtol=1e-12)
         except ValueError:
             v.values["sync_time_brentq_s"] = None
+    if faster and (t_s is None or float(b["w_peak"]) > motor.w_max):
+        v.values["premise_failed"] = HELD_PREMISE
+        v.reason = ("no verdict: with the on-coming element open the motor is held below "
+                    "T_max so that the off-going element does not drive, and "
+                    + ("it never synchronises" if t_s is None else
+                       "it synchronises only above its speed limit")
+                    + "; but on this coupled model an early on-coming torque (of the sign of "
+                    "its slip) lets the motor torque rise and speeds the input (the premise "
+                    f"{HELD_PREMISE}, {cform.CONDITIONS[HELD_PREMISE].split(':')[0]}, "
+                    "fails), so Theorem 3's inertia phase is not the fastest one and its "
+                    "'infeasible' is not proved (--method auto lets the oracle decide).")
+        return v
     if t_s is None:
         v.feasible = False
         v.reason = ("at the torque limit the motor never reaches gear-B speed while the output "
@@ -375,7 +410,8 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     where no motor torque the law allows keeps it so), ``w_peak`` (the highest motor
     speed, rad/s) and ``undecided`` (the point spent ``max_steps`` Dormand-Prince steps,
     accepted or rejected, before it synchronised or reached the horizon: t_s nan, not
-    decided)."""
+    decided) and ``held_at_zero`` (at one of those points the law held the motor below
+    T_avail(w) at the torque that zeroes the off-going torque)."""
     names = ("w_in", "w_out", "T_m", "dw_out", "T_o")
     a0, ga = affine(cform.open_B, sh.consts, "T_A", names)
     d0, gd = affine(cform.open_B, sh.consts, "dw_in", names)
@@ -425,10 +461,11 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     def rhs(j, t, w):
         return cD[j] + gd[0] * w + gd[1] * (w_out0[j] + a_out[j] * t) + gd[2] * torque(j, t, w)
 
-    def brake(j, t, w):  # sign * T_A under the law, and its scale
+    def brake(j, t, w):  # sign * T_A under the law, its scale, the motor held at T_A = 0
         T_A, T = off_going(j, t, w)
+        at_zero = (ga[2] != 0) & (sign * T_A < 0) & (T < motor.T_avail(w))
         T_A = T_A + ga[2] * (T - T_max)
-        return sign * T_A, np.abs(T_A) + np.abs(ga[2] * T)
+        return sign * T_A, np.abs(T_A) + np.abs(ga[2] * T), at_zero
 
     # Where w_in' = F(t, w_in) under the law is nonincreasing in t and in w_in (every branch
     # of the law: T_max, P_max / w; the off-going torque independent of w_in and T_m, as on
@@ -442,7 +479,7 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     everyone = np.arange(n)
     w = r_A * w_out0
     T_start = torque(everyone, np.zeros(n), w)
-    low, scale = brake(everyone, np.zeros(n), w)
+    low, scale, at_zero = brake(everyone, np.zeros(n), w)
     w_peak = w.copy()
     t = np.zeros(n)
     d = rhs(everyone, t, w)
@@ -502,13 +539,15 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
                 t_s[live[synced]] = t_end[synced] = tt[synced] + s * hh[synced]
                 w_end[synced] = r_B * (w_out0[live[synced]] + a_out[live[synced]]
                                        * t_end[synced])
-            b, sc = brake(live, t_end, w_end)
+            b, sc, z = brake(live, t_end, w_end)
             low[live] = np.minimum(low[live], b)
             scale[live] = np.maximum(scale[live], sc)
+            at_zero[live] |= z
             half = (t_end - tt) / hh / 2  # the step's midpoint (to the sync where it syncs)
-            b, sc = brake(live, tt + half * hh, hermite(ww, dd, w_new, d_new, hh, half))
+            b, sc, z = brake(live, tt + half * hh, hermite(ww, dd, w_new, d_new, hh, half))
             low[live] = np.minimum(low[live], b)
             scale[live] = np.maximum(scale[live], sc)
+            at_zero[live] |= z
             w_peak[live] = np.maximum(w_peak[live], w_end)
             t[live], w[live], d[live] = t_new, w_new, d_new
             # Behind and falling further behind for good (see ``hopeless``): the rest of the
@@ -516,11 +555,11 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
             lost = hopeless[live] & ~synced & (gap1 < 0) & (
                 d_new < ra - 1e-9 * (1 + np.abs(ra)))
             if lost.any():
-                b, sc = brake(live[lost], np.full(lost.sum(), horizon), w_new[lost])
+                b, sc, _ = brake(live[lost], np.full(lost.sum(), horizon), w_new[lost])
                 low[live[lost]] = np.minimum(low[live[lost]], b)
                 scale[live[lost]] = np.maximum(scale[live[lost]], sc)
             active[live[synced | lost | (t_new >= horizon - 1e-12)]] = False
     if not full:
         return t_s, T_start
     return {"t_s": t_s, "T_start": T_start, "brakes": low >= -1e-9 * (1 + scale),
-            "w_peak": w_peak, "undecided": undecided}
+            "w_peak": w_peak, "undecided": undecided, "held_at_zero": at_zero}
