@@ -254,15 +254,13 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
             v.values["sync_time_brentq_s"] = None
     if faster and (t_s is None or float(b["w_peak"]) > motor.w_max):
         v.values["premise_failed"] = HELD_PREMISE
-        v.reason = ("no verdict: with the on-coming element open the motor is held below "
-                    "T_max so that the off-going element does not drive, and "
-                    + ("it never synchronises" if t_s is None else
-                       "it synchronises only above its speed limit")
-                    + "; but on this coupled model an early on-coming torque (of the sign of "
-                    "its slip) lets the motor torque rise and speeds the input (the premise "
-                    f"{HELD_PREMISE}, {cform.CONDITIONS[HELD_PREMISE].split(':')[0]}, "
-                    "fails), so Theorem 3's inertia phase is not the fastest one and its "
-                    "'infeasible' is not proved (--method auto lets the oracle decide).")
+        v.reason = ("no verdict: with the on-coming element open and the motor held where the "
+                    "off-going element only brakes, the motor "
+                    + ("never synchronises" if t_s is None else
+                       "synchronises only above its speed limit")
+                    + f"; but an early on-coming torque lets the motor torque rise and speeds "
+                    f"the input on this coupled model ({HELD_PREMISE} fails), so that does "
+                    "not prove the shift impossible.")
         return v
     if t_s is None:
         v.feasible = False
