@@ -1,0 +1,107 @@
+"""Theorem 2 takes the inertia phase as instantaneous (check.shift_end): does gear B still
+carry the demand at the end of a real one? (issue 16 item 2; docs/certify.md, class 2.)
+
+The reference is the typed-in four-body dbt (tests/_dbt_model.py). In the 1:2 inertia phase the
+ring brake B1 (off-going) is released and the sun brake B2 (on-coming) slips forwards, so its
+torque is <= 0 (Eq:T1) and follows from the output equation given the motor torque. Starting
+at gear-1 speed when Theorem 2's transfer ends, two shortest inertia phases are integrated by
+scipy until the motor reaches gear-2 speed:
+
+- with the motor torque at -T_avail(w) from the first instant (a lower bound on any inertia
+  phase: w_m' rises with T_m);
+- with the on-coming brake's torque within dTdt_max, so the motor torque moves at most at
+  dTdt_max / |dT_B2/dT_m|, down from gear 2's torque and back to it at the lock-up (the
+  brake's torque continuous through it), the fastest such profile (down, then up, at the
+  rate limit).
+
+At the end of each, gear 2's margin T_avail - T_m (the rigid gear on Definition 1).
+"""
+
+from __future__ import annotations
+
+import pytest
+from _dbt_model import GEAR_1, GEAR_2, P_max, T_max, accels, load, rigid_motor_torque, torque_for
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import gearsym
+from gearsym.numeric.setup import setup
+
+CELL = (48.24, 68.33)  # dbt 1:2, km/h and %
+
+
+def _avail(w: float) -> float:
+    return min(T_max, P_max / w)
+
+
+def inertia_phases(v_kmh: float, dtd: float) -> dict:
+    s = setup("dbt", "up", v_kmh, dtd_percent=dtd)
+    v = gearsym.check("dbt", "up", speed_kmh=v_kmh, dtd=dtd)
+    t0 = v.values["transfer_start_s"] + v.values.get("transfer_duration_s", 0.0)
+    w_o0, a_o, T_o = load(v_kmh, s.scenario.a)
+
+    def w_o(t):
+        return w_o0 + a_o * t
+
+    def sun(w, t, T_m):
+        return torque_for(w, w_o(t), a_o, T_o, {"T_m": T_m}, "T_sun")
+
+    def run(T_m_of, stop):
+        def rhs(t, y):
+            T = T_m_of(t, y[0])
+            return [accels(y[0], w_o(t), T, 0.0, sun(y[0], t, T), T_o)[0]]
+        stop.terminal = True
+        sol = solve_ivp(rhs, (t0, t0 + 2.0), [GEAR_1 * w_o(t0)], events=[stop], rtol=1e-10,
+                        atol=1e-9, max_step=1e-3)
+        return sol
+
+    def gear_2(t):
+        return rigid_motor_torque(w_o(t), a_o, T_o, GEAR_2, "T_sun")
+
+    def margin(t):
+        return _avail(GEAR_2 * w_o(t)) - gear_2(t)
+
+    def synced(t, y):
+        return y[0] - GEAR_2 * w_o(t)
+    bound = run(lambda t, w: -_avail(w), synced)
+    t_bound = float(bound.t_events[0][0])
+    assert all(sun(w, t, -_avail(w)) <= 1e-9 for t, w in zip(bound.t, bound.y[0]))
+
+    w1 = GEAR_1 * w_o(t0)
+    rate = s.vehicle.dTdt_max / abs(sun(w1, t0, 1.0) - sun(w1, t0, 0.0))
+    T0 = gear_2(t0)
+
+    def profile(ts):
+        def T_m(t, w):
+            down = T0 - rate * (min(t, ts) - t0)
+            T = down if t <= ts else max(down, -_avail(w)) + rate * (t - ts)
+            return max(T, -_avail(w))
+
+        def back(t, y):  # the torque is back at gear 2's: the lock-up
+            return T_m(t, y[0]) - gear_2(t) if t > ts else -1.0
+        back.direction = 1
+        sol = run(T_m, back)
+        return sol.y[0, -1] - GEAR_2 * w_o(sol.t[-1]), float(sol.t[-1])
+
+    ts = brentq(lambda x: profile(x)[0], t0 + 1e-4, t0 + 0.5, xtol=1e-8)
+    t_rate = profile(ts)[1]
+    return {"t0": t0, "feasible": v.feasible, "margin_transfer_end": margin(t0),
+            "t_bound": t_bound, "margin_bound": margin(t_bound), "t_rate": t_rate,
+            "margin_rate": margin(t_rate)}
+
+
+def test_the_shortest_inertia_phases_of_the_dbt_cell():
+    """The numbers docs/certify.md reports: gear 2 has 0.14 N m to spare when the transfer
+    ends (15 ms); it still carries at the end of the unbounded-rate lower bound (85 ms), and
+    no longer at the end of the rate-limited fastest phase (about 0.12 s)."""
+    r = inertia_phases(*CELL)
+    assert r["feasible"] is True
+    assert 0 < r["margin_transfer_end"] < 0.2
+    assert r["t_bound"] - r["t0"] > 0.05 and r["margin_bound"] > 0
+    assert r["t_rate"] > r["t_bound"] and r["margin_rate"] < 0
+
+
+@pytest.mark.xfail(strict=True, reason="Theorem 2 judges gear B when the transfer ends, not "
+                   "after the inertia phase (docs/certify.md, class 2)")
+def test_theorem2_judges_gear_b_after_the_rate_limited_inertia_phase():
+    assert gearsym.check("dbt", "up", speed_kmh=CELL[0], dtd=CELL[1]).feasible is False
