@@ -45,7 +45,8 @@ BINDINGS = {
     "one-way element would carry negative torque": "regen: a one-way element cannot brake",
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
-    "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+    "premise": "a sign condition of the theorem's proof fails for this shift, or for this "
+               "cell Theorem 3's early_on_coming_slows_held_input (no verdict)",
     "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
                                       "the end of the shift",
     "torque-rate limit": "Theorem 2: within dTdt_max the off-going torque cannot fall to zero "
