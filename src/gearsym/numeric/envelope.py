@@ -45,7 +45,8 @@ BINDINGS = {
     "one-way element would carry negative torque": "regen: a one-way element cannot brake",
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
-    "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
+    "premise": "a sign condition of the theorem's proof fails for this shift, or for this "
+               "cell Theorem 3's early_on_coming_slows_held_input (no verdict)",
     "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
                                       "the end of the shift",
     "torque-rate limit": "Theorem 2: within dTdt_max the off-going torque cannot fall to zero "
@@ -300,6 +301,10 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
     _set(out, undecided, binding="not decided")
     m = m & ~undecided
     _set(out, m, sync_time_s=t_s)
+    # an early on-coming torque may be faster than the law (HELD_PREMISE): no "infeasible"
+    unproved = m & b["faster_possible"] & (~np.isfinite(t_s) | (w_peak > motor.w_max))
+    _set(out, unproved, binding="premise")
+    m = m & ~unproved
     never = m & ~np.isfinite(t_s)
     _set(out, never, feasible=0.0, binding="never synchronises")
     m = m & ~never
