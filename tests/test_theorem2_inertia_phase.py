@@ -95,13 +95,17 @@ def test_the_shortest_inertia_phases_of_the_dbt_cell():
     ends (15 ms); it still carries at the end of the unbounded-rate lower bound (85 ms), and
     no longer at the end of the rate-limited fastest phase (about 0.12 s)."""
     r = inertia_phases(*CELL)
-    assert r["feasible"] is True
     assert 0 < r["margin_transfer_end"] < 0.2
     assert r["t_bound"] - r["t0"] > 0.05 and r["margin_bound"] > 0
     assert r["t_rate"] > r["t_bound"] and r["margin_rate"] < 0
 
 
-@pytest.mark.xfail(strict=True, reason="Theorem 2 judges gear B when the transfer ends, not "
-                   "after the inertia phase (docs/certify.md, class 2)")
 def test_theorem2_judges_gear_b_after_the_rate_limited_inertia_phase():
-    assert gearsym.check("dbt", "up", speed_kmh=CELL[0], dtd=CELL[1]).feasible is False
+    """check and map judge gear 2 at the end of the rate-limited phase the typed-in dbt
+    integrates: its duration, and the cell then infeasible."""
+    r = inertia_phases(*CELL)
+    v = gearsym.check("dbt", "up", speed_kmh=CELL[0], dtd=CELL[1])
+    assert v.values["inertia_duration_s"] == pytest.approx(r["t_rate"] - r["t0"], rel=1e-3)
+    assert v.feasible is False
+    m = gearsym.map("dbt", "up", speed_kmh=[CELL[0]], dtd=[CELL[1]], boundary=False)
+    assert float(m["feasible"][0, 0]) == 0.0

@@ -95,14 +95,16 @@ def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_ma
 def shift_end(which: str, values: dict, t_tr: float) -> float | None:
     """When the theorem's construction ends in gear B (s), None where it has none: Theorem 1
     after the torque phase (t_tr), Theorem 2 after the transfer used from the smallest
-    sufficient Delta_M, Theorem 3 after the torque phase that follows synchronisation. The
-    inertia phase of Theorems 1 and 2 is taken as short (the motor torque is free to fall in
-    it)."""
+    sufficient Delta_M and the rate-limited inertia phase after it (:mod:`.inertia_b`),
+    Theorem 3 after the torque phase that follows synchronisation. Theorem 1's inertia phase
+    is taken as short (the motor torque is free to fall in it)."""
     if which == "1":
         return t_tr
-    if which == "2":  # the transfer used: its duration, or the whole window (linear)
+    if which == "2":  # the transfer used (its duration, or the whole window) and the inertia
         t1 = values.get("transfer_start_s")
-        return None if t1 is None else t1 + values.get("transfer_duration_s", t_tr)
+        if t1 is None or values.get("inertia_duration_s") is None:
+            return None
+        return t1 + values.get("transfer_duration_s", t_tr) + values["inertia_duration_s"]
     t_s = values.get("sync_time_s")
     return None if t_s is None else t_s + t_tr
 
@@ -159,6 +161,8 @@ LABELS: dict[str, tuple[str, str, float]] = {
     "transfer_profile": ("torque-transfer shape", "", 1.0),
     "transfer_duration_s": ("duration of the transfer used (the off-going torque falling at "
                             "the rate limit)", "s", 1.0),
+    "inertia_duration_s": ("duration of the inertia phase after it (the on-coming torque "
+                           "within dTdt_max)", "s", 1.0),
     "sync_time_s": ("time until the motor synchronises with gear {b}", "s", 1.0),
     "sync_speed_rad_s": ("motor speed at synchronisation (gear {b})", "rad/s", 1.0),
     "sync_time_closed_form_s": ("synchronisation time by the paper's closed form "

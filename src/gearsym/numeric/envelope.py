@@ -24,6 +24,7 @@ from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
 from .check import braking, driving_theorem
 from .gear_b import gear_B_batch, never_carries
+from .inertia_b import rate_limited_inertia
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -61,7 +62,8 @@ BINDINGS = {
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
 FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
            "power_limit_W", "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
-           "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s")
+           "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s",
+           "inertia_duration_s")
 CHUNK = 16384  # points per batch: memory stays at the grid's outputs plus one chunk
 
 
@@ -264,6 +266,12 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
     out["transfer_start_s"][idx] = t1
     out["transfer_duration_s"][idx] = np.where(ok, duration, np.nan)
     out["feasible"][idx] = ok.astype(float)
+    if len(used):  # check's rate-limited inertia phase after the transfer (theorem2._inertia)
+        t_end = t1[used] + duration[used]
+        at = idx[used]
+        G0, G1 = (gear_B_batch(sh, motor, sc.w_out0[at], sc.a_out[at], sc.T_o[at], t)["T_m"]
+                  for t in (t_end, t_end + 1.0))
+        out["inertia_duration_s"][at] = rate_limited_inertia(b, at, t_end, G0, G1 - G0)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
     out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
     out["delta_s_rad_s"][idx] = r["delta_s"]
@@ -284,6 +292,13 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
     out["margin"][idx] = np.where(~ok & late, t_tr - r["transfer_duration"],
                                   out["margin"][idx])
     out["margin_unit"][idx] = np.where(~ok & late, "s", "rad/s")
+    if profile != "linear" and not theorem2.best_is_proved(sh):  # check's no verdict
+        unproved = idx[~ok & ~late]
+        out["feasible"][unproved] = np.nan
+        out["binding"][unproved] = "premise"
+    no_inertia = idx[ok & ~np.isfinite(out["inertia_duration_s"][idx])]
+    out["feasible"][no_inertia] = np.nan
+    out["binding"][no_inertia] = "premise"
 
 
 def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
@@ -325,7 +340,8 @@ def _gear_B(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, which: st
             t_tr: float) -> None:
     """check's gear-B test (:func:`.check.shift_end`, :mod:`.gear_b`): feasible cells at the
     end of their construction, cells without a verdict where gear B never carries."""
-    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + out["transfer_duration_s"],
+    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + out["transfer_duration_s"]
+           + out["inertia_duration_s"],
            "3": out["sync_time_s"] + t_tr}[which]
     feas = m & (out["feasible"] == 1.0) & np.isfinite(end)
     _set(out, feas, shift_end_s=end)

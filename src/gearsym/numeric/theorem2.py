@@ -19,6 +19,13 @@ from .types import TRANSFER_PROFILES, Motor, Scenario, Shift, Verdict
 
 #: Theorem 2's sign conditions (section 4.2.2; gearsym.generated.cform.CONDITIONS).
 PREMISES = ("transfer_slows_input", "motor_drives_input_B_open")
+#: The premise under which the rate-limited transfer is proved the best admissible one
+#: (docs/theorem2.md): the on-coming torque of the transfer does not depend on w_in or T_m
+#: (``premise_failed`` where a shift fails it and no transfer suffices).
+BEST_PREMISE = "on_coming_torque_independent_of_input"
+#: The premise that an inertia phase within dTdt_max brings the motor to gear-B speed
+#: (:mod:`.inertia_b`; ``premise_failed`` where a feasible transfer has none).
+INERTIA_PREMISE = "rate_limited_inertia_phase_exists"
 
 
 @dataclass(frozen=True)
@@ -406,28 +413,55 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
                     f"t_tr = {t_tr:g} s within the rate limit dTdt_max = {dTdt_max:g} N m/s "
                     f"on every element (the fastest transfer takes {duration:.3g} s): no "
                     "admissible transfer exists, jerk is unavoidable.")
-    elif best_is_proved(m):
+    elif best_is_proved(m.sh):
         v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
                     f"even {shape}, the best admissible one, reverses the off-going torque "
                     f"from every reachable Delta_M (from the largest it ends at Delta_S = "
                     f"{ds_max:.1f} rad/s, the motor held at its speed limit): jerk is "
                     "unavoidable.")
-    else:
-        v.reason = (f"at the motor limit Delta_M reaches only {dm_max:.1f} rad/s ({why}); "
-                    f"{shape} reverses the off-going torque from every reachable Delta_M "
-                    f"(from the largest it ends at Delta_S = {ds_max:.1f} rad/s, the motor "
-                    "held at its speed limit). Here the on-coming torque depends on the "
-                    "input speed or the motor torque, where docs/theorem2.md does not prove "
-                    "this transfer the best one: no no-jerk shift is known, but jerk is not "
-                    "proved unavoidable.")
+    else:  # not proved unavoidable: no verdict, so that --method auto asks the oracle
+        v.feasible = None
+        v.values["premise_failed"] = BEST_PREMISE
+        v.reason = (f"no verdict: at the motor limit Delta_M reaches only {dm_max:.1f} rad/s "
+                    f"({why}) and {shape} reverses the off-going torque from every reachable "
+                    f"Delta_M (from the largest it ends at Delta_S = {ds_max:.1f} rad/s), but "
+                    "here the on-coming torque depends on the input speed or the motor torque "
+                    f"(premise {BEST_PREMISE} fails), where docs/theorem2.md does not prove "
+                    "this transfer the best one: jerk is not proved unavoidable.")
+    if v.feasible:
+        _inertia(v, m, t1 + duration)
     return v
 
 
-def best_is_proved(m: Theorem2Model) -> bool:
+def _inertia(v: Verdict, m: Theorem2Model, t_end: float) -> None:
+    """The rate-limited inertia phase after the transfer ending at t_end (:mod:`.inertia_b`):
+    its duration in the verdict (check judges gear B at its end), no verdict where none is
+    found."""
+    from .gear_b import gear_B_batch
+    from .inertia_b import rate_limited_inertia
+
+    sc = m.sc
+    G0, G1 = (float(gear_B_batch(m.sh, m.motor, sc.w_out0, sc.a_out, sc.T_o, t)["T_m"])
+              for t in (t_end, t_end + 1.0))
+    d = float(rate_limited_inertia(m.batch, np.zeros(1, np.int64), [t_end], [G0],
+                                   [G1 - G0])[0])
+    if np.isfinite(d):
+        v.values["inertia_duration_s"] = d
+        return
+    v.feasible = None
+    v.values["inertia_duration_s"] = None
+    v.values["premise_failed"] = INERTIA_PREMISE
+    v.reason = ("no verdict: " + v.reason.rstrip(".") + "; but no inertia phase with the "
+                "on-coming torque within dTdt_max (the motor torque moving at dTdt_max / "
+                "|dT_B/dT_m|) brings the motor to gear-B speed after it, so gear B's end of "
+                "the shift is not established.")
+
+
+def best_is_proved(sh: Shift) -> bool:
     """Whether docs/theorem2.md's proof that the rate-limited transfer is the best admissible
     one covers this shift: the on-coming torque of the transfer does not depend on w_in or
     T_m (the fall rate is then one constant)."""
-    _, g = affine(cform.transfer, m.sh.consts, "T_B", ("w_in", "w_out", "T_m", "T_A"))
+    _, g = affine(cform.transfer, sh.consts, "T_B", ("w_in", "w_out", "T_m", "T_A"))
     return abs(g[0]) < 1e-12 and abs(g[2]) < 1e-12
 
 

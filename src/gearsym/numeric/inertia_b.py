@@ -1,0 +1,80 @@
+"""Theorem 2's inertia phase after the torque transfer: the fastest one whose on-coming torque
+stays within dTdt_max, batched (docs/theorem2.md, "Gear B after the inertia phase").
+
+After the transfer the off-going element is open (T_A = 0) and the on-coming one slips, its
+torque T_B = b0 + bg . (w_in, w_out, T_m, 0) following the output equation; the input obeys
+the transfer's map at T_A = 0. The motor torque moves at most at R = dTdt_max / |dT_B/dT_m|
+(the on-coming torque within its rate limit): down from gear B's torque G(t) at rate R for
+tau, then up at rate R until it is back at G(t) -- the lock-up, the on-coming torque
+continuous through it. tau is the one for which the input reaches gear-B speed r_B w_out
+exactly then; the motor torque never goes below -T_avail(w). Start at gear-A speed when the
+transfer ends (Delta_S of the smallest sufficient Delta_M, which is ~0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .ode import rk4
+from .theorem2_batch import Batch
+
+#: fixed RK4 steps of one inertia phase, and the bisection rounds on tau
+STEPS = 120
+ROUNDS = 40
+TAU_MAX = 2.0  # s: a dip half-length beyond which no inertia phase is sought
+
+
+def rate_limited_inertia(b: Batch, idx: np.ndarray, t0, G0, G1) -> np.ndarray:
+    """Duration (s) of the rate-limited inertia phase from gear-A speed at t0 for the points
+    ``idx`` (gear B's motor torque G0 + G1 (t - t0)); nan where none is found (the motor
+    cannot bring the input to gear-B speed within the limits). Where the on-coming torque
+    does not depend on the motor torque (R unbounded) the motor torque jumps to -T_avail(w)
+    and back at the lock-up: the phase at -T_avail(w) throughout."""
+    b = b.take(idx)
+    t0, G0, G1 = (np.asarray(x, float) for x in (t0, G0, G1))
+    gain = abs(b.bg[2])
+    R = math.inf if gain < 1e-12 else b.dTdt_max / gain
+    r_B = b.sh.consts["r_B"]
+    w0 = b.r_A * b.w_out(None, t0)
+    g = b.tg
+
+    def end(tau):  # the up-ramp G0 - 2 R tau + R s meets G0 + G1 s (R unbounded: tau)
+        if math.isinf(R):
+            return tau
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(R > G1, 2 * R * tau / (R - G1), np.inf)
+
+    def residual(tau):
+        s_e = end(tau)
+        h = np.where(np.isfinite(s_e), s_e, 0.0) / STEPS
+
+        def f(s, w):
+            if math.isinf(R):
+                return b.tp0 + b.tp1 * (t0 + s) + g[0] * w - g[2] * b.T_avail(w)
+            T = np.where(s <= tau, G0 - R * s, G0 - 2 * R * tau + R * s)
+            T = np.maximum(T, -b.T_avail(w))
+            return b.tp0 + b.tp1 * (t0 + s) + g[0] * w + g[2] * T
+
+        w, s = w0.copy(), np.zeros_like(w0)
+        for _ in range(STEPS):
+            w = rk4(f, s, w, h)
+            s = s + h
+        out = w - r_B * b.w_out(None, t0 + s)
+        return np.where(np.isfinite(s_e), out, np.nan), s_e
+
+    lo, hi = np.zeros_like(t0), np.full(t0.shape, 0.01)
+    for _ in range(int(math.log2(TAU_MAX / 0.01)) + 1):  # widen until the input undershoots
+        f_hi = residual(hi)[0]
+        grow = f_hi > 0
+        if not grow.any():
+            break
+        hi = np.where(grow, hi * 2, hi)
+    f_hi = residual(hi)[0]
+    found = f_hi <= 0
+    for _ in range(ROUNDS):
+        mid = (lo + hi) / 2
+        below = residual(mid)[0] <= 0
+        hi, lo = np.where(below, mid, hi), np.where(below, lo, mid)
+    return np.where(found, end(hi), np.nan)
