@@ -312,10 +312,10 @@ def test_feasible_cells_keep_the_speed_limit(profile, axis):
 
 def test_unproved_best_is_not_called_unavoidable():
     """dbt (ring and sun inertias): the on-coming torque depends on w_in and T_m, where the
-    proof does not cover the rate-limited transfer; a NOT feasible verdict does not claim
-    that jerk is unavoidable. The linear profile never does."""
-    v = gearsym.check("dbt", "1:2", speed_kmh=35, accel=2.2)
-    assert v.feasible is False and v.theorem == "2"
+    proof does not cover the rate-limited transfer; where no transfer suffices there is no
+    verdict, not a claim that jerk is unavoidable. The linear profile never claims it."""
+    v = gearsym.check("dbt", "1:2", speed_kmh=70, dtd=96)
+    assert v.feasible is None and v.theorem == "2"
     assert "jerk is unavoidable" not in v.reason and "not proved" in v.reason
     lin = gearsym.check("dct", "1:2", speed_kmh=35, accel=2.2, transfer_profile="linear")
     assert lin.feasible is False and "jerk is unavoidable" not in lin.reason
