@@ -1,4 +1,4 @@
-"""Theorem 2 takes the inertia phase as instantaneous (check.shift_end): does gear B still
+"""Theorem 2 once took the inertia phase as instantaneous (check.shift_end): does gear B still
 carry the demand at the end of a real one? (issue 16 item 2; docs/certify.md, class 2.)
 
 The reference is the typed-in four-body dbt (tests/_dbt_model.py). In the 1:2 inertia phase the
@@ -34,10 +34,15 @@ def _avail(w: float) -> float:
     return min(T_max, P_max / w)
 
 
-def inertia_phases(v_kmh: float, dtd: float) -> dict:
-    s = setup("dbt", "up", v_kmh, dtd_percent=dtd)
-    v = gearsym.check("dbt", "up", speed_kmh=v_kmh, dtd=dtd)
-    t0 = v.values["transfer_start_s"] + v.values.get("transfer_duration_s", 0.0)
+def inertia_phases(v_kmh: float, dtd: float | None = None, arch: str = "dbt",
+                   accel: float | None = None) -> dict:
+    """The two inertia phases after Theorem 2's transfer (dbt) or Theorem 1's torque phase
+    (dbt-owc: the same bodies, the ring brake one-way; from t_tr)."""
+    kw = {"dtd": dtd} if accel is None else {"accel": accel}
+    s = setup(arch, "up", v_kmh, **({"dtd_percent": dtd} if accel is None else kw))
+    v = gearsym.check(arch, "up", speed_kmh=v_kmh, **kw)
+    t0 = (v.values["transfer_start_s"] + v.values.get("transfer_duration_s", 0.0)
+          if v.theorem == "2" else 0.2)
     w_o0, a_o, T_o = load(v_kmh, s.scenario.a)
 
     def w_o(t):
@@ -109,3 +114,13 @@ def test_theorem2_judges_gear_b_after_the_rate_limited_inertia_phase():
     assert v.feasible is False
     m = gearsym.map("dbt", "up", speed_kmh=[CELL[0]], dtd=[CELL[1]], boundary=False)
     assert float(m["feasible"][0, 0]) == 0.0
+
+
+def test_theorem1_on_the_dbt_owc_is_not_changed_by_the_inertia_phase():
+    """Theorem 1 (dbt-owc 1:2) judges gear 2 at t_tr; at 25 km/h and 1.2 m/s^2, just inside
+    Theorem 1's own power boundary, gear 2 keeps about 10 N m after the rate-limited inertia
+    phase of the typed-in model: Theorem 1's power criterion binds first, so its verdict
+    stands."""
+    r = inertia_phases(25.0, arch="dbt-owc", accel=1.2)
+    assert r["feasible"] is True
+    assert r["t_rate"] > r["t_bound"] > r["t0"] and r["margin_rate"] > 5.0
