@@ -261,7 +261,8 @@ class ShiftMap:
                "coverage": self.coverage}
         for k in ("motor_torque_Nm", "required_power_W", "power_limit_W",
                   "delta_m_max_rad_s", "delta_m_required_rad_s", "delta_s_rad_s",
-                  "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s"):
+                  "sync_time_s", "transfer_start_s", "transfer_duration_s", "shift_end_s",
+                  "inertia_duration_s"):
             if np.isfinite(f[k]).any():
                 out[k] = f[k]
         for k in ("least_jerk_mps3", "least_jerk_cpu_s", "least_jerk_demand_restored",
@@ -288,7 +289,7 @@ class ShiftMap:
         keys = ("theorem", "binding", "margin", "margin_unit", "accel_mps2", "dtd_percent",
                 "motor_torque_Nm", "required_power_W", "power_limit_W", "delta_m_max_rad_s",
                 "delta_m_required_rad_s", "delta_s_rad_s", "sync_time_s", "transfer_start_s",
-                "transfer_duration_s", "shift_end_s")
+                "transfer_duration_s", "shift_end_s", "inertia_duration_s")
         keys += tuple(k for k in ("least_jerk_mps3", "least_jerk_demand_restored",
                                   "jerk_budget_met") if k in f)
         rows = []
