@@ -424,8 +424,9 @@ def test_oracle_and_theorems_agree_on_200_cells_up_to_the_known_classes(arch, sh
     # t_s = 4.98 s, just inside the horizon; and t_s = 5.01 s, just beyond it
     ("dbt-owc", "down", 58.43, 19.15, "agree"),
     ("dbt-owc", "down", 42.77, 13.94, "horizon"),
-    # Theorem 2's shift ends after 15 ms, gear 2's margin at T_max runs out at 0.1 s
-    ("dbt", "up", 48.24, 68.33, "gear B runs out"),
+    # Theorem 2's transfer ends after 15 ms, gear 2's margin at T_max runs out at 0.1 s: the
+    # verdict now judges gear B after the rate-limited inertia phase (108 ms) and agrees
+    ("dbt", "up", 48.24, 68.33, "agree"),
     ("zf8hp", "up", 32.73, 70.58, "gear B runs out"),
     # Theorem 3 (the on-coming brake open) finds no synchronisation, and now gives no
     # verdict there (early_on_coming_slows_held_input fails): the oracle decides
