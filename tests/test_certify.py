@@ -147,10 +147,8 @@ def _known(reason: str):
 SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
           ("dbt", "1:2", "accel"),
           ("dct", "2:1", "accel"),
-          pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
-              "dbt-owc 2:1 60 km/h 40 %, Theorem 3: the off-going brake's torque falls from "
-              "its gear-A reaction (-28.7 N m) to 0 in the first 1 ms of the inertia phase, "
-              "28.7 kN m/s, over dTdt_max")),
+          # Theorem 3 in a coupled set: the off-going brake released within dTdt_max
+          ("dbt-owc", "2:1", "dtd"),
           ("dct", "1:2", "brake"), ("dbt", "1:2", "brake")]
 
 
@@ -226,6 +224,63 @@ def test_the_wait_at_the_speed_limit_certifies(dtd, vehicle):
     assert w_max * (1 - 2e-3) <= min(speeds) <= max(speeds) <= w_max
     assert t_h - 0.5 < wait["end_s"] < t_h
     assert judge("dct", "2:1", kmh, "dtd", dtd, params) == [], (dtd, vehicle)
+
+
+def test_theorem3_releases_the_off_going_brake_within_its_rate():
+    """dbt-owc 2:1 at 60 km/h, 40 % (Theorem 3, a coupled set): the off-going brake starts
+    at its gear-A reaction, the scenario's T_A0 (by hand: Definition 1's T_o and the gear-A
+    steady state are the scenario's), and reaches 0 no faster than dTdt_max: the witness's
+    first samples, not a step in its first millisecond (once 28.7 kN m/s)."""
+    s = setup("dbt-owc", "2:1", 60.0, dtd_percent=40.0)
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    smp = {k: np.array(v) for k, v in w["samples"].items()}
+    assert smp["T_A_Nm"][0] == pytest.approx(s.scenario.T_A0, rel=1e-9)
+    assert abs(s.scenario.T_A0) > 20.0  # more than 1 ms of dTdt_max
+    t_zero = smp["t_s"][np.argmax(np.abs(smp["T_A_Nm"]) < 1e-9)]
+    assert t_zero >= abs(s.scenario.T_A0) / VEH["dTdt_max"]
+    assert judge("dbt-owc", "2:1", 60.0, "dtd", 40.0) == []
+
+
+def test_a_short_synchronisation_does_not_overshoot_gear_b():
+    """Simpson 2:1 at 10 km/h, 10 % (an 80 ms inertia phase): the input comes up to gear-B
+    speed from below and never passes it (the on-coming brake's slip keeps its sign until it
+    locks); gear B's ratio read from the witness itself, its last phase stuck in gear B."""
+    simpson = str(ROOT / "docs" / "topologies" / "simpson.toml")
+    s = setup(simpson, "2:1", 10.0, dtd_percent=10.0)
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    smp = {k: np.array(v) for k, v in w["samples"].items()}
+    w_in, w_out, ph = smp["motor_speed_rad_s"], smp["output_speed_rad_s"], smp["phase"]
+    r_B = np.median(w_in[ph == "gear B"] / w_out[ph == "gear B"])
+    before = np.isin(ph, ("release", "inertia"))
+    assert np.max(w_in[before] - r_B * w_out[before]) <= 1e-6 * r_B * w_out[before].max()
+    assert judge(simpson, "2:1", 10.0, "dtd", 10.0) == []
+
+
+#: the dbt 2:1's braking downshift where gear 1 turns above n_max (90 km/h; a demand drawn)
+#: and where a smooth inertia phase of 1 s breaks the motor's power limit (70 km/h, -50 %)
+BRAKING_DOWN = [(90.0, random.Random("16dbt-brake").choice((-80.0, -50.0, -20.0))),
+                (70.0, -50.0)]
+
+
+@pytest.mark.parametrize("kmh,dtd", BRAKING_DOWN)
+def test_a_coupled_braking_downshift_certifies(kmh, dtd):
+    """The dbt 2:1 braking downshift: the on-coming brake's torque follows the motor's, so
+    neither the inertia phase's start nor the wait at n_max may step the motor torque; the
+    witness ramps both within dTdt_max (once 130-190 kN m/s), and at 70 km/h follows the
+    verdict's inertia law (once 207 kW, over P_max)."""
+    assert judge("dbt", "2:1", kmh, "dtd", dtd) == []
+
+
+@pytest.mark.full
+def test_a_long_wait_at_the_speed_limit_is_built_in_seconds():
+    """dbt-owc 2:1 at 110 km/h, 40 %: Theorem 3 synchronises after 56.8 s, most of it the
+    wait at n_max; the witness (once minutes and 1.8 GB) and its replay certify within the
+    full run's per-cell CPU cap."""
+    import time
+
+    t0 = time.process_time()
+    assert judge("dbt-owc", "2:1", 110.0, "dtd", 40.0) == []
+    assert time.process_time() - t0 < CELL_CPU
 
 
 def test_an_element_unlocking_at_zero_torque_does_not_chatter():

@@ -49,6 +49,9 @@ WAIT_TORQUE_MARGIN = 0.01
 #: replay reaches the wait with the inertia phase's open-loop speed error (up to 3e-4 of
 #: n_max measured), which the wait (w_in' = 0) keeps
 WAIT_SPEED_MARGIN = 1e-3
+#: Theorem 3's release of the off-going element (``_release``) runs at this share of
+#: dTdt_max: the witness samples its straight ramp exactly, the margin is the replay's
+RELEASE_RATE = 0.99
 
 
 @dataclass
@@ -473,21 +476,23 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     # the law up to a little below it, then a smooth approach (check's witness)
     gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0)) if smooth_end else 0.0
 
-    def sync(t, y):
-        return max(y[0] - r_B * b.w_out(t) + gap, y[0] - w_cap)
-    sync.direction = 1
+    def to_cap(cap: float) -> None:
+        def sync(t, y):
+            return max(y[0] - r_B * b.w_out(t) + gap, y[0] - cap)
+        sync.direction = 1
+        b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
+                    lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
 
-    b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
-                lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
+    if smooth_end and not sh.off_one_way:  # check's witness (the paper's figures step)
+        _release(b, lambda t, w: T_law(t - t_s0, w), RELEASE_RATE * dTdt_max)
+    to_cap(w_cap)
     last = b.parts[-1]
     reached = last["w_in"][-1] >= r_B * b.w_out(last["t"][-1]) - gap * (1 + 1e-6) - 1e-9
     if not reached and _at_cap(b, w_cap):
-        _wait_and_approach(b, "B")
+        _settle_and_wait(b, to_cap, w_cap, "B",
+                         0.0 if sh.off_one_way else RELEASE_RATE * dTdt_max)
     elif smooth_end and reached:  # (where the law never gets there, nothing to approach)
-        rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
-            - r_B * sc.a_out
-        b.inertia_within_limits("B", "B", min(5.0, max(0.02, 2 * gap / max(rel, 1e-9))),
-                                longest=5.0)
+        _smooth_approach(b, gap, "B")
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
@@ -495,9 +500,42 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
                                    "sync_time_s": t_sync, "transfer_time_s": t_tr})
 
 
+def _release(b: _Builder, T_m_law, rate: float, released: str = "B") -> None:
+    """Theorem 3's adaptation to a coupled gearset (section 4.2.3 of the paper): the motor
+    torque cannot jump to the inertia phase's law at its start, as the slipping element's
+    torque follows it (``dT/dT_m != 0``) and would step. That element's torque (the
+    off-going one of Theorem 3; the on-coming one of the braking downshift, ``released``
+    "A") is ramped at ``rate`` from its value at the phase's start to the law's (a moving
+    target: the law reads the state), the ``released`` element open, the motor holding
+    Definition 1's output torque; the element slips the law's way from the first instant
+    (the input's acceleration is affine in its torque between the start value and the
+    law's, both of the law's sign). Nothing where the motor does not move it (a dct)."""
+    free = "T_A" if released == "B" else "T_B"
+    last = b.parts[-1]
+    t0, w0, T0 = float(last["t"][-1]), float(last["w_in"][-1]), float(last[free][-1])
+
+    def torque(t: float, w: float, T_m: float) -> float:
+        return float(solve_phase(b.sh, b.sc, {"w_in": w, "w_out": b.w_out(t), "T_m": T_m,
+                                              f"T_{released}": 0.0}, ("dw_in", free))[free])
+
+    gain = torque(t0, w0, 1.0) - torque(t0, w0, 0.0)  # constant: the C-form is affine
+    if abs(gain) < 1e-12 or abs(torque(t0, w0, T_m_law(t0, w0)) - T0) <= 1e-9 * (1 + abs(T0)):
+        return
+
+    def T_m(t: float, w: float) -> float:
+        law = T_m_law(t, w)
+        step, most = torque(t, w, law) - T0, rate * (t - t0)
+        return law + (min(max(step, -most), most) - step) / gain
+
+    def caught(t, y):
+        return abs(torque(t, y[0], T_m_law(t, y[0])) - T0) - rate * (t - t0)
+    caught.direction = -1
+    b.integrate("release", 1.0, T_m, lambda t, w: {f"T_{released}": 0.0}, free, stop=caught)
+
+
 def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                       inertia: float = 0.25, name: str = "T03",
-                      caption: str = "") -> Trajectory:
+                      caption: str = "", dTdt_max: float = DEFAULT_DTDT_MAX) -> Trajectory:
     """Scenario 3 (Fig. T03): the on-coming element takes the braking torque at gear-A speed
     (it slips with negative torque), then the input is brought up to gear-B speed."""
     b = _Builder(sh, sc, motor)
@@ -510,18 +548,56 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
         # brings gear-B speed down to it, then the approach
         T_law = _below_limit(inertia_law(sh, motor, sc), motor, w_cap)
 
-        def sync(t, y):
-            return max(y[0] - r_B * b.w_out(t), y[0] - w_cap)
-        sync.direction = 1
-        b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
-                    lambda t, w: {"T_A": 0.0}, "T_B", stop=sync)
+        def to_cap(cap: float) -> None:
+            def sync(t, y):
+                return max(y[0] - r_B * b.w_out(t), y[0] - cap)
+            sync.direction = 1
+            b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
+                        lambda t, w: {"T_A": 0.0}, "T_B", stop=sync)
+
+        if not sh.on_one_way:
+            _release(b, lambda t, w: T_law(t - PRE, w), RELEASE_RATE * dTdt_max, "A")
+        to_cap(w_cap)
         if _at_cap(b, w_cap):
-            _wait_and_approach(b, "A")
+            _settle_and_wait(b, to_cap, w_cap, "A",
+                             0.0 if sh.on_one_way else RELEASE_RATE * dTdt_max)
     else:
         b.inertia_within_limits("B", "A", inertia)
+        part = b.parts[-1]
+        if np.any(np.abs(part["T_m"]) > motor.T_avail(np.abs(part["w_in"])) + 1e-9):
+            # no smooth inertia phase of up to 1 s within the motor limit: the verdict's
+            # own, its law (at the limit) up to a little below gear-B speed, then the
+            # smooth approach (regen_batch's inertia phase)
+            b.parts.pop()
+            b.t = float(b.parts[-1]["t"][-1])
+            T_law = inertia_law(sh, motor, sc)
+            gap = max(1.0, 0.02 * abs(r_B * b.w_out(b.t) - b.parts[-1]["w_in"][-1]))
+
+            def near(t, y):
+                return y[0] - r_B * b.w_out(t) + gap
+            near.direction = 1
+            if not sh.on_one_way:
+                _release(b, lambda t, w: T_law(t - PRE, w), RELEASE_RATE * dTdt_max, "A")
+            b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
+                        lambda t, w: {"T_A": 0.0}, "T_B", stop=near)
+            _smooth_approach(b, gap, "A")
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
                                    "transfer_time_s": t_tr})
+
+
+def _smooth_approach(b: _Builder, gap: float, released: str) -> None:
+    """From ``gap`` below gear-B speed (the inertia phase's law just stopped there) onto it
+    tangentially, so that the on-coming element locks without a step of its reaction: the
+    cubic Hermite of :meth:`_Builder.inertia_to` from (-gap, rel) to (0, 0) relative to
+    gear-B speed stays below it (monotone) while rel * duration <= 3 gap (Fritsch-Carlson):
+    2 gap / rel, a longer one where the motor limit needs it only up to that bound."""
+    last = b.parts[-1]
+    rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
+        - b.sh.consts["r_B"] * b.sc.a_out
+    monotone = 3 * gap / max(rel, 1e-9)
+    b.inertia_within_limits("B", released, min(5.0, max(4 * DT, 2 * monotone / 3)),
+                            longest=min(5.0, max(4 * DT, monotone)))
 
 
 def _below_limit(T_law, motor: Motor, w_cap: float):
@@ -544,6 +620,51 @@ def _at_cap(b: _Builder, w_cap: float) -> bool:
     w, t = last["w_in"][-1], last["t"][-1]
     return bool(b.sc.a_out < 0 and w >= w_cap * (1 - 1e-9)
                 and b.sh.consts["r_B"] * b.w_out(t) > w)
+
+
+def _settle_and_wait(b: _Builder, to_cap, w_cap: float, released: str, rate: float) -> None:
+    """The inertia phase just built by ``to_cap(cap)`` stopped at the speed limit ``w_cap``;
+    the wait there holds ``w_in' = 0``. In a coupled model the motor torque that holds the
+    input moves the slipping element's torque (its reaction follows the motor's), so the
+    step from the inertia phase's torque to the holding one would be a step of that element
+    (over ``dTdt_max``). Rebuilt: the inertia phase ends short of ``w_cap`` by the speed the
+    input still gains while the motor torque moves to the holding one, slowly enough that
+    the element's torque changes at ``rate`` at most (``settle``, ``w_in'`` falling to 0),
+    then the wait and the approach (:func:`_wait_and_approach`). ``rate`` 0: a one-way
+    element, nothing to settle."""
+    free = "T_B" if released == "A" else "T_A"
+    last = b.parts[-1]
+    t1, w1, T1 = float(last["t"][-1]), float(last["w_in"][-1]), float(last["T_m"][-1])
+
+    def state(t, w, T_m):
+        return solve_phase(b.sh, b.sc, {"w_in": w, "w_out": b.w_out(t), "T_m": T_m,
+                                         f"T_{released}": 0.0}, ("dw_in", free))
+
+    def hold(t, w):
+        return float(solve_phase(b.sh, b.sc, {"w_in": w, "dw_in": 0.0, "w_out": b.w_out(t),
+                                              f"T_{released}": 0.0}, ("T_m", free))["T_m"])
+
+    gain = float(state(t1, w1, 1.0)[free] - state(t1, w1, 0.0)[free])
+    if rate <= 0 or abs(gain) < 1e-12:
+        _wait_and_approach(b, released)
+        return
+    rate_m = rate / abs(gain)  # the motor torque's rate that moves the element at ``rate``
+    gained = 0.5 * float(state(t1, w1, T1)["dw_in"]) * abs(hold(t1, w1) - T1) / rate_m
+    b.parts.pop()
+    b.t = float(b.parts[-1]["t"][-1])
+    to_cap(w_cap - 1.25 * gained - 1e-9 * w_cap)
+    last = b.parts[-1]
+    t0, T0 = float(last["t"][-1]), float(last["T_m"][-1])
+
+    def T_m(t, w):
+        most = rate_m * (t - t0)
+        return T0 + min(max(hold(t, w) - T0, -most), most)
+
+    def caught(t, y):
+        return abs(hold(t, y[0]) - T0) - rate_m * (t - t0)
+    caught.direction = -1
+    b.integrate("settle", 1.0, T_m, lambda t, w: {f"T_{released}": 0.0}, free, stop=caught)
+    _wait_and_approach(b, released)
 
 
 def _wait_and_approach(b: _Builder, released: str):
@@ -672,7 +793,8 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
     if which == "regen" and sh.upshift:
         return braking_upshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption)
     if which == "regen":
-        return braking_downshift(sh, sc, motor, t_tr, name=name, caption=caption)
+        return braking_downshift(sh, sc, motor, t_tr, name=name, caption=caption,
+                                 dTdt_max=dTdt_max)
     if which == "1":
         return one_way_upshift(sh, sc, motor, t_tr, name=name, caption=caption,
                                within_limits=True)
