@@ -339,6 +339,77 @@ def _topogen_files(tmp: Path, n: int) -> list[str]:
     return [_topogen_file(tmp, seed) for seed in range(n)]
 
 
+def gear_speeds(topo: dict, gear: str) -> dict[str, float]:
+    """Every shaft's speed in ``gear`` of a topology file (read with tomllib) at an output
+    speed of 1 rad/s, by hand: Willis's equation of each planetary set (simple:
+    ``Z_s (w_s - w_c) = -Z_r (w_r - w_c)``, double-pinion: ``+Z_r``), each mesh's
+    ``w_a = ratio w_b``, the housing at 0 and the gear's elements stuck."""
+    shafts = ["housing", *topo["shafts"]]
+    col = {n: i for i, n in enumerate(shafts)}
+    par = topo.get("parameters", {})
+    rows, rhs = [], []
+
+    def eq(coef: dict, b: float = 0.0):
+        row = np.zeros(len(shafts))
+        for n, c in coef.items():
+            row[col[n]] += c
+        rows.append(row)
+        rhs.append(b)
+
+    eq({"housing": 1.0})
+    eq({next(n for n, v in topo["shafts"].items() if v.get("role") == "output"): 1.0}, 1.0)
+    for p in topo.get("planetary", []):
+        zs, zr = p["teeth"]["sun"], p["teeth"]["ring"]
+        zr = zr if p.get("type") == "double-pinion" else -zr
+        eq({p["sun"]: zs, p["ring"]: -zr, p["carrier"]: zr - zs})
+    for m in topo.get("mesh", []):
+        ratio = m["ratio"]
+        eq({m["a"]: 1.0, m["b"]: -float(par.get(ratio, ratio))})
+    for e in topo["gears"][gear]:
+        el = topo["elements"][e]
+        eq({"housing" if "shaft" in el else el["a"]: 1.0, el.get("shaft", el.get("b")): -1.0})
+    w = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)[0]
+    return dict(zip(shafts, w))
+
+
+def one_way_slip(topo: dict, element: str, gear: str) -> float:
+    """The slip ``w_a - w_b`` of ``element`` in ``gear`` at an output speed of 1 rad/s (a
+    brake's ``a`` is the housing)."""
+    el, w = topo["elements"][element], gear_speeds(topo, gear)
+    return (0.0 if "shaft" in el else w[el["a"]]) - w[el.get("shaft", el.get("b"))]
+
+
+@pytest.mark.parametrize("m1", [3.2, 2.8])
+def test_a_gear_whose_one_way_element_would_lock_is_not_feasible(m1, tmp_path):
+    """Random topology 0 of tests/topogen.py: gear 1 is its one-way clutch E6, gear 2 the
+    brake E3. At its own mesh ratio (m1 = 3.2) E6 would slip forward in gear 2 (slip > 0
+    cannot occur, Eq:torqueOWC: it locks), so neither 1:2 nor 2:1 can be made, in check and
+    map alike; at m1 = 2.8 E6 overruns in gear 2 and the verdicts are the theorems'."""
+    from topogen import generate
+
+    text = generate(0).text.replace("m1 = 3.2", f"m1 = {m1}")
+    topo = tomllib.loads(text)
+    assert topo["gears"]["1"] == ["E6"] and topo["gears"]["2"] == ["E3"]
+    p = tmp_path / "random0.toml"
+    p.write_text(text)
+    locks = one_way_slip(topo, "E6", "2") > 1e-9
+    assert locks == (m1 == 3.2)
+    for shift in ("1:2", "2:1"):
+        m = gearsym.map(str(p), shift, speed_kmh="10:110:6", dtd="-80:100:7",
+                        boundary=False, figures=False)
+        blocked = m["binding"] == "one-way element locks in a gear"
+        assert np.all(blocked) == locks and np.any(blocked) == locks
+        if locks:
+            assert np.all(m.feasible == 0.0)
+        else:
+            assert np.any(m.feasible == 1.0)
+        for kmh, x in ((30.0, 40.0), (70.0, -50.0)):
+            v = gearsym.check(str(p), shift, speed_kmh=kmh, dtd=x)
+            assert (v.values.get("blocked_by") == "one-way element locks in a gear") == locks
+            if locks:
+                assert v.feasible is False and "E6" in v.reason
+
+
 #: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
 #: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
 OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd")]

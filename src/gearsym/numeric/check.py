@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..units import KMH
-from .gear_b import gear_B_batch, never_carries
+from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .regen import regen
 from .theorem1 import theorem1
 from .theorem2 import theorem2
@@ -67,7 +67,17 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     if v.feasible:  # the witness, built only when asked for (map never is)
         v.witness_builder = _witness_builder(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     reached = "the braking shift (scenario 3)" if which == "regen" else f"Theorem {which}"
-    if w_in0 > motor.w_max:
+    locks = {g: bool(x) for g, x in one_way_locks(sh, sc.w_out0, sc.a_out).items()}
+    if locks["A"] or locks["B"]:
+        gear, other = sh.name.split(":") if locks["A"] else sh.name.split(":")[::-1]
+        element = sh.on if locks["A"] else sh.off
+        v.feasible = False
+        v.values["blocked_by"] = "one-way element locks in a gear"
+        v.reason = (f"in gear {gear} the one-way element {element} of gear {other} would slip "
+                    "the way it cannot (it locks and carries instead), so gear "
+                    f"{gear} cannot be held with the vehicle moving and {reached} is not "
+                    "reached.")
+    elif w_in0 > motor.w_max:
         v.feasible = False
         v.values["blocked_by"] = "motor speed limit"
         v.reason = (f"the motor would already exceed its speed limit in gear "

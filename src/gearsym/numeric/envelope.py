@@ -23,7 +23,7 @@ from ..units import KMH, PERCENT
 from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
 from .check import braking, driving_theorem
-from .gear_b import gear_B_batch, never_carries
+from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -44,6 +44,8 @@ BINDINGS = {
                                              "instead of brake (a premise of the strategy)",
     "one-way element would carry negative torque": "regen: a one-way element cannot brake",
     "demand over 100 %": "the scenario needs more than the motor torque available",
+    "one-way element locks in a gear": "the other gear's one-way element would slip the "
+                                       "way it cannot in gear A or B (it locks instead)",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
     "premise": "a sign condition of the theorem's proof fails for this shift (no verdict)",
     "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
@@ -332,10 +334,15 @@ def _gear_B(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, which: st
 
 
 def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
-    """check's overrides: the motor already over speed in gear A, or a demand over 100 %."""
+    """check's overrides: a gear whose other one-way element would lock, the motor already
+    over speed in gear A, or a demand over 100 %."""
     w0 = sh.consts["r_A"] * sc.w_out0
-    over = w0 > motor.w_max
-    demand = ~over & (np.abs(sc.dtd) > 1 + 1e-9)  # braking as driving (check)
+    locks = one_way_locks(sh, sc.w_out0, sc.a_out)
+    locks = np.broadcast_to(locks["A"] | locks["B"], np.shape(w0))
+    over = ~locks & (w0 > motor.w_max)
+    demand = ~locks & ~over & (np.abs(sc.dtd) > 1 + 1e-9)  # braking as driving (check)
+    _set(out, locks, feasible=0.0, binding="one-way element locks in a gear", margin=np.nan,
+         margin_unit="")
     _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w0,
          margin_unit="rad/s")
     _set(out, demand, feasible=0.0, binding="demand over 100 %",

@@ -5,7 +5,8 @@ The shift starts in gear A and ends in gear B with the output on the no-jerk tra
 Definition 1 (Eq:tpoutt): at the end t_e the motor must give what gear B stuck needs
 (``cform.stuck_B``, the motor's own inertia and damping included) at the output speed
 w_out(t_e) = w_out0 + a_out t_e, within min(T_max, P_max / w) and below n_max. Gear A at the
-start is ``check``'s own pre-shift test (demand over 100 %, over speed).
+start is ``check``'s own pre-shift test (demand over 100 %, over speed), with
+:func:`one_way_locks` (a gear whose other element, a one-way one, would lock).
 """
 
 from __future__ import annotations
@@ -58,3 +59,18 @@ def never_carries(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> np.ndarray:
     gain = call(cform.stuck_B_affine, sh.consts)["T_m/w_out"]
     monotone = (np.asarray(a_out) >= 0) & (g["T_m"] > 0) & (gain >= 0)
     return ~g["carries"] & (monotone | g["over_speed"] & (np.asarray(a_out) >= 0))
+
+
+def one_way_locks(sh: Shift, w_out0, a_out) -> dict[str, np.ndarray]:
+    """Where a gear of the shift cannot be held with the output turning: the element of the
+    other gear, a one-way one, open in it, would slip the way it cannot (Eq:torqueOWC: slip >
+    0 cannot occur), so it locks and carries instead. ``"A"``: the on-coming element in gear
+    A (the shift cannot start), ``"B"``: the off-going one in gear B (it cannot end). Its slip
+    there is ``k (w_in - r w_out)`` at ``w_in = r_gear w_out``; the output's direction is
+    ``w_out0``'s, at standstill ``a_out``'s."""
+    c = sh.consts
+    w0, a = np.asarray(w_out0, dtype=float), np.asarray(a_out, dtype=float)
+    turning = np.where(w0 != 0, np.sign(w0), np.sign(a))
+    slip_B_in_A = c["k_B"] * (c["r_A"] - c["r_B"]) * turning
+    slip_A_in_B = c["k_A"] * (c["r_B"] - c["r_A"]) * turning
+    return {"A": sh.on_one_way & (slip_B_in_A > 0), "B": sh.off_one_way & (slip_A_in_B > 0)}
