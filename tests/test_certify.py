@@ -241,19 +241,23 @@ def test_theorem3_releases_the_off_going_brake_within_its_rate():
     assert judge("dbt-owc", "2:1", 60.0, "dtd", 40.0) == []
 
 
-def test_a_short_synchronisation_does_not_overshoot_gear_b():
-    """Simpson 2:1 at 10 km/h, 10 % (an 80 ms inertia phase): the input comes up to gear-B
-    speed from below and never passes it (the on-coming brake's slip keeps its sign until it
-    locks); gear B's ratio read from the witness itself, its last phase stuck in gear B."""
-    simpson = str(ROOT / "docs" / "topologies" / "simpson.toml")
-    s = setup(simpson, "2:1", 10.0, dtd_percent=10.0)
+@pytest.mark.parametrize("source,shift,kmh,axis,x", [
+    ("simpson", "2:1", 10.0, "dtd", 10.0), ("ravigneaux", "3:2", 10.0, "accel", 0.25)])
+def test_a_short_synchronisation_does_not_overshoot_gear_b(source, shift, kmh, axis, x):
+    """A short inertia phase (Simpson 2:1 at 10 km/h, 10 %: 80 ms): the input comes up to
+    gear-B speed from below and never passes it (the on-coming brake's slip keeps its sign
+    until it locks); gear B's ratio read from the witness itself, its last phase stuck in
+    gear B. The approach's bend moves the off-going element's torque as fast as 1 / gap^2
+    (Ravigneaux 3:2 at 10 km/h, 0.25 m/s^2: once 21 kN m/s); the judge checks its rate."""
+    arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
+    s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
     w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
     smp = {k: np.array(v) for k, v in w["samples"].items()}
     w_in, w_out, ph = smp["motor_speed_rad_s"], smp["output_speed_rad_s"], smp["phase"]
     r_B = np.median(w_in[ph == "gear B"] / w_out[ph == "gear B"])
     before = np.isin(ph, ("release", "inertia"))
     assert np.max(w_in[before] - r_B * w_out[before]) <= 1e-6 * r_B * w_out[before].max()
-    assert judge(simpson, "2:1", 10.0, "dtd", 10.0) == []
+    assert judge(arch, shift, kmh, axis, x) == []
 
 
 #: the dbt 2:1's braking downshift where gear 1 turns above n_max (90 km/h; a demand drawn)

@@ -492,7 +492,7 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
         _settle_and_wait(b, to_cap, w_cap, "B",
                          0.0 if sh.off_one_way else RELEASE_RATE * dTdt_max)
     elif smooth_end and reached:  # (where the law never gets there, nothing to approach)
-        _smooth_approach(b, gap, "B")
+        _smooth_approach(b, gap, "B", np.inf if sh.off_one_way else dTdt_max)
     t_sync = b.t - t_s0
     b.torque_phase_at("B", t_tr, ramp="A")
     b.in_gear("gear B", "B", POST)
@@ -580,24 +580,47 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
                 _release(b, lambda t, w: T_law(t - PRE, w), RELEASE_RATE * dTdt_max, "A")
             b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
                         lambda t, w: {"T_A": 0.0}, "T_B", stop=near)
-            _smooth_approach(b, gap, "A")
+            _smooth_approach(b, gap, "A", np.inf if sh.on_one_way else dTdt_max)
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "torque phase, then inertia phase",
                                    "transfer_time_s": t_tr})
 
 
-def _smooth_approach(b: _Builder, gap: float, released: str) -> None:
+def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.inf) -> None:
     """From ``gap`` below gear-B speed (the inertia phase's law just stopped there) onto it
     tangentially, so that the on-coming element locks without a step of its reaction: the
     cubic Hermite of :meth:`_Builder.inertia_to` from (-gap, rel) to (0, 0) relative to
     gear-B speed stays below it (monotone) while rel * duration <= 3 gap (Fritsch-Carlson):
-    2 gap / rel, a longer one where the motor limit needs it only up to that bound."""
-    last = b.parts[-1]
-    rel = (last["w_in"][-1] - last["w_in"][-2]) / (last["t"][-1] - last["t"][-2]) \
-        - b.sh.consts["r_B"] * b.sc.a_out
-    monotone = 3 * gap / max(rel, 1e-9)
-    b.inertia_within_limits("B", released, min(5.0, max(4 * DT, 2 * monotone / 3)),
-                            longest=min(5.0, max(4 * DT, monotone)))
+    2 gap / rel, a longer one where the motor limit needs it only up to that bound. The
+    Hermite bends the input's speed at once, and the slipping element's torque (which follows
+    the motor's in a coupled model) moves as fast as 1 / gap^2: where it would move faster
+    than ``rate``, the law's phase is cut back to twice the gap (at its own samples), up to
+    8 times."""
+    law = b.parts[-1]
+    free = "T_A" if released == "B" else "T_B"
+    rel_speed = law["w_in"] - b.sh.consts["r_B"] * b.w_out(law["t"])
+    for _ in range(8):
+        below = np.flatnonzero(rel_speed <= -gap * (1 - 1e-9))
+        if not below.size or below[-1] < 1:
+            break
+        i = int(below[-1])  # the last sample at least ``gap`` below gear-B speed
+        cut = {k: v[: i + 1] for k, v in law.items()}
+        b.parts[-1], b.t = cut, float(cut["t"][-1])
+        here = -float(rel_speed[i])
+        rel = (cut["w_in"][-1] - cut["w_in"][-2]) / (cut["t"][-1] - cut["t"][-2]) \
+            - b.sh.consts["r_B"] * b.sc.a_out
+        monotone = 3 * here / max(rel, 1e-9)
+        b.inertia_within_limits("B", released, min(5.0, max(4 * DT, 2 * monotone / 3)),
+                                longest=min(5.0, max(4 * DT, monotone)))
+        part = b.parts[-1]
+        steps = np.diff(np.concatenate((cut["t"][-1:], part["t"])))
+        if np.max(np.abs(np.diff(np.concatenate((cut[free][-1:], part[free])))) / steps) \
+                <= rate:
+            return
+        b.parts.pop()
+        gap *= 2
+    b.parts[-1], b.t = law, float(law["t"][-1])
+    b.inertia_within_limits("B", released, 4 * DT, longest=5.0)
 
 
 def _below_limit(T_law, motor: Motor, w_cap: float):
