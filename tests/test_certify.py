@@ -242,13 +242,15 @@ def test_theorem3_releases_the_off_going_brake_within_its_rate():
 
 
 @pytest.mark.parametrize("source,shift,kmh,axis,x", [
-    ("simpson", "2:1", 10.0, "dtd", 10.0), ("ravigneaux", "3:2", 10.0, "accel", 0.25)])
+    ("simpson", "2:1", 10.0, "dtd", 10.0), ("ravigneaux", "3:2", 10.0, "accel", 0.25),
+    ("zf8hp", "6:5", 10.0, "dtd", 70.0)])
 def test_a_short_synchronisation_does_not_overshoot_gear_b(source, shift, kmh, axis, x):
     """A short inertia phase (Simpson 2:1 at 10 km/h, 10 %: 80 ms): the input comes up to
     gear-B speed from below and never passes it (the on-coming brake's slip keeps its sign
     until it locks); gear B's ratio read from the witness itself, its last phase stuck in
     gear B. The approach's bend moves the off-going element's torque as fast as 1 / gap^2
-    (Ravigneaux 3:2 at 10 km/h, 0.25 m/s^2: once 21 kN m/s); the judge checks its rate."""
+    (Ravigneaux 3:2 at 10 km/h, 0.25 m/s^2: once 21 kN m/s; the 8HP's 6:5 at 10 km/h, 70 %,
+    a 10 ms inertia phase: 54 kN m/s); the judge checks its rate."""
     arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
     s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
     w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness

@@ -595,16 +595,15 @@ def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.in
     Hermite bends the input's speed at once, and the slipping element's torque (which follows
     the motor's in a coupled model) moves as fast as 1 / gap^2: where it would move faster
     than ``rate``, the law's phase is cut back to twice the gap (at its own samples), up to
-    8 times."""
+    8 times or to its first sample; the slowest approach where none keeps the rate."""
     law = b.parts[-1]
     free = "T_A" if released == "B" else "T_B"
     rel_speed = law["w_in"] - b.sh.consts["r_B"] * b.w_out(law["t"])
-    for _ in range(8):
-        below = np.flatnonzero(rel_speed <= -gap * (1 - 1e-9))
-        if not below.size or below[-1] < 1:
-            break
-        i = int(below[-1])  # the last sample at least ``gap`` below gear-B speed
-        cut = {k: v[: i + 1] for k, v in law.items()}
+    best = None  # (peak rate, the approach, the cut law phase)
+    for k in range(9):
+        below = np.flatnonzero(rel_speed <= -gap * 2**k * (1 - 1e-9))
+        i = int(below[-1]) if below.size and below[-1] >= 1 else 1  # at least gap below
+        cut = {key: v[: i + 1] for key, v in law.items()}
         b.parts[-1], b.t = cut, float(cut["t"][-1])
         here = -float(rel_speed[i])
         rel = (cut["w_in"][-1] - cut["w_in"][-2]) / (cut["t"][-1] - cut["t"][-2]) \
@@ -612,15 +611,17 @@ def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.in
         monotone = 3 * here / max(rel, 1e-9)
         b.inertia_within_limits("B", released, min(5.0, max(4 * DT, 2 * monotone / 3)),
                                 longest=min(5.0, max(4 * DT, monotone)))
-        part = b.parts[-1]
+        part = b.parts.pop()
         steps = np.diff(np.concatenate((cut["t"][-1:], part["t"])))
-        if np.max(np.abs(np.diff(np.concatenate((cut[free][-1:], part[free])))) / steps) \
-                <= rate:
-            return
-        b.parts.pop()
-        gap *= 2
-    b.parts[-1], b.t = law, float(law["t"][-1])
-    b.inertia_within_limits("B", released, 4 * DT, longest=5.0)
+        peak = float(np.max(np.abs(np.diff(np.concatenate((cut[free][-1:], part[free]))))
+                            / steps))
+        if best is None or peak < best[0]:
+            best = (peak, part, cut)
+        if peak <= rate or i == 1:
+            break
+    b.parts[-1] = best[2]
+    b.parts.append(best[1])
+    b.t = float(best[1]["t"][-1])
 
 
 def _below_limit(T_law, motor: Motor, w_cap: float):
