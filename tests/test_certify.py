@@ -147,10 +147,8 @@ def _known(reason: str):
 SAMPLE = [("dct", "1:2", "dtd"), ("dct-owc", "1:2", "accel"),
           ("dbt", "1:2", "accel"),
           ("dct", "2:1", "accel"),
-          pytest.param("dbt-owc", "2:1", "dtd", marks=_known(
-              "dbt-owc 2:1 60 km/h 40 %, Theorem 3: the off-going brake's torque falls from "
-              "its gear-A reaction (-28.7 N m) to 0 in the first 1 ms of the inertia phase, "
-              "28.7 kN m/s, over dTdt_max")),
+          # Theorem 3 in a coupled set: the off-going brake released within dTdt_max
+          ("dbt-owc", "2:1", "dtd"),
           ("dct", "1:2", "brake"), ("dbt", "1:2", "brake")]
 
 
@@ -228,6 +226,69 @@ def test_the_wait_at_the_speed_limit_certifies(dtd, vehicle):
     assert judge("dct", "2:1", kmh, "dtd", dtd, params) == [], (dtd, vehicle)
 
 
+def test_theorem3_releases_the_off_going_brake_within_its_rate():
+    """dbt-owc 2:1 at 60 km/h, 40 % (Theorem 3, a coupled set): the off-going brake starts
+    at its gear-A reaction, the scenario's T_A0 (by hand: Definition 1's T_o and the gear-A
+    steady state are the scenario's), and reaches 0 no faster than dTdt_max: the witness's
+    first samples, not a step in its first millisecond (once 28.7 kN m/s)."""
+    s = setup("dbt-owc", "2:1", 60.0, dtd_percent=40.0)
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    smp = {k: np.array(v) for k, v in w["samples"].items()}
+    assert smp["T_A_Nm"][0] == pytest.approx(s.scenario.T_A0, rel=1e-9)
+    assert abs(s.scenario.T_A0) > 20.0  # more than 1 ms of dTdt_max
+    t_zero = smp["t_s"][np.argmax(np.abs(smp["T_A_Nm"]) < 1e-9)]
+    assert t_zero >= abs(s.scenario.T_A0) / VEH["dTdt_max"]
+    assert judge("dbt-owc", "2:1", 60.0, "dtd", 40.0) == []
+
+
+@pytest.mark.parametrize("source,shift,kmh,axis,x", [
+    ("simpson", "2:1", 10.0, "dtd", 10.0), ("ravigneaux", "3:2", 10.0, "accel", 0.25),
+    ("zf8hp", "6:5", 10.0, "dtd", 70.0)])
+def test_a_short_synchronisation_does_not_overshoot_gear_b(source, shift, kmh, axis, x):
+    """A short inertia phase (Simpson 2:1 at 10 km/h, 10 %: 80 ms): the input comes up to
+    gear-B speed from below and never passes it (the on-coming brake's slip keeps its sign
+    until it locks); gear B's ratio read from the witness itself, its last phase stuck in
+    gear B. The approach's bend moves the off-going element's torque as fast as 1 / gap^2
+    (Ravigneaux 3:2 at 10 km/h, 0.25 m/s^2: once 21 kN m/s; the 8HP's 6:5 at 10 km/h, 70 %,
+    a 10 ms inertia phase: 54 kN m/s); the judge checks its rate."""
+    arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
+    s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    smp = {k: np.array(v) for k, v in w["samples"].items()}
+    w_in, w_out, ph = smp["motor_speed_rad_s"], smp["output_speed_rad_s"], smp["phase"]
+    r_B = np.median(w_in[ph == "gear B"] / w_out[ph == "gear B"])
+    before = np.isin(ph, ("release", "inertia"))
+    assert np.max(w_in[before] - r_B * w_out[before]) <= 1e-6 * r_B * w_out[before].max()
+    assert judge(arch, shift, kmh, axis, x) == []
+
+
+#: the dbt 2:1's braking downshift where gear 1 turns above n_max (90 km/h; a demand drawn)
+#: and where a smooth inertia phase of 1 s breaks the motor's power limit (70 km/h, -50 %)
+BRAKING_DOWN = [(90.0, random.Random("16dbt-brake").choice((-80.0, -50.0, -20.0))),
+                (70.0, -50.0)]
+
+
+@pytest.mark.parametrize("kmh,dtd", BRAKING_DOWN)
+def test_a_coupled_braking_downshift_certifies(kmh, dtd):
+    """The dbt 2:1 braking downshift: the on-coming brake's torque follows the motor's, so
+    neither the inertia phase's start nor the wait at n_max may step the motor torque; the
+    witness ramps both within dTdt_max (once 130-190 kN m/s), and at 70 km/h follows the
+    verdict's inertia law (once 207 kW, over P_max)."""
+    assert judge("dbt", "2:1", kmh, "dtd", dtd) == []
+
+
+@pytest.mark.full
+def test_a_long_wait_at_the_speed_limit_is_built_in_seconds():
+    """dbt-owc 2:1 at 110 km/h, 40 %: Theorem 3 synchronises after 56.8 s, most of it the
+    wait at n_max; the witness (once minutes and 1.8 GB) and its replay certify within the
+    full run's per-cell CPU cap."""
+    import time
+
+    t0 = time.process_time()
+    assert judge("dbt-owc", "2:1", 110.0, "dtd", 40.0) == []
+    assert time.process_time() - t0 < CELL_CPU
+
+
 def test_an_element_unlocking_at_zero_torque_does_not_chatter():
     """Simpson 3:1 at 10 km/h, -80 % (a braking downshift): the off-going clutch ends its
     torque phase stuck at zero torque and opens with a capacity of zero; its slip leaves zero
@@ -282,6 +343,77 @@ def _topogen_file(tmp: Path, seed: int) -> str:
 
 def _topogen_files(tmp: Path, n: int) -> list[str]:
     return [_topogen_file(tmp, seed) for seed in range(n)]
+
+
+def gear_speeds(topo: dict, gear: str) -> dict[str, float]:
+    """Every shaft's speed in ``gear`` of a topology file (read with tomllib) at an output
+    speed of 1 rad/s, by hand: Willis's equation of each planetary set (simple:
+    ``Z_s (w_s - w_c) = -Z_r (w_r - w_c)``, double-pinion: ``+Z_r``), each mesh's
+    ``w_a = ratio w_b``, the housing at 0 and the gear's elements stuck."""
+    shafts = ["housing", *topo["shafts"]]
+    col = {n: i for i, n in enumerate(shafts)}
+    par = topo.get("parameters", {})
+    rows, rhs = [], []
+
+    def eq(coef: dict, b: float = 0.0):
+        row = np.zeros(len(shafts))
+        for n, c in coef.items():
+            row[col[n]] += c
+        rows.append(row)
+        rhs.append(b)
+
+    eq({"housing": 1.0})
+    eq({next(n for n, v in topo["shafts"].items() if v.get("role") == "output"): 1.0}, 1.0)
+    for p in topo.get("planetary", []):
+        zs, zr = p["teeth"]["sun"], p["teeth"]["ring"]
+        zr = zr if p.get("type") == "double-pinion" else -zr
+        eq({p["sun"]: zs, p["ring"]: -zr, p["carrier"]: zr - zs})
+    for m in topo.get("mesh", []):
+        ratio = m["ratio"]
+        eq({m["a"]: 1.0, m["b"]: -float(par.get(ratio, ratio))})
+    for e in topo["gears"][gear]:
+        el = topo["elements"][e]
+        eq({"housing" if "shaft" in el else el["a"]: 1.0, el.get("shaft", el.get("b")): -1.0})
+    w = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)[0]
+    return dict(zip(shafts, w))
+
+
+def one_way_slip(topo: dict, element: str, gear: str) -> float:
+    """The slip ``w_a - w_b`` of ``element`` in ``gear`` at an output speed of 1 rad/s (a
+    brake's ``a`` is the housing)."""
+    el, w = topo["elements"][element], gear_speeds(topo, gear)
+    return (0.0 if "shaft" in el else w[el["a"]]) - w[el.get("shaft", el.get("b"))]
+
+
+@pytest.mark.parametrize("m1", [3.2, 2.8])
+def test_a_gear_whose_one_way_element_would_lock_is_not_feasible(m1, tmp_path):
+    """Random topology 0 of tests/topogen.py: gear 1 is its one-way clutch E6, gear 2 the
+    brake E3. At its own mesh ratio (m1 = 3.2) E6 would slip forward in gear 2 (slip > 0
+    cannot occur, Eq:torqueOWC: it locks), so neither 1:2 nor 2:1 can be made, in check and
+    map alike; at m1 = 2.8 E6 overruns in gear 2 and the verdicts are the theorems'."""
+    from topogen import generate
+
+    text = generate(0).text.replace("m1 = 3.2", f"m1 = {m1}")
+    topo = tomllib.loads(text)
+    assert topo["gears"]["1"] == ["E6"] and topo["gears"]["2"] == ["E3"]
+    p = tmp_path / "random0.toml"
+    p.write_text(text)
+    locks = one_way_slip(topo, "E6", "2") > 1e-9
+    assert locks == (m1 == 3.2)
+    for shift in ("1:2", "2:1"):
+        m = gearsym.map(str(p), shift, speed_kmh="10:110:6", dtd="-80:100:7",
+                        boundary=False, figures=False)
+        blocked = m["binding"] == "one-way element locks in a gear"
+        assert np.all(blocked) == locks and np.any(blocked) == locks
+        if locks:
+            assert np.all(m.feasible == 0.0)
+        else:
+            assert np.any(m.feasible == 1.0)
+        for kmh, x in ((30.0, 40.0), (70.0, -50.0)):
+            v = gearsym.check(str(p), shift, speed_kmh=kmh, dtd=x)
+            assert (v.values.get("blocked_by") == "one-way element locks in a gear") == locks
+            if locks:
+                assert v.feasible is False and "E6" in v.reason
 
 
 #: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
