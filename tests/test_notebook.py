@@ -93,10 +93,11 @@ def test_the_notebook_uses_the_public_api_only(executed):
 
 
 def test_the_notebook_explains_the_verdict_and_what_makes_it_feasible(executed, tmp_path):
-    """After 'NOT feasible' the notebook says why (Theorem 2: Delta_S reverses in the
-    transfer) and shows two changes that make the shift feasible: the largest feasible
-    acceleration (check on either side of it, recomputed here) and a stronger motor; the
-    trajectory with that motor never saturates, with the paper's 200 kW it does. The
+    """After the verdict the notebook says why (Theorem 2: Delta_S reverses in the theorem's
+    transfer, which on this planetary is no proof: no verdict) and shows two changes that make
+    the shift feasible: the largest feasible acceleration (check on either side of it,
+    recomputed here) and a stronger motor; the trajectory with that motor never saturates,
+    with the paper's 200 kW it does. The
     example is 65 km/h and 1.1 m/s^2 (1 m/s^2 became feasible with Theorem 2's best
     transfer, issue 15.3): check's Delta_S ends negative at 200 kW and positive
     at 250 kW."""
@@ -111,10 +112,17 @@ def test_the_notebook_explains_the_verdict_and_what_makes_it_feasible(executed, 
     out = next(_text(c) for c in executed.cells if "largest feasible acceleration" in _text(c))
     a_max = float(re.search(r"at 65 km/h: ([\d.]+) m/s\^2", out).group(1))
     assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max - 0.01).feasible is True
-    assert gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max + 0.01).feasible is False
+    above = gearsym.check(str(path), "1:2", speed_kmh=65, accel=a_max + 0.01)
+    # not feasible, or no verdict where no transfer is proved the best (docs/theorem2.md)
+    assert above.feasible is False or (
+        above.feasible is None
+        and above.values["premise_failed"] == "on_coming_torque_independent_of_input")
     weak = gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.1)
     strong = gearsym.check(str(path), "1:2", speed_kmh=65, accel=1.1, params={"P_max": 250e3})
-    assert weak.feasible is False and weak.theorem == "2" and a_max < 1.1
+    # the theorem's transfer reverses Delta_S, but on this planetary no transfer is proved the
+    # best: no verdict, not "not feasible" (docs/theorem2.md)
+    assert weak.feasible is None and weak.theorem == "2" and a_max < 1.1
+    assert weak.values["premise_failed"] == "on_coming_torque_independent_of_input"
     assert weak.values["delta_s_rad_s"] < 0 < strong.values["delta_s_rad_s"]
     assert strong.feasible is True
     assert "1.1 m/s^2 with a 250 kW motor instead of 200 kW: feasible = True" in out

@@ -58,10 +58,13 @@ def rate_limited_inertia(b: Batch, idx: np.ndarray, t0, G0, G1) -> np.ndarray:
             return b.tp0 + b.tp1 * (t0 + s) + g[0] * w + g[2] * T
 
         w, s = w0.copy(), np.zeros_like(w0)
-        for _ in range(STEPS):
-            w = rk4(f, s, w, h)
-            s = s + h
-        out = w - r_B * b.w_out(None, t0 + s)
+        # a stiff model (a light, stiff shaft) can overflow the fixed steps: its residual is
+        # then nan, "no phase found", so no verdict rather than a guess
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(STEPS):
+                w = rk4(f, s, w, h)
+                s = s + h
+            out = w - r_B * b.w_out(None, t0 + s)
         return np.where(np.isfinite(s_e), out, np.nan), s_e
 
     lo, hi = np.zeros_like(t0), np.full(t0.shape, 0.01)
