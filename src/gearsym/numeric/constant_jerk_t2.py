@@ -24,6 +24,7 @@ import numpy as np
 from ..generated import cform
 from .adapters import affine, call
 from .constant_jerk import HORIZON_S, ConstantJerk, gear_b_carries, rates
+from .ode import rk4
 from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 from .vehicle import Vehicle
 
@@ -81,14 +82,6 @@ class _Model:
         return off + sum(gi * xi for gi, xi in zip(g, (*self._x(w, t, J), T_A)))
 
 
-def _rk4(f, w, t, h):
-    k1 = f(w, t)
-    k2 = f(w + h / 2 * k1, t + h / 2)
-    k3 = f(w + h / 2 * k2, t + h / 2)
-    k4 = f(w + h * k3, t + h)
-    return w + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
 def best_delta_s(m: _Model, J: float, t_tr: float, horizon: float) -> tuple[float, float]:
     """``(max over admissible t_1 of the least slip over the transfer, that t_1)``, rad/s
     (-inf where no t_1 is admissible)."""
@@ -114,13 +107,13 @@ def best_delta_s(m: _Model, J: float, t_tr: float, horizon: float) -> tuple[floa
     least = ws - r_A * m.output(ts, J)["w_out"]
     t1 = t[idx]
 
-    def f(x, s):
+    def f(s, x):
         dw = m.transfer(x, s, J, T0 * (1 - (s - t1) / t_tr))
         # the motor held at its speed limit (its torque lowered), as the verdict's transfer
         return np.where(x >= motor.w_max, np.minimum(dw, 0.0), dw)
 
     for _ in range(TRANSFER_STEPS):
-        ws = np.minimum(_rk4(f, ws, ts, h), motor.w_max)
+        ws = np.minimum(rk4(f, ts, ws, h), motor.w_max)
         ts = ts + h
         least = np.minimum(least, ws - r_A * m.output(ts, J)["w_out"])
     i = int(np.argmax(least))
