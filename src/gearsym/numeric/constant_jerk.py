@@ -110,8 +110,8 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                     *_least_root([(J, r["T_m"]) for J, r in pts.items()], motor.T_max, 1)})
     J = next((c for c in cands if ok(c)), None)
     if J is not None and not gear_b_carries(sh, sc, motor, (ju, Tu), -J, t_tr):
-        J = _bisect(lambda x: bool(gear_b_carries(sh, sc, motor, (ju, Tu), -x, t_tr)
-                                   and ok(x)), J)
+        J = least_true(lambda x: bool(gear_b_carries(sh, sc, motor, (ju, Tu), -x, t_tr)
+                                       and ok(x)), J)
     if J is None:
         return ConstantJerk(None, None, "1", "necessary", None,
                             "no constant jerk level brings Eq:Pttr within the motor's limits.")
@@ -121,14 +121,16 @@ def theorem1(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
                         "not shown).")
 
 
-def _bisect(good, lo: float, hi: float = 1.0, top: float = 100.0) -> float | None:
-    """The least x in (lo, top] with ``good(x)`` (``good`` monotone: false, then true)."""
+def least_true(good, lo: float, hi: float = 1.0, top: float = 100.0,
+               rel: float = 1e-10) -> float | None:
+    """The least x in (lo, top] with ``good(x)`` (``good`` monotone: false, then true), to
+    ``rel`` of x, by doubling then bisection; None where ``good`` fails up to ``top``."""
     hi = max(hi, 2 * lo)
     while not good(hi):
         lo, hi = hi, 2 * hi
         if hi > top:
             return None
-    while hi - lo > 1e-10 * hi:
+    while hi - lo > rel * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if good(mid) else (mid, hi)
     return hi

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..generated import cform
 from .adapters import affine, call
-from .constant_jerk import HORIZON_S, ConstantJerk, gear_b_carries, rates
+from .constant_jerk import HORIZON_S, ConstantJerk, gear_b_carries, least_true, rates
 from .ode import rk4
 from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 from .vehicle import Vehicle
@@ -134,16 +134,12 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, veh: Vehicle,
     if best_delta_s(m, 0.0, t_tr, horizon)[0] >= 0:
         return ConstantJerk(0.0, 0.0, "2", "necessary and sufficient", None,
                             "the linear transfer needs no jerk.")
-    lo, hi = 0.0, 1.0
-    while best_delta_s(m, hi, t_tr, horizon)[0] < 0:
-        lo, hi = hi, 2 * hi
-        if hi > J_MAX:
-            return ConstantJerk(None, None, "2", None, None,
-                                f"no constant jerk level up to {J_MAX:g} m/s^3 gives "
-                                "Delta_S >= 0.")
-    while hi - lo > 1e-8 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if best_delta_s(m, mid, t_tr, horizon)[0] >= 0 else (mid, hi)
+    hi = least_true(lambda J: best_delta_s(m, J, t_tr, horizon)[0] >= 0, 0.0, top=J_MAX,
+                    rel=1e-8)
+    if hi is None:
+        return ConstantJerk(None, None, "2", None, None,
+                            f"no constant jerk level up to {J_MAX:g} m/s^3 gives "
+                            "Delta_S >= 0.")
     t1 = best_delta_s(m, hi, t_tr, horizon)[1]
     return ConstantJerk(hi, -hi, "2", "necessary and sufficient", t1,
                         "on a_r(t) = a_0 + j t, with the transfer linear over t_tr, "
