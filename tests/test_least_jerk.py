@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 import pytest
+from _power import peak_interpolated_power
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -92,6 +93,8 @@ def test_one_way_upshift_equals_the_hand_solved_least_jerk():
     assert a[0] == pytest.approx(1.0) and a[-1] == pytest.approx(1.0, abs=1e-6)
     power = np.abs(s["motor_torque_Nm"] * s["motor_speed_rad_s"])
     assert power.max() <= 200e3 * (1 + 1e-6)
+    # and between the samples, the torque interpolated linearly as a replay commands it
+    assert peak_interpolated_power(d["witness"]["samples"]) <= 200e3 * (1 + 1e-4)
     assert np.abs(s["motor_torque_Nm"]).max() <= T_max * (1 + 1e-9)
     assert (s["T_A_Nm"] >= -1e-6).all()  # the one-way clutch carries T >= 0 only
     # the acceleration at the end of the transfer is the hand value a_r - J t_tr

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _power import peak_interpolated_power
 from scipy.integrate import solve_ivp
 
 import gearsym
@@ -455,13 +456,7 @@ def test_an_oracle_witness_replays_within_every_tolerance(arch, shift, speed, dt
     # the commanded power within 1e-4 of P_max, by the replay's own figure and by hand:
     # the witness's torque interpolated linearly, times its speed, on a fine grid
     assert c["figures"]["motor_power_use"] <= 1 + 1e-4
-    smp = v.values["witness"]["samples"]
-    t, Tm, w = (np.array(smp[k]) for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s"))
-    for a, b in zip(range(len(t) - 1), range(1, len(t))):
-        if t[b] - t[a] > 1e-9:
-            f = np.linspace(0, 1, 21)
-            assert np.all(np.abs((Tm[a] + f * (Tm[b] - Tm[a])) * (w[a] + f * (w[b] - w[a])))
-                          <= P_max * (1 + 1e-4))
+    assert peak_interpolated_power(v.values["witness"]["samples"]) <= P_max * (1 + 1e-4)
 
 
 @pytest.mark.parametrize("speed, dtd", [(42.77, 7.06), (42.77, 81.23), *sample("dct", "down",

@@ -44,6 +44,7 @@ from ..generated import vehicle as vehicle_load
 from . import constant_jerk
 from .ocp import (
     INERTIA_PHASE_MAX,
+    POWER_MID,
     TOL,
     Phase,
     casadi,
@@ -52,6 +53,7 @@ from .ocp import (
     element_mode,
     parameters,
     phases_of,
+    power_between_nodes,
 )
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift, Verdict
 from .vehicle import Vehicle
@@ -147,6 +149,9 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
                 ("input equation (collocation)", "rad/s", "w", ph.name, k))
             add((wos * (b_[1] - a_[1]) - h / 2 * (dwos[k] + dwos[k + 1])) / wos, 0, 0,
                 ("output speed (collocation)", "rad/s", "w", ph.name, k))
+            add(power_between_nodes(ws * a_[0], ws * b_[0], Ts * a_[2], Ts * b_[2], dws[k],
+                                    dws[k + 1], h) / p["P_max"], -POWER_MID, POWER_MID,
+                ("motor power limit (between nodes)", "W", "P", ph.name, k))
             da = As * (b_[5] - a_[5])
             add((da - J * h) / J_SCALE, -ca.inf, 0, ("vehicle jerk bound", "m/s^3", "J",
                                                      ph.name, k))

@@ -206,6 +206,15 @@ def element_laws(add, p: dict, e: str, mode: str, one_way: bool, Te, w, w_out, d
             (f"element {e} torque of the sign of its slip (Eq:T1)", "N m", "T", *where))
 
 
+def power_between_nodes(w_a, w_b, T_a, T_b, dw_a, dw_b, h):
+    """The motor power at the midpoint of a node step (W): the torque linear between the
+    nodes, the speed on the trapezoid's own quadratic (its rates dw_a, dw_b at the nodes).
+    A witness is replayed with its torques interpolated linearly, so the power limit at
+    the nodes alone lets the product exceed ``P_max`` between them."""
+    w_mid = (w_a + w_b) / 2 + h / 8 * (dw_a - dw_b)
+    return (T_a + T_b) / 2 * w_mid
+
+
 @cache
 def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -> Problem:
     """Build (once per phase structure and element kinds) the collocation NLP: trapezoidal
@@ -272,11 +281,8 @@ def build_problem(phases: tuple[Phase, ...], one_way_A: bool, one_way_B: bool) -
             a, b, h = nodes[k], nodes[k + 1], hs[k]
             add((ws * (b[0] - a[0]) - h / 2 * (dws[k] + dws[k + 1])) / ws, 0, 0,
                 ("input equation (collocation)", "rad/s", "w", ph.name, k))
-            # the power between the nodes: the motor torque linear, the speed the trapezoid's
-            # own quadratic, at the midpoint (a witness is replayed with its torques
-            # interpolated linearly, so the nodes alone let the product exceed P_max there)
-            w_mid = ws * (a[0] + b[0]) / 2 + h / 8 * (dws[k] - dws[k + 1])
-            add(Ts * (a[1] + b[1]) / 2 * w_mid / p["P_max"], -POWER_MID, POWER_MID,
+            add(power_between_nodes(ws * a[0], ws * b[0], Ts * a[1], Ts * b[1], dws[k],
+                                    dws[k + 1], h) / p["P_max"], -POWER_MID, POWER_MID,
                 ("motor power limit (between nodes)", "W", "P", ph.name, k))
             for j, e, one_way in ((2, "A", one_way_A), (3, "B", one_way_B)):
                 if not one_way:
