@@ -41,13 +41,17 @@ static void put(double x)
 """
 
 
-def compile_harness(source: str, tmp: Path) -> Path:
-    """``source`` compiled and linked with every generated C source; the executable."""
+def compile_harness(source: str, tmp: Path, extra: tuple[Path, ...] = ()) -> Path:
+    """``source`` compiled and linked with every generated C source and the ``extra`` ones
+    (an architecture of a ``gearsym derive`` folder: its header found next to it); the
+    executable."""
     src = tmp / "harness.c"
     src.write_text(source, encoding="utf-8")
     exe = tmp / "harness"
-    r = subprocess.run([CC, *CFLAGS, "-I", str(CDIR), str(src), *map(str, SOURCES), "-o",
-                        str(exe), "-lm"], capture_output=True, text=True, timeout=300)
+    dirs = [a for d in dict.fromkeys(p.parent for p in extra) for a in ("-I", str(d))]
+    r = subprocess.run([CC, *CFLAGS, "-I", str(CDIR), *dirs, str(src),
+                        *map(str, (*SOURCES, *extra)), "-o", str(exe), "-lm"],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, f"compile failed:\n{r.stderr}"
     return exe
 

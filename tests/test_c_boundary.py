@@ -10,13 +10,20 @@ itself on either side of the C value
 closed form) and the dct's and dbt's 2:1 downshifts (Theorem 3, bracketed root), at several
 speeds, on both axes, with the default and with ``--set``-style parameters. The C verdict
 (``gearsym_shift_verdict``) is compared with the map's cells, the demand conversions with
-``adapters.scenario`` and the C vehicle load with generated/vehicle.py.
+``adapters.scenario`` and the C vehicle load with generated/vehicle.py. Random topology 0 of
+tests/topogen.py, derived here by ``gearsym derive``, whose one-way clutch E6 locks gear 2:
+the C verdict and ``gearsym_shift_blocked_by`` against its map cell by cell (and the
+dbt-owc's), the lock against its kinematics solved by hand (test_certify.one_way_slip), its
+searches against ``gearsym.boundary``.
 """
 
 from __future__ import annotations
 
 import importlib
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,7 +42,7 @@ pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on th
 MODULES = {stem: importlib.import_module(f"gearsym.generated.{stem}")
            for stem in ARCHITECTURES.values()}
 VEHICLE = ("m", "r_w", "A_f", "C_d", "C_r", "rho", "g", "alpha")  # gearsym_vehicle's fields
-FEASIBLE = 1
+FEASIBLE, NO_VERDICT = 1, -1
 FOUND, NONE, AT_END = 1, 0, 2
 C_TOL = 1e-5       # the C search's tol (m/s^2, or a demand fraction)
 PY_TOL = 1e-3      # gearsym.boundary's (m/s^2 or percent)
@@ -43,8 +50,7 @@ STEP = 1e-4        # how far inside / outside the C value check is asked
 
 
 # ------------------------------------------------------------------ the harness
-def _arch(stem: str) -> str:
-    mod = MODULES[stem]
+def _arch(stem: str, mod) -> str:
     P = f"gearsym_{stem}"
     n = len(mod.PARAMETERS)
     enums = ", ".join(f"GEARSYM_{stem.upper()}_SHIFT_{s.replace(':', '_').upper()}"
@@ -63,14 +69,16 @@ static int constants_{stem}(int shift, gearsym_constants *c)
 """
 
 
-def harness_source() -> str:
-    stems = sorted(MODULES)
+def harness_source(modules: dict = MODULES) -> str:
+    """The harness over the architectures ``modules`` (stem: generated NumPy module)."""
+    stems = sorted(modules)
     includes = "\n".join(f'#include "{s}.h"' for s in stems)
     dispatch = "\n".join(
         f'    {"else " if i else ""}if (strcmp(arch, "{s}") == 0) ok = constants_{s}(shift, c);'
         for i, s in enumerate(stems))
     return f"""/* Requests: V vehicle(8) v a_r | OP ARCH SHIFT params... motor(3) vehicle(8) theorem
- * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), G demand conversions at (v, a)
+ * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), B its blocked_by, G demand
+ * conversions at (v, a)
  * and (v, dtd = y), M/N max/min accel on [x, y] to tol z, D/E max/min demand likewise. */
 #include <math.h>
 #include <stdio.h>
@@ -84,7 +92,7 @@ static void read_vehicle(gearsym_vehicle *veh, const double *v)
 {{
 {chr(10).join(f"    veh->{k} = v[{i}];" for i, k in enumerate(VEHICLE))}
 }}
-{"".join(_arch(s) for s in stems)}
+{"".join(_arch(s, modules[s]) for s in stems)}
 static int constants(const char *arch, int shift, gearsym_constants *c)
 {{
     int ok = 0;
@@ -132,6 +140,8 @@ int main(void)
         s.max_sync_time = v[14];
         if (strcmp(op, "S") == 0) {{
             printf("%d", gearsym_shift_verdict(&s, v[15], v[16]));
+        }} else if (strcmp(op, "B") == 0) {{
+            printf("%d", gearsym_shift_blocked_by(&s, v[15], v[16]));
         }} else if (strcmp(op, "G") == 0) {{
             put(gearsym_demand_of_accel(&c, &m, &veh, v[15], v[16]));
             put(gearsym_accel_of_demand(&c, &m, &veh, v[15], v[17]));
@@ -174,10 +184,12 @@ ACCEL, DTD = (-2.5, 3.0, 111), (-100.0, 100.0, 201)  # gearsym.boundary's grids
 class Case:
     """One shift of one vehicle, from Python's own setup: what the C is given."""
 
-    def __init__(self, arch: str, shift: str, params: dict):
+    def __init__(self, arch: str, shift: str, params: dict, stem: str | None = None,
+                 mod=None):
+        """``arch`` a built-in, or a ``gearsym derive`` folder with its ``stem`` and module."""
         self.arch, self.shift, self.params = arch, shift, params
-        self.stem = ARCH[arch]
-        mod = MODULES[self.stem]
+        self.stem = stem or ARCH[arch]
+        self.mod = mod = mod or MODULES[self.stem]
         s = setup(arch, shift, 30.0, accel=0.0, params=params)
         self.sh, self.veh, self.motor = s.shift, s.vehicle, s.motor
         self.topo, _ = split_overrides(params, mod.PARAMETERS)
@@ -188,9 +200,8 @@ class Case:
             2 if self.sh.on_kind.startswith("one-way") else 0)
 
     def request(self, op: str, *tail: float) -> list:
-        mod = MODULES[self.stem]
         m, veh = self.motor, self.veh
-        return [op, self.stem, self.index, *(self.topo[k] for k in mod.PARAMETERS),
+        return [op, self.stem, self.index, *(self.topo[k] for k in self.mod.PARAMETERS),
                 m.P_max, m.T_max, m.w_max, *(getattr(veh, k) for k in VEHICLE),
                 self.theorem, self.one_way, 0.2, math.inf, *tail]
 
@@ -266,8 +277,14 @@ MATCH_IDS = [f"{i}-{g}" for c, i in zip(CASE_PARAMS, CASE_IDS) for g in ("fine",
 @pytest.mark.parametrize("axis", ["accel", "dtd"])
 @pytest.mark.parametrize(("arch", "shift", "speeds", "params", "grid"), MATCH, ids=MATCH_IDS)
 def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis, grid):
-    case = Case(arch, shift, params)
     rng = COARSE[axis] if grid == "coarse" else ACCEL if axis == "accel" else DTD
+    assert_boundary_matches(harness, Case(arch, shift, params), speeds, axis, rng)
+
+
+def assert_boundary_matches(harness, case: Case, speeds, axis: str, rng) -> None:
+    """The C search on the axis's whole range equals gearsym.boundary on the grid ``rng``
+    (the same ends) within the two tolerances, side by side and speed by speed."""
+    arch, shift, params = case.arch, case.shift, case.params
     py = gearsym.boundary(arch, shift, speed_kmh=list(speeds), params=params or None,
                           tol=PY_TOL, **{axis: rng})
     key = "accel_{}_mps2" if axis == "accel" else "dtd_{}_percent"
@@ -374,6 +391,128 @@ def test_demand_conversions_match_the_scenario(harness, arch, shift, speeds, par
     by_demand = scenario(case.sh, case.veh, case.motor, v, dtd=d)
     np.testing.assert_allclose(got[:, 0], by_accel.dtd, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(got[:, 1], by_demand.a, rtol=1e-12, atol=1e-12)
+
+
+# ------------------------------------------------------------------ a gear a one-way element locks
+BLOCKED_NONE, LOCKS_IN_A, LOCKS_IN_B, BLOCKED_SPEED, BLOCKED_DEMAND = 0, 1, 2, 3, 4
+LOCK = "one-way element locks in a gear"
+
+
+@pytest.fixture(scope="module")
+def random0(tmp_path_factory):
+    """Random topology 0 of tests/topogen.py (gear 1 its one-way clutch E6, gear 2 the brake
+    E3), derived by ``gearsym derive`` into a folder: (folder, its text's data, module)."""
+    from topogen import generate
+
+    from gearsym.numeric.loader import load_module
+
+    tmp = tmp_path_factory.mktemp("random0")
+    gen = generate(0)
+    (tmp / "random0.toml").write_text(gen.text)
+    r = subprocess.run([sys.executable, "-m", "gearsym", "derive", str(tmp / "random0.toml"),
+                        "--out", str(tmp / "out")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return str(tmp / "out"), gen.data, load_module(str(tmp / "out"))
+
+
+@pytest.fixture(scope="module")
+def lock_harness(random0, tmp_path_factory):
+    """The harness over the built-ins and random topology 0's derived C."""
+    folder, _, mod = random0
+    return compile_harness(harness_source({**MODULES, "random_0": mod}),
+                           tmp_path_factory.mktemp("c_lock"),
+                           extra=(Path(folder) / "c" / "random_0.c",))
+
+
+def lock_case(random0, shift: str, m1: float) -> Case:
+    folder, _, mod = random0
+    return Case(folder, shift, {"m1": m1}, stem="random_0", mod=mod)
+
+
+#: Random topology 0 where E6 would lock in gear 2 (m1 = 3.2: 1:2 Theorem 1, 2:1 Theorem 3)
+#: and where it overruns (m1 = 2.8: 1:2 is then a downshift, Theorem 3; 2:1 is Theorem 2, which
+#: the C does not cover); the dbt-owc's one-way brake, which never locks, as the control.
+LOCK_CASES = [("random0", "1:2", 3.2), ("random0", "2:1", 3.2), ("random0", "1:2", 2.8),
+              ("dbt-owc", "1:2", None), ("dbt-owc", "2:1", None)]
+
+
+@pytest.mark.parametrize(("arch", "shift", "m1"), LOCK_CASES)
+def test_c_verdicts_are_the_maps_cell_by_cell(lock_harness, random0, arch, shift, m1):
+    """On a 6 x 6 map (--accel), gearsym_shift_verdict is the map's feasible cell by cell
+    (1, 0, and no verdict for nan), and gearsym_shift_blocked_by names the map's binding: a
+    lock exactly where the map says "one-way element locks in a gear", the demand where it
+    says "demand over 100 %", the motor speed only where it says "motor speed"."""
+    case = lock_case(random0, shift, m1) if m1 else Case(arch, shift, {}, stem="dbt_owc")
+    speeds = "3:33:6" if m1 else "10:100:6"
+    m = gearsym.map(case.arch, shift, speed_kmh=speeds, accel="-2:3:6", boundary=False,
+                    figures=False, params=case.params or None)
+    cells = [(k, a) for k in m.speed_kmh for a in m.values]
+    got = run_harness(lock_harness, [case.request(op, k * KMH, a, 0.0)
+                                     for k, a in cells for op in ("S", "B")])
+    verdict = np.array([int(r[0]) for r in got[::2]]).reshape(m.feasible.shape)
+    blocked = np.array([int(r[0]) for r in got[1::2]]).reshape(m.feasible.shape)
+    want = np.where(np.isnan(m.feasible), NO_VERDICT, m.feasible)
+    c_says = np.where(np.isin(verdict, (FEASIBLE, 0)), verdict, NO_VERDICT)
+    for (k, a), c, w in zip(cells, c_says.ravel(), want.ravel()):  # a cell at a boundary
+        if c != w:
+            assert case.check(k, accel=a - 1e-6) != case.check(k, accel=a + 1e-6), (k, a, c, w)
+    assert np.mean(c_says == want) > 0.95
+    binding = m["binding"]
+    np.testing.assert_array_equal(np.isin(blocked, (LOCKS_IN_A, LOCKS_IN_B)), binding == LOCK)
+    np.testing.assert_array_equal(blocked == BLOCKED_DEMAND, binding == "demand over 100 %")
+    assert np.all(binding[blocked == BLOCKED_SPEED] == "motor speed")
+    assert np.all(verdict[blocked != BLOCKED_NONE] == 0)
+    assert np.all(binding == LOCK) == (m1 == 3.2)  # every cell, or none
+    if m1 != 3.2:
+        assert np.any(verdict == FEASIBLE)
+
+
+
+@pytest.mark.parametrize(("shift", "m1"), [("1:2", 3.2), ("2:1", 3.2), ("1:2", 2.8)])
+def test_c_blocks_the_gear_the_hand_kinematics_lock(lock_harness, random0, shift, m1):
+    """E6's slip in gear 2 by hand (test_certify.one_way_slip: Willis's equations of the
+    file's planetary sets and its mesh, at an output speed of 1 rad/s, linear in it): the C
+    blocks the shift where it is > 0 along the output's direction (v's, at standstill a's),
+    in gear B for the 1:2 (E6 off-going), in gear A for the 2:1 (E6 on-coming), and
+    gearsym_shift_verdict is then infeasible; elsewhere nothing blocks it."""
+    from test_certify import one_way_slip
+
+    _, data, _ = random0
+    topo = {**data, "parameters": {**data["parameters"], "m1": m1}}
+    slip = one_way_slip(topo, "E6", "2")
+    assert abs(slip) > 1e-3
+    case = lock_case(random0, shift, m1)
+    gear = LOCKS_IN_B if shift == "1:2" else LOCKS_IN_A
+    points = [(0.0, 0.5), (0.0, -0.5), (2.0, -1.0), (15.0, 0.5), (30.0, 1.5)]
+    got = run_harness(lock_harness, [case.request(op, k * KMH, a, 0.0)
+                                     for k, a in points for op in ("B", "S")])
+    for (k, a), (blocked,), (verdict,) in zip(points, got[::2], got[1::2]):
+        direction = 1.0 if k > 0 else math.copysign(1.0, a)
+        locks = slip * direction > 0
+        assert blocked == (gear if locks else BLOCKED_NONE), (k, a, slip)
+        if locks:
+            assert verdict == 0, (k, a)
+        v = gearsym.check(case.arch, shift, speed_kmh=k, accel=a, params=case.params)
+        assert (v.values.get("blocked_by") == LOCK) == locks, (k, a)
+
+
+def test_c_boundary_of_a_locking_gear_is_none_and_matches_python(lock_harness, random0):
+    """Random topology 0 at m1 = 3.2: no acceleration nor demand is feasible at any speed
+    (the C and gearsym.boundary: none; at standstill the lock holds for a > 0 only, the
+    output then turning forward); at m1 = 2.8 (the 1:2 a Theorem 3 downshift) the C equals
+    gearsym.boundary on the coarse grids (not at 27 km/h: there the largest demand is a
+    near-tangent synchronisation, 77.679 % in the C and in held_torque_sync's solve_ivp,
+    where the map's batched integration stops finding it at 77.670 %)."""
+    speeds = (0.0, 9.0, 27.0)
+    for shift in ("1:2", "2:1"):
+        case = lock_case(random0, shift, 3.2)
+        for axis in ("accel", "dtd"):
+            assert all(rc == NONE for rc, _ in c_boundaries(lock_harness, case, axis,
+                                                             speeds).values()), (shift, axis)
+            assert_boundary_matches(lock_harness, case, speeds, axis, COARSE[axis])
+    case = lock_case(random0, "1:2", 2.8)
+    for axis in ("accel", "dtd"):
+        assert_boundary_matches(lock_harness, case, (3.0, 15.0), axis, COARSE[axis])
 
 
 # ------------------------------------------------------------------ the vehicle load

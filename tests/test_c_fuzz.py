@@ -110,13 +110,13 @@ static int finite_all(const double *x, int n)
 }
 
 /* ------------------------------------------------------------------ bookkeeping */
-#define N_FUNCS 24
+#define N_FUNCS 25
 static const char *NAMES[N_FUNCS] = {
     "torque_available", "lambert_w", "lambert_time", "phi", "sync_residual", "sync_time",
     "constants_valid", "motor_valid", "dopri_step", "hermite_zero", "theorem1", "theorem3",
     "theorem3_planned", "theorem3_within", "constants_of", "demand_of_accel",
     "accel_of_demand", "shift_verdict", "max_accel", "min_accel", "max_dtd", "min_dtd",
-    "vehicle", "cform"};
+    "vehicle", "cform", "shift_blocked_by"};
 static unsigned long calls[N_FUNCS], bad[N_FUNCS], most[N_FUNCS], codes[N_FUNCS][8];
 static char first[N_FUNCS][200];
 
@@ -456,6 +456,20 @@ static void one_round(int searches)
               verdict_code(rc) &&
                   (point_ok && in(a, -1000.0, 1000.0) ? 1 : rc == GEARSYM_BAD_INPUT),
               "shift_verdict: a verdict from invalid input");
+        {   /* check's overrides: no iteration; a blocked shift is not feasible */
+            const int verdict = rc;
+            gearsym_iterations = 0;
+            rc = gearsym_shift_blocked_by(&s, v, a);
+            code(24, rc);
+            tally(24, 0,
+                  (rc == GEARSYM_BAD_INPUT || (rc >= GEARSYM_BLOCKED_NONE &&
+                                               rc <= GEARSYM_BLOCKED_DEMAND)) &&
+                      (point_ok && in(a, -1000.0, 1000.0) ? 1 : rc == GEARSYM_BAD_INPUT) &&
+                      (rc <= GEARSYM_BLOCKED_NONE || verdict == GEARSYM_INFEASIBLE ||
+                       verdict == GEARSYM_BAD_INPUT),
+                  "shift_blocked_by: a code from invalid input, or blocked yet a verdict but "
+                  "infeasible");
+        }
         if (searches) {
             static const int which[4] = {18, 19, 20, 21};
             const int k = (int)(next_u64() % 4), dtd = k >= 2;
@@ -563,6 +577,8 @@ def test_fuzz_every_entry_point_under_the_sanitizers(fuzzer):
     for name in ("theorem1", "theorem3", "shift_verdict"):
         c = res[name]["codes"]
         assert c[-3] > 0 and c[0] + c[1] > 0, (name, c)
+    c = res["shift_blocked_by"]["codes"]  # none, a lock (the random one_way flags), BAD_INPUT
+    assert c[0] > 0 and c[1] + c[2] > 0 and c[-3] > 0, c
     assert res["theorem3"]["codes"][-4] > 0  # the stiff held-torque phase: not decided
     assert res["theorem3"]["most"] > 20_000 - 100  # ... after the whole budget
     found = sum(res[k]["codes"][1] for k in ("max_accel", "min_accel", "max_dtd", "min_dtd"))

@@ -436,10 +436,41 @@ static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc, long
     return rc;
 }
 
-/* check's overrides before the shift: over speed in gear A, a demand over 100 %. */
+/* Which gear of the shift cannot be held with the output turning (numeric/gear_b.py
+ * one_way_locks): the other gear's element, a one-way one, open in it, would slip the way it
+ * cannot (Eq:torqueOWC: slip > 0), its slip k (w_in - r w_out) at w_in = r_gear w_out; the
+ * output's direction is w_out0's, at standstill a_out's. */
+static int one_way_locks(const gearsym_shift_case *s, const scenario *sc)
+{
+    const gearsym_constants *c = s->c;
+    const double turning = sc->w_out0 != 0.0 ? sign_of(sc->w_out0) : sign_of(sc->a_out);
+    if ((s->one_way & GEARSYM_ON_COMING_ONE_WAY) && c->k_B * (c->r_A - c->r_B) * turning > 0.0) {
+        return GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_A;
+    }
+    if ((s->one_way & GEARSYM_OFF_GOING_ONE_WAY) && c->k_A * (c->r_B - c->r_A) * turning > 0.0) {
+        return GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_B;
+    }
+    return GEARSYM_BLOCKED_NONE;
+}
+
+/* check's overrides before the shift, in its order (numeric/check.py blocked_by): a gear
+ * whose other one-way element would lock, over speed in gear A, a demand over 100 %. */
+static int blocked_by(const gearsym_shift_case *s, const scenario *sc)
+{
+    const int locks = one_way_locks(s, sc);
+    if (locks != GEARSYM_BLOCKED_NONE) {
+        return locks;
+    }
+    if (sc->w_in0 > s->motor->w_max) {
+        return GEARSYM_BLOCKED_MOTOR_SPEED;
+    }
+    return fabs(sc->dtd) > 1.0 + GEARSYM_DEMAND_SLACK ? GEARSYM_BLOCKED_DEMAND
+                                                      : GEARSYM_BLOCKED_NONE;
+}
+
 static int blocked(const gearsym_shift_case *s, const scenario *sc)
 {
-    return sc->w_in0 > s->motor->w_max || fabs(sc->dtd) > 1.0 + GEARSYM_DEMAND_SLACK;
+    return blocked_by(s, sc) != GEARSYM_BLOCKED_NONE;
 }
 
 static int in_range(double x, double lo, double hi)
@@ -466,13 +497,19 @@ static int valid_case(const gearsym_shift_case *s)
            (in_range(s->max_sync_time, 1e-4, 3600.0) || s->max_sync_time == INFINITY);
 }
 
+/* Absurd (though valid) inputs can overflow the scenario: no verdict then. */
+static int finite_scenario(const scenario *sc)
+{
+    return isfinite(sc->T_m0) && isfinite(sc->T_o) && isfinite(sc->T_A0) && isfinite(sc->dtd);
+}
+
 /* gearsym_shift_verdict on a valid case at a valid point, its integrations within *steps. */
 static int verdict(const gearsym_shift_case *s, double v, double a_r, long *steps)
 {
     scenario sc;
     int rc;
     scenario_of(s, v, a_r, &sc);
-    if (!isfinite(sc.T_m0) || !isfinite(sc.T_o) || !isfinite(sc.T_A0) || !isfinite(sc.dtd)) {
+    if (!finite_scenario(&sc)) {
         return GEARSYM_BAD_INPUT;
     }
     rc = braking(s, &sc) ? regen(s, &sc, steps) : theorem_verdict(s, &sc, steps);
@@ -490,6 +527,17 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r)
         return GEARSYM_BAD_INPUT;
     }
     return verdict(s, v, a_r, &steps);
+}
+
+int gearsym_shift_blocked_by(const gearsym_shift_case *s, double v, double a_r)
+{
+    scenario sc;
+    if (!valid_case(s) || !in_range(v, 0.0, GEARSYM_MAX_SPEED) ||
+        !in_range(a_r, -GEARSYM_MAX_ACCEL, GEARSYM_MAX_ACCEL)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    scenario_of(s, v, a_r, &sc);
+    return finite_scenario(&sc) ? blocked_by(s, &sc) : GEARSYM_BAD_INPUT;
 }
 
 double gearsym_demand_of_accel(const gearsym_constants *c, const gearsym_motor *m,
@@ -616,8 +664,8 @@ static void gear_B_breaks(const gearsym_shift_case *s, breaks *b, const double *
 
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
  * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
- * limits, and (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
- * at that end. Between two
+ * limits, (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
+ * at that end, and at standstill a = 0 (the output's direction, one_way_locks). Between two
  * of them the verdict is constant but for Theorem 3's synchronisation. */
 static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
 {
@@ -660,6 +708,9 @@ static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
         }
         /* gear B at the end of the shift (t_tr) */
         gear_B_breaks(s, b, gB, T, w0, k, s->t_tr);
+    }
+    if (v == 0.0 && s->one_way != 0) { /* at standstill the output turns the way a does */
+        add_break(b, 0.0);
     }
     if (regen_shift_end(s) > 0.0) { /* a braking upshift: gear B at its end, the stop */
         gear_B_breaks(s, b, gB, T, w0, k, regen_shift_end(s));

@@ -15,7 +15,8 @@ part of the verdict is constant:
   are scanned from the searched end inwards (with the map's own grid values inside the
   interval) and the first change of verdict is refined to ``tol`` (a bracketed root,
   :data:`SPLIT` points a round);
-- where ``check`` decides before the shift (a demand over 100 %), nothing is feasible.
+- where ``check`` decides before the shift (a one-way element that would lock a gear, the
+  motor over speed in gear A, a demand over 100 %), nothing is feasible.
 
 This is ``gearsym_boundary.c``'s search (its ``breakpoints`` and ``search``), so the Python and
 the C boundaries agree, and a feasible band narrower than the map's grid step is found.
@@ -37,6 +38,7 @@ from ..generated import vehicle as vehicle_load
 from ..units import KMH, PERCENT
 from .adapters import call, scenario
 from .check import braking, driving_theorem
+from .gear_b import one_way_locks
 from .regen import forward_downshift
 from .types import Motor, Shift
 from .vehicle import Vehicle
@@ -165,10 +167,17 @@ def _gear_B_end(c: Along) -> Iterator[np.ndarray]:
             yield from product_roots(w, T, sign * c.motor.P_max)
 
 
+def _standstill(c: Along) -> Iterator[np.ndarray]:
+    """At standstill the output turns the way the acceleration does, so where a one-way
+    element would lock a gear (:func:`.gear_b.one_way_locks`) changes at a = 0."""
+    if c.sh.on_one_way or c.sh.off_one_way:
+        yield np.where(c.speed == 0, 0.0, np.nan)
+
+
 #: Every closed-form criterion of the verdict, as roots in the acceleration (by speed). Add a
 #: criterion here (and to ``breakpoints`` in gearsym_boundary.c) when the verdict gains one.
 CRITERIA: tuple[Callable[[Along], Iterator[np.ndarray]], ...] = (
-    _gear_A, _off_going, _gear_B, _theorem1_end, _gear_B_end)
+    _gear_A, _off_going, _gear_B, _theorem1_end, _gear_B_end, _standstill)
 
 #: The theorems whose whole verdict is a combination of :data:`CRITERIA`' signs, hence
 #: constant between their roots (one verdict per interval). A criterion that is not affine in
@@ -209,7 +218,8 @@ class _Verdicts:
 
 def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> list:
     """Per speed the sorted intervals (a, b) of [lo, hi] between the roots, each with its
-    kind: ``"blocked"`` (decided before the shift: a demand over 100 %), ``True``/``False``
+    kind: ``"blocked"`` (decided before the shift: a one-way element that would lock a
+    gear, the motor over speed in gear A, a demand over 100 %), ``True``/``False``
     (:data:`CLOSED_FORM`: the verdict at the midpoint, constant on the interval) or
     ``"scan"``."""
     roots = breakpoints(c)
@@ -226,7 +236,8 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
         return out
     sc = scenario(c.sh, c.veh, c.motor, c.speed[rows], accel=mid)
     w0 = c.sh.consts["r_A"] * np.broadcast_to(sc.w_out0, rows.shape)
-    blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
+    locks = one_way_locks(c.sh, np.broadcast_to(sc.w_out0, rows.shape), sc.a_out)
+    blocked = locks["A"] | locks["B"] | (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
     # the braking downshift is integrated (regen.forward_downshift): scanned, as in the C
     regen_closed = "regen" in CLOSED_FORM and not forward_downshift(c.sh)
     closed = np.where(braking(c.sh, sc.T_m0, sc.T_A0), regen_closed, c.theorem in CLOSED_FORM)

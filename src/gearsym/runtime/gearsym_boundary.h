@@ -7,7 +7,8 @@
  * (1.0 = 100 %).
  *
  * "Feasible" is the verdict of gearsym check (GEARSYM_FEASIBLE; the map's feasible == 1):
- * the motor over its speed limit in gear A or a demand over 100 % before the shift is not;
+ * a gear of the shift that a one-way element would lock, the motor over its speed limit in
+ * gear A or a demand over 100 % before the shift is not (gearsym_shift_blocked_by);
  * with the motor braking in gear A (T_m < 0) the braking shift of scenario 3 decides (a
  * one-way element carries no negative torque; the motor's torque, power and speed limits in
  * gears A and B; a forward downshift along its construction, torque phase at gear-A speed
@@ -47,7 +48,8 @@
 #define GEARSYM_THEOREM_1 1 /* upshift off a one-way element */
 #define GEARSYM_THEOREM_3 3 /* downshift */
 
-/* Which of the shift's elements are one-way (they bind the braking shift, scenario 3). */
+/* Which of the shift's elements are one-way (they bind the braking shift, scenario 3, and
+ * may lock a gear: gearsym_shift_blocked_by). */
 #define GEARSYM_OFF_GOING_ONE_WAY 1
 #define GEARSYM_ON_COMING_ONE_WAY 2
 
@@ -100,6 +102,21 @@ double gearsym_accel_of_demand(const gearsym_constants *c, const gearsym_motor *
  * GEARSYM_INFEASIBLE, GEARSYM_NO_VERDICT, GEARSYM_NOT_APPLICABLE, GEARSYM_NOT_DECIDED (an
  * inertia phase spent GEARSYM_MAX_STEPS steps) or GEARSYM_BAD_INPUT. */
 int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
+
+/* check's overrides before the shift (its blocked_by), in its order: the first that holds
+ * at speed v (m/s) and acceleration a_r (m/s^2), GEARSYM_BLOCKED_NONE where none does (the
+ * theorems decide), or GEARSYM_BAD_INPUT. One-way lock: in the shift's gear A the on-coming
+ * element, one-way (s->one_way), would slip the way it cannot, k_B (r_A - r_B) times the
+ * output's direction > 0 (Eq:torqueOWC: it locks and carries, the shift cannot start), or
+ * in gear B the off-going one, k_A (r_B - r_A) likewise (it cannot end); the output's
+ * direction is v's, at v = 0 a_r's. A property of the shift at every v > 0. No iteration.
+ * Added after the first release (the ABI only grew). */
+#define GEARSYM_BLOCKED_NONE 0
+#define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_A 1 /* the map's "one-way element locks in a gear" */
+#define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_B 2 /* the same, in gear B */
+#define GEARSYM_BLOCKED_MOTOR_SPEED 3        /* "motor speed": over n_max in gear A */
+#define GEARSYM_BLOCKED_DEMAND 4             /* "demand over 100 %" */
+int gearsym_shift_blocked_by(const gearsym_shift_case *s, double v, double a_r);
 
 /*
  * The largest (gearsym_max_accel) or smallest (gearsym_min_accel) acceleration in
