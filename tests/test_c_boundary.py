@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from _c_harness import CC, HARNESS_IO, compile_harness, rng_for, run_harness
 
 import gearsym
@@ -76,7 +77,11 @@ def harness_source(modules: dict = MODULES) -> str:
     dispatch = "\n".join(
         f'    {"else " if i else ""}if (strcmp(arch, "{s}") == 0) ok = constants_{s}(shift, c);'
         for i, s in enumerate(stems))
-    return f"""/* Requests: V vehicle(8) v a_r | OP ARCH SHIFT params... motor(3) vehicle(8) theorem
+    one_way = "\n".join(
+        f'    if (strcmp(arch, "{s}") == 0) return gearsym_{s}_one_way_of(shift);'
+        for s in stems)
+    return f"""/* Requests: V vehicle(8) v a_r | W ARCH SHIFT (<arch>_one_way_of) |
+ * OP ARCH SHIFT params... motor(3) vehicle(8) theorem
  * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), B its blocked_by, G demand
  * conversions at (v, a)
  * and (v, dtd = y), M/N max/min accel on [x, y] to tol z, D/E max/min demand likewise. */
@@ -98,6 +103,12 @@ static int constants(const char *arch, int shift, gearsym_constants *c)
     int ok = 0;
 {dispatch}
     return ok;
+}}
+
+static int one_way_of(const char *arch, int shift)
+{{
+{one_way}
+    return -9;
 }}
 
 int main(void)
@@ -123,6 +134,11 @@ int main(void)
             put(out[0]);
             put(out[1]);
             printf("\\n");
+            continue;
+        }}
+        if (strcmp(op, "W") == 0) {{
+            if (scanf("%31s %d", arch, &shift) != 2) return 1;
+            printf("%d\\n", one_way_of(arch, shift));
             continue;
         }}
         if (scanf("%31s %d", arch, &shift) != 2 || !constants(arch, shift, &c)) return 1;
@@ -513,6 +529,34 @@ def test_c_boundary_of_a_locking_gear_is_none_and_matches_python(lock_harness, r
     case = lock_case(random0, "1:2", 2.8)
     for axis in ("accel", "dtd"):
         assert_boundary_matches(lock_harness, case, (3.0, 15.0), axis, COARSE[axis])
+
+
+def file_one_way(topo: dict, shift: str) -> int:
+    """A shift's ``one_way`` from its topology file (read with tomllib): the element engaged
+    in gear A only (off-going, 1) and in gear B only (on-coming, 2) where its kind is a
+    one-way clutch or brake."""
+    a, b = (set(topo["gears"][g]) for g in shift.split(":"))
+    (off,), (on,) = a - b, b - a
+    kind = {e: topo["elements"][e]["kind"] for e in (off, on)}
+    return int(kind[off].startswith("one-way")) | 2 * int(kind[on].startswith("one-way"))
+
+
+def test_one_way_of_is_the_files(lock_harness, random0):
+    """<arch>_one_way_of (the generated C) fills the shift case's one_way as the topology
+    file says, for every shift of the built-ins and of random topology 0; -1 for an unknown
+    shift."""
+    from importlib import resources
+
+    _, data, mod = random0
+    files = {stem: tomllib.loads(resources.files("gearsym.builtin").joinpath(
+        f"{name}.toml").read_text()) for name, stem in ARCHITECTURES.items()}
+    files["random_0"] = data
+    mods = {**MODULES, "random_0": mod}
+    reqs = [["W", stem, i] for stem in files for i in range(len(mods[stem].SHIFTS))]
+    got = run_harness(lock_harness, [*reqs, ["W", "dbt_owc", 2], ["W", "dct", -1]])
+    want = [file_one_way(files[stem], list(mods[stem].SHIFTS)[i]) for _, stem, i in reqs]
+    assert [int(r[0]) for r in got] == [*want, -1, -1]
+    assert {1, 2} <= set(want)  # both roles exercised
 
 
 # ------------------------------------------------------------------ the vehicle load

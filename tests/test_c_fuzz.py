@@ -110,13 +110,13 @@ static int finite_all(const double *x, int n)
 }
 
 /* ------------------------------------------------------------------ bookkeeping */
-#define N_FUNCS 25
+#define N_FUNCS 26
 static const char *NAMES[N_FUNCS] = {
     "torque_available", "lambert_w", "lambert_time", "phi", "sync_residual", "sync_time",
     "constants_valid", "motor_valid", "dopri_step", "hermite_zero", "theorem1", "theorem3",
     "theorem3_planned", "theorem3_within", "constants_of", "demand_of_accel",
     "accel_of_demand", "shift_verdict", "max_accel", "min_accel", "max_dtd", "min_dtd",
-    "vehicle", "cform", "shift_blocked_by"};
+    "vehicle", "cform", "shift_blocked_by", "one_way_of"};
 static unsigned long calls[N_FUNCS], bad[N_FUNCS], most[N_FUNCS], codes[N_FUNCS][8];
 static char first[N_FUNCS][200];
 
@@ -401,6 +401,13 @@ static void one_round(int searches)
             tally(14, 0, (rc == 0 && gearsym_constants_valid(&k) && finite_all(all, 9)) ||
                              rc == -1 || rc == GEARSYM_BAD_INPUT,
                   "constants_of filled invalid constants, or from non-finite parameters");
+        }
+        {   /* its one_way_of at any enum value: 0 to 3 for a shift, -1 for none */
+            const int e = (int)(next_u64() % 5) - 1;
+            gearsym_iterations = 0;
+            rc = gearsym_dbt_one_way_of((gearsym_dbt_shift)e);
+            tally(25, 0, e >= 0 && e < GEARSYM_DBT_N_SHIFTS ? rc >= 0 && rc <= 3 : rc == -1,
+                  "one_way_of: a code outside its header's");
         }
     }
 

@@ -184,3 +184,15 @@ int gearsym_dbt_constants_of(gearsym_dbt_shift s,
     /* the file's rules at these values (gearsym_constants_valid, gearsym_runtime.h) */
     return gearsym_constants_valid(c) ? 0 : GEARSYM_BAD_INPUT;
 }
+
+int gearsym_dbt_one_way_of(gearsym_dbt_shift s)
+{
+    switch (s) {
+    case GEARSYM_DBT_SHIFT_1_2: /* B1 brake off, B2 brake on */
+        return 0;
+    case GEARSYM_DBT_SHIFT_2_1: /* B2 brake off, B1 brake on */
+        return 0;
+    default:
+        return -1;
+    }
+}

@@ -90,3 +90,15 @@ int gearsym_dct_constants_of(gearsym_dct_shift s,
     /* the file's rules at these values (gearsym_constants_valid, gearsym_runtime.h) */
     return gearsym_constants_valid(c) ? 0 : GEARSYM_BAD_INPUT;
 }
+
+int gearsym_dct_one_way_of(gearsym_dct_shift s)
+{
+    switch (s) {
+    case GEARSYM_DCT_SHIFT_1_2: /* C1 clutch off, C2 clutch on */
+        return 0;
+    case GEARSYM_DCT_SHIFT_2_1: /* C2 clutch off, C1 clutch on */
+        return 0;
+    default:
+        return -1;
+    }
+}

@@ -42,4 +42,9 @@ int gearsym_dct_constants_of(gearsym_dct_shift s,
                              const gearsym_dct_params *p,
                              gearsym_dct_constants *c);
 
+/* Which of shift s's elements are one-way, the one_way of its gearsym_shift_case
+ * (gearsym_boundary.h): GEARSYM_OFF_GOING_ONE_WAY (1) and GEARSYM_ON_COMING_ONE_WAY (2),
+ * or-ed; -1 for an unknown shift. No iteration. */
+int gearsym_dct_one_way_of(gearsym_dct_shift s);
+
 #endif

@@ -90,3 +90,15 @@ int gearsym_dct_owc_constants_of(gearsym_dct_owc_shift s,
     /* the file's rules at these values (gearsym_constants_valid, gearsym_runtime.h) */
     return gearsym_constants_valid(c) ? 0 : GEARSYM_BAD_INPUT;
 }
+
+int gearsym_dct_owc_one_way_of(gearsym_dct_owc_shift s)
+{
+    switch (s) {
+    case GEARSYM_DCT_OWC_SHIFT_1_2: /* C1 one-way-clutch off, C2 clutch on */
+        return 1;
+    case GEARSYM_DCT_OWC_SHIFT_2_1: /* C2 clutch off, C1 one-way-clutch on */
+        return 2;
+    default:
+        return -1;
+    }
+}

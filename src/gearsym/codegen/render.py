@@ -542,6 +542,12 @@ def _rule_values(top: Topology) -> dict[str, sp.Expr]:
     return out
 
 
+def one_way_flags(off_kind: str, on_kind: str) -> int:
+    """A shift's ``one_way`` in C (``gearsym_boundary.h``): 1 where the off-going element is
+    a one-way clutch or brake, 2 where the on-coming one is, or-ed."""
+    return int(off_kind.startswith("one-way")) | 2 * int(on_kind.startswith("one-way"))
+
+
 def _arch_context(top: Topology, printer_for, rename=None) -> dict:
     an = analyze(top)
     params = tuple(top.symbols[n] for n in top.parameters)
@@ -552,10 +558,11 @@ def _arch_context(top: Topology, printer_for, rename=None) -> dict:
         suffix = _shift_suffix(name)
         fn = _function(f"constants_{suffix}", f"C-form constants of shift {py_text(name)}.",
                        outputs, params, printer_for(), used_only=True, rename=rename)
+        off_kind, on_kind = top.element(sm.element_a).kind, top.element(sm.element_b).kind
         shifts.append({"name": name, "suffix": suffix, "function": fn,
                        "off": sm.element_a, "on": sm.element_b,
-                       "off_kind": top.element(sm.element_a).kind,
-                       "on_kind": top.element(sm.element_b).kind})
+                       "off_kind": off_kind, "on_kind": on_kind,
+                       "one_way": one_way_flags(off_kind, on_kind)})
     enums = [s["suffix"].upper() for s in shifts]
     if len(set(enums)) != len(enums):
         raise GearsymError(f"{top.name}: gear names that differ only in case give two shifts "
