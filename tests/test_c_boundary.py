@@ -531,6 +531,26 @@ def test_c_boundary_of_a_locking_gear_is_none_and_matches_python(lock_harness, r
         assert_boundary_matches(lock_harness, case, (3.0, 15.0), axis, COARSE[axis])
 
 
+def test_standstill_lock_edge_is_zero_in_c_and_python(harness):
+    """dbt-owc 1:2 at standstill: by hand, in gear 2 (sun held) Willis's equation of P2,
+    0 - w_out = -beta2 (w_ring - w_out), gives w_ring = (1 + beta2)/beta2 w_out, so the
+    one-way brake B1 on the ring slips by -w_ring < 0 as the output turns forward: it
+    overruns for a > 0 and locks gear 2 for a < 0 (the output turning backwards). The
+    smallest feasible acceleration is that edge, a = 0 exactly, in the C
+    (GEARSYM_BOUNDARY_FOUND) and in gearsym.boundary, and check agrees either side."""
+    beta2 = 4.0  # the file's default
+    assert -(1 + beta2) / beta2 < 0  # B1's slip in gear 2 at w_out = 1 rad/s
+    case = Case("dbt-owc", "1:2", {}, stem="dbt_owc")
+    got = run_harness(harness, [case.request("N", 0.0, -2.5, 3.0, C_TOL),
+                                case.request("B", 0.0, -0.5, 0.0),
+                                case.request("B", 0.0, 0.5, 0.0)])
+    assert got[0] == [FOUND, 0.0]
+    assert [int(r[0]) for r in got[1:]] == [LOCKS_IN_B, BLOCKED_NONE]
+    py = gearsym.boundary("dbt-owc", "1:2", speed_kmh=[0.0], accel=COARSE["accel"], tol=PY_TOL)
+    assert py["accel_min_mps2"][0] == 0.0
+    assert case.check(0.0, accel=1e-3) is True and case.check(0.0, accel=-1e-3) is False
+
+
 def file_one_way(topo: dict, shift: str) -> int:
     """A shift's ``one_way`` from its topology file (read with tomllib): the element engaged
     in gear A only (off-going, 1) and in gear B only (on-coming, 2) where its kind is a
