@@ -111,7 +111,7 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
  * output's direction > 0 (Eq:torqueOWC: it locks and carries, the shift cannot start), or
  * in gear B the off-going one, k_A (r_B - r_A) likewise (it cannot end); the output's
  * direction is v's, at v = 0 a_r's. A property of the shift at every v > 0. No iteration.
- * Added after the first release (the ABI only grew). */
+ * Additive: no earlier function, code or struct field changed. */
 #define GEARSYM_BLOCKED_NONE 0
 #define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_A 1 /* the map's "one-way element locks in a gear" */
 #define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_B 2 /* the same, in gear B */
