@@ -10,16 +10,24 @@ itself on either side of the C value
 closed form) and the dct's and dbt's 2:1 downshifts (Theorem 3, bracketed root), at several
 speeds, on both axes, with the default and with ``--set``-style parameters. The C verdict
 (``gearsym_shift_verdict``) is compared with the map's cells, the demand conversions with
-``adapters.scenario`` and the C vehicle load with generated/vehicle.py.
+``adapters.scenario`` and the C vehicle load with generated/vehicle.py. Random topology 0 of
+tests/topogen.py, derived here by ``gearsym derive``, whose one-way clutch E6 locks gear 2:
+the C verdict and ``gearsym_shift_blocked_by`` against its map cell by cell (and the
+dbt-owc's), the lock against its kinematics solved by hand (test_certify.one_way_slip), its
+searches against ``gearsym.boundary``.
 """
 
 from __future__ import annotations
 
 import importlib
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from _c_harness import CC, HARNESS_IO, compile_harness, rng_for, run_harness
 
 import gearsym
@@ -35,7 +43,7 @@ pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on th
 MODULES = {stem: importlib.import_module(f"gearsym.generated.{stem}")
            for stem in ARCHITECTURES.values()}
 VEHICLE = ("m", "r_w", "A_f", "C_d", "C_r", "rho", "g", "alpha")  # gearsym_vehicle's fields
-FEASIBLE = 1
+FEASIBLE, NO_VERDICT = 1, -1
 FOUND, NONE, AT_END = 1, 0, 2
 C_TOL = 1e-5       # the C search's tol (m/s^2, or a demand fraction)
 PY_TOL = 1e-3      # gearsym.boundary's (m/s^2 or percent)
@@ -43,8 +51,7 @@ STEP = 1e-4        # how far inside / outside the C value check is asked
 
 
 # ------------------------------------------------------------------ the harness
-def _arch(stem: str) -> str:
-    mod = MODULES[stem]
+def _arch(stem: str, mod) -> str:
     P = f"gearsym_{stem}"
     n = len(mod.PARAMETERS)
     enums = ", ".join(f"GEARSYM_{stem.upper()}_SHIFT_{s.replace(':', '_').upper()}"
@@ -63,14 +70,20 @@ static int constants_{stem}(int shift, gearsym_constants *c)
 """
 
 
-def harness_source() -> str:
-    stems = sorted(MODULES)
+def harness_source(modules: dict = MODULES) -> str:
+    """The harness over the architectures ``modules`` (stem: generated NumPy module)."""
+    stems = sorted(modules)
     includes = "\n".join(f'#include "{s}.h"' for s in stems)
     dispatch = "\n".join(
         f'    {"else " if i else ""}if (strcmp(arch, "{s}") == 0) ok = constants_{s}(shift, c);'
         for i, s in enumerate(stems))
-    return f"""/* Requests: V vehicle(8) v a_r | OP ARCH SHIFT params... motor(3) vehicle(8) theorem
- * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), G demand conversions at (v, a)
+    one_way = "\n".join(
+        f'    if (strcmp(arch, "{s}") == 0) return gearsym_{s}_one_way_of(shift);'
+        for s in stems)
+    return f"""/* Requests: V vehicle(8) v a_r | W ARCH SHIFT (<arch>_one_way_of) |
+ * OP ARCH SHIFT params... motor(3) vehicle(8) theorem
+ * one_way t_tr max_sync v x [y z]; OP: S verdict at (v, a), B its blocked_by, G demand
+ * conversions at (v, a)
  * and (v, dtd = y), M/N max/min accel on [x, y] to tol z, D/E max/min demand likewise. */
 #include <math.h>
 #include <stdio.h>
@@ -84,12 +97,18 @@ static void read_vehicle(gearsym_vehicle *veh, const double *v)
 {{
 {chr(10).join(f"    veh->{k} = v[{i}];" for i, k in enumerate(VEHICLE))}
 }}
-{"".join(_arch(s) for s in stems)}
+{"".join(_arch(s, modules[s]) for s in stems)}
 static int constants(const char *arch, int shift, gearsym_constants *c)
 {{
     int ok = 0;
 {dispatch}
     return ok;
+}}
+
+static int one_way_of(const char *arch, int shift)
+{{
+{one_way}
+    return -9;
 }}
 
 int main(void)
@@ -117,6 +136,11 @@ int main(void)
             printf("\\n");
             continue;
         }}
+        if (strcmp(op, "W") == 0) {{
+            if (scanf("%31s %d", arch, &shift) != 2) return 1;
+            printf("%d\\n", one_way_of(arch, shift));
+            continue;
+        }}
         if (scanf("%31s %d", arch, &shift) != 2 || !constants(arch, shift, &c)) return 1;
         if (!read_doubles(v, 18)) return 1;
         m.P_max = v[0];
@@ -132,6 +156,8 @@ int main(void)
         s.max_sync_time = v[14];
         if (strcmp(op, "S") == 0) {{
             printf("%d", gearsym_shift_verdict(&s, v[15], v[16]));
+        }} else if (strcmp(op, "B") == 0) {{
+            printf("%d", gearsym_shift_blocked_by(&s, v[15], v[16]));
         }} else if (strcmp(op, "G") == 0) {{
             put(gearsym_demand_of_accel(&c, &m, &veh, v[15], v[16]));
             put(gearsym_accel_of_demand(&c, &m, &veh, v[15], v[17]));
@@ -174,10 +200,12 @@ ACCEL, DTD = (-2.5, 3.0, 111), (-100.0, 100.0, 201)  # gearsym.boundary's grids
 class Case:
     """One shift of one vehicle, from Python's own setup: what the C is given."""
 
-    def __init__(self, arch: str, shift: str, params: dict):
+    def __init__(self, arch: str, shift: str, params: dict, stem: str | None = None,
+                 mod=None):
+        """``arch`` a built-in, or a ``gearsym derive`` folder with its ``stem`` and module."""
         self.arch, self.shift, self.params = arch, shift, params
-        self.stem = ARCH[arch]
-        mod = MODULES[self.stem]
+        self.stem = stem or ARCH[arch]
+        self.mod = mod = mod or MODULES[self.stem]
         s = setup(arch, shift, 30.0, accel=0.0, params=params)
         self.sh, self.veh, self.motor = s.shift, s.vehicle, s.motor
         self.topo, _ = split_overrides(params, mod.PARAMETERS)
@@ -188,9 +216,8 @@ class Case:
             2 if self.sh.on_kind.startswith("one-way") else 0)
 
     def request(self, op: str, *tail: float) -> list:
-        mod = MODULES[self.stem]
         m, veh = self.motor, self.veh
-        return [op, self.stem, self.index, *(self.topo[k] for k in mod.PARAMETERS),
+        return [op, self.stem, self.index, *(self.topo[k] for k in self.mod.PARAMETERS),
                 m.P_max, m.T_max, m.w_max, *(getattr(veh, k) for k in VEHICLE),
                 self.theorem, self.one_way, 0.2, math.inf, *tail]
 
@@ -266,8 +293,14 @@ MATCH_IDS = [f"{i}-{g}" for c, i in zip(CASE_PARAMS, CASE_IDS) for g in ("fine",
 @pytest.mark.parametrize("axis", ["accel", "dtd"])
 @pytest.mark.parametrize(("arch", "shift", "speeds", "params", "grid"), MATCH, ids=MATCH_IDS)
 def test_boundary_matches_gearsym_boundary(harness, arch, shift, speeds, params, axis, grid):
-    case = Case(arch, shift, params)
     rng = COARSE[axis] if grid == "coarse" else ACCEL if axis == "accel" else DTD
+    assert_boundary_matches(harness, Case(arch, shift, params), speeds, axis, rng)
+
+
+def assert_boundary_matches(harness, case: Case, speeds, axis: str, rng) -> None:
+    """The C search on the axis's whole range equals gearsym.boundary on the grid ``rng``
+    (the same ends) within the two tolerances, side by side and speed by speed."""
+    arch, shift, params = case.arch, case.shift, case.params
     py = gearsym.boundary(arch, shift, speed_kmh=list(speeds), params=params or None,
                           tol=PY_TOL, **{axis: rng})
     key = "accel_{}_mps2" if axis == "accel" else "dtd_{}_percent"
@@ -374,6 +407,176 @@ def test_demand_conversions_match_the_scenario(harness, arch, shift, speeds, par
     by_demand = scenario(case.sh, case.veh, case.motor, v, dtd=d)
     np.testing.assert_allclose(got[:, 0], by_accel.dtd, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(got[:, 1], by_demand.a, rtol=1e-12, atol=1e-12)
+
+
+# ------------------------------------------------------------------ a gear a one-way element locks
+BLOCKED_NONE, LOCKS_IN_A, LOCKS_IN_B, BLOCKED_SPEED, BLOCKED_DEMAND = 0, 1, 2, 3, 4
+LOCK = "one-way element locks in a gear"
+
+
+@pytest.fixture(scope="module")
+def random0(tmp_path_factory):
+    """Random topology 0 of tests/topogen.py (gear 1 its one-way clutch E6, gear 2 the brake
+    E3), derived by ``gearsym derive`` into a folder: (folder, its text's data, module)."""
+    from topogen import generate
+
+    from gearsym.numeric.loader import load_module
+
+    tmp = tmp_path_factory.mktemp("random0")
+    gen = generate(0)
+    (tmp / "random0.toml").write_text(gen.text)
+    r = subprocess.run([sys.executable, "-m", "gearsym", "derive", str(tmp / "random0.toml"),
+                        "--out", str(tmp / "out")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return str(tmp / "out"), gen.data, load_module(str(tmp / "out"))
+
+
+@pytest.fixture(scope="module")
+def lock_harness(random0, tmp_path_factory):
+    """The harness over the built-ins and random topology 0's derived C."""
+    folder, _, mod = random0
+    return compile_harness(harness_source({**MODULES, "random_0": mod}),
+                           tmp_path_factory.mktemp("c_lock"),
+                           extra=(Path(folder) / "c" / "random_0.c",))
+
+
+def lock_case(random0, shift: str, m1: float) -> Case:
+    folder, _, mod = random0
+    return Case(folder, shift, {"m1": m1}, stem="random_0", mod=mod)
+
+
+#: Random topology 0 where E6 would lock in gear 2 (m1 = 3.2: 1:2 Theorem 1, 2:1 Theorem 3)
+#: and where it overruns (m1 = 2.8: 1:2 is then a downshift, Theorem 3; 2:1 is Theorem 2, which
+#: the C does not cover); the dbt-owc's one-way brake, which never locks, as the control.
+LOCK_CASES = [("random0", "1:2", 3.2), ("random0", "2:1", 3.2), ("random0", "1:2", 2.8),
+              ("dbt-owc", "1:2", None), ("dbt-owc", "2:1", None)]
+
+
+@pytest.mark.parametrize(("arch", "shift", "m1"), LOCK_CASES)
+def test_c_verdicts_are_the_maps_cell_by_cell(lock_harness, random0, arch, shift, m1):
+    """On a 6 x 6 map (--accel), gearsym_shift_verdict is the map's feasible cell by cell
+    (1, 0, and no verdict for nan), and gearsym_shift_blocked_by names the map's binding: a
+    lock exactly where the map says "one-way element locks in a gear", the demand where it
+    says "demand over 100 %", the motor speed only where it says "motor speed"."""
+    case = lock_case(random0, shift, m1) if m1 else Case(arch, shift, {}, stem="dbt_owc")
+    speeds = "3:33:6" if m1 else "10:100:6"
+    m = gearsym.map(case.arch, shift, speed_kmh=speeds, accel="-2:3:6", boundary=False,
+                    figures=False, params=case.params or None)
+    cells = [(k, a) for k in m.speed_kmh for a in m.values]
+    got = run_harness(lock_harness, [case.request(op, k * KMH, a, 0.0)
+                                     for k, a in cells for op in ("S", "B")])
+    verdict = np.array([int(r[0]) for r in got[::2]]).reshape(m.feasible.shape)
+    blocked = np.array([int(r[0]) for r in got[1::2]]).reshape(m.feasible.shape)
+    want = np.where(np.isnan(m.feasible), NO_VERDICT, m.feasible)
+    c_says = np.where(np.isin(verdict, (FEASIBLE, 0)), verdict, NO_VERDICT)
+    for (k, a), c, w in zip(cells, c_says.ravel(), want.ravel()):  # a cell at a boundary
+        if c != w:
+            assert case.check(k, accel=a - 1e-6) != case.check(k, accel=a + 1e-6), (k, a, c, w)
+    assert np.mean(c_says == want) > 0.95
+    binding = m["binding"]
+    np.testing.assert_array_equal(np.isin(blocked, (LOCKS_IN_A, LOCKS_IN_B)), binding == LOCK)
+    np.testing.assert_array_equal(blocked == BLOCKED_DEMAND, binding == "demand over 100 %")
+    assert np.all(binding[blocked == BLOCKED_SPEED] == "motor speed")
+    assert np.all(verdict[blocked != BLOCKED_NONE] == 0)
+    assert np.all(binding == LOCK) == (m1 == 3.2)  # every cell, or none
+    if m1 != 3.2:
+        assert np.any(verdict == FEASIBLE)
+
+
+
+@pytest.mark.parametrize(("shift", "m1"), [("1:2", 3.2), ("2:1", 3.2), ("1:2", 2.8)])
+def test_c_blocks_the_gear_the_hand_kinematics_lock(lock_harness, random0, shift, m1):
+    """E6's slip in gear 2 by hand (test_certify.one_way_slip: Willis's equations of the
+    file's planetary sets and its mesh, at an output speed of 1 rad/s, linear in it): the C
+    blocks the shift where it is > 0 along the output's direction (v's, at standstill a's),
+    in gear B for the 1:2 (E6 off-going), in gear A for the 2:1 (E6 on-coming), and
+    gearsym_shift_verdict is then infeasible; elsewhere nothing blocks it."""
+    from test_certify import one_way_slip
+
+    _, data, _ = random0
+    topo = {**data, "parameters": {**data["parameters"], "m1": m1}}
+    slip = one_way_slip(topo, "E6", "2")
+    assert abs(slip) > 1e-3
+    case = lock_case(random0, shift, m1)
+    gear = LOCKS_IN_B if shift == "1:2" else LOCKS_IN_A
+    points = [(0.0, 0.5), (0.0, -0.5), (2.0, -1.0), (15.0, 0.5), (30.0, 1.5)]
+    got = run_harness(lock_harness, [case.request(op, k * KMH, a, 0.0)
+                                     for k, a in points for op in ("B", "S")])
+    for (k, a), (blocked,), (verdict,) in zip(points, got[::2], got[1::2]):
+        direction = 1.0 if k > 0 else math.copysign(1.0, a)
+        locks = slip * direction > 0
+        assert blocked == (gear if locks else BLOCKED_NONE), (k, a, slip)
+        if locks:
+            assert verdict == 0, (k, a)
+        v = gearsym.check(case.arch, shift, speed_kmh=k, accel=a, params=case.params)
+        assert (v.values.get("blocked_by") == LOCK) == locks, (k, a)
+
+
+def test_c_boundary_of_a_locking_gear_is_none_and_matches_python(lock_harness, random0):
+    """Random topology 0 at m1 = 3.2: no acceleration nor demand is feasible at any speed
+    (the C and gearsym.boundary: none; at standstill the lock holds for a > 0 only, the
+    output then turning forward); at m1 = 2.8 (the 1:2 a Theorem 3 downshift) the C equals
+    gearsym.boundary on the coarse grids (not at 27 km/h: there the largest demand is a
+    near-tangent synchronisation, 77.679 % in the C and in held_torque_sync's solve_ivp,
+    where the map's batched integration stops finding it at 77.670 %)."""
+    speeds = (0.0, 9.0, 27.0)
+    for shift in ("1:2", "2:1"):
+        case = lock_case(random0, shift, 3.2)
+        for axis in ("accel", "dtd"):
+            assert all(rc == NONE for rc, _ in c_boundaries(lock_harness, case, axis,
+                                                             speeds).values()), (shift, axis)
+            assert_boundary_matches(lock_harness, case, speeds, axis, COARSE[axis])
+    case = lock_case(random0, "1:2", 2.8)
+    for axis in ("accel", "dtd"):
+        assert_boundary_matches(lock_harness, case, (3.0, 15.0), axis, COARSE[axis])
+
+
+def test_standstill_lock_edge_is_zero_in_c_and_python(harness):
+    """dbt-owc 1:2 at standstill: by hand, in gear 2 (sun held) Willis's equation of P2,
+    0 - w_out = -beta2 (w_ring - w_out), gives w_ring = (1 + beta2)/beta2 w_out, so the
+    one-way brake B1 on the ring slips by -w_ring < 0 as the output turns forward: it
+    overruns for a > 0 and locks gear 2 for a < 0 (the output turning backwards). The
+    smallest feasible acceleration is that edge, a = 0 exactly, in the C
+    (GEARSYM_BOUNDARY_FOUND) and in gearsym.boundary, and check agrees either side."""
+    beta2 = 4.0  # the file's default
+    assert -(1 + beta2) / beta2 < 0  # B1's slip in gear 2 at w_out = 1 rad/s
+    case = Case("dbt-owc", "1:2", {}, stem="dbt_owc")
+    got = run_harness(harness, [case.request("N", 0.0, -2.5, 3.0, C_TOL),
+                                case.request("B", 0.0, -0.5, 0.0),
+                                case.request("B", 0.0, 0.5, 0.0)])
+    assert got[0] == [FOUND, 0.0]
+    assert [int(r[0]) for r in got[1:]] == [LOCKS_IN_B, BLOCKED_NONE]
+    py = gearsym.boundary("dbt-owc", "1:2", speed_kmh=[0.0], accel=COARSE["accel"], tol=PY_TOL)
+    assert py["accel_min_mps2"][0] == 0.0
+    assert case.check(0.0, accel=1e-3) is True and case.check(0.0, accel=-1e-3) is False
+
+
+def file_one_way(topo: dict, shift: str) -> int:
+    """A shift's ``one_way`` from its topology file (read with tomllib): the element engaged
+    in gear A only (off-going, 1) and in gear B only (on-coming, 2) where its kind is a
+    one-way clutch or brake."""
+    a, b = (set(topo["gears"][g]) for g in shift.split(":"))
+    (off,), (on,) = a - b, b - a
+    kind = {e: topo["elements"][e]["kind"] for e in (off, on)}
+    return int(kind[off].startswith("one-way")) | 2 * int(kind[on].startswith("one-way"))
+
+
+def test_one_way_of_is_the_files(lock_harness, random0):
+    """<arch>_one_way_of (the generated C) fills the shift case's one_way as the topology
+    file says, for every shift of the built-ins and of random topology 0; -1 for an unknown
+    shift."""
+    from importlib import resources
+
+    _, data, mod = random0
+    files = {stem: tomllib.loads(resources.files("gearsym.builtin").joinpath(
+        f"{name}.toml").read_text()) for name, stem in ARCHITECTURES.items()}
+    files["random_0"] = data
+    mods = {**MODULES, "random_0": mod}
+    reqs = [["W", stem, i] for stem in files for i in range(len(mods[stem].SHIFTS))]
+    got = run_harness(lock_harness, [*reqs, ["W", "dbt_owc", 2], ["W", "dct", -1]])
+    want = [file_one_way(files[stem], list(mods[stem].SHIFTS)[i]) for _, stem, i in reqs]
+    assert [int(r[0]) for r in got] == [*want, -1, -1]
+    assert {1, 2} <= set(want)  # both roles exercised
 
 
 # ------------------------------------------------------------------ the vehicle load
