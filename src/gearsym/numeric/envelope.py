@@ -24,7 +24,7 @@ from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
 from .check import braking, driving_theorem
 from .gear_b import gear_B_batch, never_carries, one_way_locks
-from .inertia_b import rate_limited_inertia
+from .inertia_b import inertia_after
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -271,9 +271,7 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
     if len(used):  # check's rate-limited inertia phase after the transfer (theorem2._inertia)
         t_end = t1[used] + duration[used]
         at = idx[used]
-        G0, G1 = (gear_B_batch(sh, motor, sc.w_out0[at], sc.a_out[at], sc.T_o[at], t)["T_m"]
-                  for t in (t_end, t_end + 1.0))
-        out["inertia_duration_s"][at] = rate_limited_inertia(b, at, t_end, G0, G1 - G0)
+        out["inertia_duration_s"][at] = inertia_after(b, at, sc.T_o[at], t_end)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
     out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
     out["delta_s_rad_s"][idx] = r["delta_s"]

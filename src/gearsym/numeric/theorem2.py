@@ -15,6 +15,7 @@ from scipy.optimize import brentq
 from ..errors import GearsymError
 from ..generated import cform
 from .adapters import affine, conditions, failed_conditions, no_verdict
+from .inertia_b import INERTIA_PREMISE, inertia_after, no_phase_reason
 from .types import TRANSFER_PROFILES, Motor, Scenario, Shift, Verdict
 
 #: Theorem 2's sign conditions (section 4.2.2; gearsym.generated.cform.CONDITIONS).
@@ -23,9 +24,6 @@ PREMISES = ("transfer_slows_input", "motor_drives_input_B_open")
 #: (docs/theorem2.md): the on-coming torque of the transfer does not depend on w_in or T_m
 #: (``premise_failed`` where a shift fails it and no transfer suffices).
 BEST_PREMISE = "on_coming_torque_independent_of_input"
-#: The premise that an inertia phase within dTdt_max brings the motor to gear-B speed
-#: (:mod:`.inertia_b`; ``premise_failed`` where a feasible transfer has none).
-INERTIA_PREMISE = "rate_limited_inertia_phase_exists"
 
 
 @dataclass(frozen=True)
@@ -437,24 +435,14 @@ def _inertia(v: Verdict, m: Theorem2Model, t_end: float) -> None:
     """The rate-limited inertia phase after the transfer ending at t_end (:mod:`.inertia_b`):
     its duration in the verdict (check judges gear B at its end), no verdict where none is
     found."""
-    from .gear_b import gear_B_batch
-    from .inertia_b import rate_limited_inertia
-
-    sc = m.sc
-    G0, G1 = (float(gear_B_batch(m.sh, m.motor, sc.w_out0, sc.a_out, sc.T_o, t)["T_m"])
-              for t in (t_end, t_end + 1.0))
-    d = float(rate_limited_inertia(m.batch, np.zeros(1, np.int64), [t_end], [G0],
-                                   [G1 - G0])[0])
+    d = float(inertia_after(m.batch, np.zeros(1, np.int64), [m.sc.T_o], [t_end])[0])
     if np.isfinite(d):
         v.values["inertia_duration_s"] = d
         return
     v.feasible = None
     v.values["inertia_duration_s"] = None
     v.values["premise_failed"] = INERTIA_PREMISE
-    v.reason = ("no verdict: " + v.reason.rstrip(".") + "; but no inertia phase with the "
-                "on-coming torque within dTdt_max (the motor torque moving at dTdt_max / "
-                "|dT_B/dT_m|) brings the motor to gear-B speed after it, so gear B's end of "
-                "the shift is not established.")
+    v.reason = no_phase_reason(v.reason)
 
 
 def best_is_proved(sh: Shift) -> bool:
