@@ -117,10 +117,11 @@ def test_theorem2_judges_gear_b_after_the_rate_limited_inertia_phase():
 
 
 def test_theorem1_on_the_dbt_owc_is_not_changed_by_the_inertia_phase():
-    """Theorem 1 (dbt-owc 1:2) judges gear 2 at t_tr; at 25 km/h and 1.2 m/s^2, just inside
-    Theorem 1's own power boundary, gear 2 keeps about 10 N m after the rate-limited inertia
-    phase of the typed-in model: Theorem 1's power criterion binds first, so its verdict
-    stands."""
+    """Theorem 1 (dbt-owc 1:2) judges gear 2 after its own inertia phase (from the torque
+    phase's end torque: tests/test_theorem1_inertia_phase.py); at 25 km/h and 1.2 m/s^2,
+    just inside Theorem 1's own power boundary, gear 2 keeps about 10 N m after the
+    rate-limited inertia phase of the typed-in model: Theorem 1's power criterion binds
+    first, so its verdict stands."""
     r = inertia_phases(25.0, arch="dbt-owc", accel=1.2)
     assert r["feasible"] is True
     assert r["t_rate"] > r["t_bound"] > r["t0"] and r["margin_rate"] > 5.0

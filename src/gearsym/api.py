@@ -452,8 +452,9 @@ def boundary(arch: str, shift: str, *, speed_kmh: Range, accel: Range | None = N
     """The feasibility boundary for a TCU: for each speed, the largest acceleration (and the
     driver demand there) at which a no-jerk shift is feasible, and the smallest (the most
     negative, braking), on the ``accel`` (or ``dtd``) range: split at the roots of the
-    verdict's affine criteria, exact where the regen shift or Theorem 1 decides, scanned and
-    bisected to ``tol`` (m/s^2 or percent) where Theorem 2 or 3 does, whatever the grid's
+    verdict's affine criteria, exact where the regen shift or Theorem 1 decides (but where
+    gear B after Theorem 1's inertia phase binds), scanned and bisected to ``tol`` (m/s^2 or
+    percent) where Theorem 2 or 3 (or that phase) does, whatever the grid's
     step (:mod:`gearsym.numeric.boundary`, as ``gearsym_boundary.c``). ``nan`` where no
     point of the range is feasible; a value at the range's end means the range did not reach
     the limit."""

@@ -38,6 +38,7 @@ from ..units import KMH, PERCENT
 from .adapters import call, scenario
 from .check import braking, driving_theorem
 from .regen import forward_downshift
+from .theorem1 import carries_after_inertia
 from .types import Motor, Shift
 from .vehicle import Vehicle
 
@@ -189,8 +190,10 @@ class _Verdicts:
     """check's verdict (``feasible == 1``) at (speed row, acceleration) points, batched and
     remembered: the two sides of a speed share their scans, the map's grid is known."""
 
-    def __init__(self, c: Along, max_sync: float | None, profile: str = "rate-limited") -> None:
+    def __init__(self, c: Along, max_sync: float | None, profile: str = "rate-limited",
+                 inertia: bool = True) -> None:
         self.c, self.max_sync, self.profile, self.memo = c, max_sync, profile, {}
+        self.inertia = inertia
 
     def __call__(self, rows, accel) -> np.ndarray:
         keys = list(zip(np.asarray(rows, int).tolist(), np.asarray(accel, float).tolist()))
@@ -202,16 +205,35 @@ class _Verdicts:
             cells = verdicts(self.c.sh, self.c.veh, self.c.motor, self.c.speed[r.astype(int)],
                              accel=x.astype(float), t_tr=self.c.t_tr,
                              max_sync_time=self.max_sync, figures=False,
-                             transfer_profile=self.profile)
+                             transfer_profile=self.profile, inertia=self.inertia)
             self.memo.update(zip(todo, (cells.feasible == 1.0).tolist()))
         return np.array([self.memo[k] for k in keys], bool)
+
+
+class _AfterInertia:
+    """Theorem 1's part of the verdict that is no closed form: gear B carries the demand at
+    the end of the inertia phase after the torque phase (:func:`.theorem1.
+    carries_after_inertia`), at (speed row, acceleration) points. Scanned inside the
+    intervals where the closed-form part is feasible (the two together are check's verdict
+    there)."""
+
+    def __init__(self, c: Along) -> None:
+        self.c = c
+
+    def __call__(self, rows, accel) -> np.ndarray:
+        c, rows = self.c, np.asarray(rows, int)
+        sc = scenario(c.sh, c.veh, c.motor, c.speed[rows], accel=np.asarray(accel, float))
+        w_out0, a_out, T_o = np.broadcast_arrays(sc.w_out0, sc.a_out, sc.T_o)
+        return carries_after_inertia(c.sh, c.motor, c.veh.dTdt_max, w_out0, a_out, T_o,
+                                     c.t_tr)
 
 
 def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> list:
     """Per speed the sorted intervals (a, b) of [lo, hi] between the roots, each with its
     kind: ``"blocked"`` (decided before the shift: a demand over 100 %), ``True``/``False``
     (:data:`CLOSED_FORM`: the verdict at the midpoint, constant on the interval) or
-    ``"scan"``."""
+    ``"scan"``. Theorem 1's feasible closed-form intervals are ``"scan"`` (of
+    :class:`_AfterInertia`): ``verdict`` there is its closed-form part (gear B at t_tr)."""
     roots = breakpoints(c)
     edges = []
     for r in range(c.speed.size):
@@ -229,7 +251,9 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
     blocked = (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
     # the braking downshift is integrated (regen.forward_downshift): scanned, as in the C
     regen_closed = "regen" in CLOSED_FORM and not forward_downshift(c.sh)
-    closed = np.where(braking(c.sh, sc.T_m0, sc.T_A0), regen_closed, c.theorem in CLOSED_FORM)
+    brakes = np.broadcast_to(braking(c.sh, sc.T_m0, sc.T_A0), rows.shape)
+    closed = np.where(brakes, regen_closed, c.theorem in CLOSED_FORM)
+    after_inertia = ~brakes & (c.theorem == "1")
     feasible = np.zeros(rows.size, bool)
     ask = ~blocked & closed
     feasible[ask] = verdict(rows[ask], mid[ask])
@@ -237,6 +261,8 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
     for r, e in enumerate(edges):
         for j in range(len(e) - 1):
             kind = "blocked" if blocked[i] else bool(feasible[i]) if closed[i] else "scan"
+            if kind is True and after_inertia[i]:
+                kind = "scan"
             out[r].append((e[j], e[j + 1], kind))
             i += 1
     return out
@@ -371,14 +397,16 @@ def boundary(sh: Shift, veh: Vehicle, motor: Motor, speed_kmh: np.ndarray,
     with np.errstate(divide="ignore"):
         tols = np.abs(tol * (PERCENT if demand else 1.0) / slope)
     sides = (("max", -1, 1), ("min", 0, -1))
-    ints = _intervals(c, lo, hi, verdict)
+    theorem1 = c.theorem == "1"  # closed form at t_tr, gear B after the inertia phase scanned
+    ints = _intervals(c, lo, hi, _Verdicts(c, max_sync_time, transfer_profile, inertia=False)
+                      if theorem1 else verdict)
     jobs: dict = {}
     for side, end, sign in sides:
         for r in np.flatnonzero(~ok[:, end]).tolist():
             d = sign * (-1 if slope[r] < 0 else 1)  # towards the searched end, in m/s^2
             jobs[side, r] = _Job(r, d, float(tols[r]), ints[r][::-1] if d > 0 else ints[r],
                                  grid_a[r])
-    search(c, list(jobs.values()), verdict)
+    search(c, list(jobs.values()), _AfterInertia(c) if theorem1 else verdict)
     out: dict = {"speed_kmh": speed_kmh, "max_at_range_end": ok[:, -1].copy(),
                  "min_at_range_end": ok[:, 0].copy()}
     for side, end, _ in sides:

@@ -52,7 +52,7 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     if which == "regen":
         v = regen(sh, sc, motor, t_tr, dTdt_max, max_sync_time)
     elif which == "1":
-        v = theorem1(sh, sc, motor, t_tr)
+        v = theorem1(sh, sc, motor, t_tr, dTdt_max)
     elif which == "2":
         v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
@@ -104,14 +104,12 @@ def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_ma
 
 def shift_end(which: str, values: dict, t_tr: float) -> float | None:
     """When the theorem's construction ends in gear B (s), None where it has none: Theorem 1
-    after the torque phase (t_tr), Theorem 2 after the transfer used from the smallest
-    sufficient Delta_M and the rate-limited inertia phase after it (:mod:`.inertia_b`),
-    Theorem 3 after the torque phase that follows synchronisation. Theorem 1's inertia phase
-    is taken as short (the motor torque is free to fall in it)."""
-    if which == "1":
-        return t_tr
-    if which == "2":  # the transfer used (its duration, or the whole window) and the inertia
-        t1 = values.get("transfer_start_s")
+    after the torque phase (t_tr) and the rate-limited inertia phase after it, Theorem 2
+    after the transfer used from the smallest sufficient Delta_M and the rate-limited inertia
+    phase after it (:mod:`.inertia_b`), Theorem 3 after the torque phase that follows
+    synchronisation."""
+    if which in ("1", "2"):  # the torque phase or transfer used, and the inertia phase
+        t1 = values.get("transfer_start_s", 0.0 if which == "1" else None)
         if t1 is None or values.get("inertia_duration_s") is None:
             return None
         return t1 + values.get("transfer_duration_s", t_tr) + values["inertia_duration_s"]

@@ -26,7 +26,7 @@ from .check import braking, driving_theorem
 from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .inertia_b import inertia_after
 from .regen import regen_batch
-from .theorem1 import theorem1_batch
+from .theorem1 import theorem1_batch, theorem1_inertia
 from .theorem3 import PREMISES, theorem3_batch
 from .types import DEFAULT_DTDT_MAX, Motor, Scenario, Shift
 from .vehicle import Vehicle
@@ -118,11 +118,14 @@ def _set(out: dict, where: np.ndarray, **fields) -> None:
 
 def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
              t_tr: float = 0.2, max_sync_time: float | None = None,
-             figures: bool = True, transfer_profile: str = "rate-limited") -> Cells:
+             figures: bool = True, transfer_profile: str = "rate-limited",
+             inertia: bool = True) -> Cells:
     """``check``'s verdict at every point (speed m/s, acceleration m/s^2 or demand as a
     fraction; flat arrays of one length), with the deciding limit and its margin. Without
     ``figures`` Theorem 2's smallest sufficient Delta_M is not refined (verdicts only);
-    ``transfer_profile`` is Theorem 2's torque transfer (``check``'s)."""
+    ``transfer_profile`` is Theorem 2's torque transfer (``check``'s). Without ``inertia``
+    Theorem 1 judges gear B at t_tr (its closed-form part, which :mod:`.boundary` splits
+    the acceleration on; not check's verdict)."""
     speed = np.asarray(speed, float)
     n = speed.size
     sc = scenario(sh, veh, motor, speed, accel=None if accel is None else np.asarray(accel, float),
@@ -140,8 +143,9 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
         _regen(out, sh, sc, motor, regen, t_tr, veh.dTdt_max, max_sync_time)
     rest = ~regen
     if rest.any():
+        theorem1_cells = functools.partial(_theorem1, inertia=inertia)
         theorem2_cells = functools.partial(_theorem2, profile=transfer_profile)
-        {"1": _theorem1, "2": theorem2_cells, "3": _theorem3}[which](
+        {"1": theorem1_cells, "2": theorem2_cells, "3": _theorem3}[which](
             out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
         _gear_B(out, sh, sc, motor, rest, which, t_tr)
     _pre_shift(out, sh, sc, motor)
@@ -214,7 +218,11 @@ def _regen_downshift(out, motor: Motor, m: np.ndarray, b: dict) -> None:
         _set(out, where & ~power, binding="motor torque")
 
 
-def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
+def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures,
+              inertia: bool = True) -> None:
+    """The Theorem 1 cells: :func:`.theorem1.theorem1_batch` (``applies``: check's premises),
+    then check's inertia phase after the torque phase (:func:`.theorem1.theorem1_inertia`;
+    without ``inertia``, none: gear B at t_tr)."""
     b = theorem1_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, t_tr)
     if not b["applies"]:  # check's no verdict (orientation or sign condition)
         _set(out, m, binding="premise")
@@ -232,6 +240,18 @@ def _theorem1(out, sh, sc, veh, motor, m, t_tr, _max_sync, _figures) -> None:
     bad = rest & ~b["feasible"]
     _set(out, bad & power, binding="motor power")
     _set(out, bad & ~power, binding="motor torque")
+    # check's rate-limited inertia phase after the torque phase (theorem1.theorem1_inertia)
+    at = np.flatnonzero(m & b["feasible"] & (sh.consts["r_A"] * sc.w_out0 <= motor.w_max))
+    if not inertia:
+        out["inertia_duration_s"][at] = 0.0
+    elif len(at):
+        T_m = np.broadcast_to(b["T_m"], m.shape)[at]
+        d = theorem1_inertia(sh, motor, veh.dTdt_max, sc.w_out0[at], sc.a_out[at], sc.T_o[at],
+                             t_tr, T_m)
+        out["inertia_duration_s"][at] = d
+        none = at[~np.isfinite(d)]
+        out["feasible"][none] = np.nan
+        out["binding"][none] = "premise"
 
 
 def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
@@ -340,8 +360,8 @@ def _gear_B(out, sh: Shift, sc: Scenario, motor: Motor, m: np.ndarray, which: st
             t_tr: float) -> None:
     """check's gear-B test (:func:`.check.shift_end`, :mod:`.gear_b`): feasible cells at the
     end of their construction, cells without a verdict where gear B never carries."""
-    end = {"1": np.full(m.shape, t_tr), "2": out["transfer_start_s"] + out["transfer_duration_s"]
-           + out["inertia_duration_s"],
+    end = {"1": t_tr + out["inertia_duration_s"],
+           "2": out["transfer_start_s"] + out["transfer_duration_s"] + out["inertia_duration_s"],
            "3": out["sync_time_s"] + t_tr}[which]
     feas = m & (out["feasible"] == 1.0) & np.isfinite(end)
     _set(out, feas, shift_end_s=end)
