@@ -23,7 +23,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from _dbt_model import GEAR_1, GEAR_2, I_F, J, M, P_max, T_max, c_m, c_o, load, speeds
+from _dbt_model import GEAR_1, GEAR_2, I_F, I_r, J, M, P_max, T_max, c_m, c_o, load, speeds
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -178,3 +178,25 @@ def test_the_boundary_is_where_gear_2_runs_out_after_the_phase(topology):
     # gear 2's margin at t_tr is affine in the acceleration: its root by the secant
     slope = (outside["margin_ttr"] - inside["margin_ttr"]) / tol
     assert x + tol < x - inside["margin_ttr"] / slope
+
+
+def test_no_verdict_where_a_lower_motor_torque_does_not_slow_the_input():
+    """The dbt-owc with a heavy ring (I_r = 0.3): with the ring brake open and the sun brake
+    keeping the output on its path, the typed-in bodies' input accelerates as the motor
+    torque falls (d w_m'/d T_m < 0, past the singular I_r = 2/15), so no rate-limited dip
+    brings it down to gear-2 speed: Theorem 1's torque phase is within the motor's power,
+    and check and map give no verdict (premise rate_limited_inertia_phase_exists)."""
+    heavy_ring = 0.3
+    heavy = M + (heavy_ring - I_r) * np.outer(J[2], J[2])  # the ring's row of J
+
+    def acc(T_m, T_sun):
+        return np.linalg.solve(heavy, J.T @ np.array([T_m, 0.0, 0.0, T_sun]))
+    sun_per_motor = -acc(1.0, 0.0)[1] / acc(0.0, 1.0)[1]  # w_out' unchanged
+    assert (acc(1.0, 0.0) + sun_per_motor * acc(0.0, 1.0))[0] < 0
+    v = gearsym.check("dbt-owc", "1:2", speed_kmh=40.0, accel=1.0, params={"I_r": heavy_ring})
+    assert v.values["required_power_W"] < v.values["power_limit_W"]
+    assert v.feasible is None
+    assert v.values["premise_failed"] == "rate_limited_inertia_phase_exists"
+    m = gearsym.map("dbt-owc", "1:2", speed_kmh=[40.0], accel=[1.0], params={"I_r": heavy_ring},
+                    boundary=False)
+    assert np.isnan(m.feasible[0, 0]) and m["binding"][0, 0] == "premise"
