@@ -619,6 +619,160 @@ def transfer_affine(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, 
         "T_B/T_A": -_t5,
     }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F)
 
+def inertia_vertices(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in,
+                     w_out, dw_out, T_m, T_o):
+    """Theorem 3's inertia phase with the on-coming element free to slip: the vertices of the
+    admissible actuations (output equation, T_m at its bound T_m): open (T_B = 0), early (T_A =
+    0), held (T_A = T_B = 0, T_m free).
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+        w_in: input speed, rad/s
+        w_out: output-shaft speed, rad/s
+        dw_out: output-shaft acceleration, rad/s^2
+        T_m: motor torque, N m
+        T_o: wheel load torque (Definition 1), N m
+
+    Returns a dict: T_A_open, dw_in_open, T_B_early, dw_in_early, T_m_held, dw_in_held.
+    """
+    _t0 = C7**(-1.0)
+    _t1 = F**(-1.0)
+    _t2 = C5*F
+    _t3 = C6*T_o
+    _t4 = F*I_out*dw_out
+    _t5 = _t2*d11*w_in
+    _t6 = _t2*d12*w_out
+    _t7 = C6*F
+    _t8 = d21*w_in
+    _t9 = _t7*_t8
+    _t10 = d22*w_out
+    _t11 = _t10*_t7
+    _t12 = _t11 + _t3 + _t4 + _t5 + _t6 + _t9
+    _t13 = _t1*(-T_m*_t2 + _t12)
+    _t14 = C1*T_m
+    _t15 = I_in**(-1.0)
+    _t16 = _t1*_t15
+    _t17 = C8**(-1.0)
+    _t18 = _t1/C5
+    _t19 = C2*_t2
+    return _broadcast({
+        "T_A_open": _t0*_t13,
+        "dw_in_open": (-_t0*_t16*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out + C2*C7*F*d21*w_in +
+                       C2*C7*F*d22*w_out + C2*C7*T_o + C3*C5*F*T_m - C3*_t11 - C3*_t3 - C3*_t4 -
+                       C3*_t5 - C3*_t6 - C3*_t9 - C7*F*_t14)),
+        "T_B_early": _t13*_t17,
+        "dw_in_early": (-_t16*_t17*(C1*C8*F*d11*w_in + C1*C8*F*d12*w_out + C2*C8*F*d21*w_in +
+                        C2*C8*F*d22*w_out + C2*C8*T_o + C4*C5*F*T_m - C4*_t11 - C4*_t3 - C4*_t4 -
+                        C4*_t5 - C4*_t6 - C4*_t9 - C8*F*_t14)),
+        "T_m_held": _t12*_t18,
+        "dw_in_held": (_t15*_t18*(C1*_t11 + C1*_t3 + C1*_t4 + C1*_t9 - C2*C5*T_o - _t10*_t19 -
+                       _t19*_t8)),
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F, w_in, w_out, dw_out,
+     T_m, T_o)
+
+def inertia_vertices_affine(C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F):
+    """Exact offsets and gains of ``inertia_vertices``, affine in w_in, w_out, dw_out, T_m, T_o:
+    key ``out`` is the output at zero state, ``out/x`` its derivative in x.
+
+    Arguments (scalars or arrays; every output broadcasts over them):
+        C1: C-form coefficient (dimensionless)
+        C2: C-form coefficient (dimensionless)
+        C3: C-form coefficient (dimensionless)
+        C4: C-form coefficient (dimensionless)
+        C5: C-form coefficient (dimensionless)
+        C6: C-form coefficient (dimensionless)
+        C7: C-form coefficient (dimensionless)
+        C8: C-form coefficient (dimensionless)
+        I_in: input shaft inertia, kg m^2
+        I_out: output shaft inertia, kg m^2
+        d11: reduced damping matrix entry, N m s/rad
+        d12: reduced damping matrix entry, N m s/rad
+        d21: reduced damping matrix entry, N m s/rad
+        d22: reduced damping matrix entry, N m s/rad
+        F: final drive (output-shaft speed / wheel speed)
+
+    Returns a dict: T_A_open, T_A_open/w_in, T_A_open/w_out, T_A_open/dw_out, T_A_open/T_m,
+                    T_A_open/T_o, dw_in_open, dw_in_open/w_in, dw_in_open/w_out, dw_in_open/dw_out,
+                    dw_in_open/T_m, dw_in_open/T_o, T_B_early, T_B_early/w_in, T_B_early/w_out,
+                    T_B_early/dw_out, T_B_early/T_m, T_B_early/T_o, dw_in_early, dw_in_early/w_in,
+                    dw_in_early/w_out, dw_in_early/dw_out, dw_in_early/T_m, dw_in_early/T_o,
+                    T_m_held, T_m_held/w_in, T_m_held/w_out, T_m_held/dw_out, T_m_held/T_m,
+                    T_m_held/T_o, dw_in_held, dw_in_held/w_in, dw_in_held/w_out, dw_in_held/dw_out,
+                    dw_in_held/T_m, dw_in_held/T_o.
+    """
+    _t0 = C7**(-1.0)
+    _t1 = C6*d21
+    _t2 = C5*d11 + _t1
+    _t3 = C6*d22
+    _t4 = C5*d12 + _t3
+    _t5 = I_out*_t0
+    _t6 = C5*_t0
+    _t7 = F**(-1.0)
+    _t8 = I_in**(-1.0)
+    _t9 = C1*d11 + C2*d21
+    _t10 = C1*d12 + C2*d22
+    _t11 = _t7*_t8
+    _t12 = C8**(-1.0)
+    _t13 = I_out*_t12
+    _t14 = C5*_t12
+    _t15 = C5**(-1.0)
+    _t16 = I_out*_t15
+    _t17 = C6*_t15
+    _t18 = C1*_t17 - C2
+    _t19 = _t18*_t8
+    return _broadcast({
+        "T_A_open": 0,
+        "T_A_open/w_in": _t0*_t2,
+        "T_A_open/w_out": _t0*_t4,
+        "T_A_open/dw_out": _t5,
+        "T_A_open/T_m": -_t6,
+        "T_A_open/T_o": C6*_t0*_t7,
+        "dw_in_open": 0,
+        "dw_in_open/w_in": _t8*(C3*C5*_t0*d11 + C3*C6*_t0*d21 - _t9),
+        "dw_in_open/w_out": _t8*(C3*C5*_t0*d12 + C3*C6*_t0*d22 - _t10),
+        "dw_in_open/dw_out": C3*_t5*_t8,
+        "dw_in_open/T_m": _t8*(C1 - C3*_t6),
+        "dw_in_open/T_o": _t11*(-C2 + C3*C6*_t0),
+        "T_B_early": 0,
+        "T_B_early/w_in": _t12*_t2,
+        "T_B_early/w_out": _t12*_t4,
+        "T_B_early/dw_out": _t13,
+        "T_B_early/T_m": -_t14,
+        "T_B_early/T_o": C6*_t12*_t7,
+        "dw_in_early": 0,
+        "dw_in_early/w_in": _t8*(C4*C5*_t12*d11 + C4*C6*_t12*d21 - _t9),
+        "dw_in_early/w_out": _t8*(C4*C5*_t12*d12 + C4*C6*_t12*d22 - _t10),
+        "dw_in_early/dw_out": C4*_t13*_t8,
+        "dw_in_early/T_m": _t8*(C1 - C4*_t14),
+        "dw_in_early/T_o": _t11*(-C2 + C4*C6*_t12),
+        "T_m_held": 0,
+        "T_m_held/w_in": _t1*_t15 + d11,
+        "T_m_held/w_out": _t15*_t3 + d12,
+        "T_m_held/dw_out": _t16,
+        "T_m_held/T_m": 0,
+        "T_m_held/T_o": _t17*_t7,
+        "dw_in_held": 0,
+        "dw_in_held/w_in": _t19*d21,
+        "dw_in_held/w_out": _t19*d22,
+        "dw_in_held/dw_out": C1*_t16*_t8,
+        "dw_in_held/T_m": 0,
+        "dw_in_held/T_o": _t11*_t18,
+    }, C1, C2, C3, C4, C5, C6, C7, C8, I_in, I_out, d11, d12, d21, d22, F)
+
 def sync_coefficients(C1, C2, C3, C5, C6, C7, I_in, I_out, d11, d12, d21, d22, F, r_B, w_in0,
                       w_out0, a_out, T_m, T_o):
     """Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is f0 + f1 t

@@ -533,6 +533,175 @@ void gearsym_cform_transfer_affine(const gearsym_constants *c, double out[14])
     out[13] = -_t5;
 }
 
+void gearsym_cform_inertia_vertices(const gearsym_constants *c, double w_in, double w_out,
+                                    double dw_out, double T_m, double T_o, double out[6])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C3 = c->C3;
+    const double C4 = c->C4;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C7 = c->C7;
+    const double C8 = c->C8;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double _t0 = 1.0/C7;
+    const double _t1 = 1.0/F;
+    const double _t2 = C5*F;
+    const double _t3 = C6*T_o;
+    const double _t4 = F*I_out*dw_out;
+    const double _t5 = _t2*d11*w_in;
+    const double _t6 = _t2*d12*w_out;
+    const double _t7 = C6*F;
+    const double _t8 = d21*w_in;
+    const double _t9 = _t7*_t8;
+    const double _t10 = d22*w_out;
+    const double _t11 = _t10*_t7;
+    const double _t12 = _t11 + _t3 + _t4 + _t5 + _t6 + _t9;
+    const double _t13 = _t1*(-T_m*_t2 + _t12);
+    const double _t14 = C1*T_m;
+    const double _t15 = 1.0/I_in;
+    const double _t16 = _t1*_t15;
+    const double _t17 = 1.0/C8;
+    const double _t18 = _t1/C5;
+    const double _t19 = C2*_t2;
+    (void)c;
+    /* T_A_open */
+    out[0] = _t0*_t13;
+    /* dw_in_open */
+    out[1] = -_t0*_t16*(C1*C7*F*d11*w_in + C1*C7*F*d12*w_out + C2*C7*F*d21*w_in + C2*C7*F*d22*w_out
+             + C2*C7*T_o + C3*C5*F*T_m - C3*_t11 - C3*_t3 - C3*_t4 - C3*_t5 - C3*_t6 - C3*_t9 -
+             C7*F*_t14);
+    /* T_B_early */
+    out[2] = _t13*_t17;
+    /* dw_in_early */
+    out[3] = -_t16*_t17*(C1*C8*F*d11*w_in + C1*C8*F*d12*w_out + C2*C8*F*d21*w_in +
+             C2*C8*F*d22*w_out + C2*C8*T_o + C4*C5*F*T_m - C4*_t11 - C4*_t3 - C4*_t4 - C4*_t5 -
+             C4*_t6 - C4*_t9 - C8*F*_t14);
+    /* T_m_held */
+    out[4] = _t12*_t18;
+    /* dw_in_held */
+    out[5] = _t15*_t18*(C1*_t11 + C1*_t3 + C1*_t4 + C1*_t9 - C2*C5*T_o - _t10*_t19 - _t19*_t8);
+}
+
+void gearsym_cform_inertia_vertices_affine(const gearsym_constants *c, double out[36])
+{
+    const double C1 = c->C1;
+    const double C2 = c->C2;
+    const double C3 = c->C3;
+    const double C4 = c->C4;
+    const double C5 = c->C5;
+    const double C6 = c->C6;
+    const double C7 = c->C7;
+    const double C8 = c->C8;
+    const double I_in = c->I_in;
+    const double I_out = c->I_out;
+    const double d11 = c->d11;
+    const double d12 = c->d12;
+    const double d21 = c->d21;
+    const double d22 = c->d22;
+    const double F = c->F;
+    const double _t0 = 1.0/C7;
+    const double _t1 = C6*d21;
+    const double _t2 = C5*d11 + _t1;
+    const double _t3 = C6*d22;
+    const double _t4 = C5*d12 + _t3;
+    const double _t5 = I_out*_t0;
+    const double _t6 = C5*_t0;
+    const double _t7 = 1.0/F;
+    const double _t8 = 1.0/I_in;
+    const double _t9 = C1*d11 + C2*d21;
+    const double _t10 = C1*d12 + C2*d22;
+    const double _t11 = _t7*_t8;
+    const double _t12 = 1.0/C8;
+    const double _t13 = I_out*_t12;
+    const double _t14 = C5*_t12;
+    const double _t15 = 1.0/C5;
+    const double _t16 = I_out*_t15;
+    const double _t17 = C6*_t15;
+    const double _t18 = C1*_t17 - C2;
+    const double _t19 = _t18*_t8;
+    (void)c;
+    /* T_A_open */
+    out[0] = 0;
+    /* T_A_open/w_in */
+    out[1] = _t0*_t2;
+    /* T_A_open/w_out */
+    out[2] = _t0*_t4;
+    /* T_A_open/dw_out */
+    out[3] = _t5;
+    /* T_A_open/T_m */
+    out[4] = -_t6;
+    /* T_A_open/T_o */
+    out[5] = C6*_t0*_t7;
+    /* dw_in_open */
+    out[6] = 0;
+    /* dw_in_open/w_in */
+    out[7] = _t8*(C3*C5*_t0*d11 + C3*C6*_t0*d21 - _t9);
+    /* dw_in_open/w_out */
+    out[8] = _t8*(C3*C5*_t0*d12 + C3*C6*_t0*d22 - _t10);
+    /* dw_in_open/dw_out */
+    out[9] = C3*_t5*_t8;
+    /* dw_in_open/T_m */
+    out[10] = _t8*(C1 - C3*_t6);
+    /* dw_in_open/T_o */
+    out[11] = _t11*(-C2 + C3*C6*_t0);
+    /* T_B_early */
+    out[12] = 0;
+    /* T_B_early/w_in */
+    out[13] = _t12*_t2;
+    /* T_B_early/w_out */
+    out[14] = _t12*_t4;
+    /* T_B_early/dw_out */
+    out[15] = _t13;
+    /* T_B_early/T_m */
+    out[16] = -_t14;
+    /* T_B_early/T_o */
+    out[17] = C6*_t12*_t7;
+    /* dw_in_early */
+    out[18] = 0;
+    /* dw_in_early/w_in */
+    out[19] = _t8*(C4*C5*_t12*d11 + C4*C6*_t12*d21 - _t9);
+    /* dw_in_early/w_out */
+    out[20] = _t8*(C4*C5*_t12*d12 + C4*C6*_t12*d22 - _t10);
+    /* dw_in_early/dw_out */
+    out[21] = C4*_t13*_t8;
+    /* dw_in_early/T_m */
+    out[22] = _t8*(C1 - C4*_t14);
+    /* dw_in_early/T_o */
+    out[23] = _t11*(-C2 + C4*C6*_t12);
+    /* T_m_held */
+    out[24] = 0;
+    /* T_m_held/w_in */
+    out[25] = _t1*_t15 + d11;
+    /* T_m_held/w_out */
+    out[26] = _t15*_t3 + d12;
+    /* T_m_held/dw_out */
+    out[27] = _t16;
+    /* T_m_held/T_m */
+    out[28] = 0;
+    /* T_m_held/T_o */
+    out[29] = _t17*_t7;
+    /* dw_in_held */
+    out[30] = 0;
+    /* dw_in_held/w_in */
+    out[31] = _t19*d21;
+    /* dw_in_held/w_out */
+    out[32] = _t19*d22;
+    /* dw_in_held/dw_out */
+    out[33] = C1*_t16*_t8;
+    /* dw_in_held/T_m */
+    out[34] = 0;
+    /* dw_in_held/T_o */
+    out[35] = _t11*_t18;
+}
+
 void gearsym_cform_sync_coefficients(const gearsym_constants *c, double w_in0, double w_out0,
                                      double a_out, double T_m, double T_o, double out[4])
 {

@@ -209,6 +209,66 @@ void gearsym_cform_transfer(const gearsym_constants *c, double w_in, double w_ou
 #define GEARSYM_TRANSFER_AFFINE_T_B_BY_T_A 13
 void gearsym_cform_transfer_affine(const gearsym_constants *c, double out[14]);
 
+/* Theorem 3's inertia phase with the on-coming element free to slip: the vertices of the admissible
+   actuations (output equation, T_m at its bound T_m): open (T_B = 0), early (T_A = 0), held (T_A =
+   T_B = 0, T_m free).
+ * out[]: T_A_open, dw_in_open, T_B_early, dw_in_early, T_m_held, dw_in_held. */
+#define GEARSYM_INERTIA_VERTICES_T_A_OPEN 0
+#define GEARSYM_INERTIA_VERTICES_DW_IN_OPEN 1
+#define GEARSYM_INERTIA_VERTICES_T_B_EARLY 2
+#define GEARSYM_INERTIA_VERTICES_DW_IN_EARLY 3
+#define GEARSYM_INERTIA_VERTICES_T_M_HELD 4
+#define GEARSYM_INERTIA_VERTICES_DW_IN_HELD 5
+void gearsym_cform_inertia_vertices(const gearsym_constants *c, double w_in, double w_out,
+                                    double dw_out, double T_m, double T_o, double out[6]);
+
+/* Exact offsets and gains of ``inertia_vertices``, affine in w_in, w_out, dw_out, T_m, T_o: key
+   ``out`` is the output at zero state, ``out/x`` its derivative in x.
+ * out[]: T_A_open, T_A_open/w_in, T_A_open/w_out, T_A_open/dw_out, T_A_open/T_m, T_A_open/T_o,
+          dw_in_open, dw_in_open/w_in, dw_in_open/w_out, dw_in_open/dw_out, dw_in_open/T_m,
+          dw_in_open/T_o, T_B_early, T_B_early/w_in, T_B_early/w_out, T_B_early/dw_out,
+          T_B_early/T_m, T_B_early/T_o, dw_in_early, dw_in_early/w_in, dw_in_early/w_out,
+          dw_in_early/dw_out, dw_in_early/T_m, dw_in_early/T_o, T_m_held, T_m_held/w_in,
+          T_m_held/w_out, T_m_held/dw_out, T_m_held/T_m, T_m_held/T_o, dw_in_held, dw_in_held/w_in,
+          dw_in_held/w_out, dw_in_held/dw_out, dw_in_held/T_m, dw_in_held/T_o. */
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN 0
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN_BY_W_IN 1
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN_BY_W_OUT 2
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN_BY_DW_OUT 3
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN_BY_T_M 4
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN_BY_T_O 5
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN 6
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN_BY_W_IN 7
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN_BY_W_OUT 8
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN_BY_DW_OUT 9
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN_BY_T_M 10
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_OPEN_BY_T_O 11
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY 12
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY_BY_W_IN 13
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY_BY_W_OUT 14
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY_BY_DW_OUT 15
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY_BY_T_M 16
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY_BY_T_O 17
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY 18
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY_BY_W_IN 19
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY_BY_W_OUT 20
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY_BY_DW_OUT 21
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY_BY_T_M 22
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_EARLY_BY_T_O 23
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD 24
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD_BY_W_IN 25
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD_BY_W_OUT 26
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD_BY_DW_OUT 27
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD_BY_T_M 28
+#define GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD_BY_T_O 29
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD 30
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD_BY_W_IN 31
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD_BY_W_OUT 32
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD_BY_DW_OUT 33
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD_BY_T_M 34
+#define GEARSYM_INERTIA_VERTICES_AFFINE_DW_IN_HELD_BY_T_O 35
+void gearsym_cform_inertia_vertices_affine(const gearsym_constants *c, double out[36]);
+
 /* Inertia phase with T_m constant and T_B = 0: synchronisation with gear B is f0 + f1 t phi1(-k t)
    + f2 t^2 phi2(-k t) = 0, regular in the decay rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t +
    c2 exp(-k t) for k > 0).

@@ -302,6 +302,7 @@ AFFINE = {
     "theorem1": ("w_out", "dw_out", "T_o"),
     "open_B": ("w_in", "w_out", "dw_out", "T_m", "T_o"),
     "transfer": ("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A"),
+    "inertia_vertices": ("w_in", "w_out", "dw_out", "T_m", "T_o"),
     "sync_coefficients": ("w_in0", "w_out0", "a_out", "T_m", "T_o"),
 }
 #: Of these, the functions with outputs that are not affine: the outputs that are. Theorem 1's
@@ -339,6 +340,10 @@ def _cform_specs() -> list[tuple[str, str, dict, tuple]]:
         ("transfer", "Torque phase with the off-going torque T_A given: input acceleration and "
          "on-coming torque (Theorem 2).",
          th.transfer, state("w_in", "w_out", "dw_out", "T_m", "T_o", "T_A")),
+        ("inertia_vertices", "Theorem 3's inertia phase with the on-coming element free to "
+         "slip: the vertices of the admissible actuations (output equation, T_m at its bound "
+         "T_m): open (T_B = 0), early (T_A = 0), held (T_A = T_B = 0, T_m free).",
+         th.vertices, state("w_in", "w_out", "dw_out", "T_m", "T_o")),
         ("sync_coefficients", "Inertia phase with T_m constant and T_B = 0: synchronisation "
          "with gear B is f0 + f1 t phi1(-k t) + f2 t^2 phi2(-k t) = 0, regular in the decay "
          "rate k >= 0 (Theorem 3, Eq:thm3adapt; c0 + c1 t + c2 exp(-k t) for k > 0).",

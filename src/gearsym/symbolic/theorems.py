@@ -135,6 +135,10 @@ class Theorems:
       Theorem 2, the inertia phase of Theorem 3.
     - ``transfer``: w_in' and T_B for a given T_A (torque phase of Theorem 2).
     - ``released_A``: w_in' and T_B with T_A = 0 (inertia phase after an upshift's transfer).
+    - ``vertices``: Theorem 3's inertia phase with the on-coming element free to slip: the
+      vertices of the admissible actuations' polygon (the output equation holding, T_m at a
+      bound ``T_m``, T_A and T_B at zero or of their slip's sign): ``open`` (T_B = 0: T_A and
+      w_in'), ``early`` (T_A = 0: T_B and w_in'), ``held`` (T_A = T_B = 0: T_m and w_in').
     """
 
     stuck_A: dict[str, sp.Expr]
@@ -143,6 +147,7 @@ class Theorems:
     open_B: dict[str, sp.Expr]
     transfer: dict[str, sp.Expr]
     released_A: dict[str, sp.Expr]
+    vertices: dict[str, sp.Expr]
     sync: Sync
     conditions: tuple[Condition, ...]
 
@@ -201,7 +206,11 @@ def theorems() -> Theorems:
                   "input, so Theorem 3's 'never synchronises' covers it (scaled by C5^2 > 0; "
                   "0 where T_m does not move T_A and nothing is held)"),
     )
-    return Theorems(stuck_A, stuck_B, theorem1, open_B, transfer, released_A,
+    held = solve_for((dw_in, T_m), {T_A: 0, T_B: 0})
+    vertices = {"T_A_open": open_B["T_A"], "dw_in_open": open_B["dw_in"],
+                "T_B_early": released_A["T_B"], "dw_in_early": released_A["dw_in"],
+                "T_m_held": held["T_m"], "dw_in_held": held["dw_in"]}
+    return Theorems(stuck_A, stuck_B, theorem1, open_B, transfer, released_A, vertices,
                     _sync(open_B["dw_in"]), conditions)
 
 
