@@ -309,7 +309,7 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
     if failed_conditions(conditions(sh), PREMISES):  # theorem3_batch's ``applies``
         _set(out, m, binding="premise")
         return
-    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, max_sync)
     t_s, w_peak = b["t_s"], b["w_peak"]
     drives = m & b["drives"]  # the premise the motor torque cannot restore
     _set(out, drives, binding="off-going element would have to drive")
@@ -318,8 +318,10 @@ def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
     _set(out, undecided, binding="not decided")
     m = m & ~undecided
     _set(out, m, sync_time_s=t_s)
-    # an early on-coming torque may be faster than the law (HELD_PREMISE): no "infeasible"
-    unproved = m & b["faster_possible"] & (~np.isfinite(t_s) | (w_peak > motor.w_max))
+    # an early on-coming torque may be faster than the law (HELD_PREMISE) and the vertex law
+    # does not apply: no "infeasible"
+    slow = np.zeros_like(m) if max_sync is None else t_s > max_sync
+    unproved = m & b["faster_possible"] & (~np.isfinite(t_s) | (w_peak > motor.w_max) | slow)
     _set(out, unproved, binding="premise")
     m = m & ~unproved
     never = m & ~np.isfinite(t_s)

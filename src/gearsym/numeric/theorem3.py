@@ -13,6 +13,8 @@ from ..runtime import sync_residual, sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
 from .ode import cross, dopri, hermite, next_step
 from .types import Motor, Scenario, Shift, Verdict
+from .vertex_law import applies as vertex_applies
+from .vertex_law import pick, vertex_law
 
 #: Theorem 3's sign conditions (section 4.2.3; gearsym.generated.cform.CONDITIONS).
 PREMISES = ("motor_drives_input_B_open", "early_on_coming_slows_input")
@@ -79,7 +81,8 @@ def early_on_coming_may_help(sh: Shift) -> bool:
     return not sh.on_kind.startswith("one-way") and not conditions(sh)[HELD_PREMISE] > 0
 
 
-def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
+def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
+                   max_sync_time: float | None = None) -> dict:
     """Theorem 3 over arrays of scenarios, from gear-A speed, with the largest admissible
     motor torque through the inertia phase.
 
@@ -107,7 +110,10 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
     gives no verdict whatever the arrays say), ``held_at_zero`` (the integrated law held the
     motor at the off-going element's zero torque somewhere) and ``faster_possible`` (there,
     and the shift fails :data:`HELD_PREMISE`: an early on-coming torque may synchronise
-    sooner, so an infeasible outcome is no verdict, counted in ``no_verdict``). The closed
+    sooner, so an infeasible outcome, or one slower than ``max_sync_time``, is not proved)
+    and ``early``: those points decided instead by the vertex law (the on-coming element
+    free to slip, :mod:`.vertex_law`, where it applies), the fastest inertia phase there;
+    where it does not apply such a point is no verdict, counted in ``no_verdict``. The closed
     form runs in blocks that stay in cache.
     """
     applies = not failed_conditions(conditions(sh), PREMISES)
@@ -146,8 +152,26 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
         feasible = np.isfinite(t_s) & ~drives & (w_peak <= motor.w_max)
     # Where the law held the motor at the off-going element's zero torque and an early
     # on-coming torque would then speed the input, the law is not the fastest phase: its
-    # "infeasible" (no sync, over speed) is not proved; its "feasible" stands.
+    # "infeasible" (no sync, over speed, too slow) is not proved; its "feasible" stands.
+    # There the vertex law (the on-coming element free to slip) decides where it applies.
     faster = at_zero & ~drives & ~undecided & early_on_coming_may_help(sh)
+    slow = np.zeros(n, dtype=bool) if max_sync_time is None else t_s > max_sync_time
+    early = faster & (~feasible | slow)
+    if early.any() and vertex_applies(sh):
+        e = np.flatnonzero(early)
+        out = held_torque_batch(sh, motor, *(x[e] for x in flat), full=True, early=True)
+        t_s[e], drives[e], undecided[e] = out["t_s"], ~out["brakes"], out["undecided"]
+        drives[e] &= ~out["undecided"]
+        held[e] = np.where(out["T_start"] < motor.T_max, out["T_start"], np.nan)
+        with np.errstate(invalid="ignore"):
+            w_sync[e] = np.where(np.isfinite(t_s[e]), r_B * (flat[0][e] + flat[1][e] * t_s[e]),
+                                 np.nan)
+            w_peak[e] = np.where(np.isfinite(t_s[e]), np.maximum(out["w_peak"], w_sync[e]),
+                                 np.nan)
+        feasible[e] = np.isfinite(t_s[e]) & ~drives[e] & (w_peak[e] <= motor.w_max)
+        faster[e] = False
+    else:
+        early[:] = False
 
     def out_(x):
         x = x.reshape(shape)
@@ -158,7 +182,7 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o) -> dict:
             "w_peak": out_(w_peak), "feasible": out_(feasible),
             "no_verdict": out_(drives | undecided | faster & ~feasible),
             "undecided": out_(undecided), "faster_possible": out_(faster),
-            "held_at_zero": out_(at_zero),
+            "held_at_zero": out_(at_zero), "early": out_(early),
             "closed_form": out_(closed), "torque_limited": out_(torque_limited),
             "admissible": out_(admissible), "held_torque": out_(held),
             "drives": out_(drives), "applies": applies, "coefficients": co}
@@ -212,8 +236,9 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     failed = failed_conditions(cond, PREMISES)  # theorem3_batch's ``applies``
     if failed:  # no inertia phase to integrate
         return no_verdict(v, failed)
-    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
+    b = theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, max_sync_time)
     co = b["coefficients"]
+    early = bool(b["early"])
     closed = float(b["t_s_closed_form"])
     t_s = None if not np.isfinite(b["t_s"]) else float(b["t_s"])
     adapted = not bool(b["admissible"])
@@ -222,6 +247,10 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
                 "inertia_phase": ("torque limit T_max throughout: closed form (Eq:thm3adapt)"
                                   if by_closed_form else "torque limit T_avail(w) (the largest "
                                   "admissible motor torque), integrated")}
+    if early:
+        v.values["inertia_phase"] = ("the largest input acceleration over the admissible "
+                                     "actuations, the on-coming element free to slip (the "
+                                     "vertex law), integrated")
     if bool(b["undecided"]):
         v.values["not_decided_after_steps"] = HELD_MAX_STEPS
         v.reason = (f"not decided: the inertia phase under the largest admissible motor torque "
@@ -266,7 +295,13 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.feasible = False
         v.reason = ("at the torque limit the motor never reaches gear-B speed while the output "
                     "follows the no-jerk trajectory: no no-jerk downshift.")
-        if adapted:
+        if early:
+            v.reason = ("with the largest input acceleration any admissible actuation gives "
+                        "(the motor within its limits, the off-going element only braking, "
+                        "the on-coming one free to brake early: the vertex law) the input "
+                        "never reaches gear-B speed while the output follows the no-jerk "
+                        "trajectory: no no-jerk downshift.")
+        elif adapted:
             v.reason = ("at T_max the off-going element would have to drive the input, which "
                         "a friction element cannot; with the motor torque held where it only "
                         "brakes, the motor never synchronises: no no-jerk downshift.")
@@ -291,7 +326,12 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
         v.feasible = True
         v.reason = (f"at the torque limit the motor synchronises with gear {gear_b} after "
                     f"t_s = {t_s:.3f} s.")
-        if adapted:
+        if early:
+            v.reason = (f"the motor synchronises with gear {gear_b} after t_s = {t_s:.3f} s, "
+                        "the on-coming element braking early where the off-going one would "
+                        "otherwise hold the motor torque down (the vertex law: the largest "
+                        "input acceleration of the admissible actuations).")
+        elif adapted:
             v.reason = (f"the motor synchronises with gear {gear_b} after "
                         f"t_s = {t_s:.3f} s, with its torque held below T_max where the "
                         "off-going friction element would otherwise have to drive the input "
@@ -395,7 +435,7 @@ HELD_MAX_STEPS = 20_000
 
 def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
                       horizon: float = HELD_HORIZON, full: bool = False,
-                      max_steps: int | None = None):
+                      max_steps: int | None = None, early: bool = False):
     """:func:`held_torque_sync` for arrays of scenarios at once: the inertia phase under
     :func:`held_torque_law` (the largest admissible motor torque) from gear-A speed until
     gear-B speed, integrated for every point together (Dormand-Prince with a step per point,
@@ -409,7 +449,10 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
     speed, rad/s) and ``undecided`` (the point spent ``max_steps`` Dormand-Prince steps,
     accepted or rejected, before it synchronised or reached the horizon: t_s nan, not
     decided) and ``held_at_zero`` (at one of those points the law held the motor below
-    T_avail(w) at the torque that zeroes the off-going torque)."""
+    T_avail(w) at the torque that zeroes the off-going torque). With ``early`` the law is
+    :func:`.vertex_law.vertex_law`'s instead (the on-coming element free to slip; where
+    :func:`.vertex_law.applies`): ``brakes`` is then false where no actuation is admissible
+    and ``held_at_zero`` is false."""
     names = ("w_in", "w_out", "T_m", "dw_out", "T_o")
     a0, ga = affine(cform.open_B, sh.consts, "T_A", names)
     d0, gd = affine(cform.open_B, sh.consts, "dw_in", names)
@@ -465,14 +508,16 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
         T_A = T_A + ga[2] * (T - T_max)
         return sign * T_A, np.abs(T_A) + np.abs(ga[2] * T), at_zero
 
+    if early:
+        branch, torque, rhs, brake = _vertex_parts(sh, motor, w_out0, a_out, T_o, w_cap)
     # Where w_in' = F(t, w_in) under the law is nonincreasing in t and in w_in (every branch
     # of the law: T_max, P_max / w; the off-going torque independent of w_in and T_m, as on
     # the dct; the output not slowing down), F stays below max(F now, 0) once it is below
     # r_B w_out' (it can rise only while negative, and only up to 0): a motor behind gear-B
     # speed and slower than it then never synchronises, and the integration stops there.
-    mono = ga[0] == 0 and ga[2] == 0 and gd[0] <= 0 and gd[2] >= 0
+    mono = ga[0] == 0 and ga[2] == 0 and gd[0] <= 0 and gd[2] >= 0 and not early
     hopeless = mono & (a_out >= 0) & (gd[1] * a_out <= 0)
-    longest = horizon if ga[0] == 0 and ga[2] == 0 else HELD_MAX_STEP
+    longest = horizon if ga[0] == 0 and ga[2] == 0 and not early else HELD_MAX_STEP
     n = len(w_out0)
     everyone = np.arange(n)
     w = r_A * w_out0
@@ -561,3 +606,39 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
         return t_s, T_start
     return {"t_s": t_s, "T_start": T_start, "brakes": low >= -1e-9 * (1 + scale),
             "w_peak": w_peak, "undecided": undecided, "held_at_zero": at_zero}
+
+
+def _vertex_parts(sh: Shift, motor: Motor, w_out0, a_out, T_o, w_cap: float):
+    """``held_torque_batch``'s law under the vertex law (:mod:`.vertex_law`): the largest
+    w_in' over the admissible actuations, and where the output slows down the hold below
+    n_max once there (w_in' = 0 where the polygon reaches it: between its lowest and largest
+    rates, a convex set). Returns its (branch, torque, rhs, brake)."""
+    law = vertex_law(sh)
+
+    def state(j, t, w):
+        ev = law.evaluate(motor, w, w_out0[j] + a_out[j] * t, a_out[j], T_o[j])
+        best = pick(ev, ev["best"], "dw_in")
+        at = (a_out[j] < 0) & (w >= w_cap)
+        rate = np.where(at, np.maximum(np.minimum(best, 0.0), ev["lowest"]), best)
+        return ev, rate, at & (best > 0)
+
+    def branch(j, t, w):  # the vertex, P_max / w, the hold: changes only at the law's kinks
+        ev, _, hold = state(j, t, w)
+        return (ev["best"] + 8 * (motor.P_max < motor.T_max * w) + 16 * hold).astype(np.int8)
+
+    def torque(j, t, w):
+        ev, _, _ = state(j, t, w)
+        return pick(ev, ev["best"], "T_m")
+
+    def rhs(j, t, w):
+        ev, rate, _ = state(j, t, w)
+        # an empty polygon is ``brake``'s (-inf at the step's checks): any finite rate here
+        return np.where(ev["any"], rate, ev["dw_in"][0])
+
+    def brake(j, t, w):  # sign * T_A at the law's vertex (>= 0 by construction), its scale
+        ev, _, _ = state(j, t, w)
+        T_A = pick(ev, ev["best"], "T_A")
+        low = np.where(ev["any"], np.maximum(law.sign_A * T_A, 0.0), -np.inf)  # within TOL
+        return low, np.abs(T_A) + np.abs(pick(ev, ev["best"], "T_m")), np.zeros(len(j), bool)
+
+    return branch, torque, rhs, brake
