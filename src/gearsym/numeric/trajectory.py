@@ -11,7 +11,7 @@ there and a real shift would jerk.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -29,8 +29,10 @@ from .theorem2 import (
     theorem2_model,
     theorem2_search,
 )
-from .theorem3 import held_torque_law
+from .theorem3 import held_torque_law, theorem3_batch
 from .types import DEFAULT_DTDT_MAX, DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
+from .vertex_law import applies as vertex_applies
+from .vertex_law import pick, vertex_law
 
 DT = 1e-3  # s, sampling of the trajectories
 PRE = 0.05  # s in gear A before the shift starts (the paper's figures)
@@ -184,9 +186,11 @@ class _Builder:
             sol = solve_phase(self.sh, self.sc, {**known, "T_A": T_A}, ("T_m", "T_B"))
             self.add("torque", t, known["w_in"], sol["T_m"], T_A, sol["T_B"])
 
-    def inertia_to(self, gear: str, duration: float, released: str):
+    def inertia_to(self, gear: str, duration: float, released: str, T_m_of=None):
         """Bring the input smoothly to gear speed (Hermite blend, matching the start slope);
-        the released element carries 0 and the other is modulated for no jerk."""
+        the released element carries 0 and the other is modulated for no jerk. With
+        ``T_m_of(t, w)`` the motor torque is that and both elements are modulated (the
+        early on-coming approach, :func:`_tie_up_approach`)."""
         t = self.grid(duration)
         r = self.sh.consts["r_A" if gear == "A" else "r_B"]
         last = self.parts[-1]
@@ -214,8 +218,13 @@ class _Builder:
             3 * x**2 - 2 * x
         w = h00 * w0 + h10 * duration * dw0 + h01 * w1 + h11 * duration * dw1
         dw = (d00 * w0 + d01 * w1) / duration + d10 * dw0 + d11 * dw1
-        sol = solve_phase(self.sh, self.sc, {"w_in": w, "dw_in": dw, "w_out": self.w_out(t),
-                                             f"T_{released}": 0.0}, ("T_m", free))
+        known = {"w_in": w, "dw_in": dw, "w_out": self.w_out(t)}
+        if T_m_of is not None:
+            T_m = np.array([T_m_of(ti, wi) for ti, wi in zip(t, w)])
+            sol = solve_phase(self.sh, self.sc, {**known, "T_m": T_m}, ("T_A", "T_B"))
+            self.add("inertia", t, w, T_m, sol["T_A"], sol["T_B"])
+            return
+        sol = solve_phase(self.sh, self.sc, {**known, f"T_{released}": 0.0}, ("T_m", free))
         zero = np.zeros_like(t)
         self.add("inertia", t, w, sol["T_m"], sol.get("T_A", zero), sol.get("T_B", zero))
 
@@ -234,11 +243,19 @@ class _Builder:
             self.t = float(self.parts[-1]["t"][-1])
             duration += 0.05
 
-    def hold_speed(self, phase: str, w_in: float, duration: float, released: str):
+    def hold_speed(self, phase: str, w_in: float, duration: float, released: str,
+                   T_m_of=None):
         """The input held at the constant speed ``w_in`` (w_in' = 0), the released element
-        at 0 and the other modulated for no jerk: the wait at the motor speed limit."""
+        at 0 and the other modulated for no jerk: the wait at the motor speed limit. With
+        ``T_m_of`` as for :meth:`inertia_to`."""
         t = self.grid(duration)
         free = "T_B" if released == "A" else "T_A"
+        if T_m_of is not None:
+            T_m = np.array([T_m_of(ti, w_in) for ti in t])
+            sol = solve_phase(self.sh, self.sc, {"w_in": w_in, "dw_in": 0.0, "T_m": T_m,
+                                                 "w_out": self.w_out(t)}, ("T_A", "T_B"))
+            self.add(phase, t, w_in, T_m, sol["T_A"], sol["T_B"])
+            return
         sol = solve_phase(self.sh, self.sc, {"w_in": w_in, "dw_in": 0.0, "w_out": self.w_out(t),
                                              f"T_{released}": 0.0}, ("T_m", free))
         zero = np.zeros_like(t)
@@ -458,6 +475,8 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
             "already at gear-B speed and stays there, so Theorem 3's strategy has no inertia "
             "phase to end (the motor never synchronises after the start: check says the "
             "downshift is not feasible); give a speed or an acceleration to draw one.")
+    if smooth_end and uses_vertex_law(sh, sc, motor):  # the on-coming element brakes early
+        return early_on_coming_downshift(sh, sc, motor, t_tr, dTdt_max, name, caption)
     law = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     T_law = law[0] if law is not None else (lambda t, w: motor.T_max)
     r_B = sh.consts["r_B"]
@@ -531,6 +550,156 @@ def _release(b: _Builder, T_m_law, rate: float, released: str = "B") -> None:
         return abs(torque(t, y[0], T_m_law(t, y[0])) - T0) - rate * (t - t0)
     caught.direction = -1
     b.integrate("release", 1.0, T_m, lambda t, w: {f"T_{released}": 0.0}, free, stop=caught)
+
+
+def uses_vertex_law(sh: Shift, sc: Scenario, motor: Motor) -> bool:
+    """Whether Theorem 3's verdict on this scenario is the vertex law's (the on-coming element
+    braking early: ``theorem3_batch``'s ``early``)."""
+    if not vertex_applies(sh):
+        return False
+    return bool(theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)["early"])
+
+
+def _vertex_torques(b: _Builder, t0: float):
+    """The vertex law (:mod:`.vertex_law`) on the builder's clock (the shift starts at
+    ``t0``): T_m(t, w), T_A(t, w) and the vertex's row (1: the early on-coming vertex)."""
+    law = vertex_law(b.sh)
+
+    def at(t: float, w: float):
+        ev = law.evaluate(b.motor, np.array([w]), np.array([float(b.w_out(t))]),
+                          np.array([b.sc.a_out]), np.array([b.sc.T_o]))
+        return ev, ev["best"]
+
+    def T_m(t: float, w: float) -> float:
+        ev, row = at(t, w)
+        return float(pick(ev, row, "T_m")[0])
+
+    def T_A(t: float, w: float) -> float:
+        ev, row = at(t, w)
+        return float(pick(ev, row, "T_A")[0])
+
+    def row(t: float, w: float) -> int:
+        return int(at(t, w)[1][0])
+    return T_m, T_A, row
+
+
+def early_on_coming_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float,
+                              dTdt_max: float, name: str = "T07",
+                              caption: str = "") -> Trajectory:
+    """Theorem 3's strategy where the vertex law decides (docs/theorem3.md, "Early on-coming
+    torque on coupled models"): the off-going element's torque ramped to the held-torque
+    law's (:func:`_release`), then, where the law's vertex is the early on-coming one, the
+    on-coming element's ramped to its (the motor rising to T_avail), the inertia phase under
+    the vertex law up to a little below gear-B speed, the smooth approach (with both elements
+    modulated where the on-coming one still brakes: :func:`_tie_up_approach`), the torque
+    phase at gear-B speed and gear B. A wait at the motor's speed limit is built where the
+    on-coming element carries nothing by then (``_settle_and_wait``)."""
+    b = _Builder(sh, sc, motor)
+    b.in_gear("gear A", "A", PRE)
+    t_s0, rate = b.t, RELEASE_RATE * dTdt_max
+    r_B = sh.consts["r_B"]
+    held = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)[0]
+    w_cap = motor.w_max * (1 - WAIT_SPEED_MARGIN) if sc.a_out < 0 else np.inf
+    limit = motor  # before a wait at n_max: the motor kept below T_avail there (_below_limit)
+    if r_B * sc.w_out0 > w_cap:
+        held = _below_limit(held, motor, w_cap)
+        limit = replace(motor, T_max=min(motor.T_max, (1 - WAIT_TORQUE_MARGIN)
+                                         * float(motor.T_avail(w_cap))))
+    b.motor = limit  # the vertex law's torque bound (build() checks the true one)
+    _release(b, lambda t, w: held(t - t_s0, w), rate)
+    T_m, T_A, row = _vertex_torques(b, t_s0)
+    if row(b.t, b.parts[-1]["w_in"][-1]) == 1:
+        _release(b, lambda t, w: float(limit.T_avail(w)), rate, "A")
+    w0 = sh.consts["r_A"] * sc.w_out0
+    gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0))
+
+    def to_cap(cap: float) -> None:
+        def sync(t, y):
+            return max(y[0] - r_B * b.w_out(t) + gap, y[0] - cap)
+        sync.direction = 1
+        b.integrate("inertia", SYNC_HORIZON, T_m, lambda t, w: {"T_A": T_A(t, w)}, "T_B",
+                    stop=sync)
+
+    to_cap(w_cap)
+    if _at_cap(b, w_cap) and abs(b.parts[-1]["T_B"][-1]) > 1e-9:
+        _tie_up_settle_and_wait(b, to_cap, w_cap, rate)
+    elif _at_cap(b, w_cap):
+        _settle_and_wait(b, to_cap, w_cap, "B", rate)
+    elif abs(b.parts[-1]["T_B"][-1]) <= 1e-9 * (1 + abs(b.parts[-1]["T_m"][-1])):
+        _smooth_approach(b, gap, "B", dTdt_max)
+    else:
+        _tie_up_approach(b, gap, T_m, dTdt_max)
+    t_sync = b.t - t_s0
+    b.motor = motor
+    b.torque_phase_at("B", t_tr, ramp="A")
+    b.in_gear("gear B", "B", POST)
+    return b.build(name, caption, {"strategy": "inertia phase with the on-coming element "
+                                   "braking early, then torque phase",
+                                   "sync_time_s": t_sync, "transfer_time_s": t_tr})
+
+
+def _tie_up_settle_and_wait(b: _Builder, to_cap, w_cap: float, rate: float) -> None:
+    """``_settle_and_wait`` where the vertex law reaches the motor speed limit ``w_cap`` with
+    the on-coming element braking: the motor stays at T_avail and the off-going element's
+    braking torque rises at ``rate`` (the on-coming one follows from the output equation, a
+    tie-up) until w_in' = 0 (``settle``); then the wait and the approach with the motor
+    torque fixed and both elements modulated. The inertia phase is rebuilt to end short of
+    ``w_cap`` by the speed the settle gains (1.25 times its estimate). ``b.motor`` is the
+    bound of the law (:data:`WAIT_TORQUE_MARGIN` below T_avail at the wait's speed)."""
+    sign = np.sign(b.sh.consts["k_A"])
+    last = b.parts[-1]
+    t1, w1 = float(last["t"][-1]), float(last["w_in"][-1])
+
+    def T_av(t, w):  # b.motor: below T_avail at the wait's speed (_below_limit's margin)
+        return float(b.motor.T_avail(w))
+
+    def dw(t, w, T_A):
+        return float(solve_phase(b.sh, b.sc, {"w_in": w, "w_out": b.w_out(t), "T_m": T_av(t, w),
+                                              "T_A": T_A}, ("dw_in", "T_B"))["dw_in"])
+
+    slope = dw(t1, w1, sign) - dw(t1, w1, 0.0)  # w_in' per unit braking T_A (< 0: a tie-up)
+    gained = 0.5 * dw(t1, w1, 0.0) ** 2 / (rate * abs(slope))
+    b.parts.pop()
+    b.t = float(b.parts[-1]["t"][-1])
+    to_cap(w_cap - 1.25 * gained - 1e-9 * w_cap)
+    t0 = b.t
+
+    def known(t, w):
+        return {"T_A": sign * rate * (t - t0)}
+
+    def held(t, y):
+        return dw(t, y[0], known(t, y[0])["T_A"])
+    held.direction = -1
+    b.integrate("settle", 1.0, T_av, known, "T_B", stop=held)
+    w_hold = float(b.parts[-1]["w_in"][-1])
+    _wait_and_approach(b, "B", lambda t, w: T_av(t, w_hold))
+
+
+def _tie_up_approach(b: _Builder, gap: float, T_m_of, rate: float) -> None:
+    """From ``gap`` below gear-B speed onto it tangentially (the Hermite of
+    :meth:`_Builder.inertia_to`), the motor torque kept at the vertex law's and both
+    elements modulated: slowing the input below the law's rate at a fixed motor torque
+    takes more braking torque on both (a tie-up along the polygon's unbounded edge), so both
+    keep their slip's sign. Monotone while its duration is at most 3 gap over the relative
+    speed's rate; the shortest of 2 gap / rel, 4 and 16 times that whose element torques move
+    within ``rate``."""
+    law = b.parts[-1]
+    rel = (law["w_in"][-1] - law["w_in"][-2]) / (law["t"][-1] - law["t"][-2]) \
+        - b.sh.consts["r_B"] * b.sc.a_out
+    base = 2 * gap / max(rel, 1e-9)
+    best = None
+    for k in (1.0, 1.4, 2.0, 4.0):  # up to 8 gap / rel: still below gear-B speed (Hermite)
+        b.inertia_to("B", min(5.0, max(4 * DT, k * base)), "B", T_m_of)
+        part = b.parts.pop()
+        steps = np.diff(np.concatenate((law["t"][-1:], part["t"])))
+        peak = max(float(np.max(np.abs(np.diff(np.concatenate((law[e][-1:], part[e]))))
+                                / steps)) for e in ("T_A", "T_B"))
+        if best is None or peak < best[0]:
+            best = (peak, part)
+        if peak <= rate:
+            break
+    b.parts.append(best[1])
+    b.t = float(best[1]["t"][-1])
 
 
 def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
@@ -691,7 +860,7 @@ def _settle_and_wait(b: _Builder, to_cap, w_cap: float, released: str, rate: flo
     _wait_and_approach(b, released)
 
 
-def _wait_and_approach(b: _Builder, released: str):
+def _wait_and_approach(b: _Builder, released: str, T_m_of=None):
     """The wait at the motor speed limit (the verdicts': Theorem 3's held-torque law,
     regen_batch's step (3)): the input held at its speed until the falling gear-B speed
     r_B w_out(t) is :data:`APPROACH` s from it, then brought down onto it tangentially (the
@@ -701,8 +870,8 @@ def _wait_and_approach(b: _Builder, released: str):
     t_h = PRE + (w_cap / b.sh.consts["r_B"] - b.sc.w_out0) / b.sc.a_out  # gear B at w_cap
     tau = min(APPROACH, max(t_h - b.t, DT) / 2)
     if t_h - tau - b.t > DT:
-        b.hold_speed("wait", w_cap, t_h - tau - b.t, released)
-    b.inertia_to("B", t_h + tau - b.t, released)
+        b.hold_speed("wait", w_cap, t_h - tau - b.t, released, T_m_of)
+    b.inertia_to("B", t_h + tau - b.t, released, T_m_of)
     b.parts[-1]["phase"][:] = "approach"  # a phase of its own: the witness samples per phase
 
 
