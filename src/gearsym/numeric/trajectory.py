@@ -641,8 +641,8 @@ def early_on_coming_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float
 def _tie_up_settle_and_wait(b: _Builder, to_cap, w_cap: float, rate: float) -> None:
     """``_settle_and_wait`` where the vertex law reaches the motor speed limit ``w_cap`` with
     the on-coming element braking: the motor stays at T_avail and the off-going element's
-    braking torque rises at ``rate`` (the on-coming one follows from the output equation, a
-    tie-up) until w_in' = 0 (``settle``); then the wait and the approach with the motor
+    braking torque rises (the on-coming one follows from the output equation, a tie-up),
+    both within ``rate``, until w_in' = 0 (``settle``); then the wait and the approach with the motor
     torque fixed and both elements modulated. The inertia phase is rebuilt to end short of
     ``w_cap`` by the speed the settle gains (1.25 times its estimate). ``b.motor`` is the
     bound of the law (:data:`WAIT_TORQUE_MARGIN` below T_avail at the wait's speed)."""
@@ -653,11 +653,17 @@ def _tie_up_settle_and_wait(b: _Builder, to_cap, w_cap: float, rate: float) -> N
     def T_av(t, w):  # b.motor: below T_avail at the wait's speed (_below_limit's margin)
         return float(b.motor.T_avail(w))
 
+    def state(t, w, T_A):
+        return solve_phase(b.sh, b.sc, {"w_in": w, "w_out": b.w_out(t), "T_m": T_av(t, w),
+                                        "T_A": T_A}, ("dw_in", "T_B"))
+
     def dw(t, w, T_A):
-        return float(solve_phase(b.sh, b.sc, {"w_in": w, "w_out": b.w_out(t), "T_m": T_av(t, w),
-                                              "T_A": T_A}, ("dw_in", "T_B"))["dw_in"])
+        return float(state(t, w, T_A)["dw_in"])
 
     slope = dw(t1, w1, sign) - dw(t1, w1, 0.0)  # w_in' per unit braking T_A (< 0: a tie-up)
+    # the on-coming torque follows at -C7/C8 times the off-going one's rate: both within rate
+    follow = abs(float(state(t1, w1, sign)["T_B"] - state(t1, w1, 0.0)["T_B"]))
+    rate = rate / max(1.0, follow)
     gained = 0.5 * dw(t1, w1, 0.0) ** 2 / (rate * abs(slope))
     b.parts.pop()
     b.t = float(b.parts[-1]["t"][-1])
