@@ -413,6 +413,8 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
         helps = not cond[theorem3.HELD_PREMISE] > 0
         faster = b["held_at_zero"] & ~b["drives"] & ~b["undecided"] & helps
         want = np.where(faster & (want == INFEASIBLE), NO_VERDICT, want)
+        # the C has no vertex law (the on-coming element braking early) yet
+        want = np.where(b["early"], NO_VERDICT, want)
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k >= 0), want, NO_VERDICT)
 

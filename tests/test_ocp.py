@@ -428,9 +428,9 @@ def test_oracle_and_theorems_agree_on_200_cells_up_to_the_known_classes(arch, sh
     # verdict now judges gear B after the rate-limited inertia phase (108 ms) and agrees
     ("dbt", "up", 48.24, 68.33, "agree"),
     ("zf8hp", "up", 32.73, 70.58, "gear B runs out"),
-    # Theorem 3 (the on-coming brake open) finds no synchronisation, and now gives no
-    # verdict there (early_on_coming_slows_held_input fails): the oracle decides
-    ("dbt", "down", 63.28, 56.73, "no theorem"),
+    # Theorem 3 with the on-coming brake open finds no synchronisation; with it braking
+    # early (the vertex law, docs/theorem3.md) it synchronises after 2.04 s, as the oracle
+    ("dbt", "down", 63.28, 56.73, "agree"),
 ])
 def test_the_disagreements_found_on_the_200_cells(arch, shift, speed, dtd, cls):
     """The cells of the full run that first disagreed (docs/certify.md, the classes)."""

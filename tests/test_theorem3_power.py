@@ -221,10 +221,14 @@ def test_coupled_downshift_cells_against_the_direct_model(arch, shift):
                 a = float(m["accel_mps2"][i, j])
                 t_s, w_top, brakes = coupled_inertia(dm, float(kmh), a)
                 assert brakes, (kmh, a)
-                if t_s is None:  # or no verdict, the early on-coming torque untried
-                    assert m.feasible[i, j] == 0.0 or (
-                        np.isnan(m.feasible[i, j]) and m["binding"][i, j] == "premise"
-                        and arch == "dbt"), (kmh, a)
+                # where the held law (B1 open) fails on the dbt, the vertex law (B1 braking
+                # early) decides: tests/test_theorem3_early_on_coming.py
+                early = arch == "dbt" and (t_s is None or w_top > VEH.w_max)
+                if early:
+                    assert not np.isnan(m.feasible[i, j]), (kmh, a)
+                    continue
+                if t_s is None:
+                    assert m.feasible[i, j] == 0.0, (kmh, a)
                     checked += 1
                     continue
                 if _near(t_s, HORIZON) or (a >= 0 and _near(w_top, VEH.w_max)):
@@ -273,18 +277,19 @@ MAPPED = ["dct", "dct-owc", "dbt", "dbt-owc", str(DOCS / "simpson.toml"),
 @pytest.mark.parametrize("arch", MAPPED, ids=[a.rsplit("/", 1)[-1] for a in MAPPED])
 def test_no_forward_shift_cell_without_a_verdict(arch):
     """Issue 15.4's goal: over 5-120 km/h with --accel -2:3 and --dtd 0:100 no cell of a
-    forward shift is left without a verdict (before: 29.7 % of the dct's 2:1 cells), but the
-    dbt's 2:1 cells where an early on-coming brake torque may synchronise (Theorem 3's
-    early_on_coming_slows_held_input fails: docs/theorem3.md) and Theorem 2's cells where no
-    transfer is proved best (docs/theorem2.md), left to the oracle."""
+    forward shift is left without a verdict (before: 29.7 % of the dct's 2:1 cells), but
+    Theorem 2's cells where no transfer is proved best (docs/theorem2.md), left to the oracle;
+    the dbt's 2:1 cells where an early on-coming brake torque may synchronise are decided by
+    Theorem 3's vertex law (docs/theorem3.md)."""
     for axis, rng in (("accel", "-2:3:11"), ("dtd", "0:100:11")):
         maps = gearsym.map(arch, "all", speed_kmh="5:120:9", boundary=False, figures=False,
                            **{axis: rng})
         for name, m in maps.items():
             if "R" in name.split(":"):
                 continue  # forward <-> reverse: refused (issue 15, the lead's item)
+            # where an early on-coming torque may help the vertex law decides (dbt 2:1)
             held = (m["binding"] == "premise") & (m["theorem"] == "3")
-            assert not (held.any() and (arch, name) != ("dbt", "2:1")), (arch, name, axis)
+            assert not held.any(), (arch, name, axis)
             # Theorem 2 where its best transfer is not proved (docs/theorem2.md)
             unproved = (m["binding"] == "premise") & (m["theorem"] == "2")
             assert not np.isnan(m.feasible[~(held | unproved)]).any(), (arch, name, axis)
