@@ -23,6 +23,8 @@ at every state of the typed-in model: the largest w_m' over the admissible actua
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from _dbt_model import GEAR_1, GEAR_2, P_max, T_max, accels, load, speeds, torque_for, w_max
@@ -270,3 +272,15 @@ def test_the_former_no_verdict_cells_agree_with_the_oracle(kmh, dtd, want):
     the vertex law says feasible, on cells whose t_s is within its 5 s inertia phase."""
     o = gearsym.check("dbt", "down", speed_kmh=kmh, dtd=dtd, method="ocp")
     assert o.feasible is want, (kmh, dtd, o.reason)
+
+
+@pytest.mark.full
+def test_a_simpson_cell_with_a_wait_at_the_speed_limit_certifies():
+    """docs/topologies simpson 2:1 at 120 km/h, 4 % (no verdict before): the vertex law
+    holds the input at n_max with both brakes slipping for about 15 s; the witness, whose
+    on-coming torque follows the off-going one at 1.8 times its rate in the settle, replays
+    within every tolerance of docs/certify.md."""
+    arch = str(Path(__file__).resolve().parents[1] / "docs" / "topologies" / "simpson.toml")
+    v = gearsym.check(arch, "2:1", speed_kmh=120.0, dtd=4.0, certify=True)
+    assert v.feasible is True and "vertex law" in v.values["inertia_phase"]
+    assert v.values["certified"], v.values["certification"].get("failed")

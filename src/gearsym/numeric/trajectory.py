@@ -642,8 +642,8 @@ def _tie_up_settle_and_wait(b: _Builder, to_cap, w_cap: float, rate: float) -> N
     """``_settle_and_wait`` where the vertex law reaches the motor speed limit ``w_cap`` with
     the on-coming element braking: the motor stays at T_avail and the off-going element's
     braking torque rises (the on-coming one follows from the output equation, a tie-up),
-    both within ``rate``, until w_in' = 0 (``settle``); then the wait and the approach with the motor
-    torque fixed and both elements modulated. The inertia phase is rebuilt to end short of
+    both within ``rate``, until w_in' = 0 (``settle``); then the wait and the approach with
+    the motor torque fixed and both elements modulated. The inertia phase is rebuilt to end short of
     ``w_cap`` by the speed the settle gains (1.25 times its estimate). ``b.motor`` is the
     bound of the law (:data:`WAIT_TORQUE_MARGIN` below T_avail at the wait's speed)."""
     sign = np.sign(b.sh.consts["k_A"])
