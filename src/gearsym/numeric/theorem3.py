@@ -269,7 +269,7 @@ def theorem3(sh: Shift, sc: Scenario, motor: Motor,
     if not by_closed_form:
         v.values["sync_time_closed_form_s"] = closed if np.isfinite(closed) else None
     faster = bool(b["faster_possible"])
-    if adapted:
+    if adapted and not (early and np.isnan(b["held_torque"])):  # (the vertex law at T_max)
         v.values["motor_torque_limited_to_Nm"] = float(b["held_torque"])
     if by_closed_form and t_s is not None:
         def f(t: float) -> float:

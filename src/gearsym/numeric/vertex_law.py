@@ -53,7 +53,7 @@ def tie_up_rate(sh: Shift) -> float | None:
     """The change of w_in' along the direction in which the polygon is unbounded, if it is:
     at a fixed motor torque both elements take more torque of their slip's sign while the
     output equation holds (a tie-up: (dT_A, dT_B) = (s_A, -s_A C7/C8)), per unit of the
-    off-going torque. The law is bounded where it is <= 0 (or None: no tie-up), and the
+    off-going torque, times I_in. The law is bounded where it is <= 0 (or None: no tie-up), and the
     polygon's lowest w_in' is then -inf where it is < 0. C7, C8 != 0."""
     c = sh.consts
     sA, sB = np.sign(c["k_A"]), np.sign(c["k_B"])
