@@ -284,3 +284,31 @@ def test_a_simpson_cell_with_a_wait_at_the_speed_limit_certifies():
     v = gearsym.check(arch, "2:1", speed_kmh=120.0, dtd=4.0, certify=True)
     assert v.feasible is True and "vertex law" in v.values["inertia_phase"]
     assert v.values["certified"], v.values["certification"].get("failed")
+
+
+def test_the_vertex_law_is_the_linear_programmes_maximum_at_random_states():
+    """At random states of dbt 2:1 inertia phases (input between gear-2 and gear-1 speed, a
+    no-jerk output of random speed, acceleration and load) the largest admissible w_in' of
+    gearsym's vertex law (SymPy's closed-form vertices) is the typed-in model's linear
+    programme's, and so is the lowest where the output needs it held (-inf: a tie-up)."""
+    from gearsym.numeric.types import Motor
+    from gearsym.numeric.vertex_law import pick, vertex_law
+
+    sh = setup("dbt", "down", 60.0, dtd_percent=50.0).shift
+    law = vertex_law(sh)
+    motor = Motor(T_max=T_max, P_max=P_max, w_max=w_max)
+    rng = np.random.default_rng(7)
+    rows = set()
+    for _ in range(150):
+        w_o = rng.uniform(20.0, 480.0)
+        w = GEAR_2 * w_o + rng.uniform(0.0, 1.0) * (GEAR_1 - GEAR_2) * w_o
+        a_o, T_o = rng.uniform(-20.0, 20.0), rng.uniform(-3000.0, 3000.0)
+        ev = law.evaluate(motor, np.array([w]), np.array([w_o]), np.array([a_o]),
+                          np.array([T_o]))
+        want, _ = largest_rate(w, w_o, a_o, T_o)  # (asserts the programme is feasible)
+        assert ev["any"][0]
+        rows.add(int(ev["best"][0]))
+        got = float(pick(ev, ev["best"], "dw_in")[0])
+        assert got == pytest.approx(want, rel=1e-7, abs=1e-7), (w, w_o, a_o, T_o)
+        assert ev["lowest"][0] == -np.inf and largest_rate(w, w_o, a_o, T_o, True)[0] is None
+    assert {0, 1} <= rows  # both the open and the early on-coming vertex were the best
