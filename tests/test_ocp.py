@@ -531,3 +531,19 @@ def test_braking_shifts(shift, gears):
     first = "inertia phase" if shift == "up" else "torque transfer"
     names = [p["name"] for p in v.values["witness"]["phases"]]
     assert names.index(first) == 1
+
+
+def test_a_witness_at_the_iteration_limit_is_a_witness():
+    """zf8hp 2:1 braking at 1.442 m/s^2 from 75.54 km/h (the motor waits at n_max from
+    0.4 s): IPOPT stops at its iteration limit at a point within 1e-9 of every constraint.
+    The oracle took only a converged point for a witness and so found none; the point is a
+    no-jerk shift (the forward replay certifies it), and now the oracle's witness."""
+    from gearsym.numeric import certify
+    from gearsym.numeric.setup import setup
+
+    zf8hp = next(p for p in DOCS if Path(p).stem == "zf8hp")
+    v = gearsym.check(zf8hp, "down", speed_kmh=75.54, accel=-1.442, method="ocp")
+    assert v.feasible is True and v.values["theorem_feasible"] is True, v.reason
+    assert v.values["ocp"]["max_violation"] <= 1e-6
+    c = certify.certify(setup(zf8hp, "down", 75.54, accel=-1.442), v.values["witness"])
+    assert c["certified"], (c.get("failed"), c.get("reason"))

@@ -474,7 +474,10 @@ def solve(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         viol[prob.out_rows] = np.abs(outs)  # the output equation without its elastic part
         box = np.maximum(np.maximum(lbx - x, x - ubx), 0.0)
         max_rel = float(max(viol.max(initial=0.0), box.max(initial=0.0)))
-        ok = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and max_rel <= TOL
+        # a point within TOL of every constraint is a witness whatever IPOPT's status: the
+        # objective only steers the search (a braking downshift that waits at the motor's
+        # speed limit can end at the iteration limit 1e-9 from feasible, zf8hp 2:1)
+        ok = max_rel <= TOL
         if best is None or ok or max_rel < best[3]:
             best = (ok, status, x, max_rel, viol)
         if ok:
