@@ -533,6 +533,133 @@ def test_braking_shifts(shift, gears):
     assert names.index(first) == 1
 
 
+# ------------------------------------------------------------------ braking and decelerating cells
+def brake_sample(arch: str, shift: str, n: int = 2, seed: int = 17):
+    """n cells (speed, kind, value) of one shift, fixed seed, speeds as :func:`sample` bounds
+    them: alternately a braking demand (``"dtd"``, -100..-5 %) and a deceleration
+    (``"accel"``, -3..0 m/s^2; power-on where the road load exceeds the inertial one, else
+    braking)."""
+    speeds = [v for v, _ in sample(arch, shift, n, seed)]
+    rng = np.random.default_rng(seed + 1)
+    return [(v, "dtd", float(rng.uniform(-100.0, -5.0))) if k % 2 == 0
+            else (v, "accel", float(rng.uniform(-3.0, 0.0))) for k, v in enumerate(speeds)]
+
+
+def hold_sample(arch: str, n: int = 2, seed: int = 18):
+    """n downshift cells (speed, "accel", a) where gear B (the faster-turning gear) starts
+    beyond n_max and gear A within it (typed in: 8000 rpm, r_w = 0.3 m), decelerating at
+    -3..0 m/s^2: the motor reaches its speed limit and must wait there until the vehicle has
+    slowed to gear B's speed (Theorem 3's and the braking downshift's wait)."""
+    from gearsym.numeric.setup import setup
+
+    c = setup(arch, "down", 30.0, dtd_percent=50.0).shift.consts
+    v_B, v_A = (w_max * r_w / (abs(c[k]) * c["F"]) * 3.6 for k in ("r_B", "r_A"))
+    rng = np.random.default_rng(seed)
+    return [(float(rng.uniform(1.02 * v_B, 0.98 * v_A)), "accel", float(rng.uniform(-3.0, 0.0)))
+            for _ in range(n)]
+
+
+def short_hold_finds(sh, sc, motor, dTdt_max: float) -> bool:
+    """Whether the oracle finds the shift when its hold in gear B lasts 1 ms (not 50 ms) on
+    a twice finer grid."""
+    from gearsym.numeric import ocp
+
+    hold = ocp.HOLD
+    try:
+        ocp.HOLD = 1e-3
+        return ocp.solve(sh, sc, motor, 0.2, dTdt_max, refine=2).found
+    finally:
+        ocp.HOLD = hold
+
+
+def classify_braking(arch: str, shift: str, speed: float, kind: str, value: float):
+    """The class of one braking or decelerating cell (docs/certify.md, "Braking and
+    decelerating cells") and a line that says why: :func:`classify`'s at the cell's DTD, or
+    where that leaves a braking shift (``theorem`` ``"regen"``) unexplained, ``horizon`` (the
+    braking downshift synchronises, after its wait at n_max, more than the oracle's 5 s
+    inertia phase after the transfer, and the oracle finds it with twice the theorem's t_s)
+    or ``gear B runs out in the hold`` (the braking upshift: gear B carries the demand at
+    the end of the theorem's shift but no longer 50 ms later, at the end of the oracle's hold
+    in gear B, and the oracle finds the shift with a 1 ms hold)."""
+    from gearsym.numeric import ocp
+    from gearsym.numeric.check import check
+    from gearsym.numeric.gear_b import gear_B_batch
+    from gearsym.numeric.setup import setup
+
+    s = setup(arch, shift, speed, **{"dtd_percent" if kind == "dtd" else kind: value})
+    sh, sc, veh = s.shift, s.scenario, s.vehicle
+    cls, why = classify(arch, shift, speed, 100 * sc.dtd)
+    why = f"{why} ({kind} {value:.3f})"
+    th = check(sh, sc, s.motor, 0.2, veh.dTdt_max)
+    if cls != "unexplained" or th.theorem != "regen" or not th.feasible:
+        return cls, why
+    t_s = th.values.get("sync_time_s")
+    if t_s is not None and t_s - 0.2 > ocp.INERTIA_PHASE_MAX:
+        longer = ocp.solve(sh, sc, s.motor, 0.2, veh.dTdt_max, max_sync_time=2 * t_s)
+        return ("horizon" if longer.found else "unexplained"), f"{why}, t_s = {t_s:.2f} s"
+    if "shift_end_s" in th.values:
+        t_end = th.values["shift_end_s"]
+        margin = [float(gear_B_batch(sh, s.motor, sc.w_out0, sc.a_out, sc.T_o, t)["margin"])
+                  for t in (t_end, t_end + ocp.HOLD)]
+        if margin[0] >= 0 > margin[1] and short_hold_finds(sh, sc, s.motor, veh.dTdt_max):
+            return "gear B runs out in the hold", f"{why}, margin {margin[0]:.3f} N m"
+    return cls, why
+
+
+@pytest.mark.parametrize("arch, shift", SHIFTS)
+def test_oracle_and_theorems_agree_on_braking_cells_up_to_the_known_classes(arch, shift):
+    """Braking and decelerating cells, a fixed sample of two a shift and one speed-limit
+    wait a downshift (the whole comparison is below)."""
+    cells = brake_sample(arch, shift) + (hold_sample(arch, 1) if shift == "down" else [])
+    assert_explained([classify_braking(arch, shift, *cell) for cell in cells])
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("arch, shift", SHIFTS)
+def test_oracle_and_theorems_agree_on_60_braking_cells_up_to_the_known_classes(arch, shift):
+    """On 60 braking or decelerating cells of every built-in and docs shift (30 DTDs in
+    -100..-5 %, 30 decelerations in -3..0 m/s^2), and on 20 downshift cells that wait at the
+    motor's speed limit, every cell is in an agreement class or a named class of
+    disagreement (:func:`classify_braking`)."""
+    cells = brake_sample(arch, shift, 60) + (hold_sample(arch, 20) if shift == "down" else [])
+    assert_explained([classify_braking(arch, shift, *cell) for cell in cells])
+
+
+def test_a_braking_upshift_whose_gear_b_runs_out_in_the_oracles_hold():
+    """simpson 1:2 at 71.47 km/h, DTD -87.276 %: the braking verdict judges gear 2 at the end
+    of its shift (0.45 s) with 0.036 N m to spare. Braking, the slowing vehicle needs ever
+    more motor torque in gear 2 (its damping's share falls) and the motor is at T_max, so the
+    margin runs out about 30 ms later, before the end of the oracle's 50 ms hold in gear B.
+    With a 1 ms hold the oracle finds the shift: the limit is the oracle's hold."""
+    simpson = next(p for p in DOCS if Path(p).stem == "simpson")
+    assert classify_braking(simpson, "up", 71.47, "dtd", -87.276)[0] == \
+        "gear B runs out in the hold"
+
+
+@pytest.mark.parametrize("a, theorem", [(-1.0, "regen"), (-0.2, "3")])
+def test_a_downshift_waits_at_the_speed_limit_beyond_the_horizon(a, theorem):
+    """dct 2:1 from 110 km/h, braking at 1.0 m/s^2 (the braking downshift) or coasting at
+    0.2 m/s^2 with the motor still driving (the road load is larger: Theorem 3). Gear 1
+    would turn the motor at i_1 v / r_w > n_max, so the motor waits at n_max (a clutch
+    slipping) until the vehicle has slowed to v_1 = w_max r_w / i_1 (typed in), at
+    (v - v_1) / |a| (8.6 s, 48.1 s): the verdict's synchronisation. The oracle's 5 s inertia
+    phase cannot reach it; with twice that horizon it finds the shift, gear 1 locked no
+    earlier."""
+    v = 110.0
+    w0, a_o, T_o = load(v, a)
+    assert (I_out * a_o + c_o * w0 + T_o > 0) is (theorem == "3")  # gear 2 drives or brakes
+    t_hand = (v / 3.6 - w_max * r_w / i1) / -a
+    th = gearsym.check("dct", "down", speed_kmh=v, accel=a)
+    assert th.theorem == theorem and th.feasible is True, th.reason
+    assert th.values["sync_time_s"] == pytest.approx(t_hand, abs=1e-3)
+    assert gearsym.check("dct", "down", speed_kmh=v, accel=a, method="ocp").feasible is False
+    o = gearsym.check("dct", "down", speed_kmh=v, accel=a, method="ocp",
+                      max_sync_time=2 * t_hand)
+    assert o.feasible is True, o.reason
+    locked = next(p for p in o.values["witness"]["phases"] if p["name"] == "inertia phase")
+    assert locked["end_s"] >= t_hand - 1e-6
+
+
 def test_a_witness_at_the_iteration_limit_is_a_witness():
     """zf8hp 2:1 braking at 1.442 m/s^2 from 75.54 km/h (the motor waits at n_max from
     0.4 s): IPOPT stops at its iteration limit at a point within 1e-9 of every constraint.
