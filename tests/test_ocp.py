@@ -534,15 +534,17 @@ def test_braking_shifts(shift, gears):
 
 
 # ------------------------------------------------------------------ braking and decelerating cells
-def brake_sample(arch: str, shift: str, n: int = 2, seed: int = 17):
+def brake_sample(arch: str, shift: str, n: int = 3, seed: int = 17):
     """n cells (speed, kind, value) of one shift, fixed seed, speeds as :func:`sample` bounds
-    them: alternately a braking demand (``"dtd"``, -100..-5 %) and a deceleration
-    (``"accel"``, -3..0 m/s^2; power-on where the road load exceeds the inertial one, else
-    braking)."""
+    them, the demand in turn a braking DTD (``"dtd"``, -100..-5 %), a deceleration
+    (``"accel"``, -3..0 m/s^2: braking but where it is light) and a light deceleration
+    (``"accel"``, -0.5..0 m/s^2: power-on where the road load is larger, so Theorems 1-3
+    with a < 0)."""
     speeds = [v for v, _ in sample(arch, shift, n, seed)]
     rng = np.random.default_rng(seed + 1)
-    return [(v, "dtd", float(rng.uniform(-100.0, -5.0))) if k % 2 == 0
-            else (v, "accel", float(rng.uniform(-3.0, 0.0))) for k, v in enumerate(speeds)]
+    ranges = (("dtd", -100.0, -5.0), ("accel", -3.0, 0.0), ("accel", -0.5, 0.0))
+    return [(v, ranges[k % 3][0], float(rng.uniform(*ranges[k % 3][1:])))
+            for k, v in enumerate(speeds)]
 
 
 def hold_sample(arch: str, n: int = 2, seed: int = 18):
@@ -608,7 +610,7 @@ def classify_braking(arch: str, shift: str, speed: float, kind: str, value: floa
 
 @pytest.mark.parametrize("arch, shift", SHIFTS)
 def test_oracle_and_theorems_agree_on_braking_cells_up_to_the_known_classes(arch, shift):
-    """Braking and decelerating cells, a fixed sample of two a shift and one speed-limit
+    """Braking and decelerating cells, a fixed sample of three a shift and one speed-limit
     wait a downshift (the whole comparison is below)."""
     cells = brake_sample(arch, shift) + (hold_sample(arch, 1) if shift == "down" else [])
     assert_explained([classify_braking(arch, shift, *cell) for cell in cells])
@@ -617,10 +619,10 @@ def test_oracle_and_theorems_agree_on_braking_cells_up_to_the_known_classes(arch
 @pytest.mark.full
 @pytest.mark.parametrize("arch, shift", SHIFTS)
 def test_oracle_and_theorems_agree_on_60_braking_cells_up_to_the_known_classes(arch, shift):
-    """On 60 braking or decelerating cells of every built-in and docs shift (30 DTDs in
-    -100..-5 %, 30 decelerations in -3..0 m/s^2), and on 20 downshift cells that wait at the
-    motor's speed limit, every cell is in an agreement class or a named class of
-    disagreement (:func:`classify_braking`)."""
+    """On 60 braking or decelerating cells of every built-in and docs shift (20 DTDs in
+    -100..-5 %, 20 decelerations in -3..0 m/s^2, 20 in -0.5..0 m/s^2), and on 20 downshift
+    cells that wait at the motor's speed limit, every cell is in an agreement class or a
+    named class of disagreement (:func:`classify_braking`)."""
     cells = brake_sample(arch, shift, 60) + (hold_sample(arch, 20) if shift == "down" else [])
     assert_explained([classify_braking(arch, shift, *cell) for cell in cells])
 
