@@ -11,9 +11,11 @@ there and a real shift would jerk.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..errors import GearsymError
 from ..generated import cform
@@ -52,6 +54,10 @@ WAIT_SPEED_MARGIN = 1e-3
 #: Theorem 3's release of the off-going element (``_release``) runs at this share of
 #: dTdt_max: the witness samples its straight ramp exactly, the margin is the replay's
 RELEASE_RATE = 0.99
+#: Theorem 2's transfer held at the motor speed limit, and in a coupled model the motor
+#: torque's ramp down to the hold before it (``_held_transfer``)
+HELD_TRANSFER = "torque at speed limit"
+RAMP_TO_LIMIT = "torque to speed limit"
 
 
 @dataclass
@@ -359,7 +365,7 @@ def friction_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAUL
     d_tr = 0.0 if released else _transfer(b, m, t_s0, t_tr, profile)
     end = b.parts[-1]
     delta_end = end["w_in"][-1] - r_A * b.w_out(end["t"][-1])
-    b.inertia_within_limits("B", "A", inertia)
+    _inertia_into_gear_b(b, inertia, dTdt_max)
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "speed phase, torque phase, inertia phase",
                                    "delta_m_rad_s": delta_m, "delta_m_max_rad_s": dm_max,
@@ -389,9 +395,138 @@ def _transfer(b: _Builder, m, t_s0: float, t_tr: float, profile: str) -> float:
 
         def ramp(t):  # noqa: F811 (the rate-limited path replaces the straight line)
             return float(np.interp(t - t_s0, tk, uk))
-    b.integrate("torque", d_tr, lambda t, w: m.T_m(t - t_s0, w),
-                lambda t, w: {"T_A": ramp(t)}, "T_B")
-    return d_tr
+    return _held_transfer(b, m, t_s0, d_tr, ramp, profile == "rate-limited")
+
+
+def _inertia_into_gear_b(b: _Builder, duration: float, dTdt_max: float,
+                         shorter: float = 0.8) -> None:
+    """Theorem 2's inertia phase: :meth:`_Builder.inertia_within_limits` from ``duration``
+    up; where none of those keeps the motor within its limits through it and gear B's hold
+    after it (gear B's motor torque rises with the output speed: the 8HP's 1:2 at 10 km/h,
+    70 % needs 449.9 N m at the verdict's lock, 0.039 s, and 451 N m at 1 s, where the
+    longest inertia phase ended), the longest shorter one (``shorter`` times less each try,
+    down to 4 ms) that does, the on-coming torque within ``dTdt_max``. The verdict's own
+    inertia phase (:mod:`.inertia_b`, the fastest within the rate limit) is shorter still."""
+    def fits() -> bool:
+        b.in_gear("gear B", "B", POST)
+        hold = b.parts.pop()
+        part = b.parts[-1]
+        b.t = float(part["t"][-1])
+        T_m, w = np.concatenate([part["T_m"], hold["T_m"]]), np.concatenate(
+            [part["w_in"], hold["w_in"]])
+        t, T_B = np.concatenate([b.parts[-2]["t"][-1:], part["t"]]), np.concatenate(
+            [b.parts[-2]["T_B"][-1:], part["T_B"]])
+        rate = np.abs(np.diff(T_B) / np.diff(t))
+        return bool(np.all(np.abs(T_m) <= b.motor.T_avail(np.abs(w)) + 1e-9)
+                    and np.all(w <= b.motor.w_max)
+                    and (b.sh.on_kind.startswith("one-way") or rate.max() <= dTdt_max))
+
+    b.inertia_within_limits("B", "A", duration)
+    if fits():
+        return
+    longest = b.parts.pop()
+    b.t = float(b.parts[-1]["t"][-1])
+    d = duration * shorter
+    while d >= 4 * DT:
+        b.inertia_to("B", d, released="A")
+        if fits():
+            return
+        b.parts.pop()
+        b.t = float(b.parts[-1]["t"][-1])
+        d *= shorter
+    b.parts.append(longest)  # none fits: the longest, as before
+    b.t = float(longest["t"][-1])
+
+
+def _held_transfer(b: _Builder, m, t_s0: float, d_tr: float, T_A_of,
+                   rate_limited: bool = False) -> float:
+    """The torque transfer with off-going torque ``T_A_of(t)``, the motor at its limit and,
+    as the verdict's (:meth:`.theorem2.Theorem2Model.dw_held`), held at its speed limit
+    (w_in' = 0, the motor torque below T_avail) while the limit torque would raise the speed
+    further; returns its duration. Without the hold the input ran 14 rad/s over w_max in
+    10 ms (random topology 2's 1:2 at 30 km/h, 10 %).
+
+    Where the hold starts the motor torque drops. In a coupled model the on-coming torque
+    follows it (dT_B/dT_m of the transfer), so the drop is a ramp at RELEASE_RATE dTdt_max /
+    |dT_B/dT_m| with T_A paused, started early enough that the input, still gaining speed
+    through the ramp, stops just below w_max: the rest of the transfer runs that ramp's
+    duration later (the time it costs, a fraction of a millisecond), and ``rate_limited``,
+    T_A falls from there at the held transfer's own rate (``Batch.fall``: the path of the
+    verdict was still at the free one's there). The ramp is the phase :data:`RAMP_TO_LIMIT`,
+    the hold :data:`HELD_TRANSFER`, so that the motor torque's step or kinks are boundaries
+    of the witness (one inside a phase is smeared over a sample interval: the replay's input
+    fell 0.7 rad/s behind the plan at the step, and ran 0.3 rad/s over w_max past the
+    ramp's end)."""
+    t1, w_lim = b.t, m.motor.w_max * (1 - 1e-8)
+    g = m.transfer[1]  # w_in' gains in (w_in, w_out, T_m, T_A)
+    gain = abs(m.batch.bg[2])  # dT_B/dT_m of the transfer
+    rho = math.inf if gain < 1e-12 else RELEASE_RATE * m.dTdt_max / gain
+
+    def limit(t, w):
+        return m.T_m(t - t_s0, w)
+
+    def free(t, w, T_A):
+        return m.dw_transfer(t - t_s0, w, T_A)
+
+    def gained(dw):  # what the input still gains while the motor torque ramps to hold it
+        return 0.0 if math.isinf(rho) else 1.1 * max(dw, 0.0) ** 2 / (2 * abs(g[2]) * rho)
+
+    def near(t, y):
+        return y[0] - w_lim + gained(free(t, y[0], T_A_of(t)))
+    near.direction = 1
+
+    if near(t1, [b.parts[-1]["w_in"][-1]]) < 0:
+        b.integrate("torque", d_tr, limit, lambda t, w: {"T_A": T_A_of(t)}, "T_B", stop=near)
+        if b.t >= t1 + d_tr - 1e-12:
+            return d_tr
+    t_r, T_r, T_Ar = b.t, b.parts[-1]["T_m"][-1], T_A_of(b.t)
+    if math.isfinite(rho) and free(t_r, b.parts[-1]["w_in"][-1], T_Ar) > 0:
+        def ramp(t, w):
+            return T_r - rho * (t - t_r)
+
+        def stopped(t, y):
+            return free(t, y[0], T_Ar) + g[2] * (ramp(t, y[0]) - limit(t, y[0]))
+        stopped.direction = -1
+        b.integrate(RAMP_TO_LIMIT, (T_r + m.motor.T_max) / rho, ramp,
+                    lambda t, w: {"T_A": T_Ar}, "T_B", stop=stopped)
+    lag, w_h = b.t - t_r, float(b.parts[-1]["w_in"][-1])
+    end = t1 + d_tr + lag
+
+    def T_A_late(t):
+        return T_A_of(t - lag)
+
+    if rate_limited and lag > 0:
+        t_h, sign = b.t, math.copysign(1.0, T_Ar)
+        fall = float(m.batch.take(np.zeros(1, dtype=np.int64)).fall(
+            None, np.array([t_h - t_s0]), np.array([m.motor.w_max]), np.array([T_Ar]),
+            np.array([sign]))[0][0])
+        end = t_h + abs(T_Ar) / fall
+
+        def T_A_late(t):  # noqa: F811 (the held transfer's own rate from the hold on)
+            return sign * max(0.0, abs(T_Ar) - fall * (t - t_h))
+    if end - b.t > 1e-12:
+        def hold(t):  # the motor torque that keeps w_in' = 0 at w_h
+            T_A = np.array([T_A_late(ti) for ti in np.atleast_1d(t)])
+            T = solve_phase(b.sh, b.sc, {"w_in": w_h, "dw_in": 0.0, "w_out": b.w_out(t),
+                                         "T_A": T_A}, ("T_m", "T_B"))
+            return T, T_A
+
+        def over(x):  # > 0 where the limit torque no longer raises the speed
+            return float(hold(x)[0]["T_m"][0]) - limit(x, w_h)
+
+        t = b.grid(end - b.t)
+        k = next((i for i, ti in enumerate(t) if over(ti) > 0), None)
+        if k is not None:  # the hold ends there
+            lo = t[k - 1] if k else b.t
+            t_off = brentq(over, lo, t[k], xtol=1e-12) if over(lo) < 0 else lo
+            t = np.append(t[:k], t_off) if t_off > b.t + 1e-12 else t[:0]
+        if t.size:
+            T, T_A = hold(t)
+            b.add(HELD_TRANSFER, t, w_h, T["T_m"], T_A, T["T_B"])
+        if end - b.t > 1e-12:
+            b.integrate(HELD_TRANSFER, end - b.t, limit, lambda t, w: {"T_A": T_A_late(t)},
+                        "T_B")
+    return b.t - t1
 
 
 def _speed_phase(b: _Builder, m, t_s0: float, duration: float) -> None:
