@@ -1,11 +1,11 @@
-"""Theorem 2's witness within the motor's limits (issue 16 item 1, docs/certify.md "What the
-replay found", item 20): both classes of the cells that failed the replay, each checked
+"""Theorem 2's witness within the motor's limits (issue 16 item 1, docs/certify.md "Known
+failures", item 2): both classes of the cells that failed the replay, each checked
 against a model typed in here from the topology file (tomllib) and the vehicle file.
 
 - **The transfer at the motor speed limit** (random topology 2 of tests/topogen.py, 1:2 at
   30 km/h): gear A's motor speed by hand kinematics (Willis, the final drive, the wheel) is
   4.4 rad/s below n_max. The verdict's transfer holds the motor there; the witness ran on at
-  the motor limit, 14-32 rad/s over it. The replay now stays within n_max and the off-going
+  the motor limit, up to 32 rad/s over it. The replay now stays within n_max and the off-going
   brake still slips forward (``Delta_S >= 0`` against gear A's speed by hand) when the
   transfer ends.
 - **Gear B running out after a long inertia phase** (the 8HP's 1:2 at 10 km/h, 70 %): gear
