@@ -14,11 +14,14 @@ against a model typed in here from the topology file (tomllib) and the vehicle f
   0.140 s into the shift, and 451 N m at 1 s, where the witness's inertia phase used to end.
   The witness now locks gear 2 and holds it before then, its gear-2 torque is the power
   balance's, and the replay certifies.
+- **An inertia phase that starts upwards** just below n_max (the dct's 1:2 at 75.1 km/h,
+  0.1 m/s^2, hand kinematics of dct.toml): now level.
 """
 
 from __future__ import annotations
 
 import math
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -107,3 +110,21 @@ def test_the_inertia_phase_ends_before_gear_b_runs_out():
     assert in_B[-1][0] <= runs_out
     for t, T in in_B:
         assert T == pytest.approx(gear2(t), abs=1e-6)
+
+
+def test_the_inertia_phase_does_not_start_upwards_at_the_speed_limit():
+    """The dct's 1:2 at 75.1 km/h, 0.1 m/s^2 (off the full run's grid, the same limit): gear
+    1 (``i1`` of dct.toml, no final drive) turns the motor 3.3 rad/s below n_max, and the
+    transfer ends just below it with the input still speeding up. The inertia phase's
+    Hermite from that slope rose 4.8 rad/s over n_max; it now starts level, the motor torque
+    stepping down at the phase boundary (the dct's clutch torque does not follow it)."""
+    topo = tomllib.loads((resources.files("gearsym") / "builtin" / "dct.toml").read_text())
+    i1 = gear_speeds(topo, "1")["input"]
+    assert i1 == pytest.approx(12.0)
+    assert W_MAX - i1 * 75.1 / 3.6 / VEH["r_w"] == pytest.approx(3.31, abs=0.01)
+    assert judge("dct", "1:2", 75.1, "accel", 0.1) == []
+    _, w = _cell("dct", 75.1, "accel", 0.1)
+    smp = w["samples"]
+    inertia = [(x, T) for x, T, p in zip(smp["motor_speed_rad_s"], smp["motor_torque_Nm"],
+                                         smp["phase"]) if p == "inertia"]
+    assert max(x for x, _ in inertia) <= inertia[0][0] <= W_MAX

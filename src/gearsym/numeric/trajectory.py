@@ -190,8 +190,10 @@ class _Builder:
             sol = solve_phase(self.sh, self.sc, {**known, "T_A": T_A}, ("T_m", "T_B"))
             self.add("torque", t, known["w_in"], sol["T_m"], T_A, sol["T_B"])
 
-    def inertia_to(self, gear: str, duration: float, released: str):
-        """Bring the input smoothly to gear speed (Hermite blend, matching the start slope);
+    def inertia_to(self, gear: str, duration: float, released: str,
+                   start_slope_max: float = np.inf):
+        """Bring the input smoothly to gear speed (Hermite blend, matching the start slope,
+        or at most ``start_slope_max``: the motor torque then steps at the phase's start);
         the released element carries 0 and the other is modulated for no jerk."""
         t = self.grid(duration)
         r = self.sh.consts["r_A" if gear == "A" else "r_B"]
@@ -211,6 +213,7 @@ class _Builder:
             dw0 = float(solve_phase(self.sh, self.sc, {
                 "w_in": w0, "w_out": self.w_out(t0), "T_m": last["T_m"][-1],
                 f"T_{released}": 0.0}, ("dw_in", free))["dw_in"])
+        dw0 = min(dw0, start_slope_max)
         x = (t - t0) / duration
         # cubic Hermite: w(0) = w0, w'(0) = dw0, w(1) = target, w'(1) = target slope
         w1, dw1 = r * self.w_out(t0 + duration), r * self.sc.a_out
@@ -399,14 +402,18 @@ def _transfer(b: _Builder, m, t_s0: float, t_tr: float, profile: str) -> float:
 
 
 def _inertia_into_gear_b(b: _Builder, duration: float, dTdt_max: float,
-                         shorter: float = 0.8) -> None:
-    """Theorem 2's inertia phase: :meth:`_Builder.inertia_within_limits` from ``duration``
-    up; where none of those keeps the motor within its limits through it and gear B's hold
-    after it (gear B's motor torque rises with the output speed: the 8HP's 1:2 at 10 km/h,
-    70 % needs 449.9 N m at the verdict's lock, 0.039 s, and 451 N m at 1 s, where the
-    longest inertia phase ended), the longest shorter one (``shorter`` times less each try,
-    down to 4 ms) that does, the on-coming torque within ``dTdt_max``. The verdict's own
-    inertia phase (:mod:`.inertia_b`, the fastest within the rate limit) is shorter still."""
+                         longest: float = 1.0, shorter: float = 0.8) -> None:
+    """Theorem 2's inertia phase, a Hermite (:meth:`_Builder.inertia_to`) that keeps the motor
+    within its limits through it and through gear B's hold after it, the on-coming torque
+    within ``dTdt_max``: the shortest of ``duration``, + 50 ms, ... up to ``longest``; where
+    none fits, the longest of ``shorter`` times ``duration``, ``shorter`` times that, ... down
+    to 4 ms (gear B's motor torque rises with the output speed: the 8HP's 1:2 at 10 km/h,
+    70 % needs 449.9 N m at the verdict's lock, 0.039 s, T_max at 0.140 s and 451 N m at 1 s;
+    the verdict's own inertia phase, :mod:`.inertia_b`, the fastest within the rate limit,
+    is shorter still); where none fits either, the same with the input's start slope at most
+    0 (a transfer that ends just below w_max still speeding up: dct 1:2 at 75.1 km/h,
+    0.1 m/s^2, where the Hermite from its slope rose 4.8 rad/s over w_max). Where nothing
+    fits, :meth:`_Builder.inertia_within_limits`, as before."""
     def fits() -> bool:
         b.in_gear("gear B", "B", POST)
         hold = b.parts.pop()
@@ -421,21 +428,17 @@ def _inertia_into_gear_b(b: _Builder, duration: float, dTdt_max: float,
                     and np.all(w <= b.motor.w_max)
                     and (b.sh.on_kind.startswith("one-way") or rate.max() <= dTdt_max))
 
-    b.inertia_within_limits("B", "A", duration)
-    if fits():
-        return
-    longest = b.parts.pop()
-    b.t = float(b.parts[-1]["t"][-1])
-    d = duration * shorter
-    while d >= 4 * DT:
-        b.inertia_to("B", d, released="A")
-        if fits():
-            return
-        b.parts.pop()
-        b.t = float(b.parts[-1]["t"][-1])
-        d *= shorter
-    b.parts.append(longest)  # none fits: the longest, as before
-    b.t = float(longest["t"][-1])
+    up = list(np.arange(duration, longest + 1e-12, 0.05))
+    down = list(duration * shorter ** np.arange(1, 1 + int(np.log(4 * DT / duration)
+                                                           / np.log(shorter))))
+    for slope in (np.inf, 0.0):
+        for d in up + down:
+            b.inertia_to("B", float(d), "A", start_slope_max=slope)
+            if fits():
+                return
+            b.parts.pop()
+            b.t = float(b.parts[-1]["t"][-1])
+    b.inertia_within_limits("B", "A", duration, longest)
 
 
 def _held_transfer(b: _Builder, m, t_s0: float, d_tr: float, T_A_of,
