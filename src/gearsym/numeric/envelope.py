@@ -282,16 +282,15 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
         w1[go] = r["delta_m_required"][go] + b.r_A * b.w_out(idx[go], t1[go])
     duration = np.full(len(idx), t_tr)
     used = np.flatnonzero(ok)
-    if profile != "linear" and len(used):
-        duration[used] = theorem2_batch.rate_limited_transfer(b, idx[used], t1[used], w1[used],
-                                                              t_tr)[2]
+    if len(used):  # check's rate-limited inertia phase after the transfer (theorem2._inertia)
+        at = idx[used]
+        t_end, _, M0 = theorem2_batch.transfer_end(b, at, t1[used], w1[used], t_tr, profile)
+        if profile != "linear":
+            duration[used] = t_end - t1[used]
+        out["inertia_duration_s"][at] = inertia_after(b, at, sc.T_o[at], t_end, M0)
     out["transfer_start_s"][idx] = t1
     out["transfer_duration_s"][idx] = np.where(ok, duration, np.nan)
     out["feasible"][idx] = ok.astype(float)
-    if len(used):  # check's rate-limited inertia phase after the transfer (theorem2._inertia)
-        t_end = t1[used] + duration[used]
-        at = idx[used]
-        out["inertia_duration_s"][at] = inertia_after(b, at, sc.T_o[at], t_end)
     out["delta_m_max_rad_s"][idx] = r["delta_m_max"]
     out["delta_m_required_rad_s"][idx] = r["delta_m_required"]
     out["delta_s_rad_s"][idx] = r["delta_s"]

@@ -10,9 +10,11 @@ R = dTdt_max / |dT_B/dT_m| (the on-coming torque within its rate limit): down fr
 value M0 at rate R for tau, then up at rate R until it is back at gear B's torque G(t) -- the
 lock-up, the on-coming torque continuous through it. tau is the one for which the input
 reaches gear-B speed r_B w_out exactly then; the motor torque never goes below -T_avail(w).
-The phase starts at gear-A speed: Theorem 2's when its transfer ends (Delta_S of the smallest
-sufficient Delta_M, which is ~0; M0 = G there), Theorem 1's when its torque phase ends (M0 its
-motor torque there, continuous into the phase since T_B follows it).
+The phase starts at gear-A speed from the motor torque M0 it takes over, continuous into the
+phase since T_B follows it: Theorem 2's when its transfer ends (Delta_S of the smallest
+sufficient Delta_M, which is ~0; M0 the transfer's end torque,
+:func:`.theorem2_batch.transfer_end`), Theorem 1's when its torque phase ends (M0 its motor
+torque there).
 """
 
 from __future__ import annotations

@@ -427,15 +427,20 @@ def theorem2(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float
                     f"(premise {BEST_PREMISE} fails), where docs/theorem2.md does not prove "
                     "this transfer the best one: jerk is not proved unavoidable.")
     if v.feasible:
-        _inertia(v, m, t1 + duration)
+        _inertia(v, m, *speed_phase(m, required)[:2], t_tr, profile)
     return v
 
 
-def _inertia(v: Verdict, m: Theorem2Model, t_end: float) -> None:
-    """The rate-limited inertia phase after the transfer ending at t_end (:mod:`.inertia_b`):
-    its duration in the verdict (check judges gear B at its end), no verdict where none is
-    found."""
-    d = float(inertia_after(m.batch, np.zeros(1, np.int64), [m.sc.T_o], [t_end])[0])
+def _inertia(v: Verdict, m: Theorem2Model, t1: float, w1: float, t_tr: float,
+             profile: str) -> None:
+    """The rate-limited inertia phase after the transfer from (t1, w1) (:mod:`.inertia_b`),
+    from the motor torque the transfer ends with: its duration in the verdict (check judges
+    gear B at its end), no verdict where none is found."""
+    from .theorem2_batch import transfer_end
+
+    at = np.zeros(1, np.int64)
+    t_end, _, M0 = transfer_end(m.batch, at, [t1], [w1], t_tr, profile)
+    d = float(inertia_after(m.batch, at, [m.sc.T_o], t_end, M0)[0])
     if np.isfinite(d):
         v.values["inertia_duration_s"] = d
         return

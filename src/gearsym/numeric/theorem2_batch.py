@@ -146,6 +146,17 @@ class Batch:
         held = (w >= self.motor.w_max) & (free > 0)
         return np.where(held, 0.0, free), held
 
+    def transfer_T_m(self, idx, t, w, T_A):
+        """The motor torque of the transfer at (t, w, T_A): at its limit (still ramping in a
+        coupled model), or held below it at the speed limit, where w_in' = 0 fixes it
+        (:meth:`dw_held`)."""
+        free = self.T_m(idx, t, w)
+        g = self.tg
+        with np.errstate(divide="ignore", invalid="ignore"):
+            held = -(self._at("tp0", idx) + self._at("tp1", idx) * t + g[0] * w
+                     + g[3] * T_A) / g[2]
+        return np.where(self.dw_held(idx, t, w, T_A)[1], held, free)
+
     def fall_rate(self, idx, t, w, T_A, sign):
         """The largest rate at which |T_A| may fall (N m/s) with |dT_A/dt| <= dTdt_max and
         |dT_B/dt| <= dTdt_max: dT_B/dt = q + p dT_A/dt along the transfer, where q is the
@@ -364,6 +375,14 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
     zero, the motor held at its speed limit (:meth:`Batch.dw_held`). Returns (Delta_S,
     smallest Delta_M on the scalar solver's 41 sample times)."""
     b = b.take(idx)
+    t, w, low, done = _linear(b, t1, w1, t_tr)
+    start = b.delta(None, np.asarray(t1, float), np.asarray(w1, float))
+    return np.where(done, start, b.delta(None, t, w)), np.where(done, start, low)
+
+
+def _linear(b: Batch, t1, w1, t_tr: float):
+    """The RK4 steps of :func:`transfer_phase` on the taken batch ``b``: (end time, end speed,
+    smallest Delta_M on the 41 sample times, released before the transfer)."""
     T_A1 = b.T_A(None, t1, w1)
     # released in the speed phase: nothing left to transfer (theorem2.transfer_phase)
     done = b.k_sign * T_A1 <= RELEASED * b.motor.T_max
@@ -383,8 +402,7 @@ def transfer_phase(b: Batch, idx: np.ndarray, t1, w1, t_tr: float):
         t = t1 + step * h
         if step % every == 0:
             low = np.minimum(low, b.delta(None, t, w))
-    start = b.delta(None, np.asarray(t1, float), np.asarray(w1, float))
-    return np.where(done, start, b.delta(None, t, w)), np.where(done, start, low)
+    return t, w, low, done
 
 
 def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
@@ -421,6 +439,24 @@ def rate_limited_transfer(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
     late = ~(duration <= t_tr * (1 + 1e-12))  # nan (overflow) too
     low = np.where(late, np.minimum(low, -1.0 - (duration - t_tr)), low)
     return b.delta(None, y[0], y[1]), low, duration
+
+
+def transfer_end(b: Batch, idx: np.ndarray, t1, w1, t_tr: float,
+                 profile: str = "rate-limited"):
+    """Where the torque transfer ``profile`` from (t1, w1) ends, for points ``idx``: (time,
+    input speed, motor torque). T_A = 0 there and the motor torque is the transfer's own
+    (:meth:`Batch.transfer_T_m`), the one with which Definition 1's output torque is kept
+    at that state; the inertia phase starts from it (docs/theorem2.md, "Gear B after the
+    inertia phase"). The linear transfer ends at t1 + t_tr (released in the speed phase
+    too: T_A = 0 throughout, as the map's shift end counts it)."""
+    t1, w1 = np.asarray(t1, float), np.asarray(w1, float)
+    if profile == "linear":
+        t, w = _linear(b.take(idx), t1, w1, t_tr)[:2]
+    else:
+        ds, _, duration = rate_limited_transfer(b, idx, t1, w1, t_tr)
+        t = t1 + duration
+        w = ds + b.r_A * b.w_out(idx, t)
+    return t, w, b.transfer_T_m(idx, t, w, 0.0)
 
 
 def _fall(f, y, u, du, steps, cap, low, b):
