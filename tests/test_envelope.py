@@ -248,10 +248,15 @@ def test_map_dtd_refines_its_boundary_in_batches(monkeypatch):
     real = theorem3.held_torque_batch
 
     def spy(sh, motor, w_out0, *rest, **kw):
-        calls.append(np.size(w_out0))
+        calls.append((bool(kw.get("early")), np.size(w_out0)))
         return real(sh, motor, w_out0, *rest, **kw)
 
     monkeypatch.setattr(theorem3, "held_torque_batch", spy)
     m = gearsym.map("dbt", "2:1", speed_kmh="5:120:4", dtd="0:100:5")
     assert np.isfinite(m.to_dict()["boundary"]["dtd_max_percent"]).any()  # refined
-    assert len(calls) <= 12 and sum(calls) > 20 * len(calls), calls
+    # the held law, and the vertex law on the points where the held law stops at T_A = 0
+    # (docs/theorem3.md), each at most once per round
+    for early in (False, True):
+        n = [k for e, k in calls if e is early]
+        assert len(n) <= 12 and sum(n) >= 5 * len(n), calls
+    assert sum(k for e, k in calls if not e) > 20 * sum(1 for e, _ in calls if not e), calls
