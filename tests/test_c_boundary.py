@@ -417,18 +417,21 @@ LOCK = "one-way element locks in a gear"
 @pytest.fixture(scope="module")
 def random0(tmp_path_factory):
     """Random topology 0 of tests/topogen.py (gear 1 its one-way clutch E6, gear 2 the brake
-    E3), derived by ``gearsym derive`` into a folder: (folder, its text's data, module)."""
-    from topogen import generate
+    E3), derived by ``gearsym derive`` into a folder: (folder, its text's data, module). Its
+    one-way clutch E2, engaged in no gear, would lock in both (test_certify.
+    random0_without_idle_lock): made a friction clutch, which changes no C-form, so that
+    E6 alone decides."""
+    from test_certify import random0_without_idle_lock
 
     from gearsym.numeric.loader import load_module
 
     tmp = tmp_path_factory.mktemp("random0")
-    gen = generate(0)
-    (tmp / "random0.toml").write_text(gen.text)
+    text = random0_without_idle_lock()
+    (tmp / "random0.toml").write_text(text)
     r = subprocess.run([sys.executable, "-m", "gearsym", "derive", str(tmp / "random0.toml"),
                         "--out", str(tmp / "out")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    return str(tmp / "out"), gen.data, load_module(str(tmp / "out"))
+    return str(tmp / "out"), tomllib.loads(text), load_module(str(tmp / "out"))
 
 
 @pytest.fixture(scope="module")

@@ -385,15 +385,26 @@ def one_way_slip(topo: dict, element: str, gear: str) -> float:
     return (0.0 if "shaft" in el else w[el["a"]]) - w[el.get("shaft", el.get("b"))]
 
 
+def random0_without_idle_lock() -> str:
+    """Random topology 0 of tests/topogen.py with its one-way clutch E2 (input to s2, engaged
+    in no gear; it slips forward in gears 1 and 2, so it would lock both) made a friction
+    clutch: the C-forms are the same, and E6 alone can lock a gear."""
+    from topogen import generate
+
+    idle = 'E2 = { kind = "one-way-clutch", a = "input", b = "s2" }'
+    text = generate(0).text
+    assert idle in text
+    return text.replace(idle, idle.replace("one-way-clutch", "clutch"))
+
+
 @pytest.mark.parametrize("m1", [3.2, 2.8])
 def test_a_gear_whose_one_way_element_would_lock_is_not_feasible(m1, tmp_path):
-    """Random topology 0 of tests/topogen.py: gear 1 is its one-way clutch E6, gear 2 the
+    """Random topology 0 of tests/topogen.py (its idle E2 a friction clutch,
+    :func:`random0_without_idle_lock`): gear 1 is its one-way clutch E6, gear 2 the
     brake E3. At its own mesh ratio (m1 = 3.2) E6 would slip forward in gear 2 (slip > 0
     cannot occur, Eq:torqueOWC: it locks), so neither 1:2 nor 2:1 can be made, in check and
     map alike; at m1 = 2.8 E6 overruns in gear 2 and the verdicts are the theorems'."""
-    from topogen import generate
-
-    text = generate(0).text.replace("m1 = 3.2", f"m1 = {m1}")
+    text = random0_without_idle_lock().replace("m1 = 3.2", f"m1 = {m1}")
     topo = tomllib.loads(text)
     assert topo["gears"]["1"] == ["E6"] and topo["gears"]["2"] == ["E3"]
     p = tmp_path / "random0.toml"

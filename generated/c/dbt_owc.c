@@ -17,38 +17,25 @@ void gearsym_dbt_owc_default_params(gearsym_dbt_owc_params *p)
     p->p_I_F = 7.2000000000000002;
 }
 
+/* Every parameter finite (not NaN nor infinite). */
+static int params_finite(const gearsym_dbt_owc_params *p)
+{
+    return isfinite(p->p_I_m) &&
+           isfinite(p->p_I_out) &&
+           isfinite(p->p_I_r) &&
+           isfinite(p->p_I_s) &&
+           isfinite(p->p_c_m) &&
+           isfinite(p->p_c_o) &&
+           isfinite(p->p_beta1) &&
+           isfinite(p->p_beta2) &&
+           isfinite(p->p_I_F);
+}
+
 int gearsym_dbt_owc_constants_of(gearsym_dbt_owc_shift s,
                                  const gearsym_dbt_owc_params *p,
                                  gearsym_dbt_owc_constants *c)
 {
-    if (p == NULL || c == NULL) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_m)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_out)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_r)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_s)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_c_m)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_c_o)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_beta1)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_beta2)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_F)) {
+    if (p == NULL || c == NULL || !params_finite(p)) {
         return GEARSYM_BAD_INPUT;
     }
     switch (s) {
@@ -195,4 +182,22 @@ int gearsym_dbt_owc_one_way_of(gearsym_dbt_owc_shift s)
     default:
         return -1;
     }
+}
+
+int gearsym_dbt_owc_idle_one_way_of(gearsym_dbt_owc_shift s,
+                                    const gearsym_dbt_owc_params *p)
+{
+    int locks = 0;
+    if (p == NULL || !params_finite(p)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    switch (s) {
+    case GEARSYM_DBT_OWC_SHIFT_1_2: /* 1:2: none */
+        break;
+    case GEARSYM_DBT_OWC_SHIFT_2_1: /* 2:1: none */
+        break;
+    default:
+        return -1;
+    }
+    return locks;
 }

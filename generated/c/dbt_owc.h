@@ -50,4 +50,13 @@ int gearsym_dbt_owc_constants_of(gearsym_dbt_owc_shift s,
  * or-ed; -1 for an unknown shift. No iteration. */
 int gearsym_dbt_owc_one_way_of(gearsym_dbt_owc_shift s);
 
+/* Whether a one-way element that shift s engages in neither gear would slip the way it
+ * cannot (it locks, Eq:torqueOWC) at gear-A or gear-B speed at parameters p, with the output
+ * turning forward (GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD, 4) or backward (..._BACKWARD, 8),
+ * or-ed into its gearsym_shift_case's one_way (gearsym_boundary.h); 0 where none would, -1
+ * for an unknown shift, GEARSYM_BAD_INPUT for a NULL pointer or a parameter that is NaN or
+ * infinite. No iteration. */
+int gearsym_dbt_owc_idle_one_way_of(gearsym_dbt_owc_shift s,
+                                    const gearsym_dbt_owc_params *p);
+
 #endif

@@ -14,29 +14,22 @@ void gearsym_dct_default_params(gearsym_dct_params *p)
     p->p_i2 = 6;
 }
 
+/* Every parameter finite (not NaN nor infinite). */
+static int params_finite(const gearsym_dct_params *p)
+{
+    return isfinite(p->p_I_m) &&
+           isfinite(p->p_I_out) &&
+           isfinite(p->p_c_m) &&
+           isfinite(p->p_c_o) &&
+           isfinite(p->p_i1) &&
+           isfinite(p->p_i2);
+}
+
 int gearsym_dct_constants_of(gearsym_dct_shift s,
                              const gearsym_dct_params *p,
                              gearsym_dct_constants *c)
 {
-    if (p == NULL || c == NULL) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_m)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_I_out)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_c_m)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_c_o)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_i1)) {
-        return GEARSYM_BAD_INPUT;
-    }
-    if (!isfinite(p->p_i2)) {
+    if (p == NULL || c == NULL || !params_finite(p)) {
         return GEARSYM_BAD_INPUT;
     }
     switch (s) {
@@ -101,4 +94,22 @@ int gearsym_dct_one_way_of(gearsym_dct_shift s)
     default:
         return -1;
     }
+}
+
+int gearsym_dct_idle_one_way_of(gearsym_dct_shift s,
+                                const gearsym_dct_params *p)
+{
+    int locks = 0;
+    if (p == NULL || !params_finite(p)) {
+        return GEARSYM_BAD_INPUT;
+    }
+    switch (s) {
+    case GEARSYM_DCT_SHIFT_1_2: /* 1:2: none */
+        break;
+    case GEARSYM_DCT_SHIFT_2_1: /* 2:1: none */
+        break;
+    default:
+        return -1;
+    }
+    return locks;
 }

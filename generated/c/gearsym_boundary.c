@@ -450,6 +450,11 @@ static int one_way_locks(const gearsym_shift_case *s, const scenario *sc)
     if ((s->one_way & GEARSYM_OFF_GOING_ONE_WAY) && c->k_A * (c->r_B - c->r_A) * turning > 0.0) {
         return GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_B;
     }
+    /* a one-way element of neither gear (<name>_idle_one_way_of, numeric/one_way_idle.py) */
+    if (((s->one_way & GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD) && turning > 0.0) ||
+        ((s->one_way & GEARSYM_IDLE_ONE_WAY_LOCKS_BACKWARD) && turning < 0.0)) {
+        return GEARSYM_BLOCKED_IDLE_ONE_WAY_LOCKS;
+    }
     return GEARSYM_BLOCKED_NONE;
 }
 
@@ -492,7 +497,9 @@ static int valid_case(const gearsym_shift_case *s)
     return s != NULL && gearsym_constants_valid(s->c) && gearsym_motor_valid(s->motor) &&
            valid_vehicle(s->veh) &&
            (s->theorem == GEARSYM_THEOREM_1 || s->theorem == GEARSYM_THEOREM_3) &&
-           s->one_way >= 0 && s->one_way <= (GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY) &&
+           s->one_way >= 0 &&
+           s->one_way <= (GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY |
+                          GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD | GEARSYM_IDLE_ONE_WAY_LOCKS_BACKWARD) &&
            in_range(s->t_tr, 1e-4, 60.0) &&
            (in_range(s->max_sync_time, 1e-4, 3600.0) || s->max_sync_time == INFINITY);
 }

@@ -27,7 +27,7 @@
  * Inputs: besides gearsym_runtime.h's rules for the constants and the motor, a case needs a
  * vehicle within the vehicle file's ranges (m 1 to 1e6 kg, r_w 0.01 to 5 m, A_f 0 to 100 m^2,
  * C_d 0 to 5, C_r 0 to 1, rho 0 to 10 kg/m^3, g 0 to 100 m/s^2, alpha -1.5 to 1.5 rad),
- * theorem GEARSYM_THEOREM_1 or _3, one_way 0 to 3, t_tr 1e-4 to 60 s, max_sync_time 1e-4 to
+ * theorem GEARSYM_THEOREM_1 or _3, one_way 0 to 15, t_tr 1e-4 to 60 s, max_sync_time 1e-4 to
  * 3600 s or +INFINITY; a speed v is 0 to GEARSYM_MAX_SPEED, an acceleration within
  * +-GEARSYM_MAX_ACCEL, a demand within +-GEARSYM_MAX_DTD (a demand range whose
  * accelerations leave that one too), tol > 0 and finite. Anything else: GEARSYM_BAD_INPUT.
@@ -53,6 +53,12 @@
  * may lock a gear: gearsym_shift_blocked_by). */
 #define GEARSYM_OFF_GOING_ONE_WAY 1
 #define GEARSYM_ON_COMING_ONE_WAY 2
+/* A one-way element the shift engages in neither gear would lock at gear-A or gear-B speed
+ * with the output turning forward, resp. backward (<name>_idle_one_way_of(s, p) gives them
+ * for the parameters p: or them into one_way). Additive: a one_way of 0 to 3 means what it
+ * did. */
+#define GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD 4
+#define GEARSYM_IDLE_ONE_WAY_LOCKS_BACKWARD 8
 
 /* One shift of one vehicle, as gearsym check sees it. */
 typedef struct {
@@ -60,7 +66,8 @@ typedef struct {
     const gearsym_motor *motor;
     const gearsym_vehicle *veh;
     int theorem;                  /* GEARSYM_THEOREM_1 or GEARSYM_THEOREM_3 */
-    int one_way;                  /* GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY */
+    int one_way;                  /* GEARSYM_OFF_GOING_ONE_WAY | GEARSYM_ON_COMING_ONE_WAY
+                                     | GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD | ..._BACKWARD */
     double t_tr;                  /* torque-transfer time, s (check's 0.2: Theorem 1's torque
                                      phase and the braking downshift's, and the end of the
                                      shift in gear B) */
@@ -110,13 +117,16 @@ int gearsym_shift_verdict(const gearsym_shift_case *s, double v, double a_r);
  * element, one-way (s->one_way), would slip the way it cannot, k_B (r_A - r_B) times the
  * output's direction > 0 (Eq:torqueOWC: it locks and carries, the shift cannot start), or
  * in gear B the off-going one, k_A (r_B - r_A) likewise (it cannot end); the output's
- * direction is v's, at v = 0 a_r's. A property of the shift at every v > 0. No iteration.
+ * direction is v's, at v = 0 a_r's; then a one-way element of neither gear that would lock
+ * (s->one_way's GEARSYM_IDLE_ONE_WAY_LOCKS_FORWARD with the output turning forward,
+ * ..._BACKWARD backward). A property of the shift at every v > 0. No iteration.
  * Additive: no earlier function, code or struct field changed. */
 #define GEARSYM_BLOCKED_NONE 0
 #define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_A 1 /* the map's "one-way element locks in a gear" */
 #define GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_B 2 /* the same, in gear B */
 #define GEARSYM_BLOCKED_MOTOR_SPEED 3        /* "motor speed": over n_max in gear A */
 #define GEARSYM_BLOCKED_DEMAND 4             /* "demand over 100 %" */
+#define GEARSYM_BLOCKED_IDLE_ONE_WAY_LOCKS 5 /* "one-way element of neither gear locks" */
 int gearsym_shift_blocked_by(const gearsym_shift_case *s, double v, double a_r);
 
 /*

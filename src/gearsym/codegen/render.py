@@ -31,7 +31,7 @@ from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import GearsymError
 from ..runtime import IDENTIFIER, python_name
-from ..symbolic import driveline, jerk, theorems
+from ..symbolic import driveline, jerk, one_way, theorems
 from ..symbolic.model import analyze
 from ..symbolic.topology import Topology
 
@@ -548,18 +548,27 @@ def one_way_flags(off_kind: str, on_kind: str) -> int:
     return int(off_kind.startswith("one-way")) | 2 * int(on_kind.startswith("one-way"))
 
 
-def _arch_context(top: Topology, printer_for, rename=None) -> dict:
+def _arch_context(top: Topology, printer_for, rename=None, c: bool = False) -> dict:
+    """The templates' context; ``c``: the C-form constants alone in a shift's constants
+    function (C's fixed struct), the idle one-way slips in ``idle`` (``<name>_idle_one_way_of``).
+    """
     an = analyze(top)
     params = tuple(top.symbols[n] for n in top.parameters)
     shifts = []
     for name, sm in an.shifts.items():
         consts = theorems.shift_constants(sm)
         outputs = {str(k): v for k, v in consts.items()}
+        slips = one_way.idle_one_way_slips(sm, consts[theorems.r_A], consts[theorems.r_B])
         suffix = _shift_suffix(name)
         fn = _function(f"constants_{suffix}", f"C-form constants of shift {py_text(name)}.",
-                       outputs, params, printer_for(), used_only=True, rename=rename)
+                       outputs if c else {**outputs, **slips}, params, printer_for(),
+                       used_only=True, rename=rename)
+        at_gears = {k: v for k, v in slips.items() if not k.startswith("one_way_in:")}
+        idle = _function(f"idle_one_way_{suffix}", "", at_gears, params, printer_for(),
+                         used_only=True, rename=rename) if c and slips else None
         off_kind, on_kind = top.element(sm.element_a).kind, top.element(sm.element_b).kind
-        shifts.append({"name": name, "suffix": suffix, "function": fn,
+        shifts.append({"name": name, "suffix": suffix, "function": fn, "idle": idle,
+                       "idle_names": one_way.idle_one_way(sm),
                        "off": sm.element_a, "on": sm.element_b,
                        "off_kind": off_kind, "on_kind": on_kind,
                        "one_way": one_way_flags(off_kind, on_kind)})
@@ -601,7 +610,7 @@ def render_c(top: Topology, command: str) -> tuple[str, str]:
     """``<name>.h`` and ``<name>.c``: parameters, defaults and the C-form constants of every
     shift in C99; the checks are the runtime's (``gearsym_runtime.h``)."""
     names = tuple(top.parameters)
-    ctx = _arch_context(top, lambda: CPrinter("p", names))
+    ctx = _arch_context(top, lambda: CPrinter("p", names), c=True)
     env = environment()
     what = f"topology '{top.name}'"
     h = env.get_template("arch.h.j2").render(

@@ -39,6 +39,7 @@ from ..units import KMH, PERCENT
 from .adapters import call, scenario
 from .check import braking, driving_theorem
 from .gear_b import one_way_locks
+from .one_way_idle import first_lock, idle_locks, idle_one_way
 from .regen import forward_downshift
 from .types import Motor, Shift
 from .vehicle import Vehicle
@@ -170,7 +171,7 @@ def _gear_B_end(c: Along) -> Iterator[np.ndarray]:
 def _standstill(c: Along) -> Iterator[np.ndarray]:
     """At standstill the output turns the way the acceleration does, so where a one-way
     element would lock a gear (:func:`.gear_b.one_way_locks`) changes at a = 0."""
-    if c.sh.on_one_way or c.sh.off_one_way:
+    if c.sh.on_one_way or c.sh.off_one_way or idle_one_way(c.sh):
         yield np.where(c.speed == 0, 0.0, np.nan)
 
 
@@ -237,7 +238,10 @@ def _intervals(c: Along, lo: np.ndarray, hi: np.ndarray, verdict: _Verdicts) -> 
     sc = scenario(c.sh, c.veh, c.motor, c.speed[rows], accel=mid)
     w0 = c.sh.consts["r_A"] * np.broadcast_to(sc.w_out0, rows.shape)
     locks = one_way_locks(c.sh, np.broadcast_to(sc.w_out0, rows.shape), sc.a_out)
-    blocked = locks["A"] | locks["B"] | (w0 > c.motor.w_max) | (np.abs(sc.dtd) > 1 + DEMAND_SLACK)
+    idle = first_lock(idle_locks(c.sh, np.broadcast_to(sc.w_out0, rows.shape), sc.a_out),
+                      rows.shape)[0]
+    blocked = locks["A"] | locks["B"] | idle | (w0 > c.motor.w_max) | (
+        np.abs(sc.dtd) > 1 + DEMAND_SLACK)
     # the braking downshift is integrated (regen.forward_downshift): scanned, as in the C
     regen_closed = "regen" in CLOSED_FORM and not forward_downshift(c.sh)
     closed = np.where(braking(c.sh, sc.T_m0, sc.T_A0), regen_closed, c.theorem in CLOSED_FORM)

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..units import KMH
 from .gear_b import gear_B_batch, never_carries, one_way_locks
+from .one_way_idle import idle_locks, locks_above_gear_A, turning
 from .regen import regen
 from .theorem1 import theorem1
 from .theorem2 import theorem2
@@ -57,6 +58,8 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
+    if which == "2" and v.feasible:
+        _speed_phase_lock(v, sh, sc)
     if which != "regen":  # the braking shift checks both gears itself
         _gear_B(v, sh, sc, motor, shift_end(which, v.values, t_tr))
     w_in0 = sh.consts["r_A"] * sc.w_out0
@@ -68,6 +71,9 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v.witness_builder = _witness_builder(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     reached = "the braking shift (scenario 3)" if which == "regen" else f"Theorem {which}"
     locks = {g: bool(x) for g, x in one_way_locks(sh, sc.w_out0, sc.a_out).items()}
+    idle = next((e for e, x in idle_locks(sh, sc.w_out0, sc.a_out).items() if x), None)
+    idle_in_A = idle is not None and sh.consts[f"one_way_A:{idle}"] * turning(
+        sc.w_out0, sc.a_out) > 0
     if locks["A"] or locks["B"]:
         gear, other = sh.name.split(":") if locks["A"] else sh.name.split(":")[::-1]
         element = sh.on if locks["A"] else sh.off
@@ -77,6 +83,14 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
                     "the way it cannot (it locks and carries instead), so gear "
                     f"{gear} cannot be held with the vehicle moving and {reached} is not "
                     "reached.")
+    elif idle:
+        v.feasible = False
+        v.values.pop("one_way_locks_in_speed_phase", None)
+        v.values["blocked_by"] = f"one-way element {idle} locks"
+        v.reason = (f"the one-way element {idle}, engaged in neither gear, would slip the way "
+                    f"it cannot at gear-{'A' if idle_in_A else 'B'} speed (it locks and "
+                    f"carries instead), so shift {sh.name} cannot be made with the vehicle "
+                    f"moving as it is and {reached} is not reached.")
     elif w_in0 > motor.w_max:
         v.feasible = False
         v.values["blocked_by"] = "motor speed limit"
@@ -91,6 +105,29 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
                     f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts, so "
                     f"{reached} is not reached.")
     return v
+
+
+def _speed_phase_lock(v: Verdict, sh: Shift, sc: Scenario) -> None:
+    """Theorem 2's speed phase raises the input Delta_M above gear-A speed: where a one-way
+    element of neither gear would lock at the transfer's start (:mod:`.one_way_idle`), the
+    construction is not the modelled one and the verdict is not feasible. Checked where the
+    input is highest above gear-A speed, the start of the transfer from the smallest
+    sufficient Delta_M (a larger one, reached later, lifts w_in / w_out further while Delta_M
+    grows faster than r_A w_out)."""
+    t1, dm = v.values.get("transfer_start_s"), v.values.get("delta_m_required_rad_s")
+    if t1 is None or dm is None:
+        return
+    w_out1 = sc.w_out0 + sc.a_out * t1
+    w_in1 = sh.consts["r_A"] * w_out1 + dm
+    idle = next((e for e, x in locks_above_gear_A(sh, w_out1, w_in1).items() if x), None)
+    if idle is None:
+        return
+    v.feasible = False
+    v.values["one_way_locks_in_speed_phase"] = idle
+    v.reason = (f"the speed phase raises the motor {dm:.1f} rad/s above gear-A speed, where "
+                f"the one-way element {idle}, engaged in neither gear, would slip the way it "
+                "cannot (it locks and carries instead): Theorem 2's construction is not "
+                "possible.")
 
 
 def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,

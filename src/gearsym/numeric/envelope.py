@@ -25,6 +25,7 @@ from .adapters import conditions, failed_conditions, scenario
 from .check import braking, driving_theorem
 from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .inertia_b import rate_limited_inertia
+from .one_way_idle import first_lock, idle_locks, idle_one_way, locks_above_gear_A
 from .regen import regen_batch
 from .theorem1 import theorem1_batch
 from .theorem3 import PREMISES, theorem3_batch
@@ -47,6 +48,12 @@ BINDINGS = {
     "demand over 100 %": "the scenario needs more than the motor torque available",
     "one-way element locks in a gear": "the other gear's one-way element would slip the "
                                        "way it cannot in gear A or B (it locks instead)",
+    "one-way element of neither gear locks": "a one-way element the shift engages in "
+                                             "neither gear would slip the way it cannot at "
+                                             "gear-A or gear-B speed (it locks instead)",
+    "one-way element locks in the speed phase": "Theorem 2: a one-way element of neither "
+                                                "gear would lock with the input Delta_M "
+                                                "above gear-A speed at the transfer's start",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
     "premise": "a sign condition of the theorem's proof fails for this shift, or for this "
                "cell Theorem 3's early_on_coming_slows_held_input (no verdict)",
@@ -60,6 +67,8 @@ BINDINGS = {
     "not decided": "Theorem 3 or the regen downshift: the inertia phase's integration spent "
                    "its step budget (a stiff phase) without reaching an end (no verdict)",
 }
+
+IDLE_LOCKS = "one-way element of neither gear locks"
 
 #: The per-cell figures of a map (NumPy arrays, nan where a figure does not apply).
 FIGURES = ("margin", "accel_mps2", "dtd_percent", "motor_torque_Nm", "required_power_W",
@@ -301,6 +310,13 @@ def _theorem2(out, sh, sc, veh, motor, m, t_tr, _max_sync, figures,
     no_inertia = idx[ok & ~np.isfinite(out["inertia_duration_s"][idx])]
     out["feasible"][no_inertia] = np.nan
     out["binding"][no_inertia] = "premise"
+    if idle_one_way(sh):  # check's speed-phase lock (check._speed_phase_lock)
+        feas = idx[out["feasible"][idx] == 1.0]
+        w_out1 = sc.w_out0[feas] + sc.a_out[feas] * out["transfer_start_s"][feas]
+        w_in1 = sh.consts["r_A"] * w_out1 + out["delta_m_required_rad_s"][feas]
+        lock = first_lock(locks_above_gear_A(sh, w_out1, w_in1), feas.shape)[0]
+        out["feasible"][feas[lock]] = 0.0
+        out["binding"][feas[lock]] = "one-way element locks in the speed phase"
 
 
 def _theorem3(out, sh, sc, veh, motor, m, _t_tr, max_sync, _figures) -> None:
@@ -360,10 +376,12 @@ def _pre_shift(out, sh: Shift, sc: Scenario, motor: Motor) -> None:
     w0 = sh.consts["r_A"] * sc.w_out0
     locks = one_way_locks(sh, sc.w_out0, sc.a_out)
     locks = np.broadcast_to(locks["A"] | locks["B"], np.shape(w0))
-    over = ~locks & (w0 > motor.w_max)
-    demand = ~locks & ~over & (np.abs(sc.dtd) > 1 + 1e-9)  # braking as driving (check)
+    idle = ~locks & first_lock(idle_locks(sh, sc.w_out0, sc.a_out), np.shape(w0))[0]
+    over = ~locks & ~idle & (w0 > motor.w_max)
+    demand = ~locks & ~idle & ~over & (np.abs(sc.dtd) > 1 + 1e-9)  # braking as driving
     _set(out, locks, feasible=0.0, binding="one-way element locks in a gear", margin=np.nan,
          margin_unit="")
+    _set(out, idle, feasible=0.0, binding=IDLE_LOCKS, margin=np.nan, margin_unit="")
     _set(out, over, feasible=0.0, binding="motor speed", margin=motor.w_max - w0,
          margin_unit="rad/s")
     _set(out, demand, feasible=0.0, binding="demand over 100 %",
