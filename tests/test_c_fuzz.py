@@ -110,13 +110,13 @@ static int finite_all(const double *x, int n)
 }
 
 /* ------------------------------------------------------------------ bookkeeping */
-#define N_FUNCS 26
+#define N_FUNCS 27
 static const char *NAMES[N_FUNCS] = {
     "torque_available", "lambert_w", "lambert_time", "phi", "sync_residual", "sync_time",
     "constants_valid", "motor_valid", "dopri_step", "hermite_zero", "theorem1", "theorem3",
     "theorem3_planned", "theorem3_within", "constants_of", "demand_of_accel",
     "accel_of_demand", "shift_verdict", "max_accel", "min_accel", "max_dtd", "min_dtd",
-    "vehicle", "cform", "shift_blocked_by", "one_way_of"};
+    "vehicle", "cform", "shift_blocked_by", "one_way_of", "idle_one_way_of"};
 static unsigned long calls[N_FUNCS], bad[N_FUNCS], most[N_FUNCS], codes[N_FUNCS][8];
 static char first[N_FUNCS][200];
 
@@ -409,6 +409,18 @@ static void one_round(int searches)
             tally(25, 0, e >= 0 && e < GEARSYM_DBT_N_SHIFTS ? rc >= 0 && rc <= 3 : rc == -1,
                   "one_way_of: a code outside its header's");
         }
+        {   /* its idle_one_way_of (the dbt engages no one-way element in neither gear: 0) */
+            const int e = (int)(next_u64() % 5) - 1;
+            const double all[9] = {p.p_I_m, p.p_I_out, p.p_I_r, p.p_I_s, p.p_c_m, p.p_c_o,
+                                   p.p_beta1, p.p_beta2, p.p_I_F};
+            const int given = next_u64() % 20 != 0;
+            gearsym_iterations = 0;
+            rc = gearsym_dbt_idle_one_way_of((gearsym_dbt_shift)e, given ? &p : NULL);
+            code(26, rc);
+            tally(26, 0, !given || !finite_all(all, 9) ? rc == GEARSYM_BAD_INPUT :
+                             e >= 0 && e < GEARSYM_DBT_N_SHIFTS ? rc == 0 : rc == -1,
+                  "idle_one_way_of: a code outside its header's");
+        }
     }
 
     {   /* the vehicle and the C-form: arithmetic, no iteration, nothing out of bounds */
@@ -434,13 +446,13 @@ static void one_round(int searches)
     s.motor = &m;
     s.veh = &veh;
     s.theorem = next_u64() % 50 ? theorem : (int)(next_u64() % 5);
-    s.one_way = next_u64() % 50 ? (int)(next_u64() % 4) : (int)(next_u64() % 9) - 4;
+    s.one_way = next_u64() % 50 ? (int)(next_u64() % 16) : (int)(next_u64() % 25) - 4;
     s.t_tr = maybe(0.2, hostile_one_in * 2);
     s.max_sync_time = next_u64() % 2 ? INFINITY : maybe(2.0, hostile_one_in * 2);
     {
         const int case_ok = cv && mv && vehicle_ok(&veh) &&
                             (s.theorem == 1 || s.theorem == 3) && s.one_way >= 0 &&
-                            s.one_way <= 3 && in(s.t_tr, 1e-4, 60.0) &&
+                            s.one_way <= 15 && in(s.t_tr, 1e-4, 60.0) &&
                             (in(s.max_sync_time, 1e-4, 3600.0) || s.max_sync_time == INFINITY);
         const double v = maybe(uniform(0.0, 40.0), hostile_one_in);
         const double a = maybe(uniform(-3.0, 3.5), hostile_one_in);
@@ -470,7 +482,7 @@ static void one_round(int searches)
             code(24, rc);
             tally(24, 0,
                   (rc == GEARSYM_BAD_INPUT || (rc >= GEARSYM_BLOCKED_NONE &&
-                                               rc <= GEARSYM_BLOCKED_DEMAND)) &&
+                                               rc <= GEARSYM_BLOCKED_IDLE_ONE_WAY_LOCKS)) &&
                       (point_ok && in(a, -1000.0, 1000.0) ? 1 : rc == GEARSYM_BAD_INPUT) &&
                       (rc <= GEARSYM_BLOCKED_NONE || verdict == GEARSYM_INFEASIBLE ||
                        verdict == GEARSYM_BAD_INPUT),
@@ -584,6 +596,8 @@ def test_fuzz_every_entry_point_under_the_sanitizers(fuzzer):
     for name in ("theorem1", "theorem3", "shift_verdict"):
         c = res[name]["codes"]
         assert c[-3] > 0 and c[0] + c[1] > 0, (name, c)
+    c = res["idle_one_way_of"]["codes"]  # none, an unknown shift, BAD_INPUT
+    assert c[0] > 0 and c[-1] > 0 and c[-3] > 0, c
     c = res["shift_blocked_by"]["codes"]  # none, a lock (the random one_way flags), BAD_INPUT
     assert c[0] > 0 and c[1] + c[2] > 0 and c[-3] > 0, c
     assert res["theorem3"]["codes"][-4] > 0  # the stiff held-torque phase: not decided
