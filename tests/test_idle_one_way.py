@@ -259,3 +259,31 @@ def test_c_verdicts_are_the_maps_with_idle_one_way(files, derived, tmp_path, var
     want = np.where(np.isnan(m.feasible), -1, m.feasible)
     c_says = np.where(np.isin(verdict, (0, 1)), verdict, -1)
     assert np.mean(c_says == want) > 0.95
+
+
+def test_theorem2_speed_phase_that_would_lock_an_idle_one_way_element(tmp_path):
+    """Random topology 40 of tests/topogen.py, its 2:3 upshift off a friction element at
+    standstill with a = 0: its one-way element E5 (engaged in neither gear) overruns in both
+    gears, but its slip's input gain, by hand (test_certify's Willis solution: slip_X = s_in
+    r_X + s_out at unit output speed, so s_in = (slip_2 - slip_3) / (r_2 - r_3)), is > 0: with
+    the output still, any Delta_M > 0 of Theorem 2's speed phase would lock it. Theorem 2
+    needs one, so check and the map say not feasible (they said feasible)."""
+    from test_certify import gear_speeds
+    from topogen import generate
+
+    gen = generate(40)
+    path = tmp_path / "random40.toml"
+    path.write_text(gen.text)
+    topo = tomllib.loads(gen.text)
+    inp = next(n for n, s in topo["shafts"].items() if s.get("role") == "input")
+    r = {g: gear_speeds(topo, g)[inp] for g in ("2", "3")}
+    slip = {g: one_way_slip(topo, "E5", g) for g in ("2", "3")}
+    assert slip["2"] < 0 and slip["3"] < 0
+    assert (slip["2"] - slip["3"]) / (r["2"] - r["3"]) > 0
+    v = gearsym.check(str(path), "2:3", speed_kmh=0.0, accel=0.0)
+    assert v.theorem == "2" and v.values["delta_m_required_rad_s"] > 0
+    assert v.feasible is False and v.values["one_way_locks_in_speed_phase"] == "E5"
+    m = gearsym.map(str(path), "2:3", speed_kmh="0:40:3", accel="0:1:2", boundary=False)
+    assert m["binding"][0, 0] == "one-way element locks in the speed phase"
+    assert m.feasible[0, 0] == 0.0
+    assert "one-way element locks in the speed phase" not in m["binding"][1:]
