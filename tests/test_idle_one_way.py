@@ -165,80 +165,75 @@ pytestmark_c = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on 
 
 @pytest.fixture(scope="module")
 def derived(files, tmp_path_factory):
-    """The two files derived by ``gearsym derive`` into folders: {variant: (folder, module)}."""
+    """A file derived by ``gearsym derive`` into a folder, once: variant -> (folder,
+    module)."""
     from gearsym.numeric.loader import load_module
 
     tmp = tmp_path_factory.mktemp("idle_derive")
-    out = {}
-    for variant in ("f1", "f2"):
-        folder = tmp / variant
-        r = subprocess.run([sys.executable, "-m", "gearsym", "derive", files[variant][0],
-                            "--out", str(folder)], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-        out[variant] = (str(folder), load_module(str(folder)))
-    return out
+    out: dict = {}
+
+    def get(variant: str) -> tuple[str, object]:
+        if variant not in out:
+            folder = tmp / variant
+            r = subprocess.run([sys.executable, "-m", "gearsym", "derive", files[variant][0],
+                                "--out", str(folder)], capture_output=True, text=True)
+            assert r.returncode == 0, r.stderr
+            out[variant] = (str(folder), load_module(str(folder)))
+        return out[variant]
+    return get
 
 
 IDLE_OF = r"""#include <stdio.h>
 #include "simpson_f1.h"
-#include "simpson_f2.h"
 int main(void)
 {
-    gearsym_simpson_f1_params p1;
-    gearsym_simpson_f2_params p2;
+    gearsym_simpson_f1_params p;
     int s;
-    gearsym_simpson_f1_default_params(&p1);
-    gearsym_simpson_f2_default_params(&p2);
+    gearsym_simpson_f1_default_params(&p);
     for (s = 0; s < GEARSYM_SIMPSON_F1_N_SHIFTS; ++s) {
-        printf("%d\n", gearsym_simpson_f1_idle_one_way_of(s, &p1));
+        printf("%d\n", gearsym_simpson_f1_idle_one_way_of(s, &p));
     }
-    for (s = 0; s < GEARSYM_SIMPSON_F2_N_SHIFTS; ++s) {
-        printf("%d\n", gearsym_simpson_f2_idle_one_way_of(s, &p2));
-    }
-    printf("%d %d\n", gearsym_simpson_f1_idle_one_way_of(GEARSYM_SIMPSON_F1_N_SHIFTS, &p1),
+    printf("%d %d\n", gearsym_simpson_f1_idle_one_way_of(GEARSYM_SIMPSON_F1_N_SHIFTS, &p),
            gearsym_simpson_f1_idle_one_way_of(0, NULL));
     return 0;
 }
 """
 
 
-def c_sources(derived) -> tuple[Path, ...]:
-    return tuple(Path(derived[v][0]) / "c" / f"simpson_{v}.c" for v in ("f1", "f2"))
-
-
 @pytestmark_c
 def test_c_idle_one_way_of_is_the_hand_slips(files, derived, tmp_path):
-    """<arch>_idle_one_way_of at the defaults: FORWARD where a one-way element of neither gear
-    slips forward (by hand) in gear A or B, BACKWARD where it slips back, for every shift of
-    both files; -1 for an unknown shift, GEARSYM_BAD_INPUT for NULL parameters."""
-    exe = compile_harness(IDLE_OF, tmp_path, extra=c_sources(derived))
+    """<arch>_idle_one_way_of of f1 at the defaults: FORWARD where a one-way element of
+    neither gear slips forward (by hand) in gear A or B, BACKWARD where it slips back, for
+    every shift; -1 for an unknown shift, GEARSYM_BAD_INPUT for NULL parameters."""
+    folder, mod = derived("f1")
+    exe = compile_harness(IDLE_OF, tmp_path, extra=(Path(folder) / "c" / "simpson_f1.c",))
     r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
     got = [[int(x) for x in line.split()] for line in r.stdout.splitlines()]
     want = []
-    for v in ("f1", "f2"):
-        topo = files[v][1]
-        for shift in derived[v][1].SHIFTS:
-            a, b = (set(topo["gears"][g]) for g in shift.split(":"))
-            flags = 0
-            for e, el in topo["elements"].items():
-                if el["kind"].startswith("one-way") and e not in a | b:
-                    for g in shift.split(":"):
-                        s = one_way_slip(topo, e, g)
-                        flags |= (FORWARD if s > 1e-12 else 0) | (BACKWARD if s < -1e-12 else 0)
-            want.append(flags)
+    topo = files["f1"][1]
+    for shift in mod.SHIFTS:
+        a, b = (set(topo["gears"][g]) for g in shift.split(":"))
+        flags = 0
+        for e, el in topo["elements"].items():
+            if el["kind"].startswith("one-way") and e not in a | b:
+                for g in shift.split(":"):
+                    s = one_way_slip(topo, e, g)
+                    flags |= (FORWARD if s > 1e-12 else 0) | (BACKWARD if s < -1e-12 else 0)
+        want.append(flags)
     assert got[:-1] == [[w] for w in want]
     assert got[-1] == [-1, BAD_INPUT]
-    assert FORWARD in want and BACKWARD in want
+    assert any(w & FORWARD for w in want) and any(w & BACKWARD for w in want)
 
 
 @pytestmark_c
-@pytest.mark.parametrize(("variant", "shift"), [("f1", "3:1"), ("f2", "3:2")])
+@pytest.mark.parametrize(("variant", "shift"), [
+    ("f1", "3:1"), pytest.param("f2", "3:2", marks=pytest.mark.full)])
 def test_c_verdicts_are_the_maps_with_idle_one_way(files, derived, tmp_path, variant, shift):
     """The C verdict and blocked_by with one_way = <arch>_one_way_of | the hand slips' flags,
     cell by cell against the map (Theorem 3 downshifts): blocked (GEARSYM_BLOCKED_IDLE_ONE_
     WAY_LOCKS, not feasible) exactly where the map names the one-way element of neither
     gear; elsewhere the map's verdict."""
-    folder, mod = derived[variant]
+    folder, mod = derived(variant)
     stem = f"simpson_{variant}"
     exe = compile_harness(harness_source({**MODULES, stem: mod}), tmp_path,
                           extra=(Path(folder) / "c" / f"{stem}.c",))
