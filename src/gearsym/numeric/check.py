@@ -58,6 +58,9 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
     if which != "regen":  # the braking shift checks both gears itself
+        needs = friction_needed(sh, which)
+        if needs is not None:
+            _no_friction(v, sh, needs)
         _gear_B(v, sh, sc, motor, shift_end(which, v.values, t_tr))
     w_in0 = sh.consts["r_A"] * sc.w_out0
     v.values = {**v.values, "scenario": {
@@ -91,6 +94,32 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
                     f"{'to brake ' if sc.T_m0 < 0 else ''}before the shift starts, so "
                     f"{reached} is not reached.")
     return v
+
+
+#: The element each power-on construction controls while it slips, by theorem: Theorems 1
+#: and 2 hand the torque to the on-coming element at gear-A speed, Theorem 3 holds the
+#: output through the off-going one in the inertia phase (Eq:T1).
+SLIPPING_CARRIER = {"1": "on-coming", "2": "on-coming", "3": "off-going"}
+
+
+def friction_needed(sh: Shift, which: str) -> str | None:
+    """``"on-coming"`` or ``"off-going"`` where the element that theorem ``which``'s
+    construction makes carry torque while it slips is a one-way one, which carries none
+    while it slips (Eq:torqueOWC); None where the premise holds (or for the braking shift,
+    whose own checks cover its one-way elements)."""
+    role = SLIPPING_CARRIER.get(which)
+    one_way = {"on-coming": sh.on_one_way, "off-going": sh.off_one_way}.get(role, False)
+    return role if one_way else None
+
+
+def _no_friction(v: Verdict, sh: Shift, role: str) -> None:
+    element = sh.on if role == "on-coming" else sh.off
+    v.feasible = None
+    v.values["premise_failed"] = f"{role.replace('-', '_')}_friction"
+    v.reason = (f"no verdict: Theorem {v.theorem}'s construction makes the {role} element "
+                f"carry torque while it slips, and {element} is a one-way element, which "
+                "carries none until it locks (Eq:torqueOWC); the theorem does not decide this "
+                "shift.")
 
 
 def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,

@@ -22,7 +22,7 @@ from ..errors import GearsymError
 from ..units import KMH, PERCENT
 from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
-from .check import braking, driving_theorem
+from .check import braking, driving_theorem, friction_needed
 from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .inertia_b import rate_limited_inertia
 from .regen import regen_batch
@@ -48,7 +48,8 @@ BINDINGS = {
     "one-way element locks in a gear": "the other gear's one-way element would slip the "
                                        "way it cannot in gear A or B (it locks instead)",
     "sync time": "Theorem 3: synchronisation slower than --max-sync-time",
-    "premise": "a sign condition of the theorem's proof fails for this shift, or for this "
+    "premise": "a sign condition of the theorem's proof fails for this shift (or the element "
+               "it makes carry torque while slipping is a one-way one), or for this "
                "cell Theorem 3's early_on_coming_slows_held_input (no verdict)",
     "gear B cannot carry the demand": "the motor's torque, power or speed limit in gear B at "
                                       "the end of the shift",
@@ -143,6 +144,9 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
         theorem2_cells = functools.partial(_theorem2, profile=transfer_profile)
         {"1": _theorem1, "2": theorem2_cells, "3": _theorem3}[which](
             out, sh, sc, veh, motor, rest, t_tr, max_sync_time, figures)
+        if friction_needed(sh, which) is not None:  # check's no verdict
+            _set(out, rest, feasible=np.nan, binding="premise", margin=np.nan,
+                 margin_unit="")
         _gear_B(out, sh, sc, motor, rest, which, t_tr)
     _pre_shift(out, sh, sc, motor)
     return Cells(out.pop("feasible"), out.pop("theorem"), out.pop("binding"),
