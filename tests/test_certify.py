@@ -298,6 +298,19 @@ def test_an_element_unlocking_at_zero_torque_does_not_chatter():
     assert judge(simpson, "3:1", 10.0, "dtd", -80.0) == []
 
 
+@pytest.mark.parametrize("seed,shift,kmh,axis,x", [(13, "2:1", 10.0, "accel", 0.25),
+                                                  (4, "3:1", 30.0, "dtd", 40.0)])
+def test_an_element_whose_slip_returns_both_ways_sticks(seed, shift, kmh, axis, x, tmp_path):
+    """Random topology 13's 2:1 (clutch to clutch) and 4's 3:1 (brake to a one-way clutch),
+    Theorem 3: the on-coming element reaches zero slip at gear-B speed as the torque phase
+    starts, with a capacity rising from 0 (13) or a reaction at 0 (4), and the replay's
+    reaction a few 1e-6 N m beyond it; slipping either way (friction) or freewheeling (one-way)
+    its slip at once went back, and the simulation stalled there at 10 000 switches. It now
+    sticks, and the replay certifies."""
+    arch = _topogen_file(tmp_path, seed)
+    assert judge(arch, shift, kmh, axis, x) == []
+
+
 def test_the_summary_agrees_with_the_raw_replay():
     """``check --certify``'s figures are the raw replay's (one cell, the README's)."""
     v = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, certify=True)

@@ -15,6 +15,8 @@ from .model import FREE, N_STATE, QUADRATURES, SLIP_NEG, SLIP_POS, STUCK, Input,
 from .result import SimResult, Switch, sample
 
 _OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
+#: the reason of a stick where both slip directions lead back to zero (:func:`_switch`)
+HELD = "slip zero: both directions return, stick"
 
 
 def mode_events(model: Model, modes: dict[str, str]) -> list:
@@ -166,7 +168,7 @@ def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
     """Release stuck elements whose reaction is out of bounds at the start of a segment."""
     modes = dict(modes)
     for e in "AB":
-        if modes[e] != STUCK:
+        if modes[e] != STUCK or _held_here(switches, t, e):
             continue
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
@@ -202,8 +204,21 @@ def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
             new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
+            if new == FREE and stalled and _just_reversed(switches, t, e, FREE):
+                # released here at a reaction a rounding below 0, and free its slip at once
+                # goes the way it cannot: it holds, at a reaction of about 0 (random
+                # topology 4's 3:1, 30 km/h, 40 %: its one-way clutch at the torque phase)
+                new, reason = STUCK, HELD
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
+        elif stalled and old in _OTHER and _just_reversed(switches, t, e, old):
+            # both slip directions lead back to zero at once (the slip just reversed here,
+            # and the integrator's first step sent it back): the element torque that holds
+            # the slip at zero lies between -cap and +cap (the slip's rate is affine in it),
+            # so the element sticks; the capacity, rising from 0, is below the reaction's
+            # rounding only at this instant (Theorem 3's lock at gear-B speed, the torque
+            # phase's ramp from 0: random topology 13's 2:1, 10 km/h, 0.25 m/s^2)
+            new, reason = STUCK, HELD
         elif stalled and old in _OTHER:
             # an element at a capacity and a reaction of zero (an open element whose planned
             # torque has just crossed zero): the reaction's sign is rounding, and choosing by
@@ -219,3 +234,19 @@ def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
         switches.append(Switch(float(t), e, old, new, reason))
     modes[e] = new
     return modes
+
+
+def _held_here(switches: list[Switch], t, e: str) -> bool:
+    """Whether ``e`` stuck at ``t`` because both slip directions returned to zero: its
+    reaction may then exceed a capacity still rising from 0 by the plan's rounding for an
+    instant, and releasing it there would restart the same ping-pong."""
+    last = next((s for s in reversed(switches) if s.element == e), None)
+    return last is not None and last.t == float(t) and last.reason == HELD
+
+
+def _just_reversed(switches: list[Switch], t, e: str, mode: str) -> bool:
+    """Whether ``e``'s last switch, at ``t``, was into ``mode`` from the other slip direction
+    (a one-way element's into FREE: from STUCK)."""
+    last = next((s for s in reversed(switches) if s.element == e), None)
+    return (last is not None and last.t == float(t) and last.new == mode
+            and last.old == _OTHER.get(mode, STUCK))
