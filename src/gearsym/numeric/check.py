@@ -57,10 +57,13 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
-    if which != "regen":  # the braking shift checks both gears itself
+    if bool(input_backwards(sh, sc.w_out0, sc.a_out)):
+        _backwards(v, sh)
+    elif which != "regen":
         needs = friction_needed(sh, which)
         if needs is not None:
             _no_friction(v, sh, needs)
+    if which != "regen":  # the braking shift checks both gears itself
         _gear_B(v, sh, sc, motor, shift_end(which, v.values, t_tr))
     w_in0 = sh.consts["r_A"] * sc.w_out0
     v.values = {**v.values, "scenario": {
@@ -120,6 +123,26 @@ def _no_friction(v: Verdict, sh: Shift, role: str) -> None:
                 f"carry torque while it slips, and {element} is a one-way element, which "
                 "carries none until it locks (Eq:torqueOWC); the theorem does not decide this "
                 "shift.")
+
+
+def input_backwards(sh: Shift, w_out0, a_out) -> np.ndarray:
+    """Where the input turns backwards in gear A (a reverse gear with the vehicle moving
+    forward): the constructions take a forward-turning input (the speed phase above gear-A
+    speed, the inertia phase at +T_max, the braking order by ``sign(k_A) T_A0``), and with
+    the input mirrored they build the other shift (random topology 11's R2:R1: Theorem 3's
+    "never synchronises" where the oracle finds a shift). The output's direction as in
+    :func:`.gear_b.one_way_locks`."""
+    w0, a = np.asarray(w_out0, dtype=float), np.asarray(a_out, dtype=float)
+    turning = np.where(w0 != 0, np.sign(w0), np.sign(a))
+    return sh.consts["r_A"] * turning < 0
+
+
+def _backwards(v: Verdict, sh: Shift) -> None:
+    v.feasible = None
+    v.values["premise_failed"] = "input_turns_forward"
+    v.reason = (f"no verdict: in gear {sh.name.split(':')[0]} the motor turns backwards with "
+                "the vehicle moving forward, and the theorems' constructions take it to turn "
+                "forward; the theorem does not decide this shift.")
 
 
 def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,

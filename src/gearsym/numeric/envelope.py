@@ -22,7 +22,7 @@ from ..errors import GearsymError
 from ..units import KMH, PERCENT
 from . import theorem2, theorem2_batch
 from .adapters import conditions, failed_conditions, scenario
-from .check import braking, driving_theorem, friction_needed
+from .check import braking, driving_theorem, friction_needed, input_backwards
 from .gear_b import gear_B_batch, never_carries, one_way_locks
 from .inertia_b import rate_limited_inertia
 from .regen import regen_batch
@@ -147,6 +147,9 @@ def verdicts(sh: Shift, veh: Vehicle, motor: Motor, speed, accel=None, dtd=None,
         if friction_needed(sh, which) is not None:  # check's no verdict
             _set(out, rest, feasible=np.nan, binding="premise", margin=np.nan,
                  margin_unit="")
+    back = input_backwards(sh, sc.w_out0, sc.a_out)
+    _set(out, back, feasible=np.nan, binding="premise", margin=np.nan, margin_unit="")
+    if rest.any():
         _gear_B(out, sh, sc, motor, rest, which, t_tr)
     _pre_shift(out, sh, sc, motor)
     return Cells(out.pop("feasible"), out.pop("theorem"), out.pop("binding"),
