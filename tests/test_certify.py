@@ -431,7 +431,10 @@ def test_a_gear_whose_one_way_element_would_lock_is_not_feasible(m1, tmp_path):
 
 #: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
 #: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
-OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd")]
+OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd"),
+                # random topologies of the hunt (docs/certify.md, "Random topologies hunted")
+                ("topogen:10", "2:1", "dtd"), ("topogen:14", "2:1", "dtd"),
+                ("topogen:8", "2:1", "brake")]
 
 
 @pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
@@ -497,6 +500,24 @@ def test_every_feasible_cell_certifies(arch, axis, tmp_path):
                     failures.append((Path(a).stem, name, kmh, x, bad))
     assert n > 0
     assert failures == [], f"{len(failures)} of {n} cells fail: {failures[:5]}"
+
+
+#: random topologies of tests/topogen.py hunted after the first four (docs/certify.md,
+#: "Random topologies hunted")
+HUNTED = range(4, 24)
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("seed", HUNTED)
+@pytest.mark.parametrize("axis", list(AXES))
+def test_every_feasible_cell_of_a_hunted_random_topology_certifies(seed, axis, tmp_path):
+    """Every feasible cell of every shift in motion of random topology ``seed`` at
+    10:110:6 km/h; a seed with none (every cell blocked, infeasible or without a verdict)
+    passes."""
+    a = _topogen_file(tmp_path, seed)
+    failures = [(name, kmh, x, bad) for name, kmh, x in feasible_cells(a, "all", axis)
+                if (bad := _judge_in_time(a, name, kmh, axis, x))]
+    assert failures == [], f"{len(failures)} cells fail: {failures[:5]}"
 
 
 def test_the_trajectory_draws_the_witness(capsys):
