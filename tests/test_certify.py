@@ -298,6 +298,19 @@ def test_an_element_unlocking_at_zero_torque_does_not_chatter():
     assert judge(simpson, "3:1", 10.0, "dtd", -80.0) == []
 
 
+@pytest.mark.parametrize("seed,shift,kmh,axis,x", [(13, "2:1", 10.0, "accel", 0.25),
+                                                  (4, "3:1", 30.0, "dtd", 40.0)])
+def test_an_element_whose_slip_returns_both_ways_sticks(seed, shift, kmh, axis, x, tmp_path):
+    """Random topology 13's 2:1 (clutch to clutch) and 4's 3:1 (brake to a one-way clutch),
+    Theorem 3: the on-coming element reaches zero slip at gear-B speed as the torque phase
+    starts, with a capacity rising from 0 (13) or a reaction at 0 (4), and the replay's
+    reaction a few 1e-6 N m beyond it; slipping either way (friction) or freewheeling (one-way)
+    its slip at once went back, and the simulation stalled there at 10 000 switches. It now
+    sticks, and the replay certifies."""
+    arch = _topogen_file(tmp_path, seed)
+    assert judge(arch, shift, kmh, axis, x) == []
+
+
 def test_the_summary_agrees_with_the_raw_replay():
     """``check --certify``'s figures are the raw replay's (one cell, the README's)."""
     v = gearsym.check("dct", "up", speed_kmh=65, accel=1.0, certify=True)
@@ -429,7 +442,10 @@ def test_a_gear_whose_one_way_element_would_lock_is_not_feasible(m1, tmp_path):
 
 #: ``make test``'s sample of the other shifts: a docs/topologies file and a random topology
 #: of tests/topogen.py (``topogen:seed``), drawn as :data:`SAMPLE`'s cells.
-OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd")]
+OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd"),
+                # random topologies of the hunt (docs/certify.md, "Random topologies hunted")
+                ("topogen:10", "2:1", "dtd"), ("topogen:14", "2:1", "dtd"),
+                ("topogen:8", "2:1", "brake")]
 
 
 @pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
@@ -495,6 +511,24 @@ def test_every_feasible_cell_certifies(arch, axis, tmp_path):
                     failures.append((Path(a).stem, name, kmh, x, bad))
     assert n > 0
     assert failures == [], f"{len(failures)} of {n} cells fail: {failures[:5]}"
+
+
+#: random topologies of tests/topogen.py hunted after the first four (docs/certify.md,
+#: "Random topologies hunted")
+HUNTED = range(4, 24)
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("seed", HUNTED)
+@pytest.mark.parametrize("axis", list(AXES))
+def test_every_feasible_cell_of_a_hunted_random_topology_certifies(seed, axis, tmp_path):
+    """Every feasible cell of every shift in motion of random topology ``seed`` at
+    10:110:6 km/h; a seed with none (every cell blocked, infeasible or without a verdict)
+    passes."""
+    a = _topogen_file(tmp_path, seed)
+    failures = [(name, kmh, x, bad) for name, kmh, x in feasible_cells(a, "all", axis)
+                if (bad := _judge_in_time(a, name, kmh, axis, x))]
+    assert failures == [], f"{len(failures)} cells fail: {failures[:5]}"
 
 
 def test_the_trajectory_draws_the_witness(capsys):

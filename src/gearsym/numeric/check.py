@@ -58,6 +58,12 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         v = theorem2(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
     else:
         v = theorem3(sh, sc, motor, max_sync_time)
+    if bool(input_backwards(sh, sc.w_out0, sc.a_out)):
+        _backwards(v, sh)
+    elif which != "regen":
+        needs = friction_needed(sh, which)
+        if needs is not None:
+            _no_friction(v, sh, needs)
     if which == "2" and v.feasible:
         _speed_phase_lock(v, sh, sc)
     if which != "regen":  # the braking shift checks both gears itself
@@ -128,6 +134,52 @@ def _speed_phase_lock(v: Verdict, sh: Shift, sc: Scenario) -> None:
                 f"the one-way element {idle}, engaged in neither gear, would slip the way it "
                 "cannot (it locks and carries instead): Theorem 2's construction is not "
                 "possible.")
+
+
+#: The element each power-on construction controls while it slips, by theorem: Theorems 1
+#: and 2 hand the torque to the on-coming element at gear-A speed, Theorem 3 holds the
+#: output through the off-going one in the inertia phase (Eq:T1).
+SLIPPING_CARRIER = {"1": "on-coming", "2": "on-coming", "3": "off-going"}
+
+
+def friction_needed(sh: Shift, which: str) -> str | None:
+    """``"on-coming"`` or ``"off-going"`` where the element that theorem ``which``'s
+    construction makes carry torque while it slips is a one-way one, which carries none
+    while it slips (Eq:torqueOWC); None where the premise holds (or for the braking shift,
+    whose own checks cover its one-way elements)."""
+    role = SLIPPING_CARRIER.get(which)
+    one_way = {"on-coming": sh.on_one_way, "off-going": sh.off_one_way}.get(role, False)
+    return role if one_way else None
+
+
+def _no_friction(v: Verdict, sh: Shift, role: str) -> None:
+    element = sh.on if role == "on-coming" else sh.off
+    v.feasible = None
+    v.values["premise_failed"] = f"{role.replace('-', '_')}_friction"
+    v.reason = (f"no verdict: Theorem {v.theorem}'s construction makes the {role} element "
+                f"carry torque while it slips, and {element} is a one-way element, which "
+                "carries none until it locks (Eq:torqueOWC); the theorem does not decide this "
+                "shift.")
+
+
+def input_backwards(sh: Shift, w_out0, a_out) -> np.ndarray:
+    """Where the input turns backwards in gear A (a reverse gear with the vehicle moving
+    forward): the constructions take a forward-turning input (the speed phase above gear-A
+    speed, the inertia phase at +T_max, the braking order by ``sign(k_A) T_A0``), and with
+    the input mirrored they build the other shift (random topology 11's R2:R1: Theorem 3's
+    "never synchronises" where the oracle finds a shift). The output's direction as in
+    :func:`.gear_b.one_way_locks`."""
+    w0, a = np.asarray(w_out0, dtype=float), np.asarray(a_out, dtype=float)
+    turning = np.where(w0 != 0, np.sign(w0), np.sign(a))
+    return sh.consts["r_A"] * turning < 0
+
+
+def _backwards(v: Verdict, sh: Shift) -> None:
+    v.feasible = None
+    v.values["premise_failed"] = "input_turns_forward"
+    v.reason = (f"no verdict: in gear {sh.name.split(':')[0]} the motor turns backwards with "
+                "the vehicle moving forward, and the theorems' constructions take it to turn "
+                "forward; the theorem does not decide this shift.")
 
 
 def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,
