@@ -419,8 +419,8 @@ static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc, long
         rc = (s->one_way & GEARSYM_ON_COMING_ONE_WAY)
                  ? gearsym_theorem3_one_way_within(s->c, s->motor, sc->w_out0, sc->a_out,
                                                    sc->T_o, steps, &x)
-                 : gearsym_theorem3_within(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o,
-                                           steps, &x);
+                 : gearsym_theorem3_max_sync_within(s->c, s->motor, sc->w_out0, sc->a_out,
+                                                    sc->T_o, s->max_sync_time, steps, &x);
         if (rc == GEARSYM_FEASIBLE && x > s->max_sync_time) {
             return GEARSYM_INFEASIBLE;
         }

@@ -599,47 +599,41 @@ static double held_rhs_of(const void *law, double t, double w)
     return held_rhs((const held_law *)law, t, w);
 }
 
-#define GEARSYM_HELD_SPENT (-2) /* held_torque_sync: the step budget spent */
+static double held_brake_of(const void *law, double t, double w, double *scale, int *at_zero)
+{
+    return held_brake((const held_law *)law, t, w, scale, at_zero);
+}
+
+#define GEARSYM_HELD_SPENT (-2) /* phase_sync: the step budget spent */
+
+/* An inertia-phase law for phase_sync: w_in' and the admissibility measure (the off-going
+ * element's sign * T_A, >= 0 where it only brakes, and its scale; held_torque_batch's
+ * brake). */
+typedef double (*gearsym_brake)(const void *law, double t, double w, double *scale,
+                                int *at_zero);
 
 /* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
  * tolerances and step rule of numeric/theorem3.py held_torque_batch: gearsym_dopri_step,
  * gearsym_next_step), the crossing located on the accepted step by Newton on its cubic
- * Hermite interpolant. The off-going torque's sign and the motor speed are checked at the
- * start, at every accepted step and at the synchronisation (held_torque_batch's brakes and
- * w_peak). At most min(GEARSYM_MAX_STEPS, *steps_left) step attempts, subtracted from
+ * Hermite interpolant. The law's admissibility (brake) and the motor speed are checked at
+ * the start, at every accepted step and at the synchronisation (held_torque_batch's brakes
+ * and w_peak). At most min(GEARSYM_MAX_STEPS, *steps_left) step attempts, subtracted from
  * *steps_left. Returns 1 and the sync time in *t_s, the highest motor speed in *w_peak; 0 if
- * the input does not synchronise within the horizon; -1 where, under the law, the off-going
- * element would have to drive; GEARSYM_HELD_SPENT where the steps ran out first. *at_zero:
- * whether the law held the motor at the off-going element's zero torque (held_at_zero). */
-static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                            double a_out, double T_o, long *steps_left, double *t_s,
-                            double *w_peak, int *at_zero)
+ * the input does not synchronise within the horizon; -1 where the law is not admissible
+ * somewhere (the off-going element would have to drive); GEARSYM_HELD_SPENT where the steps
+ * ran out first. *at_zero: brake's flag (the held law at the off-going zero torque). */
+static int phase_sync(gearsym_rhs rhs, gearsym_brake brake, const void *law,
+                      const gearsym_constants *c, double w_out0, double a_out,
+                      long *steps_left, double *t_s, double *w_peak, int *at_zero)
 {
-    held_law L;
-    double g[12], t = 0.0, w, d, h = 1e-3, low, scale = 0.0;
+    double t = 0.0, w, d, h = 1e-3, low, scale = 0.0;
     long budget = *steps_left < GEARSYM_MAX_STEPS ? *steps_left : GEARSYM_MAX_STEPS, taken = 0;
     int synced = 0;
-    gearsym_cform_open_B_affine(c, g);
-    L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
-    L.ao = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
-    L.aT = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M];
-    L.a0 = g[GEARSYM_OPEN_B_AFFINE_T_A] + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
-           + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o;
-    L.dw = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_IN];
-    L.dO = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_OUT];
-    L.dT = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_M];
-    L.d0 = g[GEARSYM_OPEN_B_AFFINE_DW_IN] + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_DW_OUT] * a_out
-           + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_O] * T_o;
-    L.sign = sign_of(c->k_A);
-    L.w_out0 = w_out0;
-    L.a_out = a_out;
-    L.w_cap = m->w_max * (1.0 - GEARSYM_HOLD_MARGIN);
-    L.m = m;
     w = c->r_A * w_out0;
     *w_peak = w;
     *at_zero = 0;
-    low = held_brake(&L, t, w, &scale, at_zero);
-    d = held_rhs(&L, t, w);
+    low = brake(law, t, w, &scale, at_zero);
+    d = rhs(law, t, w);
     while (t < GEARSYM_HELD_HORIZON - 1e-12) {
         double w1, d1, err, gap0, gap1, hh = h;
         if (taken >= budget) {
@@ -653,8 +647,8 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         if (hh > GEARSYM_HELD_HORIZON - t) {
             hh = GEARSYM_HELD_HORIZON - t;
         }
-        err = gearsym_dopri_step(held_rhs_of, &L, t, w, d, hh, GEARSYM_HELD_RTOL,
-                                 GEARSYM_HELD_ATOL, &w1, &d1);
+        err = gearsym_dopri_step(rhs, law, t, w, d, hh, GEARSYM_HELD_RTOL, GEARSYM_HELD_ATOL,
+                                 &w1, &d1);
         h = gearsym_next_step(hh, err);
         if (!(err <= 1.0)) {
             if (!isfinite(err)) {
@@ -672,14 +666,14 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
             synced = 1;
             {
                 const double w_s = c->r_B * (w_out0 + a_out * *t_s);
-                const double b = held_brake(&L, *t_s, w_s, &scale, at_zero);
+                const double b = brake(law, *t_s, w_s, &scale, at_zero);
                 low = b < low ? b : low;
                 *w_peak = w_s > *w_peak ? w_s : *w_peak;
             }
             break;
         }
         {
-            const double b = held_brake(&L, t + hh, w1, &scale, at_zero);
+            const double b = brake(law, t + hh, w1, &scale, at_zero);
             low = b < low ? b : low;
             *w_peak = w1 > *w_peak ? w1 : *w_peak;
         }
@@ -692,6 +686,205 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         return -1;
     }
     return synced;
+}
+
+/* The inertia phase under the held-torque law (phase_sync), as held_torque_batch. */
+static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
+                            double a_out, double T_o, long *steps_left, double *t_s,
+                            double *w_peak, int *at_zero)
+{
+    held_law L;
+    double g[12];
+    gearsym_cform_open_B_affine(c, g);
+    L.aw = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_IN];
+    L.ao = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_W_OUT];
+    L.aT = g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_M];
+    L.a0 = g[GEARSYM_OPEN_B_AFFINE_T_A] + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_DW_OUT] * a_out
+           + g[GEARSYM_OPEN_B_AFFINE_T_A_BY_T_O] * T_o;
+    L.dw = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_IN];
+    L.dO = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_W_OUT];
+    L.dT = g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_M];
+    L.d0 = g[GEARSYM_OPEN_B_AFFINE_DW_IN] + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_DW_OUT] * a_out
+           + g[GEARSYM_OPEN_B_AFFINE_DW_IN_BY_T_O] * T_o;
+    L.sign = sign_of(c->k_A);
+    L.w_out0 = w_out0;
+    L.a_out = a_out;
+    L.w_cap = m->w_max * (1.0 - GEARSYM_HOLD_MARGIN);
+    L.m = m;
+    return phase_sync(held_rhs_of, held_brake_of, &L, c, w_out0, a_out, steps_left, t_s, w_peak,
+                      at_zero);
+}
+
+/* Theorem 3's vertex law (numeric/vertex_law.py; docs/theorem3.md, "Early on-coming
+ * torque"): the on-coming friction element free to slip, the largest w_in' over the polygon
+ * of admissible (T_m, T_A, T_B) with the output on Definition 1's trajectory, at one of its
+ * vertices (SymPy's closed forms, gearsym_cform_inertia_vertices_affine), and where the
+ * output slows down the hold below n_max once there. */
+#define GEARSYM_VERTEX_TOL 1e-9 /* vertex_law.TOL: relative slack of the admissibility tests */
+#define GEARSYM_N_VERTICES 5
+
+typedef struct {
+    double g[36]; /* gearsym_cform_inertia_vertices_affine */
+    double sA, sB;
+    int unbounded_below; /* a tie-up slows the input without bound: any hold is reachable */
+    double w_out0, a_out, T_o, w_cap;
+    const gearsym_motor *m;
+} vertex_law;
+
+/* The tie-up's change of w_in' (vertex_law.tie_up_rate); *none set where the polygon has no
+ * unbounded direction (the on-coming element would drive). C7, C8 != 0. */
+static double tie_up_rate(const gearsym_constants *c, int *none)
+{
+    const double sA = sign_of(c->k_A), sB = sign_of(c->k_B);
+    *none = sA * sB * c->C7 / c->C8 < 0.0;
+    return sA * (c->C3 - c->C4 * c->C7 / c->C8);
+}
+
+/* Whether the vertex law is Theorem 3's (vertex_law.applies, early_on_coming_slows_held_input
+ * failing and the on-coming element a friction one being the caller's): every vertex exists
+ * (C5, C7, C8 != 0) and no tie-up speeds the input. */
+static int vertex_law_applies(const gearsym_constants *c)
+{
+    int none;
+    double rate;
+    if (c->C5 == 0.0 || c->C7 == 0.0 || c->C8 == 0.0) {
+        return 0;
+    }
+    rate = tie_up_rate(c, &none);
+    return none || rate <= 0.0;
+}
+
+/* off + gains . (w_in, w_out, dw_out, T_m, T_o), the exact zero gains skipped (vertex_law._eval) */
+static double affine5(const double *f, double w, double w_out, double a, double T_m, double T_o)
+{
+    const double x[5] = {w, w_out, a, T_m, T_o};
+    double out = f[0];
+    int i;
+    for (i = 0; i < 5; ++i) {
+        if (f[i + 1] != 0.0) {
+            out = out + f[i + 1] * x[i];
+        }
+    }
+    return out;
+}
+
+/* The law at (t, w) (VertexLaw.evaluate and _vertex_parts): returns w_in', writes the chosen
+ * vertex's T_m and T_A and whether any vertex is admissible. */
+static double vertex_state(const vertex_law *V, double t, double w, double *T_m, double *T_A,
+                           int *any)
+{
+    /* the vertices in vertex_law.VERTICES' order (the first of equal rates wins): the motor
+     * torque's bound (0: the held vertex, its torque free) and the free torque's form */
+    static const double bound[GEARSYM_N_VERTICES] = {1.0, 1.0, 0.0, -1.0, -1.0};
+    static const int form[GEARSYM_N_VERTICES] = {
+        GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN, GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY,
+        GEARSYM_INERTIA_VERTICES_AFFINE_T_M_HELD, GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN,
+        GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY};
+    const double T_av = gearsym_torque_available(V->m, w);
+    const double w_out = V->w_out0 + V->a_out * t;
+    double best_rate = -INFINITY, lowest = INFINITY, rate0 = 0.0, rate;
+    int i, best = -1;
+    *any = 0;
+    for (i = 0; i < GEARSYM_N_VERTICES; ++i) {
+        const double *f = V->g + form[i];
+        const double Tm_x = bound[i] * T_av; /* the motor torque in the forms (0: held) */
+        const double free = affine5(f, w, w_out, V->a_out, Tm_x, V->T_o);
+        const double r = affine5(f + 6, w, w_out, V->a_out, Tm_x, V->T_o);
+        const double tm = bound[i] != 0.0 ? Tm_x : free;
+        const double ta = form[i] == GEARSYM_INERTIA_VERTICES_AFFINE_T_A_OPEN ? free : 0.0;
+        const double tb = form[i] == GEARSYM_INERTIA_VERTICES_AFFINE_T_B_EARLY ? free : 0.0;
+        const double scale = 1.0 + fabs(tm) + T_av;
+        if (i == 0) { /* no vertex admissible: vertex 0's (np.argmax of all -inf) */
+            rate0 = r;
+            *T_m = tm;
+            *T_A = ta;
+        }
+        if (isfinite(r) && V->sA * ta >= -GEARSYM_VERTEX_TOL * scale &&
+            -V->sB * tb >= -GEARSYM_VERTEX_TOL * scale &&
+            fabs(tm) <= T_av * (1.0 + GEARSYM_VERTEX_TOL) + GEARSYM_VERTEX_TOL) {
+            *any = 1;
+            if (best < 0 || r > best_rate) {
+                best = i;
+                best_rate = r;
+                *T_m = tm;
+                *T_A = ta;
+            }
+            lowest = r < lowest ? r : lowest;
+        }
+    }
+    if (!*any) {
+        return rate0; /* any finite rate: the step's check (vertex_brake) rejects the state */
+    }
+    if (V->unbounded_below) {
+        lowest = -INFINITY;
+    }
+    rate = best_rate;
+    if (V->a_out < 0.0 && w >= V->w_cap) { /* hold the input at n_max where the polygon can */
+        rate = rate < 0.0 ? rate : 0.0;
+        rate = rate > lowest ? rate : lowest;
+    }
+    return rate;
+}
+
+static double vertex_rhs_of(const void *law, double t, double w)
+{
+    double T_m, T_A;
+    int any;
+    return vertex_state((const vertex_law *)law, t, w, &T_m, &T_A, &any);
+}
+
+/* sign * T_A at the law's vertex (>= 0 by construction), -INFINITY where no actuation is
+ * admissible; its scale |T_A| + |T_m| */
+static double vertex_brake_of(const void *law, double t, double w, double *scale, int *at_zero)
+{
+    const vertex_law *V = (const vertex_law *)law;
+    double T_m, T_A, sc;
+    int any;
+    (void)at_zero;
+    vertex_state(V, t, w, &T_m, &T_A, &any);
+    sc = fabs(T_A) + fabs(T_m);
+    if (sc > *scale) {
+        *scale = sc;
+    }
+    if (!any) {
+        return -INFINITY;
+    }
+    return V->sA * T_A > 0.0 ? V->sA * T_A : 0.0;
+}
+
+/* Theorem 3's verdict under the vertex law (theorem3_batch's ``early`` points): the verdict
+ * codes of theorem3_planned, t_s written where the input synchronises. */
+static int vertex_verdict(const gearsym_theorem3_plan *p, double w_out0, double a_out,
+                          double T_o, double max_sync, long *steps_left, double *t_s)
+{
+    const gearsym_constants *c = p->c;
+    vertex_law V;
+    double best = -1.0, w_peak, w_sync;
+    int none, rc, at_zero;
+    gearsym_cform_inertia_vertices_affine(c, V.g);
+    V.sA = sign_of(c->k_A);
+    V.sB = sign_of(c->k_B);
+    V.unbounded_below = tie_up_rate(c, &none) < 0.0 && !none;
+    V.w_out0 = w_out0;
+    V.a_out = a_out;
+    V.T_o = T_o;
+    V.w_cap = p->m.w_max * (1.0 - GEARSYM_HOLD_MARGIN);
+    V.m = &p->m;
+    rc = phase_sync(vertex_rhs_of, vertex_brake_of, &V, c, w_out0, a_out, steps_left, &best,
+                    &w_peak, &at_zero);
+    if (rc == GEARSYM_HELD_SPENT) {
+        return GEARSYM_NOT_DECIDED;
+    }
+    *t_s = best;
+    if (rc < 0) {
+        return GEARSYM_NOT_APPLICABLE; /* somewhere no actuation is admissible */
+    }
+    if (rc == 0) {
+        return GEARSYM_INFEASIBLE;
+    }
+    w_sync = c->r_B * (w_out0 + a_out * best);
+    w_peak = w_sync > w_peak ? w_sync : w_peak;
+    return w_peak > p->m.w_max || best > max_sync ? GEARSYM_INFEASIBLE : GEARSYM_FEASIBLE;
 }
 
 int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
@@ -742,7 +935,7 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
 }
 
 static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, double a_out,
-                            double T_o, long *steps_left, double *t_s)
+                            double T_o, double max_sync, long *steps_left, double *t_s)
 {
     double f[4], best, w_sync, w_peak;
     int j, unproved = 0;
@@ -790,16 +983,25 @@ static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doubl
          * premise fails): the law is not the fastest phase, its "infeasible" unproved */
         unproved = at_zero && !p->held_slows;
         if (held == 0) {
+            w_peak = INFINITY; /* not synchronised: as infeasible as over n_max */
+        } else {
+            w_sync = p->c->r_B * (w_out0 + a_out * best);
+            w_peak = w_sync > w_peak ? w_sync : w_peak;
+        }
+        /* there the vertex law decides instead (theorem3_batch's ``early``), or no verdict */
+        if (unproved && (w_peak > p->m.w_max || best > max_sync) &&
+            vertex_law_applies(p->c)) {
+            return vertex_verdict(p, w_out0, a_out, T_o, max_sync, steps_left, t_s);
+        }
+        if (held == 0) {
             return unproved ? GEARSYM_NO_VERDICT : GEARSYM_INFEASIBLE;
         }
-        w_sync = p->c->r_B * (w_out0 + a_out * best);
-        w_peak = w_sync > w_peak ? w_sync : w_peak;
     }
     if (w_peak > p->m.w_max && unproved) {
         return GEARSYM_NO_VERDICT; /* no verdict: t_s stays -1 */
     }
     *t_s = best;
-    if (w_peak > p->m.w_max) {
+    if (w_peak > p->m.w_max || best > max_sync) {
         return GEARSYM_INFEASIBLE;
     }
     return GEARSYM_FEASIBLE;
@@ -809,12 +1011,14 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
                              double T_o, double *t_s)
 {
     long steps = GEARSYM_MAX_STEPS;
-    return theorem3_planned(p, w_out0, a_out, T_o, &steps, t_s);
+    return theorem3_planned(p, w_out0, a_out, T_o, INFINITY, &steps, t_s);
 }
 
-/* gearsym_theorem3_within, and with one_way for a one-way on-coming element. */
+/* gearsym_theorem3_within, and with one_way for a one-way on-coming element, with a
+ * synchronisation slower than max_sync infeasible. */
 static int theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
-                           double a_out, double T_o, long *steps_left, double *t_s, int one_way)
+                           double a_out, double T_o, double max_sync, long *steps_left,
+                           double *t_s, int one_way)
 {
     gearsym_theorem3_plan p;
     if (steps_left == NULL || *steps_left < 0) {
@@ -827,20 +1031,33 @@ static int theorem3_within(const gearsym_constants *c, const gearsym_motor *m, d
     if (one_way) {
         p.held_slows = 1; /* a slipping one-way element carries no torque: no early torque */
     }
-    return theorem3_planned(&p, w_out0, a_out, T_o, steps_left, t_s);
+    return theorem3_planned(&p, w_out0, a_out, T_o, max_sync, steps_left, t_s);
 }
 
 int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                             double a_out, double T_o, long *steps_left, double *t_s)
 {
-    return theorem3_within(c, m, w_out0, a_out, T_o, steps_left, t_s, 0);
+    return theorem3_within(c, m, w_out0, a_out, T_o, INFINITY, steps_left, t_s, 0);
+}
+
+int gearsym_theorem3_max_sync_within(const gearsym_constants *c, const gearsym_motor *m,
+                                     double w_out0, double a_out, double T_o,
+                                     double max_sync_time, long *steps_left, double *t_s)
+{
+    if (!(max_sync_time > 0.0)) { /* NAN too; +INFINITY: no limit */
+        if (t_s) {
+            *t_s = -1.0;
+        }
+        return GEARSYM_BAD_INPUT;
+    }
+    return theorem3_within(c, m, w_out0, a_out, T_o, max_sync_time, steps_left, t_s, 0);
 }
 
 int gearsym_theorem3_one_way_within(const gearsym_constants *c, const gearsym_motor *m,
                                     double w_out0, double a_out, double T_o, long *steps_left,
                                     double *t_s)
 {
-    return theorem3_within(c, m, w_out0, a_out, T_o, steps_left, t_s, 1);
+    return theorem3_within(c, m, w_out0, a_out, T_o, INFINITY, steps_left, t_s, 1);
 }
 
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,

@@ -142,10 +142,15 @@ int gearsym_theorem1(const gearsym_constants *c, const gearsym_motor *m, double 
  * down, T_max w_sync <= P_max, T_max keeps the off-going element braking), elsewhere the
  * time under the held-torque law, T_avail(w) lowered where the off-going friction element
  * would drive (Dormand-Prince with error control, as numeric/theorem3.py held_torque_batch):
- * GEARSYM_NOT_DECIDED where that integration spends GEARSYM_MAX_STEPS steps first;
- * GEARSYM_NO_VERDICT where the law held the motor at the off-going element's zero torque, did
- * not synchronise within n_max, and the shift fails early_on_coming_slows_held_input (an early
- * on-coming torque may do better). At most GEARSYM_THEOREM3_MAX_ITERATIONS iterations.
+ * GEARSYM_NOT_DECIDED where that integration spends GEARSYM_MAX_STEPS steps first.
+ * Where the law held the motor at the off-going element's zero torque, did not synchronise
+ * within n_max, and the shift fails early_on_coming_slows_held_input (an early on-coming
+ * torque may do better), the vertex law decides instead (numeric/vertex_law.py: the
+ * on-coming friction element free to slip, the largest w_in' over the admissible
+ * (T_m, T_A, T_B), integrated the same way; GEARSYM_NOT_APPLICABLE where somewhere no
+ * actuation is admissible); GEARSYM_NO_VERDICT where it does not apply (C5, C7 or C8 zero, or
+ * a tie-up of the two elements speeds the input). The two integrations share the step
+ * budget. At most GEARSYM_THEOREM3_MAX_ITERATIONS iterations.
  */
 int gearsym_theorem3(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                      double a_out, double T_o, double *t_s);
@@ -167,7 +172,8 @@ typedef struct {
     double alpha[4];    /* sign T_A at t = 0 along the phase: [0] + [1] w_out0 + ... */
     double gamma;       /* sign dT_A/dw_in */
     int held_slows;     /* early_on_coming_slows_held_input holds (else an infeasible
-                           outcome of the held law is GEARSYM_NO_VERDICT) */
+                           outcome of the held law is the vertex law's, or
+                           GEARSYM_NO_VERDICT) */
 } gearsym_theorem3_plan;
 
 int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
@@ -183,6 +189,14 @@ int gearsym_theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doub
  * NULL steps_left: GEARSYM_BAD_INPUT. */
 int gearsym_theorem3_within(const gearsym_constants *c, const gearsym_motor *m, double w_out0,
                             double a_out, double T_o, long *steps_left, double *t_s);
+/* gearsym_theorem3_within with a synchronisation slower than max_sync_time (s, > 0, or
+ * +INFINITY: none) infeasible (t_s still written): where the held-torque law synchronises
+ * too slowly at the off-going element's zero torque, the vertex law decides, as
+ * numeric/theorem3.py theorem3_batch(max_sync_time=...). max_sync_time NAN or <= 0:
+ * GEARSYM_BAD_INPUT. */
+int gearsym_theorem3_max_sync_within(const gearsym_constants *c, const gearsym_motor *m,
+                                     double w_out0, double a_out, double T_o,
+                                     double max_sync_time, long *steps_left, double *t_s);
 /* gearsym_theorem3_within for a shift whose on-coming element is one-way: it carries no
  * torque while it slips, so the early on-coming torque that makes the held law's infeasible
  * outcome GEARSYM_NO_VERDICT (early_on_coming_slows_held_input failing) does not exist, and
