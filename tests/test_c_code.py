@@ -10,6 +10,7 @@ of each kind.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import math
@@ -127,6 +128,11 @@ static int run_{stem}(const char *op, int shift)
     }} else if (strcmp(op, "3") == 0) {{
         printf("%d", gearsym_theorem3(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5], &a));
         put(a);
+    }} else if (strcmp(op, "S") == 0) {{
+        long steps = GEARSYM_MAX_STEPS;
+        printf("%d", gearsym_theorem3_max_sync_within(&c, &m, v[{n} + 3], v[{n} + 4], v[{n} + 5],
+                                                      v[{n} + 6], &steps, &a));
+        put(a);
     }} else if (strcmp(op, "A") == 0) {{
         put(gearsym_torque_available(&m, v[{n} + 3]));
     }} else {{
@@ -145,7 +151,8 @@ def harness_source(stems: list[str]) -> str:
         for i, s in enumerate(stems))
     return f"""/* Test harness for gearsym's generated C: requests on stdin, results on stdout.
  * A line: OP ARCH SHIFT [numbers]; OP is K (constants), 1 (Theorem 1), 3 (Theorem 3),
- * A (torque available), W (Lambert W: z branch) or D (default parameters). */
+ * S (Theorem 3 within a max_sync_time, in t_tr's place), A (torque available), W (Lambert
+ * W: z branch) or D (default parameters). */
 #include <stdio.h>
 #include <string.h>
 
@@ -400,8 +407,9 @@ def test_theorem1_paper_scenario_1_is_infeasible(harness):
 
 
 # ------------------------------------------------------------------ Theorem 3
-def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarray:
-    """The C result codes the Python batch implies."""
+def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict,
+                       max_sync_time: float | None = None) -> np.ndarray:
+    """The C result codes the Python batch implies (``b`` with ``max_sync_time``)."""
     cond = adapters.conditions(sh)
     k = np.asarray(b["coefficients"]["k"], dtype=float) * np.ones_like(b["t_s"])
     finite = np.isfinite(b["t_s"])
@@ -409,14 +417,18 @@ def _expected_theorem3(sh: types.Shift, motor: types.Motor, b: dict) -> np.ndarr
         want = np.where(b["drives"], NOT_APPLICABLE,
                         np.where(~finite, INFEASIBLE,
                                  np.where(b["w_peak"] > motor.w_max, INFEASIBLE, FEASIBLE)))
-        # gearsym_theorem3 assumes a friction on-coming element (the constants do not say)
-        helps = not cond[theorem3.HELD_PREMISE] > 0
-        faster = b["held_at_zero"] & ~b["drives"] & ~b["undecided"] & helps
-        want = np.where(faster & (want == INFEASIBLE), NO_VERDICT, want)
-        # the C has no vertex law (the on-coming element braking early) yet
-        want = np.where(b["early"], NO_VERDICT, want)
+        # where the vertex law did not decide (b from friction_on_coming's shift)
+        want = np.where(b["faster_possible"] & (want == INFEASIBLE), NO_VERDICT, want)
+        if max_sync_time is not None:
+            want = np.where((want == FEASIBLE) & (b["t_s"] > max_sync_time), INFEASIBLE, want)
     ok = cond["motor_drives_input_B_open"] > 0 and cond["early_on_coming_slows_input"] > 0
     return np.where(ok & (k >= 0), want, NO_VERDICT)
+
+
+def friction_on_coming(sh: types.Shift) -> types.Shift:
+    """The shift with its on-coming element a friction one: gearsym_theorem3 assumes it (the
+    constants do not say), so an early on-coming torque (and the vertex law) is possible."""
+    return dataclasses.replace(sh, on_kind="brake")
 
 
 def _theorem3_edges(motor: types.Motor, b: dict) -> np.ndarray:
@@ -452,6 +464,45 @@ def _log_abs_z(b: dict) -> np.ndarray:
 UNDERFLOW = -700.0
 
 
+def _theorem3_both(harness, stem: str, index: int, params: dict, motor: types.Motor,
+                   sh: types.Shift, sc: dict, max_sync_time: float | None, where: str):
+    """gearsym_theorem3 (or gearsym_theorem3_max_sync_within) on the scenarios ``sc`` against
+    theorem3_batch: the same code off the edges, t_s = -1 where Python has no root or no
+    verdict, the same t_s elsewhere. Returns (rc, t_s of the C, the batch, the codes it
+    implies, the edges skipped, where both times were compared)."""
+    n = len(sc["w_out0"])
+    op, tail = ("3", ()) if max_sync_time is None else ("S", (max_sync_time,))
+    reqs = [request(op, stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
+                    sc["T_o"][i], *tail) for i in range(n)]
+    got = np.array(run_harness(harness, reqs))
+    rc, t_c = got[:, 0].astype(int), got[:, 1]
+    b = theorem3.theorem3_batch(friction_on_coming(sh), motor, sc["w_out0"], sc["a_out"],
+                                sc["T_o"], max_sync_time)
+    want = _expected_theorem3(sh, motor, b, max_sync_time)
+    skip = _theorem3_edges(motor, b) | ((_log_abs_z(b) < UNDERFLOW) & (want != NO_VERDICT))
+    if max_sync_time is not None:
+        skip |= np.abs(np.nan_to_num(b["t_s"]) - max_sync_time) <= HELD_RTOL * max_sync_time
+    bad = np.flatnonzero((rc != want) & ~skip)
+    assert bad.size == 0, (
+        f"{where}: C rc {rc[bad[:5]]}, Python {want[bad[:5]]} at scenarios "
+        f"{bad[:5]}; t_s C {t_c[bad[:5]]}, Python {b['t_s'][bad[:5]]}")
+    # No root, or no verdict: the C writes t_s = -1.
+    none = (want == NO_VERDICT) | ~np.isfinite(b["t_s"])
+    assert np.all(t_c[none & ~skip] == -1.0), where
+    both = ~none & (rc != NO_VERDICT) & ~skip
+    # t_s = W(z)/k - c0/c1: the absolute error scales with the larger of the two terms.
+    with np.errstate(all="ignore"):
+        lam = _lambert(b["coefficients"])
+        q = np.abs(lam["c0"] / lam["c1"]) * np.ones(n)
+    err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
+    # integrated inertia phase (held torque, power limit, vertex law): two Dormand-Prince
+    tol = np.where(np.broadcast_to(b["closed_form"], err.shape), RTOL, HELD_RTOL)
+    worst = np.flatnonzero(both & ~(err <= tol))
+    assert worst.size == 0, (f"{where}: t_s C {t_c[worst]}, Python "
+                             f"{b['t_s'][worst]} (relative error {err[worst]})")
+    return rc, t_c, b, want, skip, both
+
+
 @pytest.mark.parametrize(("stem", "index", "name"), CASES, ids=CASE_IDS)
 def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
     compared, held, unproved = 0, 0, 0
@@ -464,31 +515,8 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
                    abs(cond["early_on_coming_slows_input"])) <= EDGE
         assert near or premise == (cond["motor_drives_input_B_open"] > 0
                                    and cond["early_on_coming_slows_input"] > 0), (stem, name)
-        reqs = [request("3", stem, index, params, motor, sc["w_out0"][i], sc["a_out"][i],
-                        sc["T_o"][i]) for i in range(SCENARIOS)]
-        got = np.array(run_harness(harness, reqs))
-        rc, t_c = got[:, 0].astype(int), got[:, 1]
-        b = theorem3.theorem3_batch(sh, motor, sc["w_out0"], sc["a_out"], sc["T_o"])
-        want = _expected_theorem3(sh, motor, b)
-        skip = _theorem3_edges(motor, b) | ((_log_abs_z(b) < UNDERFLOW) & (want != NO_VERDICT))
-        bad = np.flatnonzero((rc != want) & ~skip)
-        assert bad.size == 0, (
-            f"{stem} {name}: C rc {rc[bad[:5]]}, Python {want[bad[:5]]} at scenarios "
-            f"{bad[:5]}; t_s C {t_c[bad[:5]]}, Python {b['t_s'][bad[:5]]}")
-        # No root, or no verdict: the C writes t_s = -1.
-        none = (want == NO_VERDICT) | ~np.isfinite(b["t_s"])
-        assert np.all(t_c[none & ~skip] == -1.0)
-        both = ~none & (rc != NO_VERDICT) & ~skip
-        # t_s = W(z)/k - c0/c1: the absolute error scales with the larger of the two terms.
-        with np.errstate(all="ignore"):
-            lam = _lambert(b["coefficients"])
-            q = np.abs(lam["c0"] / lam["c1"]) * np.ones(SCENARIOS)
-        err = np.abs(t_c - b["t_s"]) / np.maximum(np.abs(b["t_s"]), np.nan_to_num(q))
-        # integrated inertia phase (held torque, power limit): the two Dormand-Prince
-        tol = np.where(np.broadcast_to(b["closed_form"], err.shape), RTOL, HELD_RTOL)
-        worst = np.flatnonzero(both & ~(err <= tol))
-        assert worst.size == 0, (f"{stem} {name}: t_s C {t_c[worst]}, Python "
-                                 f"{b['t_s'][worst]} (relative error {err[worst]})")
+        rc, t_c, b, want, skip, both = _theorem3_both(
+            harness, stem, index, params, motor, sh, sc, None, f"{stem} {name}")
         compared += int(both.sum())
         # synchronised over n_max where an early on-coming torque may do better: no t_s
         unproved += int(np.sum(b["held_at_zero"] & (want == NO_VERDICT) & ~skip))
@@ -498,6 +526,33 @@ def test_theorem3_matches_theorem3_batch(harness, stem, index, name):
         # fewer of the random power-limited scenarios synchronise than at T_max)
         assert compared + unproved >= 0.8 * SCENARIOS, (
             f"only {compared} synchronisation times compared")
+
+
+#: The dbt 2:1 maps (gearsym map dbt 2:1, 5-120 km/h x 24, --accel -2:3:26, --dtd 0:100:26)
+MAP_KMH = np.linspace(5.0, 120.0, 24)
+MAP_AXES = {"accel": np.linspace(-2.0, 3.0, 26), "dtd": np.linspace(0.0, 1.0, 26)}
+
+
+@pytest.mark.parametrize("max_sync_time", [None, 1.0], ids=["no-limit", "1s"])
+@pytest.mark.parametrize("axis", sorted(MAP_AXES))
+def test_theorem3_matches_theorem3_batch_on_the_dbt_maps(harness, axis, max_sync_time):
+    """On every cell of the dbt 2:1 maps (paper's motor and vehicle) the C verdict and t_s
+    are theorem3_batch's, the cells the vertex law decides (the on-coming brake free to slip
+    where the held law stops at the off-going zero torque and is too slow) included: many
+    of them, both feasible and infeasible."""
+    mod, veh = MODULES["dbt"], load_vehicle(None)
+    motor = types.Motor(veh.P_max, veh.T_max, veh.w_max)
+    sh = adapters.shift_of(mod, "2:1", dict(mod.PARAMETERS))
+    cells = [adapters.scenario(sh, veh, motor, kmh * units.KMH, **{axis: float(u)})
+             for kmh in MAP_KMH for u in MAP_AXES[axis]]
+    sc = {k: np.array([getattr(c, k) for c in cells]) for k in ("w_out0", "a_out", "T_o")}
+    rc, _, b, want, skip, both = _theorem3_both(
+        harness, "dbt", list(mod.SHIFTS).index("2:1"), dict(mod.PARAMETERS), motor, sh, sc,
+        max_sync_time, f"dbt 2:1 {axis} map, max_sync_time {max_sync_time}")
+    early = b["early"] & ~skip
+    assert np.sum(early & both) >= 30, int(np.sum(early & both))
+    assert np.sum(early & (rc == FEASIBLE)) >= 10 and np.sum(early & (rc == INFEASIBLE)) >= 10
+    assert np.sum(skip) <= 0.02 * len(rc), int(np.sum(skip))
 
 
 def first_root(c0: float, c1: float, c2: float, k: float, horizon: float = 100.0) -> float:
