@@ -378,6 +378,19 @@ static void one_round(int searches)
         tally(13, GEARSYM_THEOREM3_MAX_ITERATIONS,
               verdict_code(rc) && (valid || rc == GEARSYM_BAD_INPUT) && steps >= 0,
               "theorem3_within: a verdict from invalid input, or a budget overdrawn");
+        {   /* the same with a max_sync_time: > 0 (+INFINITY: none), else BAD_INPUT */
+            const double max_sync = maybe(uniform(0.1, 5.0), hostile_one_in);
+            steps = (long)(next_u64() % (2 * GEARSYM_MAX_STEPS));
+            gearsym_iterations = 0;
+            rc = gearsym_theorem3_max_sync_within(&c, &m, w_out0, a_out, T_o, max_sync, &steps,
+                                                  &t_s);
+            code(13, rc);
+            tally(13, GEARSYM_THEOREM3_MAX_ITERATIONS,
+                  verdict_code(rc) && ((valid && max_sync > 0.0) || rc == GEARSYM_BAD_INPUT) &&
+                      steps >= 0 && (rc != GEARSYM_FEASIBLE || t_s <= max_sync),
+                  "theorem3_max_sync_within: a verdict from invalid input, a budget overdrawn, "
+                  "or FEASIBLE slower than max_sync_time");
+        }
     }
 
     {   /* an architecture's constants_of at hostile parameters */
