@@ -215,11 +215,11 @@ class Case:
         self.one_way = (1 if self.sh.off_kind.startswith("one-way") else 0) | (
             2 if self.sh.on_kind.startswith("one-way") else 0)
 
-    def request(self, op: str, *tail: float) -> list:
+    def request(self, op: str, *tail: float, max_sync: float = math.inf) -> list:
         m, veh = self.motor, self.veh
         return [op, self.stem, self.index, *(self.topo[k] for k in self.mod.PARAMETERS),
                 m.P_max, m.T_max, m.w_max, *(getattr(veh, k) for k in VEHICLE),
-                self.theorem, self.one_way, 0.2, math.inf, *tail]
+                self.theorem, self.one_way, 0.2, max_sync, *tail]
 
     def check(self, kmh: float, accel: float | None = None, dtd: float | None = None):
         return gearsym.check(self.arch, self.shift, speed_kmh=kmh, accel=accel, dtd=dtd,
@@ -390,6 +390,27 @@ def test_verdict_is_checks(harness, arch, shift, speeds, params):
         if (rc == FEASIBLE) != w:
             assert feasible(k, x - 1e-6) != feasible(k, x + 1e-6), (k, x, rc, w)
     assert 0.02 < np.mean(want) < 0.98, np.mean(want)  # both verdicts exercised
+
+
+@pytest.mark.parametrize("n", [16, pytest.param(60, marks=pytest.mark.full)])
+def test_verdict_with_a_max_sync_time_is_checks_where_the_vertex_law_decides(harness, n):
+    """dbt 2:1 with max_sync_time 1 s: gearsym_shift_verdict against check's at n random
+    points (the first 16 of the 60 in make test: check's scalar vertex law is slow), many of
+    them decided by the vertex law (the held law stops at T_A = 0 and synchronises too late
+    or not at all), both ways."""
+    case = Case("dbt", "2:1", {})
+    rng = rng_for("verdict-max-sync", "dbt", "2:1")
+    kmh, dtd = rng.uniform(5.0, 120.0, 60)[:n], rng.uniform(0.02, 1.0, 60)[:n]  # powered
+    scs = [scenario(case.sh, case.veh, case.motor, k * KMH, dtd=d) for k, d in zip(kmh, dtd)]
+    got = run_harness(harness, [case.request("S", k * KMH, sc.a, 0.0, max_sync=1.0)
+                                for k, sc in zip(kmh, scs)])
+    vertex = []
+    for k, sc, (rc,) in zip(kmh, scs, got):
+        v = dispatch.check(case.sh, sc, case.motor, 0.2, max_sync_time=1.0)
+        assert (rc == FEASIBLE) == (v.feasible is True), (k, sc.a, rc, v.feasible, v.reason)
+        if "vertex law" in str(v.values.get("inertia_phase")):
+            vertex.append(v.feasible)
+    assert len(vertex) >= n / 2 and 3 <= sum(vertex) <= len(vertex) - 3, vertex
 
 
 @pytest.mark.parametrize(("arch", "shift", "speeds", "params"), CASE_PARAMS[::3],
