@@ -324,28 +324,33 @@ def test_pure_slip_matches_closed_form(arch):
 
 
 # ------------------------------------------------------------------ (4) stick to slip
+def gear_a_reaction(arch: str):
+    """The start, and A's reaction and the motor torque along the no-jerk trajectory in gear
+    A, both affine in t, from the reference model (M n a = f + (-slip_A) T_A)."""
+    sh, sc, y0 = start(arch)
+    ref = Ref(arch)
+    n = np.array([sh.consts["r_A"], 1.0])
+
+    def rhs(t):
+        w = sc.w_out0 + sc.a_out * t
+        q, dq = n * w, n * sc.a_out
+        return ref.M @ dq + ref.damp * q + np.array([0.0, sc.T_o / ref.F])
+
+    def reaction(t):  # rows: [1, -sA0] [T_m, T_A] = rhs0 ; [0, -sA1] = rhs1
+        return -rhs(t)[1] / ref.slip["A"][1]
+
+    def T_m(t):
+        return rhs(t)[0] + ref.slip["A"][0] * reaction(t)
+
+    return sh, sc, y0, reaction, T_m
+
+
 @pytest.mark.parametrize("arch", ["dct", "dbt"])
 def test_ramped_capacity_breaks_loose_at_the_analytic_time(arch):
     """A stuck on the no-jerk trajectory carries a reaction T_A(t) affine in t (from the
     reference model); its capacity ramps down linearly, and A must start slipping exactly
     where the two lines cross, in the direction of the reaction, with T_A = capacity."""
-    sh, sc, y0 = start(arch)
-    ref = Ref(arch)
-    n = np.array([sh.consts["r_A"], 1.0])
-
-    def reaction(t):  # solve M n a = f + (-slip_A) T_A  for (T_m, T_A) ... T_A only
-        w = sc.w_out0 + sc.a_out * t
-        q, dq = n * w, n * sc.a_out
-        rhs = ref.M @ dq + ref.damp * q + np.array([0.0, sc.T_o / ref.F])
-        # rows: [1, -sA0] [T_m, T_A] = rhs0 ; [0, -sA1] = rhs1
-        return -rhs[1] / ref.slip["A"][1]
-
-    def T_m(t):
-        w = sc.w_out0 + sc.a_out * t
-        q, dq = n * w, n * sc.a_out
-        rhs = ref.M @ dq + ref.damp * q + np.array([0.0, sc.T_o / ref.F])
-        return rhs[0] + ref.slip["A"][0] * reaction(t)
-
+    sh, sc, y0, reaction, T_m = gear_a_reaction(arch)
     T0, T1 = reaction(0.0), reaction(1.0)
     assert T0 == pytest.approx(sc.T_A0, rel=1e-9)
     c0, rate = 1.5 * abs(T0), 400.0
@@ -361,6 +366,23 @@ def test_ramped_capacity_breaks_loose_at_the_analytic_time(arch):
     assert np.all(np.sign(r.slip_A[after]) == np.sign(T0))
     assert np.allclose(np.abs(r.T_A[after]), [cap_A(t) for t in r.t[after]], rtol=1e-12)
     assert np.max(np.abs(r.jerk[after])) > 1.0  # losing the grip is felt
+
+
+@pytest.mark.parametrize("arch", ["dct", "dbt"])
+def test_a_capacity_falling_from_the_reaction_releases_at_once(arch):
+    """The capacity starts at A's reaction (the hand line's crossing is t = 0) and falls, as
+    where a witness lets the off-going element slip from the shift's first instant: A slips
+    from t = 0, not from the next restart of the integration (once it stayed stuck until
+    then, and the input lagged the plan by 0.03 rad/s), with T_A = capacity."""
+    sh, sc, y0, reaction, T_m = gear_a_reaction(arch)
+    T0 = reaction(0.0)
+    cap_A = lambda t: max(abs(T0) - 2000.0 * t, 0.0)  # noqa: E731
+    r = S.simulate(sh, VEH0, T_m, cap_A, 0.0, (0.0, 0.01), y0, breaks=[0.005])
+    first = r.switches[0]
+    assert (first.element, first.old, first.new) == ("A", "stuck", "slip+" if T0 > 0 else
+                                                     "slip-")
+    assert first.t == 0.0
+    assert np.allclose(np.abs(r.T_A), [cap_A(t) for t in r.t], rtol=1e-12, atol=1e-9)
 
 
 # ------------------------------------------------------------------ (5) one-way freewheel

@@ -162,20 +162,32 @@ def _initial_modes(model: Model, t0: float, y, stuck: set[str]) -> dict[str, str
     return modes
 
 
+#: s after a segment's start at which :func:`_settle` looks where a stuck element's reaction
+#: is heading (its event function starts at zero there, and no sign change is seen)
+LOOK_AHEAD = 1e-9
+
+
 def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
-    """Release stuck elements whose reaction is out of bounds at the start of a segment."""
+    """Release stuck elements whose reaction is out of bounds at the start of a segment, or
+    at its bound there and leaving it (a capacity that starts to fall below the reaction it
+    equals, as where the witness lets the off-going element slip from the shift's first
+    instant: the release event starts at zero, and would fire only at the next restart)."""
     modes = dict(modes)
+    ahead = min(t + LOOK_AHEAD, model.window[1])
     for e in "AB":
         if modes[e] != STUCK:
             continue
         T = model.reaction(e, t, y, modes)
+        T_next = model.reaction(e, ahead, y, modes)
         if model.one_way[e]:
-            if T < 0:
+            if T < 0 or (T <= 1e-12 and T_next < 0):
                 switches.append(Switch(float(t), e, STUCK, FREE, "reaction negative"))
                 modes[e] = FREE
         else:
             cap = model.cap(e, t)
-            if abs(T) > cap * (1 + 1e-12) + 1e-12:
+            tol = cap * 1e-12 + 1e-12
+            leaving = abs(T) >= cap - tol and abs(T_next) > model.cap(e, ahead) + tol
+            if abs(T) > cap + tol or leaving:
                 new = SLIP_POS if T > 0 else SLIP_NEG
                 switches.append(Switch(float(t), e, STUCK, new, "capacity exceeded"))
                 modes[e] = new
