@@ -52,6 +52,11 @@ WAIT_SPEED_MARGIN = 1e-3
 #: Theorem 3's release of the off-going element (``_release``) runs at this share of
 #: dTdt_max: the witness samples its straight ramp exactly, the margin is the replay's
 RELEASE_RATE = 0.99
+#: Theorem 3's approach onto gear-B speed (``_smooth_approach``) has this many samples at
+#: least: the replay interpolates the witness linearly, and the approach's Hermite bends the
+#: motor torque within a few ms (sampled at 1 ms, the replay's input ran 0.1-0.3 rad/s off
+#: the plan by the approach's end, and the on-coming element locked late)
+APPROACH_STEPS = 48
 
 
 @dataclass
@@ -151,8 +156,8 @@ class _Builder:
                            "T_B": np.broadcast_to(T_B, t.shape).astype(float)})
         self.t = float(t[-1]) if t.size else self.t
 
-    def grid(self, duration: float) -> np.ndarray:
-        n = max(2, int(round(duration / DT)) + 1)
+    def grid(self, duration: float, step: float = DT) -> np.ndarray:
+        n = max(2, int(round(duration / step)) + 1)
         return np.linspace(self.t, self.t + duration, n)[1:] if self.parts else np.linspace(
             self.t, self.t + duration, n)
 
@@ -184,10 +189,11 @@ class _Builder:
             sol = solve_phase(self.sh, self.sc, {**known, "T_A": T_A}, ("T_m", "T_B"))
             self.add("torque", t, known["w_in"], sol["T_m"], T_A, sol["T_B"])
 
-    def inertia_to(self, gear: str, duration: float, released: str):
+    def inertia_to(self, gear: str, duration: float, released: str, step: float = DT):
         """Bring the input smoothly to gear speed (Hermite blend, matching the start slope);
-        the released element carries 0 and the other is modulated for no jerk."""
-        t = self.grid(duration)
+        the released element carries 0 and the other is modulated for no jerk; sampled every
+        ``step`` s."""
+        t = self.grid(duration, step)
         r = self.sh.consts["r_A" if gear == "A" else "r_B"]
         last = self.parts[-1]
         t0, w0 = last["t"][-1], last["w_in"][-1]
@@ -590,15 +596,19 @@ def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.in
     """From ``gap`` below gear-B speed (the inertia phase's law just stopped there) onto it
     tangentially, so that the on-coming element locks without a step of its reaction: the
     cubic Hermite of :meth:`_Builder.inertia_to` from (-gap, rel) to (0, 0) relative to
-    gear-B speed stays below it (monotone) while rel * duration <= 3 gap (Fritsch-Carlson):
-    2 gap / rel, a longer one where the motor limit needs it only up to that bound. The
-    Hermite bends the input's speed at once, and the slipping element's torque (which follows
-    the motor's in a coupled model) moves as fast as 1 / gap^2: where it would move faster
-    than ``rate``, the law's phase is cut back to twice the gap (at its own samples), up to
-    8 times or to its first sample; the slowest approach where none keeps the rate."""
+    gear-B speed, a phase of its own (``approach``), stays below it (monotone) while
+    rel * duration <= 3 gap (Fritsch-Carlson): 2 gap / rel, a longer one where the motor
+    limit needs it only up to that bound, sampled at :data:`APPROACH_STEPS` steps at least
+    (the replay interpolates the witness's samples linearly, and the Hermite bends the motor
+    torque within a few ms). The Hermite bends the input's speed at once, and the slipping
+    element's torque (which follows the motor's in a coupled model) moves as fast as
+    1 / gap^2: where it would move faster than ``rate``, the law's phase is cut back to twice
+    the gap (at its own samples), up to 8 times or to its first sample; the slowest approach
+    where none keeps the rate."""
     law = b.parts[-1]
     free = "T_A" if released == "B" else "T_B"
-    rel_speed = law["w_in"] - b.sh.consts["r_B"] * b.w_out(law["t"])
+    r_B = b.sh.consts["r_B"]
+    rel_speed = law["w_in"] - r_B * b.w_out(law["t"])
     best = None  # (peak rate, the approach, the cut law phase)
     for k in range(9):
         below = np.flatnonzero(rel_speed <= -gap * 2**k * (1 - 1e-9))
@@ -607,11 +617,9 @@ def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.in
         b.parts[-1], b.t = cut, float(cut["t"][-1])
         here = -float(rel_speed[i])
         rel = (cut["w_in"][-1] - cut["w_in"][-2]) / (cut["t"][-1] - cut["t"][-2]) \
-            - b.sh.consts["r_B"] * b.sc.a_out
-        monotone = 3 * here / max(rel, 1e-9)
-        b.inertia_within_limits("B", released, min(5.0, max(4 * DT, 2 * monotone / 3)),
-                                longest=min(5.0, max(4 * DT, monotone)))
-        part = b.parts.pop()
+            - r_B * b.sc.a_out
+        monotone = min(5.0, 3 * here / max(rel, 1e-9))
+        part = _monotone_approach(b, released, monotone)
         steps = np.diff(np.concatenate((cut["t"][-1:], part["t"])))
         peak = float(np.max(np.abs(np.diff(np.concatenate((cut[free][-1:], part[free]))))
                             / steps))
@@ -622,6 +630,21 @@ def _smooth_approach(b: _Builder, gap: float, released: str, rate: float = np.in
     b.parts[-1] = best[2]
     b.parts.append(best[1])
     b.t = float(best[1]["t"][-1])
+
+
+def _monotone_approach(b: _Builder, released: str, monotone: float) -> dict:
+    """The approach of :func:`_smooth_approach` (popped from the builder, returned): the
+    Hermite onto gear-B speed over 2/3 of the ``monotone`` bound, or longer up to it where
+    the motor limit needs it."""
+    for share in (2 / 3, 5 / 6, 1.0):
+        duration = share * monotone
+        b.inertia_to("B", duration, released, step=min(DT, duration / APPROACH_STEPS))
+        part = b.parts.pop()
+        b.t = float(b.parts[-1]["t"][-1])
+        part["phase"][:] = "approach"
+        if np.all(np.abs(part["T_m"]) <= b.motor.T_avail(np.abs(part["w_in"])) + 1e-9):
+            break
+    return part
 
 
 def _below_limit(T_law, motor: Motor, w_cap: float):
