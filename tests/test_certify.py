@@ -243,23 +243,46 @@ def test_theorem3_releases_the_off_going_brake_within_its_rate():
 
 @pytest.mark.parametrize("source,shift,kmh,axis,x", [
     ("simpson", "2:1", 10.0, "dtd", 10.0), ("ravigneaux", "3:2", 10.0, "accel", 0.25),
-    ("zf8hp", "6:5", 10.0, "dtd", 70.0)])
+    ("zf8hp", "6:5", 10.0, "dtd", 70.0), ("zf8hp", "5:4", 10.0, "dtd", 10.0)])
 def test_a_short_synchronisation_does_not_overshoot_gear_b(source, shift, kmh, axis, x):
     """A short inertia phase (Simpson 2:1 at 10 km/h, 10 %: 80 ms): the input comes up to
     gear-B speed from below and never passes it (the on-coming brake's slip keeps its sign
     until it locks); gear B's ratio read from the witness itself, its last phase stuck in
     gear B. The approach's bend moves the off-going element's torque as fast as 1 / gap^2
     (Ravigneaux 3:2 at 10 km/h, 0.25 m/s^2: once 21 kN m/s; the 8HP's 6:5 at 10 km/h, 70 %,
-    a 10 ms inertia phase: 54 kN m/s); the judge checks its rate."""
+    a 10 ms inertia phase: 54 kN m/s); the judge checks its rate. The 8HP's 5:4 at 10 km/h,
+    10 % synchronises in 8 ms: its approach was once held to 4 ms, longer than the monotone
+    bound (1.4 ms), passed gear-B speed by 0.19 rad/s, was sampled at 1 ms, and the replay's
+    on-coming clutch locked 9 ms late (11.2 N m off)."""
     arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
     s = setup(arch, shift, kmh, **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
     w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
     smp = {k: np.array(v) for k, v in w["samples"].items()}
     w_in, w_out, ph = smp["motor_speed_rad_s"], smp["output_speed_rad_s"], smp["phase"]
     r_B = np.median(w_in[ph == "gear B"] / w_out[ph == "gear B"])
-    before = np.isin(ph, ("release", "inertia"))
+    before = np.isin(ph, ("release", "inertia", "approach"))
     assert np.max(w_in[before] - r_B * w_out[before]) <= 1e-6 * r_B * w_out[before].max()
     assert judge(arch, shift, kmh, axis, x) == []
+
+
+@pytest.mark.parametrize("shift,kmh,x", [("1:2", 50.0, 10.0), ("2:1", 30.0, 40.0)])
+def test_a_random_topology_locks_on_time(shift, kmh, x, tmp_path):
+    """Random topology 3 of tests/topogen.py: Theorem 2's upshift at 50 km/h, 10 % (the
+    motor's ramp ends 1.45 ms into the speed phase: evenly spaced witness samples dropped
+    that kink, the replay's input ran 0.24 rad/s below the plan and the on-coming brake
+    locked 2.8 ms early, 4.6 N m off) and Theorem 3's downshift at 30 km/h, 40 % (the
+    off-going brake slips from the first instant, its capacity falling from its reaction;
+    the simulation held it stuck until its next restart, 0.23 ms, and the input lagged by
+    0.03 rad/s): both certify, the on-coming element locking within 1 ms of the plan."""
+    arch = _topogen_file(tmp_path, 3)
+    assert judge(arch, shift, kmh, "dtd", x) == []
+    s = setup(arch, shift, kmh, dtd_percent=x)
+    w = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).witness
+    plan = next(p["start_s"] for p, q in zip(w["phases"][1:], w["phases"])
+                if p["modes"]["B"] == "stuck" and q["modes"]["B"] != "stuck")
+    res = certify.replay(s, w)
+    lock = [x.t for x in res.switches if x.element == "B" and x.new == "stuck"]
+    assert len(lock) == 1 and abs(lock[0] - plan) < 1e-3, (lock, plan)
 
 
 #: the dbt 2:1's braking downshift where gear 1 turns above n_max (90 km/h; a demand drawn)

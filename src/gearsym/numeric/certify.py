@@ -22,6 +22,8 @@ the use of every limit. :data:`TOLERANCES` and docs/certify.md say what passes a
 
 from __future__ import annotations
 
+import heapq
+
 import numpy as np
 
 from . import forward, simulate
@@ -32,6 +34,11 @@ from .types import DEFAULT_TRANSFER_TIME, Motor, Scenario, Shift
 #: Samples of a witness at most (the compact JSON); each phase gets at least MIN_PER_PHASE.
 MAX_SAMPLES = 300
 MIN_PER_PHASE = 6
+#: The share of the samples placed evenly over the shift; the rest go where the linear
+#: interpolation between them is worst (:func:`_select`), until within SAMPLE_TOL of the
+#: torque (or speed) scale
+SEED_SHARE = 2 / 3
+SAMPLE_TOL = 1e-6
 #: Relative slip below which an element counts as stuck in a phase (trajectory's own test).
 STUCK_TOL = 1e-6
 #: s over which a just-locked element's capacity rises to the holding margin in the replay.
@@ -76,25 +83,24 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
     """The witness (module docstring) of the trajectory ``tr`` of the scenario ``sc``: its
     gear-A lead-in dropped, time from the shift's start, each phase's start value
     extrapolated to the boundary (the trajectory samples a phase from one step after it),
-    at most ``max_samples`` samples, each phase's end kept."""
+    at most ``max_samples`` samples (:func:`_select`), each phase's end kept."""
     keep = tr.t >= PRE - 1e-12
     names = list(dict.fromkeys(tr.phase[keep]))
     total = float(tr.t[-1] - PRE)
     budget = max_samples - 2 * len(names)
-    phases, rows = [], {k: [] for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s",
-                                        "T_A_Nm", "T_B_Nm", "output_speed_rad_s",
-                                        "slip_A_rad_s", "slip_B_rad_s", "phase")}
     series = {"motor_torque_Nm": tr.T_m, "motor_speed_rad_s": tr.w_in, "T_A_Nm": tr.T_A,
               "T_B_Nm": tr.T_B}
     start = 0.0
+    parts = []  # per phase: name, start, end, modes, times, values, the even picks
     for name in names:
         if name == "gear A":  # the lead-in: the scenario's state is its last sample
             continue
         idx = np.flatnonzero(keep & (tr.phase == name))
         end = float(tr.t[idx[-1]] - PRE)
-        n = max(MIN_PER_PHASE, int(budget * (end - start) / total)) if total > 0 else 2
+        n = max(MIN_PER_PHASE, int(SEED_SHARE * budget * (end - start) / total)) \
+            if total > 0 else 2
         pick = np.unique(np.round(np.linspace(0, len(idx) - 1, min(n, len(idx)))).astype(int))
-        t = np.concatenate(([start], tr.t[idx[pick]] - PRE))
+        t = np.concatenate(([start], tr.t[idx] - PRE))
         vals = {}
         before = int(idx[0]) - 1  # the last sample of the phase before: the speed is continuous
         for key, y in series.items():
@@ -116,10 +122,27 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
                 # the motor torque, extrapolated along its limit (P_max / w), can overshoot
                 # the limit by the extrapolation's error; the construction never does
                 y0 = float(np.clip(y0, -tr.T_avail[before], tr.T_avail[before]))
-            vals[key] = np.concatenate(([y0], y_ph[pick]))
+            vals[key] = np.concatenate(([y0], y_ph))
+        pick = np.concatenate(([0], pick + 1))
         if tr.t[idx[0]] - PRE <= start + 1e-12:
             t = t[1:]
             vals = {k: v[1:] for k, v in vals.items()}
+            pick = pick[1:] - 1
+        parts.append((name, start, end, _phase_modes(tr, idx), t, vals, pick))
+        start = end
+    scale = {"motor_torque_Nm": tr.T_m, "T_A_Nm": tr.T_A, "T_B_Nm": tr.T_B}
+    torque = max(float(np.max(np.abs(np.concatenate(list(scale.values()))))), 1.0)
+    speed = max(float(np.max(np.abs(tr.w_in))), 1.0)
+    chosen = _select([(t, vals) for _, _, _, _, t, vals, _ in parts],
+                     [p[-1] for p in parts], max_samples,
+                     {"motor_torque_Nm": torque, "T_A_Nm": torque, "T_B_Nm": torque,
+                      "motor_speed_rad_s": speed})
+    phases, rows = [], {k: [] for k in ("t_s", "motor_torque_Nm", "motor_speed_rad_s",
+                                        "T_A_Nm", "T_B_Nm", "output_speed_rad_s",
+                                        "slip_A_rad_s", "slip_B_rad_s", "phase")}
+    for (name, start, end, modes, t, vals, _), sel in zip(parts, chosen):
+        t = t[sel]
+        vals = {k: v[sel] for k, v in vals.items()}
         w_out = sc.w_out0 + sc.a_out * t
         vals["output_speed_rad_s"] = w_out
         vals["slip_A_rad_s"] = sh.consts["k_A"] * (vals["motor_speed_rad_s"] - tr.r_A * w_out)
@@ -128,9 +151,7 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
             rows[key].extend(float(x) for x in v)
         rows["t_s"].extend(float(x) for x in t)
         rows["phase"].extend([name] * len(t))
-        phases.append({"name": name, "start_s": start, "end_s": end,
-                       "modes": _phase_modes(tr, idx)})
-        start = end
+        phases.append({"name": name, "start_s": start, "end_s": end, "modes": modes})
     power = np.abs(np.array(rows["motor_torque_Nm"]) * np.array(rows["motor_speed_rad_s"]))
     info = {k: v for k, v in tr.info.items() if isinstance(v, (int, float, str))}
     # where the construction itself breaks a limit or an element's law (the trajectory's own
@@ -142,6 +163,47 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
             "peak_motor_power_W": float(power.max()),
             "peak_motor_speed_rad_s": float(np.max(np.abs(rows["motor_speed_rad_s"]))),
             "shift_end_s": phases[-1]["start_s"]}
+
+
+def _select(parts: list[tuple[np.ndarray, dict]], seeds: list[np.ndarray], most: int,
+            scale: dict[str, float]) -> list[np.ndarray]:
+    """The samples of each phase the witness keeps: the ``seeds`` (evenly spaced, the first
+    and the last of each phase), then, one at a time up to ``most`` in all, the sample where
+    the linear interpolation between the kept ones is worst (the largest error of any series
+    over its ``scale``), until it is within :data:`SAMPLE_TOL` everywhere. The replay
+    interpolates the witness linearly: evenly spaced samples alone drop the kinks (the end
+    of a motor's ramp, the start of an approach), and the replay's speed ran up to 0.24 rad/s
+    off the plan across one."""
+    def worst(k: int, i: int, j: int) -> tuple[float, int]:
+        t, vals = parts[k]
+        if j - i < 2:
+            return 0.0, i
+        x = (t[i + 1:j] - t[i]) / max(t[j] - t[i], 1e-300)
+        err = np.zeros(j - i - 1)
+        for key, y in vals.items():
+            line = y[i] + x * (y[j] - y[i])
+            err = np.maximum(err, np.abs(y[i + 1:j] - line) / scale[key])
+        m = int(np.argmax(err))
+        return float(err[m]), i + 1 + m
+
+    chosen = [set(int(i) for i in s) | {len(p[0]) - 1} for p, s in zip(parts, seeds)]
+    heap = []
+    for k, sel in enumerate(chosen):
+        order = sorted(sel)
+        for i, j in zip(order[:-1], order[1:]):
+            e, m = worst(k, i, j)
+            if e > SAMPLE_TOL:
+                heapq.heappush(heap, (-e, k, i, j, m))
+    count = sum(len(c) for c in chosen)
+    while heap and count < most:
+        _, k, i, j, m = heapq.heappop(heap)
+        chosen[k].add(m)
+        count += 1
+        for a, b in ((i, m), (m, j)):
+            e, mm = worst(k, a, b)
+            if e > SAMPLE_TOL:
+                heapq.heappush(heap, (-e, k, a, b, mm))
+    return [np.array(sorted(c), dtype=int) for c in chosen]
 
 
 def witness(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
@@ -240,6 +302,17 @@ def windowed_jerk(t: np.ndarray, accel: np.ndarray, window: float = JERK_WINDOW)
     return float(np.max(np.abs(a[k:] - a[:-k])) / (k * 1e-3)) if len(a) > k else 0.0
 
 
+def lock_offset(w: dict, res) -> float | None:
+    """s, when the replay's on-coming element first locks after the witness plans it to
+    (negative: before; None where either never does): the open loop's timing at the
+    tangential lock (docs/certify.md, "Known failures", item 1)."""
+    modes = [p.get("modes", {}).get("B") for p in w["phases"]]
+    plan = next((p["start_s"] for p, m, before in zip(w["phases"][1:], modes[1:], modes)
+                 if m == "stuck" and before != "stuck"), None)
+    lock = next((x.t for x in res.switches if x.element == "B" and x.new == "stuck"), None)
+    return None if plan is None or lock is None else float(lock - plan)
+
+
 def figures(s: Setup, w: dict, res) -> dict:
     """The replay's figures (SI) and the use of every limit, as fractions of the maxima."""
     sc, motor, veh = s.scenario, s.motor, s.vehicle
@@ -273,6 +346,7 @@ def figures(s: Setup, w: dict, res) -> dict:
     # replay's speed the motor clips the excess itself, which the output checks then see
     w_plan = np.interp(res.t, t, smp["motor_speed_rad_s"])
     return {
+        "on_coming_lock_offset_s": lock_offset(w, res),
         "max_output_torque_deviation_Nm": float(np.max(np.abs(res.T_s - sc.T_o))),
         "output_torque_scale_Nm": torque_scale(s),
         "max_accel_deviation_mps2": float(np.max(np.abs(res.accel - sc.a))),

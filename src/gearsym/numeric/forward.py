@@ -42,8 +42,11 @@ def commands(tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None)
     def interp(y):
         return lambda t: float(np.interp(t, tr.t, y))
 
+    def capacity(y):  # np.interp's rounding between a zero and a tiny sample can be -1e-30
+        return lambda t: max(0.0, float(np.interp(t, tr.t, y)))
+
     breaks = [float(tr.t[i]) for i in range(1, len(tr.t)) if tr.phase[i] != tr.phase[i - 1]]
-    return interp(tr.T_m), interp(cap_A), interp(cap_B), breaks
+    return interp(tr.T_m), capacity(cap_A), capacity(cap_B), breaks
 
 
 def run(s: Setup, tr: Trajectory, stuck: tuple[np.ndarray, np.ndarray] | None = None,
