@@ -285,6 +285,15 @@ def test_a_random_topology_locks_on_time(shift, kmh, x, tmp_path):
     assert len(lock) == 1 and abs(lock[0] - plan) < 1e-3, (lock, plan)
 
 
+def test_a_one_way_brake_locking_at_zero_reaction_does_not_chatter():
+    """dbt-owc 2:1 at 10 km/h, 0.9375 m/s^2 (Theorem 3): the approach brings the on-coming
+    one-way brake to gear-B speed tangentially, so it locks at a reaction of zero (3 us
+    before the plan); the torque phase's extrapolated start once stepped the motor torque by
+    2.3e-4 N m, the reaction went to -6.7e-5 N m, and the brake was freed and locked again
+    at the same instant 10000 times. The replay runs through and certifies."""
+    assert judge("dbt-owc", "2:1", 10.0, "accel", 0.9375) == []
+
+
 #: the dbt 2:1's braking downshift where gear 1 turns above n_max (90 km/h; a demand drawn)
 #: and where a smooth inertia phase of 1 s breaks the motor's power limit (70 km/h, -50 %)
 BRAKING_DOWN = [(90.0, random.Random("16dbt-brake").choice((-80.0, -50.0, -20.0))),

@@ -381,7 +381,7 @@ def test_a_capacity_falling_from_the_reaction_releases_at_once(arch):
     first = r.switches[0]
     assert (first.element, first.old, first.new) == ("A", "stuck", "slip+" if T0 > 0 else
                                                      "slip-")
-    assert first.t == 0.0
+    assert first.t == pytest.approx(0.0, abs=1e-9)
     assert np.allclose(np.abs(r.T_A), [cap_A(t) for t in r.t], rtol=1e-12, atol=1e-9)
 
 

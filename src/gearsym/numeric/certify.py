@@ -39,6 +39,9 @@ MIN_PER_PHASE = 6
 #: torque (or speed) scale
 SEED_SHARE = 2 / 3
 SAMPLE_TOL = 1e-6
+#: A phase's extrapolated start motor torque within this share of T_avail of the previous
+#: phase's end is that end (the extrapolation's error, not a step of the construction)
+CONTINUOUS = 1e-5
 #: Relative slip below which an element counts as stuck in a phase (trajectory's own test).
 STUCK_TOL = 1e-6
 #: s over which a just-locked element's capacity rises to the holding margin in the replay.
@@ -122,6 +125,11 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
                 # the motor torque, extrapolated along its limit (P_max / w), can overshoot
                 # the limit by the extrapolation's error; the construction never does
                 y0 = float(np.clip(y0, -tr.T_avail[before], tr.T_avail[before]))
+                if abs(y0 - y[before]) <= CONTINUOUS * tr.T_avail[before]:
+                    # no step but the extrapolation's error (a torque phase after an
+                    # approach: 2.3e-4 N m, which freed a one-way brake just locked at zero
+                    # reaction): continuous, as the construction is
+                    y0 = float(y[before])
             vals[key] = np.concatenate(([y0], y_ph))
         pick = np.concatenate(([0], pick + 1))
         if tr.t[idx[0]] - PRE <= start + 1e-12:

@@ -17,14 +17,33 @@ from .result import SimResult, Switch, sample
 _OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
 
 
+#: A one-way element's reaction counts as negative below -ONE_WAY_TOL T_max (the element
+#: law's tolerance of the certificate, docs/certify.md): where the witness locks it
+#: tangentially, at a reaction of zero, the open loop's offset (down to -4e-6 N m) freed it
+#: and locked it again at the same instant, 10000 times
+ONE_WAY_TOL = 1e-6
+
+
+def _one_way_tol(model: Model) -> float:
+    return ONE_WAY_TOL * model.veh.T_max
+
+
+def _capacity_tol(cap: float) -> float:
+    """N m by which a stuck friction element's reaction may exceed its capacity (rounding)."""
+    return cap * 1e-12 + 1e-12
+
+
 def mode_events(model: Model, modes: dict[str, str]) -> list:
-    """Terminal events of ``modes``, each tagged with (element, what)."""
+    """Terminal events of ``modes``, each tagged with (element, what). A stuck element's
+    release events are the inequalities :func:`_settle` tests, tolerance included, so that
+    one starting at its bound (a capacity that falls from the reaction it equals) is seen
+    to cross it."""
     out = []
     for e in "AB":
         if modes[e] == STUCK:
             if model.one_way[e]:
-                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes),
-                                  -1, e, "release-"))
+                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes)
+                                  + _one_way_tol(model), -1, e, "release-"))
             else:
                 out.append(_event(
                     lambda t, y, e=e: _margin(model, e, t, y, modes, +1), -1, e, "release+"))
@@ -41,7 +60,7 @@ def _margin(model: Model, e, t, y, modes, sign):
     cap = model.cap(e, t)
     if math.isinf(cap):
         return 1.0
-    return cap - sign * model.reaction(e, t, y, modes)
+    return cap + _capacity_tol(cap) - sign * model.reaction(e, t, y, modes)
 
 
 def _event(fn, direction, element, what):
@@ -162,32 +181,20 @@ def _initial_modes(model: Model, t0: float, y, stuck: set[str]) -> dict[str, str
     return modes
 
 
-#: s after a segment's start at which :func:`_settle` looks where a stuck element's reaction
-#: is heading (its event function starts at zero there, and no sign change is seen)
-LOOK_AHEAD = 1e-9
-
-
 def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
-    """Release stuck elements whose reaction is out of bounds at the start of a segment, or
-    at its bound there and leaving it (a capacity that starts to fall below the reaction it
-    equals, as where the witness lets the off-going element slip from the shift's first
-    instant: the release event starts at zero, and would fire only at the next restart)."""
+    """Release stuck elements whose reaction is out of bounds at the start of a segment."""
     modes = dict(modes)
-    ahead = min(t + LOOK_AHEAD, model.window[1])
     for e in "AB":
         if modes[e] != STUCK:
             continue
         T = model.reaction(e, t, y, modes)
-        T_next = model.reaction(e, ahead, y, modes)
         if model.one_way[e]:
-            if T < 0 or (T <= 1e-12 and T_next < 0):
+            if T < -_one_way_tol(model):
                 switches.append(Switch(float(t), e, STUCK, FREE, "reaction negative"))
                 modes[e] = FREE
         else:
             cap = model.cap(e, t)
-            tol = cap * 1e-12 + 1e-12
-            leaving = abs(T) >= cap - tol and abs(T_next) > model.cap(e, ahead) + tol
-            if abs(T) > cap + tol or leaving:
+            if abs(T) > cap + _capacity_tol(cap):
                 new = SLIP_POS if T > 0 else SLIP_NEG
                 switches.append(Switch(float(t), e, STUCK, new, "capacity exceeded"))
                 modes[e] = new
@@ -213,7 +220,8 @@ def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
                              "(a tie-up, only at standstill): not modelled.")
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
-            new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
+            new, reason = (STUCK, "slip zero: stick") if T >= -_one_way_tol(model) else (
+                FREE, "slip zero: free")
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
         elif stalled and old in _OTHER:
