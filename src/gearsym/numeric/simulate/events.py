@@ -17,17 +17,6 @@ from .result import SimResult, Switch, sample
 _OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
 
 
-#: A one-way element's reaction counts as negative below -ONE_WAY_TOL T_max (the element
-#: law's tolerance of the certificate, docs/certify.md): where the witness locks it
-#: tangentially, at a reaction of zero, the open loop's offset (down to -4e-6 N m) freed it
-#: and locked it again at the same instant, 10000 times
-ONE_WAY_TOL = 1e-6
-
-
-def _one_way_tol(model: Model) -> float:
-    return ONE_WAY_TOL * model.veh.T_max
-
-
 def _capacity_tol(cap: float) -> float:
     """N m by which a stuck friction element's reaction may exceed its capacity (rounding)."""
     return cap * 1e-12 + 1e-12
@@ -42,8 +31,8 @@ def mode_events(model: Model, modes: dict[str, str]) -> list:
     for e in "AB":
         if modes[e] == STUCK:
             if model.one_way[e]:
-                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes)
-                                  + _one_way_tol(model), -1, e, "release-"))
+                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes),
+                                  -1, e, "release-"))
             else:
                 out.append(_event(
                     lambda t, y, e=e: _margin(model, e, t, y, modes, +1), -1, e, "release+"))
@@ -127,10 +116,12 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
     switches: list[Switch] = []
     t = t0
     n_switch = 0
+    held = None  # a one-way element locked by a stalled event, kept through _settle once
     while t < t_end:
         t_stop = next(b for b in cuts if b > t)
         model.window = (np.nextafter(t, t_stop), np.nextafter(t_stop, t))
-        modes = _settle(model, t, y, modes, switches)
+        modes = _settle(model, t, y, modes, switches, held)
+        held = None
         events = mode_events(model, modes)
         frozen = dict(modes)
         sol = solve_ivp(lambda tt, yy, fm=frozen: model.rhs(tt, yy, fm), (t, t_stop), y,
@@ -147,7 +138,10 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
         y = sol.y_events[i][0].copy()
         segments.append((t, te, sol.sol, frozen, model.window))
         element, what = events[i].tag
-        modes = _switch(model, te, y, modes, element, what, switches, stalled=te <= t)
+        stalled = te <= t
+        modes = _switch(model, te, y, modes, element, what, switches, stalled=stalled)
+        if stalled and model.one_way[element] and modes[element] == STUCK:
+            held = element
         n_switch += 1
         if n_switch > max_switches:
             raise RuntimeError(f"more than {max_switches} element switches (chattering?) "
@@ -181,15 +175,16 @@ def _initial_modes(model: Model, t0: float, y, stuck: set[str]) -> dict[str, str
     return modes
 
 
-def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
-    """Release stuck elements whose reaction is out of bounds at the start of a segment."""
+def _settle(model: Model, t, y, modes, switches, held: str | None = None) -> dict[str, str]:
+    """Release stuck elements whose reaction is out of bounds at the start of a segment (but
+    ``held``, a one-way element just locked by a stalled slip-zero event, :func:`_switch`)."""
     modes = dict(modes)
     for e in "AB":
-        if modes[e] != STUCK:
+        if modes[e] != STUCK or e == held:
             continue
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
-            if T < -_one_way_tol(model):
+            if T < 0:
                 switches.append(Switch(float(t), e, STUCK, FREE, "reaction negative"))
                 modes[e] = FREE
         else:
@@ -220,7 +215,11 @@ def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
                              "(a tie-up, only at standstill): not modelled.")
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
-            new, reason = (STUCK, "slip zero: stick") if T >= -_one_way_tol(model) else (
+            # stalled: the integrator's first step brought the free slip back to zero at
+            # once (it cannot pass it), so the element holds, its reaction a rounding below
+            # zero (the witness locks it tangentially, at a reaction of zero: freed by
+            # that sign, it stalled here 10000 times)
+            new, reason = (STUCK, "slip zero: stick") if T >= 0 or stalled else (
                 FREE, "slip zero: free")
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
