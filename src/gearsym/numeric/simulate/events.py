@@ -19,8 +19,16 @@ _OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
 HELD = "slip zero: both directions return, stick"
 
 
+def _capacity_tol(cap: float) -> float:
+    """N m by which a stuck friction element's reaction may exceed its capacity (rounding)."""
+    return cap * 1e-12 + 1e-12
+
+
 def mode_events(model: Model, modes: dict[str, str]) -> list:
-    """Terminal events of ``modes``, each tagged with (element, what)."""
+    """Terminal events of ``modes``, each tagged with (element, what). A stuck element's
+    release events are the inequalities :func:`_settle` tests, tolerance included, so that
+    one starting at its bound (a capacity that falls from the reaction it equals) is seen
+    to cross it."""
     out = []
     for e in "AB":
         if modes[e] == STUCK:
@@ -43,7 +51,7 @@ def _margin(model: Model, e, t, y, modes, sign):
     cap = model.cap(e, t)
     if math.isinf(cap):
         return 1.0
-    return cap - sign * model.reaction(e, t, y, modes)
+    return cap + _capacity_tol(cap) - sign * model.reaction(e, t, y, modes)
 
 
 def _event(fn, direction, element, what):
@@ -110,10 +118,12 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
     switches: list[Switch] = []
     t = t0
     n_switch = 0
+    held = None  # a one-way element locked by a stalled event, kept through _settle once
     while t < t_end:
         t_stop = next(b for b in cuts if b > t)
         model.window = (np.nextafter(t, t_stop), np.nextafter(t_stop, t))
-        modes = _settle(model, t, y, modes, switches)
+        modes = _settle(model, t, y, modes, switches, held)
+        held = None
         events = mode_events(model, modes)
         frozen = dict(modes)
         sol = solve_ivp(lambda tt, yy, fm=frozen: model.rhs(tt, yy, fm), (t, t_stop), y,
@@ -130,7 +140,10 @@ def simulate(sh: Shift, vehicle: Vehicle, motor_torque: Input, capacity_A: Input
         y = sol.y_events[i][0].copy()
         segments.append((t, te, sol.sol, frozen, model.window))
         element, what = events[i].tag
-        modes = _switch(model, te, y, modes, element, what, switches, stalled=te <= t)
+        stalled = te <= t
+        modes = _switch(model, te, y, modes, element, what, switches, stalled=stalled)
+        if stalled and model.one_way[element] and modes[element] == STUCK:
+            held = element
         n_switch += 1
         if n_switch > max_switches:
             raise RuntimeError(f"more than {max_switches} element switches (chattering?) "
@@ -164,11 +177,12 @@ def _initial_modes(model: Model, t0: float, y, stuck: set[str]) -> dict[str, str
     return modes
 
 
-def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
-    """Release stuck elements whose reaction is out of bounds at the start of a segment."""
+def _settle(model: Model, t, y, modes, switches, held: str | None = None) -> dict[str, str]:
+    """Release stuck elements whose reaction is out of bounds at the start of a segment (but
+    ``held``, a one-way element just locked by a stalled slip-zero event, :func:`_switch`)."""
     modes = dict(modes)
     for e in "AB":
-        if modes[e] != STUCK or _held_here(switches, t, e):
+        if modes[e] != STUCK or e == held or _held_here(switches, t, e):
             continue
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
@@ -177,7 +191,7 @@ def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
                 modes[e] = FREE
         else:
             cap = model.cap(e, t)
-            if abs(T) > cap * (1 + 1e-12) + 1e-12:
+            if abs(T) > cap + _capacity_tol(cap):
                 new = SLIP_POS if T > 0 else SLIP_NEG
                 switches.append(Switch(float(t), e, STUCK, new, "capacity exceeded"))
                 modes[e] = new
@@ -203,12 +217,15 @@ def _switch(model: Model, t, y, modes, e, what, switches, stalled: bool = False
                              "(a tie-up, only at standstill): not modelled.")
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
-            new, reason = (STUCK, "slip zero: stick") if T >= 0 else (FREE, "slip zero: free")
-            if new == FREE and stalled and _just_reversed(switches, t, e, FREE):
-                # released here at a reaction a rounding below 0, and free its slip at once
-                # goes the way it cannot: it holds, at a reaction of about 0 (random
-                # topology 4's 3:1, 30 km/h, 40 %: its one-way clutch at the torque phase)
-                new, reason = STUCK, HELD
+            # stalled: the integrator's first step brought the free slip back to zero at
+            # once (it cannot pass it), so the element holds, its reaction a rounding below
+            # zero (the witness locks it tangentially, at a reaction of zero: freed by
+            # that sign, it stalled here 10000 times; random topology 4's 3:1, 30 km/h,
+            # 40 %: its one-way clutch at the torque phase, released and at once back)
+            if T >= 0:
+                new, reason = STUCK, "slip zero: stick"
+            else:
+                new, reason = (STUCK, HELD) if stalled else (FREE, "slip zero: free")
         elif abs(T) <= model.cap(e, t) * (1 + 1e-12):
             new, reason = STUCK, "slip zero: stick"
         elif stalled and old in _OTHER and _just_reversed(switches, t, e, old):
