@@ -602,6 +602,36 @@ static double held_rhs_of(const void *law, double t, double w)
 
 #define GEARSYM_HELD_SPENT (-2) /* held_torque_sync: the step budget spent */
 
+/* The cubic Hermite interpolant of a step at fraction s (numeric/ode.py hermite). */
+static double hermite_at(double y0, double d0, double y1, double d1, double h, double s)
+{
+    const double s2 = s * s, s3 = s2 * s;
+    return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0 + (-2 * s3 + 3 * s2) * y1
+           + (s3 - s2) * h * d1;
+}
+
+/* The fraction in (0, 1) where the step's Hermite cubic has its interior maximum, or 0 if it
+ * has none: y(s) = a s^3 + b s^2 + c s + y0, y' = 3a s^2 + 2b s + c. */
+static double hermite_top(double y0, double d0, double y1, double d1, double h)
+{
+    const double c = h * d0, a = 2 * y0 + c - 2 * y1 + h * d1;
+    const double b = -3 * y0 - 2 * c + 3 * y1 - h * d1, disc = b * b - 3 * a * c;
+    double q, r[2];
+    int i;
+    if (!(disc >= 0.0)) {
+        return 0.0;
+    }
+    q = -(b + (b < 0.0 ? -sqrt(disc) : sqrt(disc)));
+    r[0] = a != 0.0 ? q / (3 * a) : -1.0;
+    r[1] = q != 0.0 ? c / q : -1.0;
+    for (i = 0; i < 2; ++i) { /* the maximum: y'' = 6a s + 2b < 0 */
+        if (r[i] > 0.0 && r[i] < 1.0 && 6 * a * r[i] + 2 * b < 0.0) {
+            return r[i];
+        }
+    }
+    return 0.0;
+}
+
 /* Dormand-Prince 5(4) with error control from gear-A speed until gear-B speed (the method,
  * tolerances and step rule of numeric/theorem3.py held_torque_batch: gearsym_dopri_step,
  * gearsym_next_step), the crossing located on the accepted step by Newton on its cubic
@@ -666,6 +696,21 @@ static int held_torque_sync(const gearsym_constants *c, const gearsym_motor *m, 
         }
         gap0 = w - c->r_B * (w_out0 + a_out * t);
         gap1 = w1 - c->r_B * (w_out0 + a_out * (t + hh));
+        if (gap0 < 0.0 && gap1 < 0.0) {
+            /* a gap that touches zero and turns back inside the step synchronises too
+             * (numeric/ode.py first_zero): the step ends at the cubic's top */
+            const double top = hermite_top(gap0, d - c->r_B * a_out, gap1,
+                                           d1 - c->r_B * a_out, hh);
+            if (top > 0.0) {
+                gap1 = hermite_at(gap0, d - c->r_B * a_out, gap1, d1 - c->r_B * a_out, hh,
+                                  top);
+                if (gap1 >= 0.0) {
+                    hh *= top;
+                    w1 = gap1 + c->r_B * (w_out0 + a_out * (t + hh));
+                    d1 = held_rhs(&L, t + hh, w1);
+                }
+            }
+        }
         if (gap0 < 0.0 && gap1 >= 0.0) { /* Newton on the Hermite cubic of the gap */
             const double s = gearsym_hermite_zero(gap0, d - c->r_B * a_out, gap1,
                                                   d1 - c->r_B * a_out, hh);
@@ -726,7 +771,7 @@ int gearsym_theorem3_prepare(const gearsym_constants *c, const gearsym_motor *m,
         p->f[j][3] = r[5];
     }
     p->k = s[GEARSYM_SYNC_COEFFICIENTS_AFFINE_K];
-    if (!(p->k >= 0.0)) {
+    if (!isfinite(p->k)) {
         p->status = GEARSYM_NO_VERDICT;
     }
     /* sign * T_A = alpha + beta t + gamma f(t) along the inertia phase (brakes_along) */
@@ -764,17 +809,20 @@ static int theorem3_planned(const gearsym_theorem3_plan *p, double w_out0, doubl
         f[j] = p->f[j][0] + p->f[j][1] * w_out0 + p->f[j][2] * a_out + p->f[j][3] * T_o;
     }
     f[3] = p->k;
-    best = gearsym_sync_time(f[0], f[1], f[2], f[3]);
-    if (best <= 0.0) {
-        return GEARSYM_INFEASIBLE;
+    best = w_sync = w_peak = -1.0;
+    if (p->k >= 0.0) { /* the closed form is for k >= 0; k < 0 is integrated */
+        best = gearsym_sync_time(f[0], f[1], f[2], f[3]);
+        if (best <= 0.0) {
+            return GEARSYM_INFEASIBLE;
+        }
+        w_sync = p->c->r_B * (w_out0 + a_out * best);
+        w_peak = w_sync;
     }
-    w_sync = p->c->r_B * (w_out0 + a_out * best);
-    w_peak = w_sync;
     /* The closed form decides where its premises hold along it (theorem3_batch's
      * closed_form): the output does not slow down (so the motor stays below w_sync), the
      * motor stays torque limited, and T_max keeps the off-going element braking. Elsewhere
      * the largest admissible torque (the held-torque law, T_avail(w)) is integrated. */
-    if (!(a_out >= 0.0 && p->m.T_max * w_sync <= p->m.P_max &&
+    if (!(p->k >= 0.0 && a_out >= 0.0 && p->m.T_max * w_sync <= p->m.P_max &&
           brakes_along(p, f, w_out0, a_out, T_o, best))) {
         int held, at_zero;
         best = -1.0; /* written only where the input synchronises */

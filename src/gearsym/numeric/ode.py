@@ -65,3 +65,35 @@ def cross(y0, d0, y1, d1, h, x):
                   + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1)
             s = np.clip(np.where(np.abs(dy) > 0, s - y / dy, s), 0.0, 1.0)
     return s
+
+
+def first_zero(y0, d0, y1, d1, h):
+    """Fraction of the step where the Hermite interpolant of y (y0 < 0) first reaches 0; nan
+    where it stays below 0 on the step. Unlike :func:`cross` it also finds a y that touches
+    0 and turns back inside the step (y1 < 0): the cubic is cut at its stationary points
+    into monotone pieces and the first piece that rises through 0 is bisected."""
+    c = h * d0
+    a = 2 * y0 + c - 2 * y1 + h * d1  # y(s) = a s^3 + b s^2 + c s + y0
+    b = -3 * y0 - 2 * c + 3 * y1 - h * d1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(b * b - 3 * a * c, 0.0))
+        q = -(b + np.copysign(root, b))  # y'(s) = 3a s^2 + 2b s + c = 0, without cancellation
+        real = b * b - 3 * a * c >= 0
+        stat = [np.where(real & (r > 0) & (r < 1), r, 1.0) for r in (q / (3 * a), c / q)]
+    pts = [np.zeros_like(y0), np.minimum(*stat), np.maximum(*stat), np.ones_like(y0)]
+    vals = [hermite(y0, d0, y1, d1, h, s) for s in pts]
+    lo, hi = np.full(y0.shape, np.nan), np.full(y0.shape, np.nan)
+    for i in (2, 1, 0):  # the first piece that rises through zero wins
+        up = (vals[i] < 0) & (vals[i + 1] >= 0)
+        lo, hi = np.where(up, pts[i], lo), np.where(up, pts[i + 1], hi)
+    found = np.flatnonzero(np.isfinite(lo))
+    s = np.full(y0.shape, np.nan)
+    if len(found):
+        lo, hi = lo[found], hi[found]
+        args = [v[found] if np.ndim(v) else v for v in (y0, d0, y1, d1, h)]
+        for _ in range(50):  # monotone on [lo, hi]: bisection to ~1e-15 of the step
+            mid = (lo + hi) / 2
+            below = hermite(*args, mid) < 0
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        s[found] = hi
+    return s

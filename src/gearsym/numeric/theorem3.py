@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 from ..generated import cform
 from ..runtime import sync_residual, sync_time
 from .adapters import affine, call, conditions, failed_conditions, no_verdict
-from .ode import cross, dopri, hermite, next_step
+from .ode import dopri, first_zero, hermite, next_step
 from .types import Motor, Scenario, Shift, Verdict
 from .vertex_law import applies as vertex_applies
 from .vertex_law import pick, vertex_law
@@ -135,6 +135,8 @@ def theorem3_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
         w_closed = r_B * (flat[0] + flat[1] * t_closed)
         torque_limited = ~synced | ((flat[1] >= 0) & (motor.T_max * w_closed <= motor.P_max))
     closed = ~synced | (admissible & torque_limited)
+    if p["k"] < 0:  # sync_time's closed form is for k >= 0: integrate (docs/theorem3.md)
+        closed[:] = False
     t_s, w_peak = t_closed.copy(), w_closed.copy()
     held, drives = np.full(n, np.nan), np.zeros(n, dtype=bool)
     undecided, at_zero = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
@@ -559,27 +561,27 @@ def held_torque_batch(sh: Shift, motor: Motor, w_out0, a_out, T_o,
             acc &= ~halve
             # The crossing is located on the step's cubic interpolant: a long step across it
             # is cut to end just past it, so the interpolant is as accurate as at short steps.
+            # A crossing that touches gear-B speed and turns back inside the step counts too
+            # (a near-tangent synchronisation): its first zero on the cubic (first_zero).
+            ra = r_B * a_out[live]
             gap0 = ww - r_B * (w_out0[live] + a_out[live] * tt)
             gap1 = w_new - r_B * (w_out0[live] + a_out[live] * (tt + hh))
-            long_ = acc & (gap0 < 0) & (gap1 >= 0) & (hh > HELD_SYNC_STEP)
+            s = np.full(len(live), np.nan)
+            s[acc] = first_zero(gap0[acc], dd[acc] - ra[acc], gap1[acc], d_new[acc] - ra[acc],
+                                hh[acc])
+            long_ = np.isfinite(s) & (hh > HELD_SYNC_STEP)
             if long_.any():
-                s = cross(gap0[long_], dd[long_] - r_B * a_out[live[long_]], gap1[long_],
-                          d_new[long_] - r_B * a_out[live[long_]], hh[long_], 0.0)
-                h[live[long_]] = np.minimum(hh[long_] / 2, s * hh[long_] + HELD_SYNC_STEP / 2)
+                h[live[long_]] = np.minimum(hh[long_] / 2, s[long_] * hh[long_]
+                                            + HELD_SYNC_STEP / 2)
                 acc &= ~long_
             code[live[acc]] = code_new[acc]
             live, tt, ww, dd, hh = live[acc], tt[acc], ww[acc], dd[acc], hh[acc]
-            w_new, d_new = w_new[acc], d_new[acc]
+            w_new, d_new, s, ra, gap1 = w_new[acc], d_new[acc], s[acc], ra[acc], gap1[acc]
             t_new = tt + hh
-            ra = r_B * a_out[live]
-            gap0 = ww - r_B * (w_out0[live] + a_out[live] * tt)
-            gap1 = w_new - r_B * (w_out0[live] + a_out[live] * t_new)
-            synced = (gap0 < 0) & (gap1 >= 0)
+            synced = np.isfinite(s)
             t_end, w_end = t_new.copy(), w_new.copy()  # where the step's state is checked
             if synced.any():
-                s = cross(gap0[synced], dd[synced] - ra[synced], gap1[synced],
-                          d_new[synced] - ra[synced], hh[synced], 0.0)
-                t_s[live[synced]] = t_end[synced] = tt[synced] + s * hh[synced]
+                t_s[live[synced]] = t_end[synced] = tt[synced] + s[synced] * hh[synced]
                 w_end[synced] = r_B * (w_out0[live[synced]] + a_out[live[synced]]
                                        * t_end[synced])
             b, sc, z = brake(live, t_end, w_end)
