@@ -67,33 +67,35 @@ def cross(y0, d0, y1, d1, h, x):
     return s
 
 
+
 def first_zero(y0, d0, y1, d1, h):
     """Fraction of the step where the Hermite interpolant of y (y0 < 0) first reaches 0; nan
-    where it stays below 0 on the step. Unlike :func:`cross` it also finds a y that touches
-    0 and turns back inside the step (y1 < 0): the cubic is cut at its stationary points
-    into monotone pieces and the first piece that rises through 0 is bisected."""
-    c = h * d0
-    a = 2 * y0 + c - 2 * y1 + h * d1  # y(s) = a s^3 + b s^2 + c s + y0
-    b = -3 * y0 - 2 * c + 3 * y1 - h * d1
+    where it stays below 0 on the step. Where y1 >= 0 it is :func:`cross`'s; unlike that it
+    also finds a y that touches 0 and turns back inside the step (y1 < 0, a near-tangent
+    crossing): where the cubic's interior maximum is >= 0, the zero before it, by bisection
+    (one zero there: y rises through it once)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        root = np.sqrt(np.maximum(b * b - 3 * a * c, 0.0))
-        q = -(b + np.copysign(root, b))  # y'(s) = 3a s^2 + 2b s + c = 0, without cancellation
-        real = b * b - 3 * a * c >= 0
-        stat = [np.where(real & (r > 0) & (r < 1), r, 1.0) for r in (q / (3 * a), c / q)]
-    pts = [np.zeros_like(y0), np.minimum(*stat), np.maximum(*stat), np.ones_like(y0)]
-    vals = [hermite(y0, d0, y1, d1, h, s) for s in pts]
-    lo, hi = np.full(y0.shape, np.nan), np.full(y0.shape, np.nan)
-    for i in (2, 1, 0):  # the first piece that rises through zero wins
-        up = (vals[i] < 0) & (vals[i + 1] >= 0)
-        lo, hi = np.where(up, pts[i], lo), np.where(up, pts[i + 1], hi)
-    found = np.flatnonzero(np.isfinite(lo))
-    s = np.full(y0.shape, np.nan)
-    if len(found):
-        lo, hi = lo[found], hi[found]
-        args = [v[found] if np.ndim(v) else v for v in (y0, d0, y1, d1, h)]
-        for _ in range(50):  # monotone on [lo, hi]: bisection to ~1e-15 of the step
+        s = np.where(y1 >= 0, cross(y0, d0, y1, d1, h, 0.0), np.nan)
+        back = np.flatnonzero(y1 < 0)
+        if not len(back):
+            return s
+        y0b, d0b, y1b, d1b = y0[back], d0[back], y1[back], d1[back]
+        hb = h[back] if np.ndim(h) else h
+        c = hb * d0b
+        a = 2 * y0b + c - 2 * y1b + hb * d1b  # y(s) = a s^3 + b s^2 + c s + y0
+        b = -3 * y0b - 2 * c + 3 * y1b - hb * d1b
+        disc = b * b - 3 * a * c  # y'(s) = 3a s^2 + 2b s + c, its roots without cancellation
+        q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))
+        top = np.full(len(back), np.nan)
+        for r in (q / (3 * a), c / q):
+            top = np.where((disc >= 0) & (r > 0) & (r < 1) & (6 * a * r + 2 * b < 0), r, top)
+        hit = np.flatnonzero(hermite(y0b, d0b, y1b, d1b, hb, top) >= 0)  # nan: False
+    if len(hit):
+        args = [v[hit] if np.ndim(v) else v for v in (y0b, d0b, y1b, d1b, hb)]
+        lo, hi = np.zeros(len(hit)), top[hit]
+        for _ in range(50):  # to ~1e-15 of the step
             mid = (lo + hi) / 2
             below = hermite(*args, mid) < 0
             lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-        s[found] = hi
+        s[back[hit]] = hi
     return s
