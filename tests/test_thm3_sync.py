@@ -148,3 +148,18 @@ def test_sync_time_check_map_and_c_agree_with_the_reference(derived, c_harness, 
     c = [int(r[0]) for r in run_harness(c_harness, requests)]
     want_c = [NO_VERDICT if np.isnan(x) else int(x) for x in m.feasible[0]]
     assert c == want_c
+
+
+def test_a_witness_under_max_sync_time_synchronises_within_it():
+    """dbt 2:1 at 30 km/h, 0 m/s^2: the held-torque law synchronises after about 5 s, the
+    vertex law (the on-coming element braking early) in about 0.33 s; with
+    --max-sync-time 4.5 the verdict is the vertex law's, and so must be its witness: its
+    on-coming element sticks (its slip, motor speed minus gear-B speed, zero) before 4.5 s."""
+    v = gearsym.check("dbt", "2:1", speed_kmh=30.0, accel=0.0, max_sync_time=4.5)
+    assert v.feasible is True
+    w = v.witness
+    s = w["samples"]
+    stuck = [p["start_s"] for p in w["phases"] if p["modes"]["B"] == "stuck"]
+    assert stuck and stuck[0] <= 4.5
+    i = int(np.searchsorted(s["t_s"], stuck[0]))
+    assert abs(s["slip_B_rad_s"][i]) <= 1e-6 * s["motor_speed_rad_s"][i]

@@ -145,10 +145,12 @@ def from_trajectory(sh: Shift, sc: Scenario, tr: Trajectory,
 
 
 def witness(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
-            dTdt_max: float = 20000.0, transfer_profile: str = "rate-limited") -> dict:
+            dTdt_max: float = 20000.0, transfer_profile: str = "rate-limited",
+            max_sync_time: float | None = None) -> dict:
     """The witness of a feasible verdict of :func:`gearsym.numeric.check.check` with the same
     arguments: the construction of the deciding theorem's proof, compacted."""
-    tr = for_setup(sh, sc, motor, t_tr, dTdt_max, transfer_profile=transfer_profile)
+    tr = for_setup(sh, sc, motor, t_tr, dTdt_max, transfer_profile=transfer_profile,
+                   max_sync_time=max_sync_time)
     return from_trajectory(sh, sc, tr)
 
 

@@ -65,7 +65,8 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
         "wheel_load_Nm": sc.T_o, "road_load_Nm": sc.T_v, "motor_speed_rad_s": w_in0,
         "motor_torque_Nm": sc.T_m0, "motor_torque_available_Nm": motor.T_avail(w_in0)}}
     if v.feasible:  # the witness, built only when asked for (map never is)
-        v.witness_builder = _witness_builder(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
+        v.witness_builder = _witness_builder(sh, sc, motor, t_tr, dTdt_max, transfer_profile,
+                                             max_sync_time)
     reached = "the braking shift (scenario 3)" if which == "regen" else f"Theorem {which}"
     locks = {g: bool(x) for g, x in one_way_locks(sh, sc.w_out0, sc.a_out).items()}
     if locks["A"] or locks["B"]:
@@ -94,11 +95,11 @@ def check(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_
 
 
 def _witness_builder(sh: Shift, sc: Scenario, motor: Motor, t_tr: float, dTdt_max: float,
-                     transfer_profile: str):
+                     transfer_profile: str, max_sync_time: float | None = None):
     def build() -> dict:
         from .certify import witness
 
-        return witness(sh, sc, motor, t_tr, dTdt_max, transfer_profile)
+        return witness(sh, sc, motor, t_tr, dTdt_max, transfer_profile, max_sync_time)
     return build
 
 

@@ -464,18 +464,21 @@ def rate_limited_path(m, t1: float, w1: float, steps: int = 200):
 
 def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
                        dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "T07",
-                       caption: str = "", smooth_end: bool = False) -> Trajectory:
+                       caption: str = "", smooth_end: bool = False,
+                       max_sync_time: float | None = None) -> Trajectory:
     """Theorem 3's strategy (Fig. T07): inertia phase under Theorem 3's motor torque law
     (:func:`gearsym.numeric.theorem3.held_torque_law`: the torque limit, held where the
     off-going friction element would otherwise drive) until the input synchronises with
-    gear B, then the torque phase at gear-B speed."""
+    gear B, then the torque phase at gear-B speed; the vertex law's where the verdict with
+    ``max_sync_time`` is (:func:`uses_vertex_law`)."""
     if sc.w_out0 == 0 and sc.a_out == 0:  # standstill: gear-A speed is gear-B speed, 0
         raise GearsymError(
             f"{sh.arch} {sh.name} at standstill (speed 0, acceleration 0): the input is "
             "already at gear-B speed and stays there, so Theorem 3's strategy has no inertia "
             "phase to end (the motor never synchronises after the start: check says the "
             "downshift is not feasible); give a speed or an acceleration to draw one.")
-    if smooth_end and uses_vertex_law(sh, sc, motor):  # the on-coming element brakes early
+    # the on-coming element brakes early
+    if smooth_end and uses_vertex_law(sh, sc, motor, max_sync_time):
         return early_on_coming_downshift(sh, sc, motor, t_tr, dTdt_max, name, caption)
     law = held_torque_law(sh, motor, sc.w_out0, sc.a_out, sc.T_o)
     T_law = law[0] if law is not None else (lambda t, w: motor.T_max)
@@ -552,12 +555,13 @@ def _release(b: _Builder, T_m_law, rate: float, released: str = "B") -> None:
     b.integrate("release", 1.0, T_m, lambda t, w: {f"T_{released}": 0.0}, free, stop=caught)
 
 
-def uses_vertex_law(sh: Shift, sc: Scenario, motor: Motor) -> bool:
-    """Whether Theorem 3's verdict on this scenario is the vertex law's (the on-coming element
-    braking early: ``theorem3_batch``'s ``early``)."""
+def uses_vertex_law(sh: Shift, sc: Scenario, motor: Motor,
+                    max_sync_time: float | None = None) -> bool:
+    """Whether Theorem 3's verdict on this scenario (with ``max_sync_time``, check's) is the
+    vertex law's (the on-coming element braking early: ``theorem3_batch``'s ``early``)."""
     if not vertex_applies(sh):
         return False
-    return bool(theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o)["early"])
+    return bool(theorem3_batch(sh, motor, sc.w_out0, sc.a_out, sc.T_o, max_sync_time)["early"])
 
 
 def _vertex_torques(b: _Builder, t0: float):
@@ -984,9 +988,11 @@ def _peak_rate(t: np.ndarray, T: np.ndarray, before: float) -> float:
 
 def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANSFER_TIME,
               dTdt_max: float = DEFAULT_DTDT_MAX, name: str = "", caption: str = "",
-              transfer_profile: str = "rate-limited") -> Trajectory:
+              transfer_profile: str = "rate-limited",
+              max_sync_time: float | None = None) -> Trajectory:
     """The trajectory of the strategy that the deciding theorem's proof uses
-    (:func:`gearsym.numeric.check.theorem_for`); ``transfer_profile`` as for ``check``."""
+    (:func:`gearsym.numeric.check.theorem_for`); ``transfer_profile`` and ``max_sync_time``
+    as for ``check``."""
     which = theorem_for(sh, sc)
     name = name or f"{sh.arch}_{sh.name.replace(':', '_')}"
     if which == "regen" and sh.upshift:
@@ -1008,4 +1014,5 @@ def for_setup(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT_TRANS
                                   profile=transfer_profile, start="smallest")
         return tr
     return power_on_downshift(sh, sc, motor, t_tr, dTdt_max, name=name, caption=caption,
-                              smooth_end=abs(sh.consts["C5"]) > 1e-12)
+                              smooth_end=abs(sh.consts["C5"]) > 1e-12,
+                              max_sync_time=max_sync_time)
