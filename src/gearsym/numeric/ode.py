@@ -65,3 +65,37 @@ def cross(y0, d0, y1, d1, h, x):
                   + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * h * d1)
             s = np.clip(np.where(np.abs(dy) > 0, s - y / dy, s), 0.0, 1.0)
     return s
+
+
+
+def first_zero(y0, d0, y1, d1, h):
+    """Fraction of the step where the Hermite interpolant of y (y0 < 0) first reaches 0; nan
+    where it stays below 0 on the step. Where y1 >= 0 it is :func:`cross`'s; unlike that it
+    also finds a y that touches 0 and turns back inside the step (y1 < 0, a near-tangent
+    crossing): where the cubic's interior maximum is >= 0, the zero before it, by bisection
+    (one zero there: y rises through it once)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(y1 >= 0, cross(y0, d0, y1, d1, h, 0.0), np.nan)
+        back = np.flatnonzero(y1 < 0)
+        if not len(back):
+            return s
+        y0b, d0b, y1b, d1b = y0[back], d0[back], y1[back], d1[back]
+        hb = h[back] if np.ndim(h) else h
+        c = hb * d0b
+        a = 2 * y0b + c - 2 * y1b + hb * d1b  # y(s) = a s^3 + b s^2 + c s + y0
+        b = -3 * y0b - 2 * c + 3 * y1b - hb * d1b
+        disc = b * b - 3 * a * c  # y'(s) = 3a s^2 + 2b s + c, its roots without cancellation
+        q = -(b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))
+        top = np.full(len(back), np.nan)
+        for r in (q / (3 * a), c / q):
+            top = np.where((disc >= 0) & (r > 0) & (r < 1) & (6 * a * r + 2 * b < 0), r, top)
+        hit = np.flatnonzero(hermite(y0b, d0b, y1b, d1b, hb, top) >= 0)  # nan: False
+    if len(hit):
+        args = [v[hit] if np.ndim(v) else v for v in (y0b, d0b, y1b, d1b, hb)]
+        lo, hi = np.zeros(len(hit)), top[hit]
+        for _ in range(50):  # to ~1e-15 of the step
+            mid = (lo + hi) / 2
+            below = hermite(*args, mid) < 0
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        s[back[hit]] = hi
+    return s
