@@ -363,6 +363,39 @@ def test_ramped_capacity_breaks_loose_at_the_analytic_time(arch):
     assert np.max(np.abs(r.jerk[after])) > 1.0  # losing the grip is felt
 
 
+@pytest.mark.parametrize("arch", ["dct", "dbt"])
+def test_a_capacity_a_rounding_below_the_reaction_breaks_loose_at_once(arch):
+    """The release ramp of a witness starts at the stuck element's reaction, its capacity
+    falling from there: computed by another route, the capacity can start a rounding below
+    the reaction (1e-13 relative, within the tolerance that keeps the element stuck). A must
+    break loose at the start (the hand model's crossing is at t = 0, the reaction above the
+    falling capacity from then on), not at the next restart of the integration (the whole
+    run here)."""
+    sh, sc, y0 = start(arch)
+    ref = Ref(arch)
+    n = np.array([sh.consts["r_A"], 1.0])
+
+    def rhs(t):  # M n a = f + (-slip_A) T_A on the stuck gear's no-jerk motion
+        w = sc.w_out0 + sc.a_out * t
+        return ref.M @ (n * sc.a_out) + ref.damp * (n * w) + np.array([0.0, sc.T_o / ref.F])
+
+    def T_m(t):
+        return rhs(t)[0] - ref.slip["A"][0] * rhs(t)[1] / ref.slip["A"][1]
+
+    T0 = -rhs(0.0)[1] / ref.slip["A"][1]
+    assert T0 == pytest.approx(sc.T_A0, rel=1e-9)
+    c0, rate = abs(T0) * (1 - 1e-13), 400.0
+    cap_A = lambda t: max(c0 - rate * t, 0.0)  # noqa: E731
+    r = S.simulate(sh, VEH0, T_m, cap_A, 0.0, (0.0, 0.05), y0)
+    first = r.switches[0]
+    assert first.element == "A" and first.old == "stuck"
+    assert first.new == ("slip+" if T0 > 0 else "slip-")
+    assert first.t == pytest.approx(0.0, abs=1e-9)
+    after = r.t > 1e-3
+    assert np.all(np.sign(r.slip_A[after]) == np.sign(T0))
+    assert np.allclose(np.abs(r.T_A[after]), [cap_A(t) for t in r.t[after]], rtol=1e-12)
+
+
 # ------------------------------------------------------------------ (5) one-way freewheel
 def test_one_way_clutch_freewheels_when_the_motor_torque_is_cut_and_relocks():
     """dct-owc, gear 1, A = one-way clutch. At 0.05 s the motor torque is cut to -40 N m.

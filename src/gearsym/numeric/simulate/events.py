@@ -40,10 +40,20 @@ def mode_events(model: Model, modes: dict[str, str]) -> list:
 
 
 def _margin(model: Model, e, t, y, modes, sign):
+    # measured from :func:`_bound`, not the capacity itself: a segment that starts
+    # with the reaction a rounding above the capacity (the element is kept stuck there)
+    # still sees the margin cross zero as the reaction leaves, and releases the element at
+    # once (a release ramp from the stuck torque: random topology 4's 3:1, 10 km/h, 10 %)
     cap = model.cap(e, t)
     if math.isinf(cap):
         return 1.0
-    return cap - sign * model.reaction(e, t, y, modes)
+    return _bound(cap) - sign * model.reaction(e, t, y, modes)
+
+
+def _bound(cap: float) -> float:
+    """The largest reaction magnitude a stuck friction element of capacity ``cap`` holds
+    (the capacity and a rounding)."""
+    return cap * (1 + 1e-12) + 1e-12
 
 
 def _event(fn, direction, element, what):
@@ -177,7 +187,7 @@ def _settle(model: Model, t, y, modes, switches) -> dict[str, str]:
                 modes[e] = FREE
         else:
             cap = model.cap(e, t)
-            if abs(T) > cap * (1 + 1e-12) + 1e-12:
+            if abs(T) > _bound(cap):
                 new = SLIP_POS if T > 0 else SLIP_NEG
                 switches.append(Switch(float(t), e, STUCK, new, "capacity exceeded"))
                 modes[e] = new
