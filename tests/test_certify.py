@@ -64,12 +64,16 @@ def judge(arch: str, shift: str, kmh: float, axis: str, x: float,
           params: dict | None = None) -> list[str]:
     """What is wrong with the replay of this feasible cell's witness (empty: certified);
     ``params`` overrides the paper's vehicle's values (SI)."""
-    veh = {**VEH, **(params or {})}
     s = setup(arch, shift, kmh, params=params,
               **({"accel": x} if axis == "accel" else {"dtd_percent": x}))
     v = check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
     assert v.feasible, (arch, shift, kmh, axis, x, v.reason)
-    w = v.witness
+    return judge_witness(s, v.witness, kmh, params)
+
+
+def judge_witness(s, w: dict, kmh: float, params: dict | None = None) -> list[str]:
+    """:func:`judge` of the witness ``w`` of the setup ``s`` (at ``kmh``)."""
+    veh = {**VEH, **(params or {})}
     res = certify.replay(s, w)
     sh, sc = s.shift, s.scenario
     bad = []
@@ -309,6 +313,29 @@ def test_an_element_whose_slip_returns_both_ways_sticks(seed, shift, kmh, axis, 
     sticks, and the replay certifies."""
     arch = _topogen_file(tmp_path, seed)
     assert judge(arch, shift, kmh, axis, x) == []
+
+
+def test_a_braking_upshift_onto_a_one_way_element_certifies(tmp_path):
+    """Random topology 13's 1:3 (clutch E2 to the one-way brake E7) at 30 km/h, -20 %, a
+    braking upshift: a slipping one-way element carries nothing (Eq:torqueOWC), so the
+    witness's inertia phase leaves it open (the motor and the off-going clutch bring the input
+    down) and it carries only once locked at gear-B speed. The replay certifies (it was
+    1.0 kN m off, with 152 N m on the slipping one-way brake)."""
+    arch = _topogen_file(tmp_path, 13)
+    assert judge(arch, "1:3", 30.0, "dtd", -20.0) == []
+
+
+def test_a_release_ramp_from_the_stuck_torque_breaks_loose_at_once(tmp_path):
+    """Random topology 4's 3:1 (brake E4 to the one-way clutch E3) at 10 km/h, 10 %: the
+    Theorem 3 witness's release ramp starts with the off-going brake's capacity at its stuck
+    reaction, the reaction then leaving it. The replay kept the brake stuck until the next
+    sample (0.48 ms; 1.72 N m off), as the reaction started a rounding above the capacity,
+    where no crossing is seen. The cell is blocked now (its idle one-way clutch E1 would
+    lock), so its witness is built directly; its replay certifies."""
+    s = setup(_topogen_file(tmp_path, 4), "3:1", 10.0, dtd_percent=10.0)
+    w = certify.witness(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
+    assert w["phases"][0]["name"] == "release"
+    assert judge_witness(s, w, 10.0) == []
 
 
 def test_the_summary_agrees_with_the_raw_replay():

@@ -1027,7 +1027,8 @@ def braking_upshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAULT
     off-going element slips the way the input falls (from gear-A to gear-B speed) and so
     carries the braking torque through the inertia phase (Eq:T1); the on-coming one slips the
     way gear A's speed leaves it and carries, where needed, part of the torque that
-    decelerates the input (:func:`braking_inertia`); then the torque phase at gear-B speed
+    decelerates the input (:func:`braking_inertia`; a one-way one carries none before it
+    locks, Eq:torqueOWC); then the torque phase at gear-B speed
     hands the braking torque over (T_A falling to 0). The on-coming element cannot take the
     braking torque first: before it locks it slips the way that would need a driving torque
     (docs/certify.md, the oracle's braking order)."""
@@ -1059,7 +1060,9 @@ def braking_inertia(b: _Builder, dTdt_max: float, duration: float = UPSHIFT_INER
     towards and through zero while A slips; B's torque keeps it of its slip's sign and
     relieves the motor (in the dct it relieves the motor only). ``c`` is the least that
     keeps the motor within T_avail(w) and T_A of its slip's sign (with
-    :data:`BRAKING_MARGIN`). The duration is ``duration`` (the verdict's,
+    :data:`BRAKING_MARGIN`); ``c = 0`` for a one-way on-coming element, which carries
+    nothing while it slips (Eq:torqueOWC) and takes its torque once it locks at gear-B speed,
+    in the torque phase. The duration is ``duration`` (the verdict's,
     :data:`.regen.UPSHIFT_INERTIA`), or where no such ``c`` exists or a torque rate would
     exceed ``dTdt_max``, the shortest longer one (in steps of 10 %), which ends the shift
     later than the verdict judged gear B. Returns the construction's figures; where none
@@ -1089,6 +1092,8 @@ def braking_inertia(b: _Builder, dTdt_max: float, duration: float = UPSHIFT_INER
         k = np.concatenate([-alpha * s_B * h, alpha * s_B * h, s_A * beta * s_B * h])
         r = np.concatenate([T_m0 - avail, -avail - T_m0, need_A - s_A * T_A0])
         c = _least_c(k, r)
+        if sh.on_one_way and c is not None and c > 0:
+            c = None  # B open is too hard on the motor or on T_A's sign: a longer phase
         if c is not None:
             T_B = s_B * c * h
             T_m, T_A = T_m0 + alpha * T_B, T_A0 + beta * T_B
