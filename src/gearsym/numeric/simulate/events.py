@@ -48,6 +48,10 @@ def mode_events(model: Model, modes: dict[str, str]) -> list:
 
 
 def _margin(model: Model, e, t, y, modes, sign):
+    # measured from the capacity and its rounding (:func:`_capacity_tol`): a segment that starts
+    # with the reaction a rounding above the capacity (the element is kept stuck there)
+    # still sees the margin cross zero as the reaction leaves, and releases the element at
+    # once (a release ramp from the stuck torque: random topology 4's 3:1, 10 km/h, 10 %)
     cap = model.cap(e, t)
     if math.isinf(cap):
         return 1.0
