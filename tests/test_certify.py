@@ -342,9 +342,16 @@ def test_an_element_whose_slip_returns_both_ways_sticks(seed, shift, kmh, axis, 
     starts, with a capacity rising from 0 (13) or a reaction at 0 (4), and the replay's
     reaction a few 1e-6 N m beyond it; slipping either way (friction) or freewheeling (one-way)
     its slip at once went back, and the simulation stalled there at 10 000 switches. It now
-    sticks, and the replay certifies."""
-    arch = _topogen_file(tmp_path, seed)
-    assert judge(arch, shift, kmh, axis, x) == []
+    sticks, and the replay certifies. 4's 3:1 is blocked now (gear 2's one-way clutch E1,
+    engaged in neither gear of it, would lock: item 20), so its witness is built directly."""
+    arch = _topogen_file(tmp_path, seed, idle_friction=True)
+    if seed == 13:
+        assert judge(arch, shift, kmh, axis, x) == []
+        return
+    s = setup(arch, shift, kmh, dtd_percent=x)
+    assert check(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max).feasible is False
+    w = certify.witness(s.shift, s.scenario, s.motor, 0.2, s.vehicle.dTdt_max)
+    assert judge_witness(s, w, kmh) == []
 
 
 def test_a_braking_upshift_onto_a_one_way_element_certifies(tmp_path):
@@ -405,11 +412,14 @@ def test_a_broken_witness_does_not_certify():
     assert not c["certified"] and "output_torque" in c["failed"]
 
 
-def _topogen_file(tmp: Path, seed: int) -> str:
-    from topogen import generate
+def _topogen_file(tmp: Path, seed: int, idle_friction: bool = False) -> str:
+    """Random topology ``seed`` written to ``tmp``; ``idle_friction``: its one-way elements
+    of no gear made friction ones (:func:`topogen.idle_one_way_as_friction`)."""
+    from topogen import generate, idle_one_way_as_friction
 
     p = tmp / f"random{seed}.toml"
-    p.write_text(generate(seed).text)
+    text = generate(seed).text
+    p.write_text(idle_one_way_as_friction(text) if idle_friction else text)
     return str(p)
 
 
@@ -461,12 +471,14 @@ def random0_without_idle_lock() -> str:
     """Random topology 0 of tests/topogen.py with its one-way clutch E2 (input to s2, engaged
     in no gear; it slips forward in gears 1 and 2, so it would lock both) made a friction
     clutch: the C-forms are the same, and E6 alone can lock a gear."""
-    from topogen import generate
+    from topogen import generate, idle_one_way_as_friction
 
     idle = 'E2 = { kind = "one-way-clutch", a = "input", b = "s2" }'
     text = generate(0).text
     assert idle in text
-    return text.replace(idle, idle.replace("one-way-clutch", "clutch"))
+    out = idle_one_way_as_friction(text)
+    assert idle.replace("one-way-clutch", "clutch") in out
+    return out
 
 
 @pytest.mark.parametrize("m1", [3.2, 2.8])
@@ -509,8 +521,8 @@ OTHER_SAMPLE = [("simpson", "2:3", "accel"), ("topogen:2", "1:2", "dtd"),
 
 @pytest.mark.parametrize("source,shift,axis", OTHER_SAMPLE)
 def test_a_cell_of_another_topology_certifies(source, shift, axis, tmp_path):
-    if source.startswith("topogen:"):
-        arch = _topogen_file(tmp_path, int(source.split(":")[1]))
+    if source.startswith("topogen:"):  # the hunted cells: on their kinematics, no idle lock
+        arch = _topogen_file(tmp_path, int(source.split(":")[1]), idle_friction=True)
     else:
         arch = str(ROOT / "docs" / "topologies" / f"{source}.toml")
     kmh, key, x = draw(arch, shift, axis, name=source)

@@ -9,7 +9,10 @@ tests/topogen.py (gear 1 the one-way clutch E3, gear 2 the one-way clutch E1, ge
 brake E4) and 7 (gear 1 the one-way clutch E6, gear 2 the one-way brake E7). The theorems
 once called their 1:2 and 2:1 feasible; the replay of the witness found the one-way element
 carrying torque while it slipped (378 N m off at 30 km/h, 0.25 m/s^2), and the oracle found
-no shift. The slips below come from the topology file's kinematics solved by hand.
+no shift. The slips below come from the topology file's kinematics solved by hand. Their
+one-way elements of no gear (random topology 4's E2, 7's E4) are made friction ones, which
+changes no C-form: engaged in no gear they would lock the shifts first (docs/certify.md,
+item 20), and the premise is what is tested here.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 import pytest
 import tomllib
 from test_certify import one_way_slip
-from topogen import generate
+from topogen import generate, idle_one_way_as_friction
 
 import gearsym
 
@@ -29,7 +32,7 @@ def files(tmp_path_factory):
     out = {}
     for seed in (4, 7):
         p = tmp / f"random{seed}.toml"
-        p.write_text(generate(seed).text)
+        p.write_text(idle_one_way_as_friction(generate(seed).text))
         out[seed] = (str(p), tomllib.loads(p.read_text()))
     return out
 
@@ -72,9 +75,17 @@ def test_a_slipping_one_way_element_leaves_the_theorem_without_a_verdict(
 
 def test_a_friction_element_in_the_same_file_keeps_its_verdicts(files):
     """Random topology 4's 1:3 and 3:1 (gear 3 the brake E4): the on-coming E4 of the upshift
-    and the off-going E4 of the downshift are friction elements, and the theorems decide."""
+    and the off-going E4 of the downshift are friction elements, and the theorems decide.
+    Gear 2's one-way clutch E1, engaged in neither gear of these shifts, would lock them
+    (item 20); made a friction clutch here (no C-form of theirs changes) it cannot."""
     path, topo = files[4]
     assert topo["gears"]["3"] == ["E4"] and topo["elements"]["E4"]["kind"] == "brake"
+    assert topo["gears"]["2"] == ["E1"]
+    text = open(path).read()
+    line = next(x for x in text.splitlines() if x.startswith("E1 = {"))
+    path = path.replace(".toml", "-E1-clutch.toml")
+    with open(path, "w") as f:
+        f.write(text.replace(line, line.replace('"one-way-clutch"', '"clutch"')))
     for shift in ("1:3", "3:1"):
         m = gearsym.map(path, shift, speed_kmh="10:110:6", dtd="10:100:4", boundary=False,
                         figures=False)

@@ -294,3 +294,21 @@ def topologies():
     from hypothesis import strategies as st
 
     return st.integers(min_value=0, max_value=2**31 - 1).map(generate)
+
+
+def idle_one_way_as_friction(text: str) -> str:
+    """A generated file with every one-way element that no gear engages made the friction
+    element of the same place (brake or clutch): the C-forms of every shift are the same, and
+    no element of no gear can lock one (docs/certify.md, item 20). The hunted witnesses of
+    the random topologies were found before that check, on these kinematics."""
+    import tomllib
+
+    topo = tomllib.loads(text)
+    engaged = {e for els in topo["gears"].values() for e in els}
+    lines = text.splitlines(keepends=True)
+    for name, el in topo["elements"].items():
+        if name in engaged or not el["kind"].startswith("one-way-"):
+            continue
+        i = next(k for k, line in enumerate(lines) if line.startswith(f"{name} = {{"))
+        lines[i] = lines[i].replace(f'"{el["kind"]}"', f'"{el["kind"][len("one-way-"):]}"', 1)
+    return "".join(lines)
