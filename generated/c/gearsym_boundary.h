@@ -16,7 +16,12 @@
  * over t_tr, then the inertia phase, gear B at the shift's end, within max_sync_time,
  * numeric/regen.py); otherwise gearsym_theorem1() or gearsym_theorem3(), and gear B must
  * carry the demand at the end of the shift (the motor's torque, power and speed in gear B
- * at t_tr for Theorem 1, at t_s + t_tr for Theorem 3).
+ * at t_tr for Theorem 1, at t_s + t_tr for Theorem 3). As check, no verdict
+ * (GEARSYM_NO_VERDICT) where the input turns backwards in gear A (r_A times the output's
+ * direction < 0: a reverse gear with the vehicle moving forward), braking shifts included,
+ * and where the element the theorem makes carry torque while it slips is a one-way one
+ * (Theorem 1's on-coming, Theorem 3's off-going: s->one_way); gear B's and the overrides'
+ * tests still make such a point infeasible.
  *
  * Theorem 1 has a closed form: every quantity check compares is affine in the acceleration
  * a_r (the exact gains SymPy derived: gearsym_cform_*_affine, gearsym_vehicle_output_torque_

@@ -404,14 +404,42 @@ static int gear_B_never_carries(const gearsym_shift_case *s, const scenario *sc)
     return B[GEARSYM_STUCK_B_T_M] > 0.0 && g[GEARSYM_STUCK_B_AFFINE_T_M_BY_W_OUT] >= 0.0;
 }
 
+/* The output's direction: w_out0's, at standstill a_out's (numeric/gear_b.py). */
+static double output_direction(const scenario *sc)
+{
+    return sc->w_out0 != 0.0 ? sign_of(sc->w_out0) : sign_of(sc->a_out);
+}
+
+/* The input turns backwards in gear A (numeric/check.py input_backwards): r_A times the
+ * output's direction (w_out0's, at standstill a_out's) < 0, a reverse gear with the vehicle
+ * moving forward; the constructions take a forward-turning input: no verdict. */
+static int input_backwards(const gearsym_shift_case *s, const scenario *sc)
+{
+    return s->c->r_A * output_direction(sc) < 0.0;
+}
+
+/* The element the theorem's construction makes carry torque while it slips is a one-way one,
+ * which carries none until it locks (Eq:torqueOWC; numeric/check.py friction_needed):
+ * Theorem 1's on-coming element, Theorem 3's off-going one. No verdict. */
+static int friction_needed(const gearsym_shift_case *s)
+{
+    return (s->one_way & (s->theorem == GEARSYM_THEOREM_1 ? GEARSYM_ON_COMING_ONE_WAY
+                                                          : GEARSYM_OFF_GOING_ONE_WAY)) != 0;
+}
+
 /* The verdict of the theorem (motor driving in gear A) with gear B's test at the end of its
  * construction: Theorem 1 after the torque phase (t_tr), Theorem 3 after the torque phase
- * that follows synchronisation (t_s + t_tr); numeric/check.py shift_end. */
+ * that follows synchronisation (t_s + t_tr); numeric/check.py shift_end. Where a premise of
+ * the construction fails (input_backwards, friction_needed) no verdict, which gear B's test
+ * makes infeasible only where gear B never carries (check's order). */
 static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc, long *steps)
 {
     double x, y, t_end;
     int rc;
-    if (s->theorem == GEARSYM_THEOREM_1) {
+    if (input_backwards(s, sc) || friction_needed(s)) {
+        rc = GEARSYM_NO_VERDICT;
+        t_end = 0.0;
+    } else if (s->theorem == GEARSYM_THEOREM_1) {
         rc = gearsym_theorem1(s->c, s->motor, sc->w_out0, sc->a_out, sc->T_o, s->t_tr, &x, &y);
         t_end = s->t_tr;
     } else {
@@ -442,7 +470,7 @@ static int theorem_verdict(const gearsym_shift_case *s, const scenario *sc, long
 static int one_way_locks(const gearsym_shift_case *s, const scenario *sc)
 {
     const gearsym_constants *c = s->c;
-    const double turning = sc->w_out0 != 0.0 ? sign_of(sc->w_out0) : sign_of(sc->a_out);
+    const double turning = output_direction(sc);
     if ((s->one_way & GEARSYM_ON_COMING_ONE_WAY) && c->k_B * (c->r_A - c->r_B) * turning > 0.0) {
         return GEARSYM_BLOCKED_ONE_WAY_LOCKS_IN_A;
     }
@@ -509,6 +537,16 @@ static int finite_scenario(const scenario *sc)
     return isfinite(sc->T_m0) && isfinite(sc->T_o) && isfinite(sc->T_A0) && isfinite(sc->dtd);
 }
 
+/* The verdict before check's overrides: the braking shift's (no verdict where the input
+ * turns backwards, numeric/check.py) or the theorem's. */
+static int decide(const gearsym_shift_case *s, const scenario *sc, long *steps)
+{
+    if (!braking(s, sc)) {
+        return theorem_verdict(s, sc, steps);
+    }
+    return input_backwards(s, sc) ? GEARSYM_NO_VERDICT : regen(s, sc, steps);
+}
+
 /* gearsym_shift_verdict on a valid case at a valid point, its integrations within *steps. */
 static int verdict(const gearsym_shift_case *s, double v, double a_r, long *steps)
 {
@@ -518,7 +556,7 @@ static int verdict(const gearsym_shift_case *s, double v, double a_r, long *step
     if (!finite_scenario(&sc)) {
         return GEARSYM_BAD_INPUT;
     }
-    rc = braking(s, &sc) ? regen(s, &sc, steps) : theorem_verdict(s, &sc, steps);
+    rc = decide(s, &sc, steps);
     if (rc != GEARSYM_BAD_INPUT && blocked(s, &sc)) {
         return GEARSYM_INFEASIBLE;
     }
@@ -715,7 +753,7 @@ static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
         /* gear B at the end of the shift (t_tr) */
         gear_B_breaks(s, b, gB, T, w0, k, s->t_tr);
     }
-    if (v == 0.0 && s->one_way != 0) { /* at standstill the output turns the way a does */
+    if (v == 0.0) { /* at standstill the output turns the way a does (locks, input_backwards) */
         add_break(b, 0.0);
     }
     if (regen_shift_end(s) > 0.0) { /* a braking upshift: gear B at its end, the stop */
@@ -799,8 +837,7 @@ static int search(const gearsym_shift_case *s, double v, double lo, double hi, d
         if ((braking(s, &sc) && !forward_downshift(s->c)) ||
             (!braking(s, &sc) && s->theorem == GEARSYM_THEOREM_1)) { /* closed form: constant */
             GEARSYM_COUNT();
-            if ((braking(s, &sc) ? regen(s, &sc, &steps) : theorem_verdict(s, &sc, &steps)) ==
-                GEARSYM_FEASIBLE) {
+            if (decide(s, &sc, &steps) == GEARSYM_FEASIBLE) {
                 *out = x_out;
                 return GEARSYM_BOUNDARY_FOUND;
             }
