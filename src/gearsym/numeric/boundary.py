@@ -39,7 +39,7 @@ from ..units import KMH, PERCENT
 from .adapters import call, scenario
 from .check import braking, driving_theorem
 from .gear_b import one_way_locks
-from .one_way_idle import first_lock, idle_locks, idle_one_way
+from .one_way_idle import first_lock, idle_locks
 from .regen import forward_downshift
 from .theorem1 import carries_after_inertia
 from .types import Motor, Shift
@@ -171,9 +171,9 @@ def _gear_B_end(c: Along) -> Iterator[np.ndarray]:
 
 def _standstill(c: Along) -> Iterator[np.ndarray]:
     """At standstill the output turns the way the acceleration does, so where a one-way
-    element would lock a gear (:func:`.gear_b.one_way_locks`) changes at a = 0."""
-    if c.sh.on_one_way or c.sh.off_one_way or idle_one_way(c.sh):
-        yield np.where(c.speed == 0, 0.0, np.nan)
+    element would lock a gear (:func:`.gear_b.one_way_locks`) and whether the input turns
+    backwards in gear A (:func:`.check.input_backwards`, no verdict) change at a = 0."""
+    yield np.where(c.speed == 0, 0.0, np.nan)
 
 
 #: Every closed-form criterion of the verdict, as roots in the acceleration (by speed). Add a
