@@ -469,6 +469,18 @@ def lock_case(random0, shift: str, m1: float) -> Case:
     return Case(folder, shift, {"m1": m1}, stem="random_0", mod=mod)
 
 
+def assert_cells_are_the_maps(case: Case, cells, verdict: np.ndarray, feasible) -> None:
+    """The C verdicts at the map's (km/h, m/s^2) cells are its feasible (1, 0, and no verdict
+    for nan), but at a cell on a boundary (check differs either side of it), on 95 % at
+    least."""
+    want = np.where(np.isnan(feasible), NO_VERDICT, feasible)
+    c_says = np.where(np.isin(verdict, (FEASIBLE, 0)), verdict, NO_VERDICT)
+    for (k, a), c, w in zip(cells, c_says.ravel(), want.ravel()):
+        if c != w:
+            assert case.check(k, accel=a - 1e-6) != case.check(k, accel=a + 1e-6), (k, a, c, w)
+    assert np.mean(c_says == want) > 0.95
+
+
 #: Random topology 0 where E6 would lock in gear 2 (m1 = 3.2: 1:2 Theorem 1, 2:1 Theorem 3)
 #: and where it overruns (m1 = 2.8: 1:2 is then a downshift, Theorem 3; 2:1 is Theorem 2, which
 #: the C does not cover); the dbt-owc's one-way brake, which never locks, as the control.
@@ -491,12 +503,7 @@ def test_c_verdicts_are_the_maps_cell_by_cell(lock_harness, random0, arch, shift
                                      for k, a in cells for op in ("S", "B")])
     verdict = np.array([int(r[0]) for r in got[::2]]).reshape(m.feasible.shape)
     blocked = np.array([int(r[0]) for r in got[1::2]]).reshape(m.feasible.shape)
-    want = np.where(np.isnan(m.feasible), NO_VERDICT, m.feasible)
-    c_says = np.where(np.isin(verdict, (FEASIBLE, 0)), verdict, NO_VERDICT)
-    for (k, a), c, w in zip(cells, c_says.ravel(), want.ravel()):  # a cell at a boundary
-        if c != w:
-            assert case.check(k, accel=a - 1e-6) != case.check(k, accel=a + 1e-6), (k, a, c, w)
-    assert np.mean(c_says == want) > 0.95
+    assert_cells_are_the_maps(case, cells, verdict, m.feasible)
     binding = m["binding"]
     np.testing.assert_array_equal(np.isin(blocked, (LOCKS_IN_A, LOCKS_IN_B)), binding == LOCK)
     np.testing.assert_array_equal(blocked == BLOCKED_DEMAND, binding == "demand over 100 %")
@@ -623,3 +630,105 @@ def test_vehicle_c_matches_generated_vehicle_py(harness):
         want = [T_v, poly["T_v0"], poly["T_v1"], poly["T_v2"], T_o, T_o0,
                 vehicle_load.output_torque(**veh, v=v, a_r=1.0)["T_o"] - T_o0]
         np.testing.assert_allclose(row, want, rtol=1e-12, atol=1e-9)
+
+
+# ------------------------------------------------------------------ check's two no-verdict gates
+IDLE_4 = 'E2 = { kind = "one-way-brake", shaft = "s5" }'
+
+
+@pytest.fixture(scope="module")
+def gated(tmp_path_factory):
+    """Random topologies 4 and 11 of tests/topogen.py, derived by ``gearsym derive``, and a
+    harness over their C: ({seed: (folder, the file's data, module)}, harness). Topology 4's
+    one-way brake E2, engaged in no gear, would lock every gear with the vehicle moving
+    forward: made a friction brake, which changes no C-form, so that the theorems are
+    reached."""
+    from topogen import generate
+
+    from gearsym.numeric.loader import load_module
+
+    tmp = tmp_path_factory.mktemp("gates")
+    out = {}
+    for seed in (4, 11):
+        text = generate(seed).text.replace(IDLE_4, IDLE_4.replace("one-way-brake", "brake"))
+        (tmp / f"random{seed}.toml").write_text(text)
+        folder = tmp / f"out{seed}"
+        r = subprocess.run([sys.executable, "-m", "gearsym", "derive",
+                            str(tmp / f"random{seed}.toml"), "--out", str(folder)],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        out[seed] = (str(folder), tomllib.loads(text), load_module(str(folder)))
+    exe = compile_harness(harness_source({f"random_{k}": m for k, (_, _, m) in out.items()}),
+                          tmp, extra=tuple(Path(f) / "c" / f"random_{k}.c"
+                                           for k, (f, _, _) in out.items()))
+    return out, exe
+
+
+#: (seed, shift, the gate by hand): topology 4's 1:2 (Theorem 1) hands the torque to the
+#: one-way E1 while it slips, its 2:1 (Theorem 3) holds the output through the one-way E1
+#: while it slips; 11's R2:R1 turns the input backwards with the vehicle moving forward,
+#: braking cells included.
+GATE_CASES = [(4, "1:2", "friction"), (4, "2:1", "friction"), (11, "R2:R1", "backwards")]
+
+
+@pytest.mark.parametrize(("seed", "shift", "gate"), GATE_CASES)
+def test_c_gives_no_verdict_where_check_does(gated, seed, shift, gate):
+    """gearsym_shift_verdict on a 4 x 7 map (--dtd, standstill included; the C asked at each
+    cell's acceleration) is the map's feasible cell by cell, no verdict wherever the map's
+    binding is "premise"; and "premise" is where the gate holds by hand, braking cells
+    excepted for the one-way gate, but where an override or gear B decides first. The gate
+    by hand: the element the construction makes carry torque while slipping is one-way in
+    the file (and slips at gear-A speed: Willis's equations, test_certify.one_way_slip), or
+    the input's speed in gear A (test_certify.gear_speeds, output at 1 rad/s) is negative,
+    so that with the output turning forward (v > 0, or a > 0 at standstill) it turns
+    backwards; with the output turning backwards (a < 0 at standstill) a forward gear's
+    input turns backwards."""
+    from test_certify import gear_speeds, one_way_slip
+
+    from gearsym.numeric.one_way_idle import idle_locks
+
+    files, exe = gated
+    folder, topo, mod = files[seed]
+    a, b = shift.split(":")
+    case = Case(folder, shift, {}, stem=f"random_{seed}", mod=mod)
+    assert not any(x.any() for x in idle_locks(case.sh, np.array([1.0, -1.0]),
+                                               np.zeros(2)).values())
+    m = gearsym.map(folder, shift, speed_kmh="0:45:4", dtd="-80:100:7", boundary=False,
+                    figures=False)
+    accel = np.asarray(m["accel_mps2"])
+    cells = [(k, x) for k, row in zip(m.speed_kmh, accel) for x in row]
+    got = run_harness(exe, [case.request("S", k * KMH, x, 0.0) for k, x in cells])
+    verdict = np.array([int(r[0]) for r in got]).reshape(m.feasible.shape)
+    binding = np.asarray(m["binding"])
+    premise = binding == "premise"
+    assert np.all(verdict[premise] == NO_VERDICT)
+    assert_cells_are_the_maps(case, cells, verdict, m.feasible)
+    # the gate by hand
+    carrier = {"1:2": topo["gears"][b], "2:1": topo["gears"][a]}.get(shift, [None])[0]
+    one_way = carrier is not None and topo["elements"][carrier]["kind"].startswith("one-way")
+    assert one_way == (gate == "friction")
+    if one_way:  # it freewheels with the input at gear 1's speed: it carries nothing there
+        assert one_way_slip(topo, carrier, "1") < -1e-3
+    w_in = gear_speeds(topo, a)["input"]
+    assert (w_in < 0) == (gate == "backwards")
+    direction = np.where(m.speed_kmh[:, None] > 0, 1.0, np.sign(accel))
+    driving = np.asarray(m["theorem"]) != "regen"
+    gated_here = (one_way & driving) | (w_in * direction < 0)
+    decided = np.isin(binding, ("demand over 100 %", "motor speed", LOCK,
+                                "gear B cannot carry the demand"))
+    np.testing.assert_array_equal(premise, gated_here & ~decided)
+    assert premise.any()
+    if gate == "backwards":
+        assert np.any(premise & (np.asarray(m["theorem"]) == "regen"))
+
+
+@pytest.mark.parametrize(("seed", "shift"), [(4, "1:2"), (4, "2:1"), (11, "R2:R1")])
+def test_c_boundary_of_a_gated_shift_matches_python(gated, seed, shift):
+    """The C searches treat a cell without a verdict as gearsym.boundary does (not
+    feasible): on both axes, at standstill and moving, they equal gearsym.boundary on the
+    coarse grids."""
+    files, exe = gated
+    folder, _, mod = files[seed]
+    case = Case(folder, shift, {}, stem=f"random_{seed}", mod=mod)
+    for axis in ("accel", "dtd"):
+        assert_boundary_matches(exe, case, (0.0, 20.0, 40.0), axis, COARSE[axis])
