@@ -14,7 +14,10 @@ speeds, on both axes, with the default and with ``--set``-style parameters. The 
 tests/topogen.py, derived here by ``gearsym derive``, whose one-way clutch E6 locks gear 2:
 the C verdict and ``gearsym_shift_blocked_by`` against its map cell by cell (and the
 dbt-owc's), the lock against its kinematics solved by hand (test_certify.one_way_slip), its
-searches against ``gearsym.boundary``.
+searches against ``gearsym.boundary``. Check's two no-verdict gates on random topologies 4
+(1:2, 2:1: a one-way element slips where the construction needs it to carry) and 11 (R2:R1:
+the input turns backwards): the C verdict against the map cell by cell, the gate against the
+kinematics by hand, the searches against ``gearsym.boundary``.
 """
 
 from __future__ import annotations
