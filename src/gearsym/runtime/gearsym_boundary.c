@@ -709,8 +709,9 @@ static void gear_B_breaks(const gearsym_shift_case *s, breaks *b, const double *
 /* Every acceleration in (lo, hi) where one of the closed-form criteria of the verdict changes
  * sign: the off-going torque (regen), the demand at +-100 %, the braking shift's torques and
  * limits, (Theorem 1) the end of the torque phase's torque, speed and power and gear B's
- * at that end, and at standstill a = 0 (the output's direction, one_way_locks). Between two
- * of them the verdict is constant but for Theorem 3's synchronisation. */
+ * at that end, and at standstill a = 0 (the output's direction: one_way_locks,
+ * input_backwards). Between two of them the verdict is constant but for Theorem 3's
+ * synchronisation. */
 static void breakpoints(const gearsym_shift_case *s, double v, breaks *b)
 {
     const gearsym_constants *c = s->c;
