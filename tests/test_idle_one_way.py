@@ -262,14 +262,19 @@ def test_theorem2_speed_phase_that_would_lock_an_idle_one_way_element(tmp_path):
     gears, but its slip's input gain, by hand (test_certify's Willis solution: slip_X = s_in
     r_X + s_out at unit output speed, so s_in = (slip_2 - slip_3) / (r_2 - r_3)), is > 0: with
     the output still, any Delta_M > 0 of Theorem 2's speed phase would lock it. Theorem 2
-    needs one, so check and the map say not feasible (they said feasible)."""
+    needs one, so check and the map say not feasible (they said feasible). Gear 3's one-way
+    brake E3 is made a friction brake (the same C-forms): as the on-coming element of
+    Theorem 2 a one-way one leaves the theorem without a verdict before this check."""
     from test_certify import gear_speeds
     from topogen import generate
 
-    gen = generate(40)
+    on = 'E3 = { kind = "one-way-brake", shaft = "s2" }'
+    text = generate(40).text
+    assert on in text
+    text = text.replace(on, on.replace("one-way-brake", "brake"))
     path = tmp_path / "random40.toml"
-    path.write_text(gen.text)
-    topo = tomllib.loads(gen.text)
+    path.write_text(text)
+    topo = tomllib.loads(text)
     inp = next(n for n, s in topo["shafts"].items() if s.get("role") == "input")
     r = {g: gear_speeds(topo, g)[inp] for g in ("2", "3")}
     slip = {g: one_way_slip(topo, "E5", g) for g in ("2", "3")}

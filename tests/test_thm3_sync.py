@@ -79,11 +79,17 @@ def reference_sync(c: dict, w_out0: float, a_out: float, T_o: float) -> float | 
 
 @pytest.fixture(scope="module")
 def derived(tmp_path_factory):
-    """Random topologies 0 and 7 derived by ``gearsym derive``: {seed: (folder, module)}."""
+    """Random topologies 0 and 7 derived by ``gearsym derive``: {seed: (folder, module)};
+    every one-way element made a friction one (the same C-forms: the synchronisation is
+    what is tested). Of no gear (0's E2, 7's E4) they would lock these shifts first
+    (docs/certify.md, item 20); off-going (0's E6, 7's E7) Theorem 3's construction would
+    need them to carry torque while slipping (no verdict)."""
     out = {}
     for seed in (0, 7):
         tmp = tmp_path_factory.mktemp(f"random{seed}")
-        (tmp / "t.toml").write_text(generate(seed).text)
+        text = generate(seed).text
+        (tmp / "t.toml").write_text(text.replace('"one-way-clutch"', '"clutch"')
+                                    .replace('"one-way-brake"', '"brake"'))
         r = subprocess.run([sys.executable, "-m", "gearsym", "derive", str(tmp / "t.toml"),
                             "--out", str(tmp / "out")], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr

@@ -701,7 +701,7 @@ static int phase_sync(gearsym_rhs rhs, gearsym_brake brake, const void *law,
                 if (gap1 >= 0.0) {
                     hh *= top;
                     w1 = gap1 + c->r_B * (w_out0 + a_out * (t + hh));
-                    d1 = held_rhs(&L, t + hh, w1);
+                    d1 = rhs(law, t + hh, w1);
                 }
             }
         }
