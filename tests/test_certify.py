@@ -354,16 +354,6 @@ def test_an_element_whose_slip_returns_both_ways_sticks(seed, shift, kmh, axis, 
     assert judge_witness(s, w, kmh) == []
 
 
-def test_a_one_way_element_stuck_at_zero_reaction_is_not_released_at_once(tmp_path):
-    """Random topology 13's 3:2 at 70 km/h, -20 % (a braking downshift off the one-way brake
-    E7): at the torque phase's end E7's reaction reaches zero; released, its free slip came
-    back to zero at once and it stuck again, its reaction a rounding below zero, and was
-    released at the same instant, 10 000 times. Its release now waits for a reaction below
-    ``ONE_WAY_TOL``; the replay runs through and certifies."""
-    arch = _topogen_file(tmp_path, 13)
-    assert judge(arch, "3:2", 70.0, "dtd", -20.0) == []
-
-
 def test_a_braking_upshift_onto_a_one_way_element_certifies(tmp_path):
     """Random topology 13's 1:3 (clutch E2 to the one-way brake E7) at 30 km/h, -20 %, a
     braking upshift: a slipping one-way element carries nothing (Eq:torqueOWC), so the

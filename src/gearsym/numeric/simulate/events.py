@@ -15,11 +15,6 @@ from .model import FREE, N_STATE, QUADRATURES, SLIP_NEG, SLIP_POS, STUCK, Input,
 from .result import SimResult, Switch, sample
 
 _OTHER = {SLIP_POS: SLIP_NEG, SLIP_NEG: SLIP_POS}
-#: N m by which a stuck one-way element's reaction may be below zero (rounding) before its
-#: release event: one stuck at a reaction of zero by a stalled slip-zero event is otherwise
-#: released at the same instant, and freed its slip at once returns (random topology 13's
-#: braking 3:2 at 70 km/h, -20 %: 10 000 switches at the torque phase's end)
-ONE_WAY_TOL = 1e-9
 #: the reason of a stick where both slip directions lead back to zero (:func:`_switch`)
 HELD = "slip zero: both directions return, stick"
 
@@ -38,8 +33,8 @@ def mode_events(model: Model, modes: dict[str, str]) -> list:
     for e in "AB":
         if modes[e] == STUCK:
             if model.one_way[e]:
-                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes)
-                                  + ONE_WAY_TOL, -1, e, "release-"))
+                out.append(_event(lambda t, y, e=e: model.reaction(e, t, y, modes),
+                                  -1, e, "release-"))
             else:
                 out.append(_event(
                     lambda t, y, e=e: _margin(model, e, t, y, modes, +1), -1, e, "release+"))
@@ -195,7 +190,7 @@ def _settle(model: Model, t, y, modes, switches, held: str | None = None) -> dic
             continue
         T = model.reaction(e, t, y, modes)
         if model.one_way[e]:
-            if T < -ONE_WAY_TOL:
+            if T < 0:
                 switches.append(Switch(float(t), e, STUCK, FREE, "reaction negative"))
                 modes[e] = FREE
         else:
