@@ -168,11 +168,9 @@ def input_backwards(sh: Shift, w_out0, a_out) -> np.ndarray:
     forward): the constructions take a forward-turning input (the speed phase above gear-A
     speed, the inertia phase at +T_max, the braking order by ``sign(k_A) T_A0``), and with
     the input mirrored they build the other shift (random topology 11's R2:R1: Theorem 3's
-    "never synchronises" where the oracle finds a shift). The output's direction as in
-    :func:`.gear_b.one_way_locks`."""
-    w0, a = np.asarray(w_out0, dtype=float), np.asarray(a_out, dtype=float)
-    turning = np.where(w0 != 0, np.sign(w0), np.sign(a))
-    return sh.consts["r_A"] * turning < 0
+    "never synchronises" where the oracle finds a shift). The output's direction is
+    :func:`.one_way_idle.turning`'s."""
+    return sh.consts["r_A"] * turning(w_out0, a_out) < 0
 
 
 def _backwards(v: Verdict, sh: Shift) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..generated import cform
 from .adapters import call
+from .one_way_idle import turning
 from .types import Motor, Shift
 
 #: The tolerance of the motor-torque comparison (as check's demand over 100 %).
@@ -69,8 +70,7 @@ def one_way_locks(sh: Shift, w_out0, a_out) -> dict[str, np.ndarray]:
     there is ``k (w_in - r w_out)`` at ``w_in = r_gear w_out``; the output's direction is
     ``w_out0``'s, at standstill ``a_out``'s."""
     c = sh.consts
-    w0, a = np.asarray(w_out0, dtype=float), np.asarray(a_out, dtype=float)
-    turning = np.where(w0 != 0, np.sign(w0), np.sign(a))
-    slip_B_in_A = c["k_B"] * (c["r_A"] - c["r_B"]) * turning
-    slip_A_in_B = c["k_A"] * (c["r_B"] - c["r_A"]) * turning
+    d = turning(w_out0, a_out)
+    slip_B_in_A = c["k_B"] * (c["r_A"] - c["r_B"]) * d
+    slip_A_in_B = c["k_A"] * (c["r_B"] - c["r_A"]) * d
     return {"A": sh.on_one_way & (slip_B_in_A > 0), "B": sh.off_one_way & (slip_A_in_B > 0)}

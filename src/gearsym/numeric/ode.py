@@ -67,7 +67,6 @@ def cross(y0, d0, y1, d1, h, x):
     return s
 
 
-
 def first_zero(y0, d0, y1, d1, h):
     """Fraction of the step where the Hermite interpolant of y (y0 < 0) first reaches 0; nan
     where it stays below 0 on the step. Where y1 >= 0 it is :func:`cross`'s; unlike that it

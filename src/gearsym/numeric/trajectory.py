@@ -641,12 +641,8 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     # the law up to a little below it, then a smooth approach (check's witness)
     gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0)) if smooth_end else 0.0
 
-    def to_cap(cap: float) -> None:
-        def sync(t, y):
-            return max(y[0] - r_B * b.w_out(t) + gap, y[0] - cap)
-        sync.direction = 1
-        b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - t_s0, w),
-                    lambda t, w: {"T_B": 0.0}, "T_A", stop=sync)
+    to_cap = _to_sync(b, gap, lambda t, w: T_law(t - t_s0, w), lambda t, w: {"T_B": 0.0},
+                      "T_A")
 
     if smooth_end and not sh.off_one_way:  # check's witness (the paper's figures step)
         _release(b, lambda t, w: T_law(t - t_s0, w), RELEASE_RATE * dTdt_max)
@@ -663,6 +659,21 @@ def power_on_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFA
     b.in_gear("gear B", "B", POST)
     return b.build(name, caption, {"strategy": "inertia phase, then torque phase",
                                    "sync_time_s": t_sync, "transfer_time_s": t_tr})
+
+
+def _to_sync(b: _Builder, gap: float, T_m, known, free: str):
+    """The inertia phase's integration as a function of a speed cap: ``to_cap(cap)``
+    integrates it under the motor torque ``T_m(t, w)`` with the torques ``known(t, w)`` and
+    ``free`` solved, until the input is ``gap`` below gear-B speed or at ``cap``."""
+    r_B = b.sh.consts["r_B"]
+
+    def to_cap(cap: float) -> None:
+        def sync(t, y):
+            return max(y[0] - r_B * b.w_out(t) + gap, y[0] - cap)
+        sync.direction = 1
+        b.integrate("inertia", SYNC_HORIZON, T_m, known, free, stop=sync)
+
+    return to_cap
 
 
 def _release(b: _Builder, T_m_law, rate: float, released: str = "B") -> None:
@@ -760,12 +771,7 @@ def early_on_coming_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float
     w0 = sh.consts["r_A"] * sc.w_out0
     gap = max(1.0, 0.02 * abs(r_B * sc.w_out0 - w0))
 
-    def to_cap(cap: float) -> None:
-        def sync(t, y):
-            return max(y[0] - r_B * b.w_out(t) + gap, y[0] - cap)
-        sync.direction = 1
-        b.integrate("inertia", SYNC_HORIZON, T_m, lambda t, w: {"T_A": T_A(t, w)}, "T_B",
-                    stop=sync)
+    to_cap = _to_sync(b, gap, T_m, lambda t, w: {"T_A": T_A(t, w)}, "T_B")
 
     to_cap(w_cap)
     if _at_cap(b, w_cap) and abs(b.parts[-1]["T_B"][-1]) > 1e-9:
@@ -870,12 +876,8 @@ def braking_downshift(sh: Shift, sc: Scenario, motor: Motor, t_tr: float = DEFAU
         # brings gear-B speed down to it, then the approach
         T_law = _below_limit(inertia_law(sh, motor, sc), motor, w_cap)
 
-        def to_cap(cap: float) -> None:
-            def sync(t, y):
-                return max(y[0] - r_B * b.w_out(t), y[0] - cap)
-            sync.direction = 1
-            b.integrate("inertia", SYNC_HORIZON, lambda t, w: T_law(t - PRE, w),
-                        lambda t, w: {"T_A": 0.0}, "T_B", stop=sync)
+        to_cap = _to_sync(b, 0.0, lambda t, w: T_law(t - PRE, w), lambda t, w: {"T_A": 0.0},
+                          "T_B")
 
         if not sh.on_one_way:
             _release(b, lambda t, w: T_law(t - PRE, w), RELEASE_RATE * dTdt_max, "A")
